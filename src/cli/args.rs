@@ -1,0 +1,127 @@
+//! clap structs: parsing only, no behaviour.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::gpu::BackendChoice;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "gpuevo",
+    version,
+    about = "Evolve CTRNN odor-source-localisation controllers in turbulent plumes, in parallel on the GPU",
+    long_about = "gpuevo reproduces de Croon et al. (2013): robots with one chemical and one wind \
+                  sensor, driven by evolved CTRNNs, find the source of a turbulent odor plume. \
+                  Plumes and robots are simulated in WGSL compute shaders (any GPU through wgpu), \
+                  with a native multi-core CPU path that computes the same maths."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Generate, inspect and render plume scenarios.
+    #[command(subcommand)]
+    Plume(PlumeCmd),
+    /// List the GPU adapters wgpu can see and what --backend auto picks.
+    Adapters,
+    /// Measure throughput (plume generation) on each available backend.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug, Clone, Copy)]
+pub struct BackendArg {
+    /// Where to compute: auto (a hardware GPU if present, else the native CPU
+    /// path), gpu (any wgpu adapter, software ones included), cpu.
+    #[arg(long, value_enum, env = "GPUEVO_BACKEND", default_value = "auto")]
+    pub backend: BackendChoice,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum PlumeCmd {
+    /// Generate one scenario (2400 frames at 2 Hz by default) and write it to a file.
+    Generate(GenerateArgs),
+    /// Print statistics of a scenario file (sensed fraction, wind, ...).
+    Stats(StatsArgs),
+    /// Render a frame to PNG, or an animation to GIF.
+    Render(RenderArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    /// Turbulence preset: low (diffuse) or high (filamentous).
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// Preset file (TOML) to use instead of a built-in preset.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Scenario seed (a non-negative integer).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output scenario file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Number of frames (overrides the preset; 2400 = 1200 s at 2 Hz).
+    #[arg(long)]
+    pub frames: Option<u32>,
+    #[command(flatten)]
+    pub backend: BackendArg,
+}
+
+#[derive(Args, Debug)]
+pub struct StatsArgs {
+    /// Scenario file written by `gpuevo plume generate`.
+    pub file: PathBuf,
+    /// Sensing threshold C_thr: readings below it count as 0.
+    #[arg(long, default_value_t = 0)]
+    pub threshold: u8,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// Scenario file written by `gpuevo plume generate`.
+    pub file: PathBuf,
+    /// Output image (PNG, or GIF with --gif).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frame to render (the first frame of the animation with --gif).
+    #[arg(long, default_value_t = 0)]
+    pub frame: u32,
+    /// Write an animated GIF instead of a PNG.
+    #[arg(long)]
+    pub gif: bool,
+    /// With --gif: use every K-th frame.
+    #[arg(long, default_value_t = 2)]
+    pub every: u32,
+    /// With --gif: at most this many frames.
+    #[arg(long, default_value_t = 300)]
+    pub max_frames: u32,
+    /// Show readings at or above this threshold in black (paper Fig. 16); 0 shows grey levels.
+    #[arg(long, default_value_t = 0)]
+    pub threshold: u8,
+    /// Pixels per cell.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub scale: u32,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Print a JSON list of rows instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Frames generated per plume measurement.
+    #[arg(long, default_value_t = 600)]
+    pub frames: u32,
+    /// Preset to generate.
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// Backends to measure: all (cpu, plus gpu when an adapter exists), cpu or gpu.
+    #[arg(long, default_value = "all", value_parser = ["all", "cpu", "gpu"])]
+    pub backends: String,
+}

@@ -1,0 +1,19 @@
+//! Command-line interface in two steps, as ripgrep does it: clap structs
+//! that only parse (`args`), then `run` which resolves them (presets,
+//! overrides, backend) and executes. Library errors come back typed; `main`
+//! turns them into messages and exit codes.
+
+pub mod args;
+pub mod plume_cmd;
+
+use anyhow::Result;
+
+pub use args::{Cli, Command};
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Plume(p) => plume_cmd::run(p),
+        Command::Adapters => plume_cmd::adapters(),
+        Command::Bench(b) => plume_cmd::bench(b),
+    }
+}

@@ -1,0 +1,241 @@
+//! Configuration: serde types for every parameter, the built-in presets
+//! (`configs/low.toml`, `configs/high.toml`, compiled into the binary so that
+//! no file has to be prepared), and validation into typed errors.
+//!
+//! A preset file holds one table per pipeline stage. This stage is the
+//! plume (`[plume]`); later stages add their own tables with serde defaults,
+//! so older files keep loading.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The built-in preset texts, compiled in from `configs/`.
+pub const PRESET_LOW: &str = include_str!("../configs/low.toml");
+pub const PRESET_HIGH: &str = include_str!("../configs/high.toml");
+
+/// Names accepted by `--preset`.
+pub const PRESET_NAMES: [&str; 2] = ["low", "high"];
+
+/// A complete preset: the turbulence scenario family and its sensing threshold.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// Preset name (`low` or `high`, or a user's own).
+    pub name: String,
+    /// Chemical sensing threshold C_thr: readings below it read 0 (paper: 0 low, 20 high).
+    pub c_thr: u8,
+    /// Scenario seeds: three for training and one for testing (paper 2.4).
+    #[serde(default = "default_train_seeds")]
+    pub train_seeds: [u64; 3],
+    #[serde(default = "default_test_seed")]
+    pub test_seed: u64,
+    pub plume: PlumeParams,
+}
+
+fn default_train_seeds() -> [u64; 3] {
+    [1, 2, 3]
+}
+fn default_test_seed() -> u64 {
+    4
+}
+
+/// Every parameter of the plume model (see `src/plume/mod.rs` for the model).
+/// Units: metres, seconds, concentration in u8 units before quantisation.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlumeParams {
+    /// Side of the square plume area (m). Paper: 80.
+    pub area: f32,
+    /// Concentration grid cell (m). About 0.5.
+    pub cell: f32,
+    /// Random-toroid border around the plume area, zero odor (m). Paper: 20.
+    pub border: f32,
+    /// Source position inside the plume area (m).
+    pub source: [f32; 2],
+    /// Recorded frames (2 Hz for 1200 s = 2400).
+    pub frames: u32,
+    /// Frame interval and simulation step (s). Paper: 0.5.
+    pub dt: f32,
+    /// Simulated time before frame 0 so that the plume is developed (s).
+    pub spinup_s: f32,
+
+    /// Mean wind toward +x (m/s).
+    pub wind_mean: f32,
+    /// Spacing of the wind grid that covers plume area and border (m).
+    pub wind_cell: f32,
+    /// Correlation time of the coloured-noise inflow (s).
+    pub wind_tau_s: f32,
+    /// Speed at which inflow disturbances travel downwind (m/s).
+    pub wind_wave_speed: f32,
+    /// Std of the along-wind gust u' (m/s).
+    pub gust_sigma: f32,
+    /// Std of the uniform cross-wind meander v' (m/s).
+    pub meander_sigma: f32,
+    /// Std of the cross-wind shear mode amplitude (m/s).
+    pub shear_sigma: f32,
+    /// Wavelength of the cross-wind shear mode across y (m).
+    pub shear_wavelength: f32,
+    /// Std of the eddy velocity at each wind-grid node (m/s): a coloured-noise
+    /// field that stirs neighbouring filaments together (patches, strands).
+    pub eddy_sigma: f32,
+    /// Correlation time of the eddy field (s).
+    pub eddy_tau_s: f32,
+
+    /// Interval between instantaneous releases (s). Paper: 6 (1/6 Hz).
+    pub release_period_s: f32,
+    /// Filaments emitted by one release.
+    pub filaments_per_puff: u32,
+    /// Filament slots are recycled after this long (s).
+    pub puff_lifetime_s: f32,
+    /// Peak concentration of a filament at release (u8 units).
+    pub peak0: f32,
+    /// Filament radius at release (m).
+    pub r0: f32,
+    /// Filament growth: R^2 = r0^2 + growth * age (m^2/s).
+    pub growth: f32,
+    /// Turbulent diffusivity of each filament's centre-relative random walk (m^2/s).
+    pub eddy_diffusivity: f32,
+    /// Std of the filaments' position jitter at release (m).
+    pub init_spread: f32,
+    /// Contributions below this concentration are dropped (u8 units).
+    pub cutoff: f32,
+}
+
+impl Preset {
+    /// Loads a built-in preset by name.
+    pub fn builtin(name: &str) -> Result<Preset> {
+        let text = match name {
+            "low" => PRESET_LOW,
+            "high" => PRESET_HIGH,
+            other => {
+                return Err(Error::Input(format!(
+                    "unknown preset '{other}': choose one of {}",
+                    PRESET_NAMES.join(", ")
+                )))
+            }
+        };
+        Preset::from_toml(text, &format!("built-in preset '{name}'"))
+    }
+
+    /// Parses and validates a preset from TOML text.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Preset> {
+        let p: Preset =
+            toml::from_str(text).map_err(|e| Error::Config(format!("{origin}: {e}")))?;
+        p.validate()
+            .map_err(|e| Error::Config(format!("{origin}: {e}")))?;
+        Ok(p)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("preset serialises")
+    }
+
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        self.plume.validate()
+    }
+}
+
+impl PlumeParams {
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let pos = |name: &str, v: f32| -> std::result::Result<(), String> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("plume.{name} must be a positive number, got {v}"))
+            }
+        };
+        let nonneg = |name: &str, v: f32| -> std::result::Result<(), String> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("plume.{name} must be >= 0, got {v}"))
+            }
+        };
+        pos("area", self.area)?;
+        pos("cell", self.cell)?;
+        nonneg("border", self.border)?;
+        pos("dt", self.dt)?;
+        nonneg("spinup_s", self.spinup_s)?;
+        pos("wind_mean", self.wind_mean)?;
+        pos("wind_cell", self.wind_cell)?;
+        pos("wind_tau_s", self.wind_tau_s)?;
+        pos("wind_wave_speed", self.wind_wave_speed)?;
+        nonneg("gust_sigma", self.gust_sigma)?;
+        nonneg("meander_sigma", self.meander_sigma)?;
+        nonneg("shear_sigma", self.shear_sigma)?;
+        pos("shear_wavelength", self.shear_wavelength)?;
+        nonneg("eddy_sigma", self.eddy_sigma)?;
+        pos("eddy_tau_s", self.eddy_tau_s)?;
+        pos("release_period_s", self.release_period_s)?;
+        pos("puff_lifetime_s", self.puff_lifetime_s)?;
+        pos("peak0", self.peak0)?;
+        pos("r0", self.r0)?;
+        nonneg("growth", self.growth)?;
+        nonneg("eddy_diffusivity", self.eddy_diffusivity)?;
+        nonneg("init_spread", self.init_spread)?;
+        pos("cutoff", self.cutoff)?;
+        if self.frames == 0 {
+            return Err("plume.frames must be at least 1".into());
+        }
+        if self.filaments_per_puff == 0 || self.filaments_per_puff > 4096 {
+            return Err("plume.filaments_per_puff must be in 1..=4096".into());
+        }
+        let n = (self.area / self.cell).round();
+        if (n * self.cell - self.area).abs() > 1e-3 || n as u32 % 4 != 0 || n > 4096.0 {
+            return Err(format!(
+                "plume.area / plume.cell must be a whole multiple of 4 cells (at most 4096), got {}",
+                self.area / self.cell
+            ));
+        }
+        let steps = (self.release_period_s / self.dt).round();
+        if (steps * self.dt - self.release_period_s).abs() > 1e-4 || steps < 1.0 {
+            return Err("plume.release_period_s must be a whole number of steps dt".into());
+        }
+        for (i, s) in self.source.iter().enumerate() {
+            if !(s.is_finite() && *s >= 0.0 && *s <= self.area) {
+                return Err(format!(
+                    "plume.source[{i}] must lie inside the plume area, got {s}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_presets_load_and_validate() {
+        let low = Preset::builtin("low").unwrap();
+        let high = Preset::builtin("high").unwrap();
+        assert_eq!(low.name, "low");
+        assert_eq!(high.name, "high");
+        assert_eq!(low.c_thr, 0);
+        assert_eq!(high.c_thr, 20);
+        assert_eq!(low.plume.frames, 2400);
+        assert_eq!(low.plume.dt, 0.5);
+        assert_eq!(low.plume.area, 80.0);
+        assert_eq!(low.plume.border, 20.0);
+        assert_eq!(low.plume.release_period_s, 6.0);
+    }
+
+    #[test]
+    fn roundtrip_toml() {
+        let low = Preset::builtin("low").unwrap();
+        let again = Preset::from_toml(&low.to_toml(), "roundtrip").unwrap();
+        assert_eq!(low, again);
+    }
+
+    #[test]
+    fn unknown_preset_and_bad_values_are_errors() {
+        assert!(matches!(Preset::builtin("medium"), Err(Error::Input(_))));
+        let bad = PRESET_LOW.replace("dt = 0.5", "dt = -1.0");
+        let e = Preset::from_toml(&bad, "test").unwrap_err().to_string();
+        assert!(e.contains("plume.dt"), "{e}");
+        let unknown = format!("{PRESET_LOW}\nbogus = 3\n");
+        assert!(Preset::from_toml(&unknown, "test").is_err());
+    }
+}

@@ -1,0 +1,269 @@
+//! GPU driver of the plume kernels. Uploads the model (static parameters,
+//! noise series, shear rows), then records the time loop in bounded chunks
+//! (`CHUNK` steps per submission, so no desktop watchdog fires): per step
+//! `plume_wind`, `plume_filaments` and, for recorded steps, `plume_raster`,
+//! each selecting its step's parameters by a dynamic uniform offset. All
+//! frames stay in GPU buffers (`GpuScenario`) for later kernels; nothing is
+//! read back inside the loop. `download` copies them to the host once.
+
+use wgpu::util::DeviceExt;
+
+use super::{Filament, PlumeModel, PlumeStatic, PlumeStep, Scenario, WORKGROUP};
+use crate::error::{Error, Result};
+use crate::gpu::{layout_entry, shaders, GpuContext};
+
+/// Steps per submission.
+pub const CHUNK: u32 = 64;
+
+/// A scenario resident on the GPU.
+pub struct GpuScenario {
+    /// `frames * nx * ny / 4` u32 words (4 u8 cells each, little-endian).
+    pub conc: wgpu::Buffer,
+    /// `frames * wnx * wny` vec2<f32>.
+    pub wind: wgpu::Buffer,
+    pub info: super::ScenarioInfo,
+}
+
+impl GpuScenario {
+    pub fn conc_bytes(&self) -> u64 {
+        self.info.frames as u64 * self.info.nx as u64 * self.info.ny as u64
+    }
+    pub fn wind_bytes(&self) -> u64 {
+        self.info.frames as u64 * self.info.wnx as u64 * self.info.wny as u64 * 8
+    }
+
+    /// Copies the scenario to the host.
+    pub fn download(&self, ctx: &GpuContext) -> Result<Scenario> {
+        let conc = ctx.download(&self.conc, self.conc_bytes())?;
+        let wind_raw = ctx.download(&self.wind, self.wind_bytes())?;
+        let wind = bytemuck::cast_slice::<u8, [f32; 2]>(&wind_raw).to_vec();
+        Ok(Scenario {
+            info: self.info.clone(),
+            conc,
+            wind,
+        })
+    }
+}
+
+fn storage(ctx: &GpuContext, label: &str, size: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16),
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST
+            | extra,
+        mapped_at_creation: false,
+    })
+}
+
+/// The plume kernels' pipelines and their bind group layout.
+pub struct PlumePipelines {
+    pub layout: wgpu::BindGroupLayout,
+    pub wind: wgpu::ComputePipeline,
+    pub filaments: wgpu::ComputePipeline,
+    pub raster: wgpu::ComputePipeline,
+}
+
+impl PlumePipelines {
+    pub fn new(ctx: &GpuContext) -> Result<Self> {
+        use wgpu::BufferBindingType::{Storage, Uniform};
+        let layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("plume"),
+                entries: &[
+                    layout_entry(0, Uniform, false),
+                    layout_entry(1, Uniform, true),
+                    layout_entry(2, Storage { read_only: true }, false),
+                    layout_entry(3, Storage { read_only: true }, false),
+                    layout_entry(4, Storage { read_only: false }, false),
+                    layout_entry(5, Storage { read_only: false }, false),
+                    layout_entry(6, Storage { read_only: false }, false),
+                    layout_entry(7, Storage { read_only: false }, false),
+                ],
+            });
+        let k = shaders::plume_kernels();
+        let p = |i: usize| ctx.pipeline(k[i].entry, &k[i].source, k[i].entry, &layout);
+        Ok(PlumePipelines {
+            wind: p(0)?,
+            filaments: p(1)?,
+            raster: p(2)?,
+            layout,
+        })
+    }
+}
+
+/// Generates a scenario on the GPU; frames stay resident. `progress(frames)`
+/// is called after each chunk completes.
+pub fn generate(
+    ctx: &GpuContext,
+    model: &PlumeModel,
+    mut progress: impl FnMut(u32),
+) -> Result<GpuScenario> {
+    let pipes = PlumePipelines::new(ctx)?;
+    let s = &model.stat;
+    let frames = model.frames() as u64;
+    let conc_bytes = frames * s.nx as u64 * s.ny as u64;
+    let wind_bytes = frames * model.wind_nodes() as u64 * 8;
+    let max = ctx
+        .limits
+        .max_storage_buffer_binding_size
+        .min(ctx.limits.max_buffer_size);
+    if conc_bytes > max as u64 || wind_bytes > max as u64 {
+        return Err(Error::Gpu(format!(
+            "scenario needs a {conc_bytes}-byte buffer but the adapter allows {max} bytes; use fewer frames or --backend cpu"
+        )));
+    }
+    let align = ctx
+        .limits
+        .min_uniform_buffer_offset_alignment
+        .max(std::mem::size_of::<PlumeStep>() as u32) as u64;
+
+    let (conc, wind, bind, steps_buf) = ctx.scoped("allocating plume buffers", || {
+        let stat = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("plume static"),
+                contents: bytemuck::bytes_of::<PlumeStatic>(s),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let steps_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("plume steps"),
+            size: align * CHUNK as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let ou = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("wind noise"),
+                contents: bytemuck::cast_slice(&model.ou),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let shear = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("shear rows"),
+                contents: bytemuck::cast_slice(&model.shear_rows),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let wind_cur = storage(
+            ctx,
+            "wind now",
+            model.wind_nodes() as u64 * 16,
+            wgpu::BufferUsages::empty(),
+        );
+        let fils = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("filaments"),
+                contents: bytemuck::cast_slice(&vec![Filament::default(); s.n_slots as usize]),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            });
+        let wind = storage(ctx, "wind frames", wind_bytes, wgpu::BufferUsages::empty());
+        let conc = storage(ctx, "conc frames", conc_bytes, wgpu::BufferUsages::empty());
+        let step_binding = wgpu::BufferBinding {
+            buffer: &steps_buf,
+            offset: 0,
+            size: Some(std::num::NonZeroU64::new(std::mem::size_of::<PlumeStep>() as u64).unwrap()),
+        };
+        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("plume"),
+            layout: &pipes.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: stat.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Buffer(step_binding),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: ou.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: shear.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wind_cur.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: wind.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: fils.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: conc.as_entire_binding(),
+                },
+            ],
+        });
+        (conc, wind, bind, steps_buf)
+    })?;
+
+    let groups = |n: u32| n.div_ceil(WORKGROUP);
+    let g_wind = groups(model.wind_nodes() as u32);
+    let g_fil = groups(s.n_slots);
+    let g_raster = groups(s.nx / 4 * s.ny);
+    let total = model.total_steps();
+    let mut step = 0;
+    let mut slot_bytes = vec![0u8; (align * CHUNK as u64) as usize];
+    while step < total {
+        let n = CHUNK.min(total - step);
+        for k in 0..n {
+            let sp = model.step_params(step + k);
+            let o = (k as u64 * align) as usize;
+            slot_bytes[o..o + std::mem::size_of::<PlumeStep>()]
+                .copy_from_slice(bytemuck::bytes_of(&sp));
+        }
+        let last = model.step_params(step + n - 1);
+        ctx.scoped("running plume kernels", || {
+            ctx.queue.write_buffer(&steps_buf, 0, &slot_bytes);
+            let mut enc = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("plume chunk"),
+                });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("plume"),
+                    timestamp_writes: None,
+                });
+                for k in 0..n {
+                    let off = [(k as u64 * align) as u32];
+                    let sp = model.step_params(step + k);
+                    pass.set_bind_group(0, &bind, &off);
+                    pass.set_pipeline(&pipes.wind);
+                    pass.dispatch_workgroups(g_wind, 1, 1);
+                    pass.set_pipeline(&pipes.filaments);
+                    pass.dispatch_workgroups(g_fil, 1, 1);
+                    if sp.record == 1 {
+                        pass.set_pipeline(&pipes.raster);
+                        pass.dispatch_workgroups(g_raster, 1, 1);
+                    }
+                }
+            }
+            ctx.queue.submit([enc.finish()]);
+        })?;
+        // Bounded queue depth: wait for this chunk before recording the next,
+        // which also rewrites the step-parameter slots.
+        ctx.wait()?;
+        step += n;
+        if last.record == 1 {
+            progress(last.frame + 1);
+        }
+    }
+    Ok(GpuScenario {
+        conc,
+        wind,
+        info: model.info(&ctx.describe()),
+    })
+}

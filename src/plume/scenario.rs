@@ -1,0 +1,195 @@
+//! A generated scenario in memory and on disk.
+//!
+//! File layout (little-endian), version 1:
+//! ```text
+//! magic      16 bytes  "GPUEVO-SCENARIO\0"
+//! version    u32       1
+//! header_len u32       length of the JSON header
+//! header     JSON      ScenarioInfo: preset, seed, geometry, model parameters, backend
+//! conc       frames * ny * nx bytes (u8 concentration, row-major, row 0 at y = 0)
+//! wind       frames * wny * wnx * 2 f32 (u_x, u_y per wind-grid node)
+//! crc32      u32       CRC-32 of every byte before it
+//! ```
+//! Writes go to a temporary file in the same folder, then rename, so a file
+//! with the final name is always complete. Reads check magic, version, the
+//! exact length (truncation) and the checksum (corruption), each with its own
+//! message.
+
+use std::io::Write;
+use std::path::Path;
+
+use super::{wind_sample, ScenarioInfo};
+use crate::error::{Error, Result};
+
+pub const MAGIC: &[u8; 16] = b"GPUEVO-SCENARIO\0";
+pub const VERSION: u32 = 1;
+
+/// A whole scenario: every frame's concentration and wind.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    pub info: ScenarioInfo,
+    /// `frames * ny * nx` u8 values.
+    pub conc: Vec<u8>,
+    /// `frames * wny * wnx` wind vectors.
+    pub wind: Vec<[f32; 2]>,
+}
+
+impl Scenario {
+    pub fn cells(&self) -> usize {
+        (self.info.nx * self.info.ny) as usize
+    }
+
+    pub fn nodes(&self) -> usize {
+        (self.info.wnx * self.info.wny) as usize
+    }
+
+    /// The u8 concentration frame `k` (row-major, row 0 at y = 0).
+    pub fn frame(&self, k: u32) -> &[u8] {
+        let c = self.cells();
+        &self.conc[k as usize * c..(k as usize + 1) * c]
+    }
+
+    pub fn wind_frame(&self, k: u32) -> &[[f32; 2]] {
+        let n = self.nodes();
+        &self.wind[k as usize * n..(k as usize + 1) * n]
+    }
+
+    /// Raw concentration at world position (x, y) in frame k; 0 outside the
+    /// plume area (the random toroid's border).
+    pub fn conc_at(&self, k: u32, x: f32, y: f32) -> u8 {
+        let i = &self.info;
+        if !(x >= 0.0 && y >= 0.0 && x < i.area && y < i.area) {
+            return 0;
+        }
+        let cx = ((x / i.cell) as u32).min(i.nx - 1);
+        let cy = ((y / i.cell) as u32).min(i.ny - 1);
+        self.frame(k)[(cy * i.nx + cx) as usize]
+    }
+
+    /// The wind a sensor reads at (x, y) in frame k (anywhere in the world).
+    pub fn wind_at(&self, k: u32, x: f32, y: f32) -> [f32; 2] {
+        let i = &self.info;
+        wind_sample(self.wind_frame(k), i.wnx, i.wny, i.wx0, i.wy0, i.wdx, x, y)
+    }
+
+    /// Serialises the scenario into the file layout above.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let header = serde_json::to_vec(&self.info).expect("header serialises");
+        let mut out =
+            Vec::with_capacity(24 + header.len() + self.conc.len() + self.wind.len() * 8 + 4);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        out.extend_from_slice(&header);
+        out.extend_from_slice(&self.conc);
+        for w in &self.wind {
+            out.extend_from_slice(&w[0].to_le_bytes());
+            out.extend_from_slice(&w[1].to_le_bytes());
+        }
+        let crc = crc32fast::hash(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        out
+    }
+
+    /// Parses a file's bytes; `path` is only used in messages.
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Scenario> {
+        let bad = |m: String| Error::format(path, m);
+        if bytes.len() < 24 || &bytes[..16] != MAGIC {
+            return Err(bad(
+                "not a gpuevo scenario file (create one with `gpuevo plume generate`)".into(),
+            ));
+        }
+        let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
+        if version != VERSION {
+            return Err(bad(format!(
+                "scenario file version {version} is not supported (this gpuevo reads version {VERSION}); regenerate it"
+            )));
+        }
+        let hlen = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
+        if bytes.len() < 24 + hlen {
+            return Err(bad(
+                "truncated scenario file (header incomplete); regenerate it".into(),
+            ));
+        }
+        let info: ScenarioInfo = serde_json::from_slice(&bytes[24..24 + hlen])
+            .map_err(|e| bad(format!("corrupt scenario header: {e}")))?;
+        let cells = (info.nx as usize) * (info.ny as usize) * info.frames as usize;
+        let nodes = (info.wnx as usize) * (info.wny as usize) * info.frames as usize;
+        let expect = 24 + hlen + cells + nodes * 8 + 4;
+        if bytes.len() != expect {
+            return Err(bad(format!(
+                "truncated or padded scenario file: {} bytes, expected {expect} for {} frames of {}x{}; regenerate it",
+                bytes.len(),
+                info.frames,
+                info.nx,
+                info.ny
+            )));
+        }
+        let body = &bytes[..expect - 4];
+        let stored = u32::from_le_bytes(bytes[expect - 4..].try_into().unwrap());
+        let actual = crc32fast::hash(body);
+        if stored != actual {
+            return Err(bad(format!(
+                "checksum mismatch (stored {stored:08x}, computed {actual:08x}): the file is corrupt; regenerate it"
+            )));
+        }
+        let c0 = 24 + hlen;
+        let conc = bytes[c0..c0 + cells].to_vec();
+        let wind = bytes[c0 + cells..expect - 4]
+            .chunks_exact(8)
+            .map(|b| {
+                [
+                    f32::from_le_bytes(b[0..4].try_into().unwrap()),
+                    f32::from_le_bytes(b[4..8].try_into().unwrap()),
+                ]
+            })
+            .collect();
+        Ok(Scenario { info, conc, wind })
+    }
+
+    pub fn save(&self, path: &Path) -> Result<()> {
+        write_atomic(path, &self.to_bytes())
+    }
+
+    pub fn load(path: &Path) -> Result<Scenario> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Scenario::from_bytes(&bytes, path)
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync,
+/// then rename over the target.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("folder {} does not exist", dir.display()),
+            ),
+        ));
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::Input(format!("{} is not a file path", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    Ok(())
+}

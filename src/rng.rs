@@ -1,0 +1,154 @@
+//! Counter-based RNG shared by the CPU paths and the WGSL kernels.
+//!
+//! Every random number in a simulation is a pure function of
+//! `(key, entity, step, purpose)`: no state is carried, so any backend, any
+//! thread order and any resumed run draws exactly the same numbers. The WGSL
+//! twin is `shaders/common/rng.wgsl`; both use only 32-bit integer maths
+//! (the `lowbias32` hash by C. Wellons), so they agree bit for bit, and a test
+//! compares them on the software adapter.
+//!
+//! Floats: `uniform` takes the top 24 bits of the hash, so it is an exact
+//! multiple of 2^-24 in [0, 1). `normal_approx` is the Irwin-Hall sum of four
+//! uniforms rescaled to unit variance: it uses no transcendental function, so
+//! the GPU reproduces it exactly (it is bounded to +-3.46 sigma, which the
+//! plume's random walk does not mind). Host-only code (the GA) may use
+//! [`normal_box_muller`] for true Gaussian tails.
+
+/// Purposes: each stream of random numbers in the project has its own tag so
+/// that no two streams ever share draws. Mirrored as `P_*` constants in WGSL.
+pub mod purpose {
+    /// Wind model: Ornstein-Uhlenbeck innovations (host only).
+    pub const WIND_OU: u32 = 1;
+    /// Wind model: phase of the cross-wind shear mode (host only).
+    pub const WIND_PHASE: u32 = 2;
+    /// Eddy field innovations per wind-grid node (x, y).
+    pub const EDDY_X: u32 = 3;
+    pub const EDDY_Y: u32 = 4;
+    /// Filament initial jitter at release (x, y use purpose*4 + 0..3 inside normal_approx).
+    pub const FIL_INIT_X: u32 = 16;
+    pub const FIL_INIT_Y: u32 = 17;
+    /// Filament random walk per step.
+    pub const FIL_WALK_X: u32 = 18;
+    pub const FIL_WALK_Y: u32 = 19;
+}
+
+/// The lowbias32 integer hash (bijective on u32).
+#[inline(always)]
+pub fn hash32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}
+
+/// Folds a 64-bit master seed into the 32-bit key every kernel receives.
+pub fn key_from_seed(seed: u64) -> u32 {
+    let lo = seed as u32;
+    let hi = (seed >> 32) as u32;
+    hash32(hash32(lo ^ 0x9e37_79b9) ^ hi)
+}
+
+/// Derives an independent key for a sub-stream (scenario k of a preset, a
+/// generation of the GA, ...).
+pub fn derive_key(key: u32, tag: u32) -> u32 {
+    hash32(key ^ hash32(tag.wrapping_add(0x632b_e5ab)))
+}
+
+/// Raw 32 random bits for `(key, entity, step, purpose)`.
+#[inline(always)]
+pub fn rand_u32(key: u32, entity: u32, step: u32, purpose: u32) -> u32 {
+    let mut h = hash32(key);
+    h = hash32(h ^ entity);
+    h = hash32(h ^ step);
+    hash32(h ^ purpose)
+}
+
+/// Uniform in [0, 1), an exact multiple of 2^-24.
+#[inline(always)]
+pub fn uniform(key: u32, entity: u32, step: u32, purpose: u32) -> f32 {
+    (rand_u32(key, entity, step, purpose) >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// Zero-mean, unit-variance approximately normal draw (Irwin-Hall, n = 4).
+/// Uses sub-purposes `purpose*4 + 0..3`.
+#[inline(always)]
+pub fn normal_approx(key: u32, entity: u32, step: u32, purpose: u32) -> f32 {
+    let p = purpose.wrapping_mul(4);
+    let s = uniform(key, entity, step, p)
+        + uniform(key, entity, step, p.wrapping_add(1))
+        + uniform(key, entity, step, p.wrapping_add(2))
+        + uniform(key, entity, step, p.wrapping_add(3));
+    (s - 2.0) * 1.732_050_8
+}
+
+/// Exact standard normal via Box-Muller (host only; not mirrored in WGSL).
+pub fn normal_box_muller(key: u32, entity: u32, step: u32, purpose: u32) -> f64 {
+    let p = purpose.wrapping_mul(2);
+    // (0, 1]: avoid ln(0)
+    let u1 = ((rand_u32(key, entity, step, p) >> 8) as f64 + 1.0) / 16_777_216.0;
+    let u2 = (rand_u32(key, entity, step, p.wrapping_add(1)) >> 8) as f64 / 16_777_216.0;
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hash_known_values() {
+        // Reference values computed independently in Python:
+        // x^=x>>16; x=(x*0x7feb352d)&0xffffffff; x^=x>>15; x=(x*0x846ca68b)&0xffffffff; x^=x>>16
+        assert_eq!(hash32(0), 0);
+        assert_eq!(hash32(1), 0x6889_90c0);
+        assert_eq!(hash32(12345), 0x912e_fcf7);
+        // bijectivity on a sample: no collisions among 100k consecutive inputs
+        let mut v: Vec<u32> = (0..100_000u32).map(hash32).collect();
+        v.sort_unstable();
+        v.dedup();
+        assert_eq!(v.len(), 100_000);
+    }
+
+    #[test]
+    fn uniform_moments() {
+        let n = 200_000u32;
+        let (mut s, mut s2) = (0f64, 0f64);
+        for i in 0..n {
+            let u = uniform(7, i, 3, 5) as f64;
+            assert!((0.0..1.0).contains(&u));
+            s += u;
+            s2 += u * u;
+        }
+        let m = s / n as f64;
+        let var = s2 / n as f64 - m * m;
+        assert!((m - 0.5).abs() < 0.003, "mean {m}");
+        assert!((var - 1.0 / 12.0).abs() < 0.002, "var {var}");
+    }
+
+    #[test]
+    fn normal_approx_moments() {
+        let n = 200_000u32;
+        let (mut s, mut s2) = (0f64, 0f64);
+        for i in 0..n {
+            let z = normal_approx(11, i, 0, purpose::FIL_WALK_X) as f64;
+            assert!(z.abs() <= 3.47);
+            s += z;
+            s2 += z * z;
+        }
+        let m = s / n as f64;
+        let var = s2 / n as f64 - m * m;
+        assert!(m.abs() < 0.01, "mean {m}");
+        assert!((var - 1.0).abs() < 0.02, "var {var}");
+    }
+
+    #[test]
+    fn streams_differ_by_each_counter() {
+        let base = rand_u32(1, 2, 3, 4);
+        assert_ne!(base, rand_u32(9, 2, 3, 4));
+        assert_ne!(base, rand_u32(1, 9, 3, 4));
+        assert_ne!(base, rand_u32(1, 2, 9, 4));
+        assert_ne!(base, rand_u32(1, 2, 3, 9));
+        assert_ne!(key_from_seed(1), key_from_seed(1 << 32));
+    }
+}
