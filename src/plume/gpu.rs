@@ -110,7 +110,7 @@ pub fn generate(
         .limits
         .max_storage_buffer_binding_size
         .min(ctx.limits.max_buffer_size);
-    if conc_bytes > max as u64 || wind_bytes > max as u64 {
+    if conc_bytes > max || wind_bytes > max {
         return Err(Error::Gpu(format!(
             "scenario needs a {conc_bytes}-byte buffer but the adapter allows {max} bytes; use fewer frames or --backend cpu"
         )));

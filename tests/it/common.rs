@@ -1,0 +1,31 @@
+//! Shared test helpers.
+
+use std::sync::{Arc, OnceLock};
+
+use gpuevo::config::Preset;
+use gpuevo::gpu::GpuContext;
+use gpuevo::plume::PlumeModel;
+
+/// The GPU context for tests: software adapters allowed. Panics (fails the
+/// test) when no adapter exists at all — GPU tests never skip.
+pub fn gpu() -> Arc<GpuContext> {
+    static CTX: OnceLock<Arc<GpuContext>> = OnceLock::new();
+    CTX.get_or_init(|| {
+        let ctx = GpuContext::new(true).unwrap_or_else(|e| {
+            panic!(
+                "GPU tests need a wgpu adapter; a software one is enough (Mesa llvmpipe via GL, or \
+                 lavapipe: apt-get install -y mesa-vulkan-drivers libvulkan1). {e}"
+            )
+        });
+        eprintln!("GPU tests run on {}", ctx.describe());
+        Arc::new(ctx)
+    })
+    .clone()
+}
+
+/// A preset's model shortened to `frames` frames.
+pub fn short_model(preset: &str, seed: u64, frames: u32) -> PlumeModel {
+    let mut p = Preset::builtin(preset).unwrap();
+    p.plume.frames = frames;
+    PlumeModel::new(&p, seed)
+}

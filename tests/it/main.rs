@@ -1,0 +1,11 @@
+//! The integration tests, in one binary to keep compile and link time down.
+//! GPU tests run on whatever adapter wgpu finds (llvmpipe's GL backend on a
+//! machine without a GPU) and fail loudly when there is none.
+
+mod cli;
+mod common;
+mod files;
+mod plume_parity;
+mod plume_physics;
+mod rng_parity;
+mod shaders;

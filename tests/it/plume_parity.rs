@@ -1,0 +1,83 @@
+//! CPU twin vs WGSL kernels on the same seed, and determinism per backend.
+//!
+//! Tolerances: the wind grid must agree within 1e-4 m/s (its kernel only
+//! interpolates host-made noise and adds exactly reproducible RNG draws, so
+//! differences are rounding, e.g. fused multiply-adds on the GPU). Filament
+//! positions then differ by rounding too, and exp/log differ by an ulp or two
+//! between libm and the GPU, so a cell's sum can land on the other side of a
+//! .5 rounding boundary: u8 frames must agree within +-1 on >= 99.9% of cells
+//! over >= 200 frames, and never differ by more than a few units.
+
+use gpuevo::plume::{self, PlumeModel, Scenario};
+
+use crate::common::{gpu, short_model};
+
+fn run_gpu(model: &PlumeModel) -> Scenario {
+    let ctx = gpu();
+    let g = plume::gpu::generate(&ctx, model, |_| {}).expect("GPU plume generation");
+    g.download(&ctx).expect("download")
+}
+
+fn compare(preset: &str, seed: u64, frames: u32) {
+    let model = short_model(preset, seed, frames);
+    let cpu = plume::cpu::generate(&model, |_| {});
+    let gpu = run_gpu(&model);
+    assert_eq!(cpu.conc.len(), gpu.conc.len());
+    let mut within1 = 0usize;
+    let mut exact = 0usize;
+    let mut max_diff = 0i32;
+    for (a, b) in cpu.conc.iter().zip(&gpu.conc) {
+        let d = (*a as i32 - *b as i32).abs();
+        within1 += (d <= 1) as usize;
+        exact += (d == 0) as usize;
+        max_diff = max_diff.max(d);
+    }
+    let n = cpu.conc.len() as f64;
+    let frac1 = within1 as f64 / n;
+    let mut wind_max = 0f32;
+    for (a, b) in cpu.wind.iter().zip(&gpu.wind) {
+        wind_max = wind_max.max((a[0] - b[0]).abs()).max((a[1] - b[1]).abs());
+    }
+    eprintln!(
+        "{preset} seed {seed}, {frames} frames: {:.5} exact, {frac1:.6} within +-1, max |diff| {max_diff}, wind max |diff| {wind_max:.2e}",
+        exact as f64 / n
+    );
+    assert!(frac1 >= 0.999, "{preset}: only {frac1} of cells within +-1");
+    assert!(max_diff <= 8, "{preset}: max u8 difference {max_diff}");
+    assert!(wind_max <= 1e-4, "{preset}: wind differs by {wind_max}");
+    // The plume is not empty: parity of two blank fields would prove nothing.
+    let nonzero = cpu.conc.iter().filter(|&&c| c > 0).count() as f64 / n;
+    assert!(nonzero > 0.01, "{preset}: plume nearly empty ({nonzero})");
+}
+
+#[test]
+fn gpu_matches_cpu_low() {
+    compare("low", 101, 240);
+}
+
+#[test]
+fn gpu_matches_cpu_high() {
+    compare("high", 201, 240);
+}
+
+#[test]
+fn cpu_is_deterministic() {
+    let m = short_model("high", 7, 120);
+    let a = plume::cpu::generate(&m, |_| {}).to_bytes();
+    let b = plume::cpu::generate(&m, |_| {}).to_bytes();
+    assert!(a == b, "two CPU runs with the same seed differ");
+    let other = plume::cpu::generate(&short_model("high", 8, 120), |_| {});
+    assert_ne!(
+        other.conc,
+        plume::cpu::generate(&m, |_| {}).conc,
+        "different seeds gave the same plume"
+    );
+}
+
+#[test]
+fn gpu_is_deterministic() {
+    let m = short_model("low", 9, 60);
+    let a = run_gpu(&m).to_bytes();
+    let b = run_gpu(&m).to_bytes();
+    assert!(a == b, "two GPU runs with the same seed differ");
+}
