@@ -58,3 +58,62 @@ pub fn plume_generation(
         cell_updates_per_s: frames as f64 * model.cells_per_frame() as f64 / secs,
     })
 }
+
+/// One row of the robot throughput bench (`gpuevo bench --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct RobotBenchRow {
+    pub bench: String,
+    pub backend: String,
+    pub adapter: String,
+    pub batch: usize,
+    pub steps: u32,
+    pub seconds: f64,
+    pub robot_steps_per_s: f64,
+}
+
+/// Random genomes within bounds (deterministic in `key`).
+pub fn random_genomes(n: usize, key: u32) -> Vec<crate::ctrnn::Genome> {
+    (0..n)
+        .map(|g| {
+            let genes = (0..crate::ctrnn::N_GENES)
+                .map(|i| {
+                    let (lo, hi) = crate::ctrnn::bounds(i);
+                    lo + (hi - lo) * crate::rng::uniform(key, g as u32, i as u32, 0xbe9c)
+                })
+                .collect();
+            crate::ctrnn::Genome::new(genes).expect("in bounds")
+        })
+        .collect()
+}
+
+/// Robot-steps per second of `eval` on a batch of `batch` runs (30 genomes
+/// per 6 runs pattern: `batch / 6` genomes, 2 runs per each of 3 scenarios
+/// when the setup has 3, else all runs on scenario 0), over `steps` steps.
+pub fn robot_throughput(
+    eval: &mut dyn crate::eval::Evaluator,
+    backend: &str,
+    batch: usize,
+) -> Result<RobotBenchRow> {
+    use crate::eval::{RunPlan, StartMode};
+    let setup = eval.setup().clone();
+    let ns = setup.scenarios.len() as u32;
+    let per = (batch as u32).div_ceil(ns * 2).max(1);
+    let genomes = random_genomes(per as usize, 99);
+    let scen: Vec<u32> = (0..ns).collect();
+    let mut plan = RunPlan::build(7, per, &scen, 2, StartMode::Random, &setup.robot);
+    plan.runs.truncate(batch);
+    let t0 = Instant::now();
+    let res = eval.evaluate(&genomes, &plan)?;
+    let secs = t0.elapsed().as_secs_f64();
+    std::hint::black_box(res);
+    let steps = setup.robot.steps;
+    Ok(RobotBenchRow {
+        bench: "robot_steps".into(),
+        backend: backend.into(),
+        adapter: eval.describe(),
+        batch,
+        steps,
+        seconds: secs,
+        robot_steps_per_s: batch as f64 * steps as f64 / secs,
+    })
+}

@@ -31,6 +31,76 @@ pub struct Preset {
     #[serde(default = "default_test_seed")]
     pub test_seed: u64,
     pub plume: PlumeParams,
+    #[serde(default)]
+    pub robot: RobotParams,
+    #[serde(default)]
+    pub cost: CostParams,
+}
+
+/// Robot, sensors and run length (paper 2.2-2.4).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotParams {
+    /// Maximum forward speed (m/s). Paper: 0.4.
+    pub v_max: f32,
+    /// Maximum turn rate (rad/s). Paper: 0.5.
+    pub psi_dot_max: f32,
+    /// Sense/act interval (s). Paper: 0.5 (2 Hz).
+    pub dt: f32,
+    /// Steps per run: T / dt (paper: 1200 s / 0.5 s = 2400).
+    pub steps: u32,
+    /// Maximum measurable concentration c_max. Paper: 255.
+    pub c_max: f32,
+    /// Initial value of the low-pass filter c_f. Spec: 1.0.
+    pub cf_init: f32,
+    /// c_f <- cf_alpha * c_f + (1 - cf_alpha) * c. Paper: 0.9.
+    pub cf_alpha: f32,
+    /// "Close to the source" radius (m). Paper: 6.
+    pub near_radius: f32,
+    /// Start box for `--start random` (paper: x in [56, 80], y in [0, 80]).
+    pub random_box: [f32; 4],
+    /// Start box for `--start plume` (paper: x in [40, 60], y in [25, 55]).
+    pub plume_box: [f32; 4],
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            v_max: 0.4,
+            psi_dot_max: 0.5,
+            dt: 0.5,
+            steps: 2400,
+            c_max: 255.0,
+            cf_init: 1.0,
+            cf_alpha: 0.9,
+            near_radius: 6.0,
+            random_box: [56.0, 80.0, 0.0, 80.0],
+            plume_box: [40.0, 60.0, 25.0, 55.0],
+        }
+    }
+}
+
+/// Weights of the cost (paper Eq. 8-12); the cost is minimised.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CostParams {
+    pub w_d: f32,
+    pub w_c: f32,
+    pub b1: f32,
+    pub b2: f32,
+    pub w_s: f32,
+}
+
+impl Default for CostParams {
+    fn default() -> Self {
+        CostParams {
+            w_d: 1.0,
+            w_c: 2.0,
+            b1: 50.0,
+            b2: 50.0,
+            w_s: 150.0,
+        }
+    }
 }
 
 fn default_train_seeds() -> [u64; 3] {
@@ -132,7 +202,64 @@ impl Preset {
     }
 
     pub fn validate(&self) -> std::result::Result<(), String> {
-        self.plume.validate()
+        self.plume.validate()?;
+        let r = &self.robot;
+        for (n, v) in [
+            ("v_max", r.v_max),
+            ("psi_dot_max", r.psi_dot_max),
+            ("dt", r.dt),
+            ("c_max", r.c_max),
+            ("cf_init", r.cf_init),
+            ("near_radius", r.near_radius),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("robot.{n} must be a positive number, got {v}"));
+            }
+        }
+        if !(0.0..1.0).contains(&r.cf_alpha) {
+            return Err(format!(
+                "robot.cf_alpha must be in [0, 1), got {}",
+                r.cf_alpha
+            ));
+        }
+        if r.psi_dot_max * r.dt > 0.5 {
+            return Err("robot.psi_dot_max * robot.dt must be at most 0.5 rad per step".into());
+        }
+        if r.steps == 0 {
+            return Err("robot.steps must be at least 1".into());
+        }
+        if (r.dt - self.plume.dt).abs() > 1e-6 {
+            return Err(format!(
+                "robot.dt ({}) must equal plume.dt ({}): robots sense one frame per step",
+                r.dt, self.plume.dt
+            ));
+        }
+        if r.steps > self.plume.frames {
+            return Err(format!(
+                "robot.steps ({}) exceeds the scenario's frames ({})",
+                r.steps, self.plume.frames
+            ));
+        }
+        for (n, b) in [("random_box", r.random_box), ("plume_box", r.plume_box)] {
+            if !(b.iter().all(|v| v.is_finite()) && b[0] <= b[1] && b[2] <= b[3]) {
+                return Err(format!(
+                    "robot.{n} must be [x_lo, x_hi, y_lo, y_hi] with lo <= hi"
+                ));
+            }
+        }
+        let c = &self.cost;
+        for (n, v) in [
+            ("w_d", c.w_d),
+            ("w_c", c.w_c),
+            ("b1", c.b1),
+            ("b2", c.b2),
+            ("w_s", c.w_s),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("cost.{n} must be a finite number"));
+            }
+        }
+        Ok(())
     }
 }
 

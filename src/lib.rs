@@ -23,9 +23,14 @@
 pub mod bench;
 pub mod cli;
 pub mod config;
+pub mod cost;
+pub mod ctrnn;
 pub mod error;
+pub mod eval;
+pub mod fastmath;
 pub mod gpu;
 pub mod plume;
 pub mod rng;
+pub mod robot;
 
 pub use error::{Error, Result};

@@ -24,6 +24,13 @@ pub mod purpose {
     /// Eddy field innovations per wind-grid node (x, y).
     pub const EDDY_X: u32 = 3;
     pub const EDDY_Y: u32 = 4;
+    /// Random toroid: new x after leaving through top/bottom, new y after left/right.
+    pub const TOROID_X: u32 = 5;
+    pub const TOROID_Y: u32 = 6;
+    /// Run plans: start positions and headings (host only).
+    pub const START_X: u32 = 7;
+    pub const START_Y: u32 = 8;
+    pub const START_PSI: u32 = 9;
     /// Filament initial jitter at release (x, y use purpose*4 + 0..3 inside normal_approx).
     pub const FIL_INIT_X: u32 = 16;
     pub const FIL_INIT_Y: u32 = 17;

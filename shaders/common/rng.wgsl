@@ -3,6 +3,8 @@
 
 const P_EDDY_X: u32 = 3u;
 const P_EDDY_Y: u32 = 4u;
+const P_TOROID_X: u32 = 5u;
+const P_TOROID_Y: u32 = 6u;
 const P_FIL_INIT_X: u32 = 16u;
 const P_FIL_INIT_Y: u32 = 17u;
 const P_FIL_WALK_X: u32 = 18u;

@@ -7,6 +7,9 @@ pub const PLUME_TYPES: &str = include_str!("../../shaders/common/plume_types.wgs
 pub const PLUME_WIND: &str = include_str!("../../shaders/plume_wind.wgsl");
 pub const PLUME_FILAMENTS: &str = include_str!("../../shaders/plume_filaments.wgsl");
 pub const PLUME_RASTER: &str = include_str!("../../shaders/plume_raster.wgsl");
+pub const MATH: &str = include_str!("../../shaders/common/math.wgsl");
+pub const ROBOT_TYPES: &str = include_str!("../../shaders/common/robot_types.wgsl");
+pub const ROBOTS_STEP: &str = include_str!("../../shaders/robots_step.wgsl");
 pub const RNG_TEST: &str = include_str!("../../shaders/rng_test.wgsl");
 
 /// Concatenates WGSL parts in order.
@@ -45,5 +48,9 @@ pub fn rng_test_kernel() -> Kernel {
 pub fn all() -> Vec<Kernel> {
     let mut v = plume_kernels();
     v.push(rng_test_kernel());
+    v.push(Kernel {
+        entry: "robots_step",
+        source: crate::eval::gpu::kernel_source(),
+    });
     v
 }

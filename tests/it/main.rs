@@ -8,4 +8,6 @@ mod files;
 mod plume_parity;
 mod plume_physics;
 mod rng_parity;
+mod robot_formulas;
+mod robot_parity;
 mod shaders;

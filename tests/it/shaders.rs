@@ -110,3 +110,33 @@ fn rng_purpose_constants_match() {
         assert!(src.contains(&line), "rng.wgsl lacks `{line}`");
     }
 }
+
+#[test]
+fn robot_struct_layouts_match_rust() {
+    use gpuevo::eval::gpu::RobotChunk;
+    use gpuevo::robot::{RobotState, RobotStatic};
+    let src = gpuevo::eval::gpu::kernel_source();
+    let m = parse(&src, "robots_step");
+    check(
+        &m,
+        "RobotStatic",
+        rust_layout!(RobotStatic; n_robots, steps, key, thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
+            v_max, psi_dot_max, cf_alpha, c_max, near_r2, src_x, src_y, cf_floor, _pad0),
+    );
+    check(
+        &m,
+        "RobotChunk",
+        rust_layout!(RobotChunk; k0, k1, robot0, count, src_x, src_y, _pad0, _pad1),
+    );
+    check(
+        &m,
+        "RobotState",
+        rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, _pad0),
+    );
+    for (name, v) in [
+        ("P_TOROID_X", gpuevo::rng::purpose::TOROID_X),
+        ("P_TOROID_Y", gpuevo::rng::purpose::TOROID_Y),
+    ] {
+        assert!(shaders::RNG.contains(&format!("const {name}: u32 = {v}u;")));
+    }
+}

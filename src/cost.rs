@@ -1,0 +1,132 @@
+//! The cost of a run (paper Eq. 8-12, minimised) and its components, from
+//! the accumulators a robot carries: final position, summed concentration,
+//! whether it ever came within 6 m, and the per-step counts of (Q, O4).
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::CostParams;
+
+/// Everything a report needs about one run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub cost: f64,
+    /// Distance to the source at t = T (m).
+    pub d_t: f64,
+    /// Mean sensed concentration over the run's steps (threshold applied).
+    pub c_mean: f64,
+    /// B1: ever within the radius.
+    pub passed: bool,
+    /// B2: within the radius at t = T.
+    pub ended: bool,
+    /// I(Q; O4) / H(Q), 0 when H(Q) = 0.
+    pub mi_norm: f64,
+}
+
+/// Mutual information I(Q; O) in bits from counts `n[q * 2 + o]`.
+pub fn mutual_information(n: [u32; 4]) -> f64 {
+    let total: f64 = n.iter().map(|&v| v as f64).sum();
+    if total == 0.0 {
+        return 0.0;
+    }
+    let p = n.map(|v| v as f64 / total);
+    let pq = [p[0] + p[1], p[2] + p[3]];
+    let po = [p[0] + p[2], p[1] + p[3]];
+    let mut i = 0.0;
+    for q in 0..2 {
+        for o in 0..2 {
+            let pj = p[q * 2 + o];
+            if pj > 0.0 {
+                i += pj * (pj / (pq[q] * po[o])).log2();
+            }
+        }
+    }
+    i.max(0.0)
+}
+
+/// Entropy H(Q) in bits from the same counts.
+pub fn entropy_q(n: [u32; 4]) -> f64 {
+    let total: f64 = n.iter().map(|&v| v as f64).sum();
+    if total == 0.0 {
+        return 0.0;
+    }
+    let mut h = 0.0;
+    for q in 0..2 {
+        let p = (n[q * 2] + n[q * 2 + 1]) as f64 / total;
+        if p > 0.0 {
+            h -= p * p.log2();
+        }
+    }
+    h
+}
+
+/// I(Q; O4) / H(Q) with 0/0 = 0.
+pub fn mi_normalised(n: [u32; 4]) -> f64 {
+    let h = entropy_q(n);
+    if h <= 0.0 {
+        0.0
+    } else {
+        (mutual_information(n) / h).clamp(0.0, 1.0)
+    }
+}
+
+/// The run's cost from its components.
+pub fn cost(p: &CostParams, d_t: f64, c_mean: f64, passed: bool, ended: bool, mi_norm: f64) -> f64 {
+    p.w_d as f64 * d_t
+        - p.w_c as f64 * c_mean
+        - if passed { p.b1 as f64 } else { 0.0 }
+        - if ended { p.b2 as f64 } else { 0.0 }
+        - p.w_s as f64 * mi_norm
+}
+
+/// Mean and sample standard deviation.
+pub fn mean_std(v: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+    let n = v.clone().count() as f64;
+    if n == 0.0 {
+        return (0.0, 0.0);
+    }
+    let m = v.clone().sum::<f64>() / n;
+    let var = if n > 1.0 {
+        v.map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mi_hand_values() {
+        // O4 equals Q exactly, Q balanced: I = H = 1 bit.
+        assert!((mutual_information([50, 0, 0, 50]) - 1.0).abs() < 1e-12);
+        assert!((entropy_q([50, 0, 0, 50]) - 1.0).abs() < 1e-12);
+        assert!((mi_normalised([50, 0, 0, 50]) - 1.0).abs() < 1e-12);
+        // Independent: I = 0.
+        assert!(mutual_information([25, 25, 25, 25]).abs() < 1e-12);
+        // Never near the source: H(Q) = 0, 0/0 = 0.
+        assert_eq!(mi_normalised([30, 70, 0, 0]), 0.0);
+        // Always near: also 0.
+        assert_eq!(mi_normalised([0, 0, 10, 90]), 0.0);
+        // No steps at all.
+        assert_eq!(mi_normalised([0, 0, 0, 0]), 0.0);
+        // A hand-computed asymmetric case: n00=60, n01=10, n10=5, n11=25 (N=100).
+        // p(q)=(.7,.3), p(o)=(.65,.35)
+        let want = 0.6 * (0.6f64 / (0.7 * 0.65)).log2()
+            + 0.1 * (0.1f64 / (0.7 * 0.35)).log2()
+            + 0.05 * (0.05f64 / (0.3 * 0.65)).log2()
+            + 0.25 * (0.25f64 / (0.3 * 0.35)).log2();
+        assert!((mutual_information([60, 10, 5, 25]) - want).abs() < 1e-12);
+        let hq = -(0.7f64 * 0.7f64.log2() + 0.3 * 0.3f64.log2());
+        assert!((mi_normalised([60, 10, 5, 25]) - want / hq).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cost_components() {
+        let p = CostParams::default();
+        // d_T = 3, c_mean = 10, passed, ended, MI 0.5: 3 - 20 - 50 - 50 - 75 = -192
+        assert!((cost(&p, 3.0, 10.0, true, true, 0.5) + 192.0).abs() < 1e-9);
+        assert!((cost(&p, 40.0, 0.0, false, false, 0.0) - 40.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,187 @@
+//! Batch evaluation: given genomes, a set of scenarios and a run plan (which
+//! genome, scenario and start for each run), return each run's cost
+//! components. Two backends behind one trait: [`cpu::CpuEvaluator`] (all
+//! cores, 8-lane vectorised) and [`gpu::GpuEvaluator`] (WGSL, one invocation
+//! per robot, chunked time loop, accumulators on the device). Nothing here
+//! knows about the GA.
+
+pub mod cpu;
+pub mod gpu;
+pub mod plan;
+pub mod trace;
+
+use std::sync::Arc;
+
+use crate::config::{CostParams, Preset, RobotParams};
+use crate::cost::{self, RunResult};
+use crate::ctrnn::Genome;
+use crate::error::{Error, Result};
+use crate::plume::Scenario;
+use crate::robot::{RobotState, RobotStatic, CF_FLOOR};
+
+pub use plan::{RunPlan, RunSpec, StartMode};
+
+/// What an evaluator needs besides genomes and a plan: the scenarios and the
+/// robot, sensor and cost parameters.
+#[derive(Clone)]
+pub struct EvalSetup {
+    pub scenarios: Arc<Vec<Scenario>>,
+    pub robot: RobotParams,
+    pub cost: CostParams,
+    pub c_thr: u8,
+}
+
+impl EvalSetup {
+    pub fn new(preset: &Preset, scenarios: Vec<Scenario>) -> Result<EvalSetup> {
+        let setup = EvalSetup {
+            scenarios: Arc::new(scenarios),
+            robot: preset.robot.clone(),
+            cost: preset.cost.clone(),
+            c_thr: preset.c_thr,
+        };
+        setup.check()?;
+        Ok(setup)
+    }
+
+    fn check(&self) -> Result<()> {
+        let first = self
+            .scenarios
+            .first()
+            .ok_or_else(|| Error::Input("no scenarios to evaluate on".into()))?;
+        for s in self.scenarios.iter() {
+            let (a, b) = (&s.info, &first.info);
+            if (a.nx, a.ny, a.wnx, a.wny) != (b.nx, b.ny, b.wnx, b.wny)
+                || a.cell != b.cell
+                || a.wdx != b.wdx
+            {
+                return Err(Error::Input(
+                    "all scenarios of an evaluation must share one geometry".into(),
+                ));
+            }
+            if a.frames < self.robot.steps {
+                return Err(Error::Input(format!(
+                    "scenario seed {} has {} frames but a run needs {} steps",
+                    a.seed, a.frames, self.robot.steps
+                )));
+            }
+            if (a.dt - self.robot.dt).abs() > 1e-6 {
+                return Err(Error::Input(
+                    "scenario frame interval differs from the robot's dt".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The uniform parameters of the robot kernel for a plan with `key`.
+    pub fn robot_static(&self, n_robots: u32, key: u32) -> RobotStatic {
+        let i = &self.scenarios[0].info;
+        let r = &self.robot;
+        RobotStatic {
+            n_robots,
+            steps: r.steps,
+            key,
+            thr: self.c_thr as u32,
+            nx: i.nx,
+            ny: i.ny,
+            wnx: i.wnx,
+            wny: i.wny,
+            cell: i.cell,
+            area: i.area,
+            border: i.border,
+            dt: r.dt,
+            wx0: i.wx0,
+            wy0: i.wy0,
+            wdx: i.wdx,
+            v_max: r.v_max,
+            psi_dot_max: r.psi_dot_max,
+            cf_alpha: r.cf_alpha,
+            c_max: r.c_max,
+            near_r2: r.near_radius * r.near_radius,
+            src_x: i.source[0],
+            src_y: i.source[1],
+            cf_floor: CF_FLOOR,
+            _pad0: 0,
+        }
+    }
+
+    /// Initial robot states of a plan.
+    pub fn initial_states(&self, plan: &RunPlan) -> Vec<RobotState> {
+        plan.runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                RobotState::start(r.x0, r.y0, r.psi0, r.genome, i as u32, self.robot.cf_init)
+            })
+            .collect()
+    }
+
+    /// The cost components of a finished run.
+    pub fn finalize(&self, st: &RobotState, spec: &RunSpec) -> RunResult {
+        let src = self.scenarios[spec.scenario as usize].info.source;
+        let dx = st.x as f64 - src[0] as f64;
+        let dy = st.y as f64 - src[1] as f64;
+        let d_t = (dx * dx + dy * dy).sqrt();
+        let ended = d_t <= self.robot.near_radius as f64;
+        let passed = st.passed != 0 || ended;
+        let c_mean = st.c_sum as f64 / self.robot.steps as f64;
+        let mi_norm = cost::mi_normalised(st.n);
+        RunResult {
+            cost: cost::cost(&self.cost, d_t, c_mean, passed, ended, mi_norm),
+            d_t,
+            c_mean,
+            passed,
+            ended,
+            mi_norm,
+        }
+    }
+
+    pub fn check_plan(&self, genomes: &[Genome], plan: &RunPlan) -> Result<()> {
+        for (i, r) in plan.runs.iter().enumerate() {
+            if r.genome as usize >= genomes.len() {
+                return Err(Error::Input(format!(
+                    "run {i} names genome {} of {}",
+                    r.genome,
+                    genomes.len()
+                )));
+            }
+            if r.scenario as usize >= self.scenarios.len() {
+                return Err(Error::Input(format!(
+                    "run {i} names scenario {} of {}",
+                    r.scenario,
+                    self.scenarios.len()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A batch evaluator backend.
+pub trait Evaluator {
+    /// Backend and adapter, for reports.
+    fn describe(&self) -> String;
+    /// Runs every robot of `plan` for the full run length and returns the
+    /// final states (in plan order).
+    fn run_states(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RobotState>>;
+    fn setup(&self) -> &EvalSetup;
+
+    /// Per-run cost components, in plan order.
+    fn evaluate(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RunResult>> {
+        let states = self.run_states(genomes, plan)?;
+        let setup = self.setup();
+        Ok(states
+            .iter()
+            .zip(&plan.runs)
+            .map(|(s, r)| setup.finalize(s, r))
+            .collect())
+    }
+}
+
+/// Opens the evaluator for a resolved backend.
+pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<dyn Evaluator>> {
+    Ok(match backend {
+        crate::gpu::Backend::Cpu => Box::new(cpu::CpuEvaluator::new(setup)),
+        crate::gpu::Backend::Gpu(ctx) => Box::new(gpu::GpuEvaluator::new(ctx.clone(), setup)?),
+    })
+}

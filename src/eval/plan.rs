@@ -1,0 +1,112 @@
+//! Run plans: which genome runs on which scenario from which start. Starts
+//! are drawn with the counter-based RNG from the plan's key, so a plan is a
+//! pure function of (key, sizes, start mode) on every backend.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::RobotParams;
+use crate::rng::{self, purpose};
+
+/// Where runs start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum StartMode {
+    /// Paper 2.4: x in [56, 80], y in [0, 80], heading in [-pi, pi].
+    Random,
+    /// Paper 3.2 (moth comparison): inside the plume, x in [40, 60], y in [25, 55].
+    Plume,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    pub genome: u32,
+    pub scenario: u32,
+    pub x0: f32,
+    pub y0: f32,
+    pub psi0: f32,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunPlan {
+    /// Key of every random draw of these runs (starts and toroid).
+    pub key: u32,
+    pub runs: Vec<RunSpec>,
+}
+
+impl RunPlan {
+    /// `per_scenario` runs of each of `n_genomes` genomes on each of the
+    /// scenarios `scenarios`, genome-major. Run i draws its start from
+    /// `(key, i, 0, START_*)`.
+    pub fn build(
+        key: u32,
+        n_genomes: u32,
+        scenarios: &[u32],
+        per_scenario: u32,
+        mode: StartMode,
+        robot: &RobotParams,
+    ) -> RunPlan {
+        let b = match mode {
+            StartMode::Random => robot.random_box,
+            StartMode::Plume => robot.plume_box,
+        };
+        let mut runs =
+            Vec::with_capacity((n_genomes as usize) * scenarios.len() * per_scenario as usize);
+        for g in 0..n_genomes {
+            for &s in scenarios {
+                for _ in 0..per_scenario {
+                    let i = runs.len() as u32;
+                    let u = |p| rng::uniform(key, i, 0, p) as f64;
+                    runs.push(RunSpec {
+                        genome: g,
+                        scenario: s,
+                        x0: (b[0] as f64 + (b[1] - b[0]) as f64 * u(purpose::START_X)) as f32,
+                        y0: (b[2] as f64 + (b[3] - b[2]) as f64 * u(purpose::START_Y)) as f32,
+                        psi0: (-std::f64::consts::PI
+                            + std::f64::consts::TAU * u(purpose::START_PSI))
+                            as f32,
+                    });
+                }
+            }
+        }
+        RunPlan { key, runs }
+    }
+
+    pub fn len(&self) -> usize {
+        self.runs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.runs.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn starts_lie_in_their_boxes_and_are_deterministic() {
+        let r = RobotParams::default();
+        let p = RunPlan::build(5, 30, &[0, 1, 2], 2, StartMode::Random, &r);
+        assert_eq!(p.len(), 180);
+        assert_eq!(
+            p,
+            RunPlan::build(5, 30, &[0, 1, 2], 2, StartMode::Random, &r)
+        );
+        assert_ne!(
+            p,
+            RunPlan::build(6, 30, &[0, 1, 2], 2, StartMode::Random, &r)
+        );
+        for s in &p.runs {
+            assert!((56.0..=80.0).contains(&s.x0) && (0.0..=80.0).contains(&s.y0));
+            assert!((-std::f32::consts::PI..=std::f32::consts::PI).contains(&s.psi0));
+        }
+        assert_eq!((p.runs[0].genome, p.runs[0].scenario), (0, 0));
+        assert_eq!((p.runs[7].genome, p.runs[7].scenario), (1, 0));
+        let q = RunPlan::build(5, 4, &[3], 250, StartMode::Plume, &r);
+        for s in &q.runs {
+            assert!((40.0..=60.0).contains(&s.x0) && (25.0..=55.0).contains(&s.y0));
+            assert_eq!(s.scenario, 3);
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! CPU backend vs WGSL robot kernel on the software adapter.
+//!
+//! Short horizon: both paths evaluate the same expressions (fastmath, no
+//! libm/GPU intrinsics), but GPU compilers may fuse multiply-adds, so floats
+//! agree to rounding, not bit for bit. For 100 steps every robot's float
+//! state must agree within 1e-3 (position in m, heading, c_f relative, hidden
+//! state) and its integer accumulators exactly; a robot whose path crossed a
+//! cell or radius boundary at a rounding distance could legitimately differ,
+//! so up to 1% of robots may deviate (none did when this was written).
+//!
+//! Long horizon: a CTRNN robot is a chaotic system — rounding differences
+//! grow until trajectories are unrelated — so over full 1200 s runs only the
+//! statistics are compared: for >= 1000 runs, the mean of every cost
+//! component agrees within max(3% of scale, 4 standard errors of the paired
+//! difference).
+
+use std::sync::OnceLock;
+
+use gpuevo::bench::random_genomes;
+use gpuevo::config::Preset;
+use gpuevo::eval::{
+    cpu::CpuEvaluator, gpu::GpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode,
+};
+use gpuevo::plume::{self, PlumeModel, Scenario};
+
+use crate::common::gpu;
+
+/// Two full-length low-turbulence scenarios, generated once.
+fn scenarios() -> Vec<Scenario> {
+    static S: OnceLock<Vec<Scenario>> = OnceLock::new();
+    S.get_or_init(|| {
+        let p = Preset::builtin("low").unwrap();
+        [11u64, 12]
+            .iter()
+            .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
+            .collect()
+    })
+    .clone()
+}
+
+fn setup() -> EvalSetup {
+    EvalSetup::new(&Preset::builtin("low").unwrap(), scenarios()).unwrap()
+}
+
+#[test]
+fn states_agree_for_100_steps() {
+    let setup = setup();
+    let cpu = CpuEvaluator::new(setup.clone());
+    let gpu = GpuEvaluator::new(gpu(), setup.clone()).unwrap();
+    let genomes = random_genomes(64, 3);
+    // start inside the plume so sensors see odor from the first step
+    let plan = RunPlan::build(21, 64, &[0, 1], 2, StartMode::Plume, &setup.robot);
+    let mut a = setup.initial_states(&plan);
+    let mut b = a.clone();
+    let mut deviating = std::collections::BTreeSet::new();
+    let mut worst = 0f32;
+    let mut sensed = 0u32;
+    for k in 0..100 {
+        cpu.advance(&genomes, &plan, &mut a, k, k + 1);
+        gpu.advance(&genomes, &plan, &mut b, k, k + 1).unwrap();
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            let mut d = (x.x - y.x)
+                .abs()
+                .max((x.y - y.y).abs())
+                .max((x.hx - y.hx).abs())
+                .max((x.hy - y.hy).abs());
+            d = d.max((x.cf - y.cf).abs() / x.cf.abs().max(1.0));
+            for j in 0..10 {
+                d = d.max((x.h[j] - y.h[j]).abs());
+            }
+            worst = worst.max(d);
+            let ints_equal =
+                x.c_sum == y.c_sum && x.n == y.n && x.passed == y.passed && x.genome == y.genome;
+            if d > 1e-3 || !ints_equal {
+                deviating.insert(i);
+            }
+        }
+    }
+    for s in &a {
+        sensed += (s.c_sum > 0) as u32;
+    }
+    eprintln!(
+        "100 steps, {} robots: max float difference {worst:.2e}, deviating robots {}",
+        a.len(),
+        deviating.len()
+    );
+    assert!(
+        sensed as usize > a.len() / 4,
+        "too few robots sensed odor ({sensed}): the test would prove little"
+    );
+    assert!(
+        deviating.len() * 100 <= a.len(),
+        "{} of {} robots deviate",
+        deviating.len(),
+        a.len()
+    );
+}
+
+#[test]
+fn full_runs_agree_statistically() {
+    let setup = setup();
+    let mut cpu = CpuEvaluator::new(setup.clone());
+    let mut gpu = GpuEvaluator::new(gpu(), setup.clone()).unwrap();
+    let genomes = random_genomes(256, 5);
+    let plan = RunPlan::build(33, 256, &[0, 1], 2, StartMode::Plume, &setup.robot);
+    assert!(plan.len() >= 1000);
+    let rc = cpu.evaluate(&genomes, &plan).unwrap();
+    let rg = gpu.evaluate(&genomes, &plan).unwrap();
+    let comps: [(&str, fn(&gpuevo::cost::RunResult) -> f64, f64); 6] = [
+        ("cost", |r| r.cost, 100.0),
+        ("d_T", |r| r.d_t, 40.0),
+        ("c_mean", |r| r.c_mean, 20.0),
+        ("passed", |r| r.passed as u8 as f64, 1.0),
+        ("ended", |r| r.ended as u8 as f64, 1.0),
+        ("mi_norm", |r| r.mi_norm, 1.0),
+    ];
+    for (name, f, scale) in comps {
+        let n = rc.len() as f64;
+        let mc = rc.iter().map(f).sum::<f64>() / n;
+        let mg = rg.iter().map(f).sum::<f64>() / n;
+        let d: Vec<f64> = rc.iter().zip(&rg).map(|(a, b)| f(a) - f(b)).collect();
+        let md = d.iter().sum::<f64>() / n;
+        let sd = (d.iter().map(|x| (x - md).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let se = sd / n.sqrt();
+        let tol = (0.03 * scale).max(4.0 * se);
+        eprintln!(
+            "{name:8} cpu {mc:10.4} gpu {mg:10.4} diff {:.4} tol {tol:.4}",
+            mc - mg
+        );
+        assert!(
+            (mc - mg).abs() <= tol,
+            "{name}: CPU mean {mc} vs GPU mean {mg} (tolerance {tol})"
+        );
+    }
+    let identical = rc
+        .iter()
+        .zip(&rg)
+        .filter(|(a, b)| (a.d_t - b.d_t).abs() < 1e-3)
+        .count();
+    eprintln!(
+        "runs with identical final distance: {identical} of {}",
+        rc.len()
+    );
+}
