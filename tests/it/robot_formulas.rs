@@ -124,7 +124,7 @@ fn ctrnn_step_and_kinematics_by_hand() {
         g[ctrnn::THETA_O] = -1.0;
         g[ctrnn::THETA_O + 1] = 1.0;
     });
-    let t = trace::trace(&st, &[g.clone()], &one_run(30.0, 30.0, 0.0), 0);
+    let t = trace::trace(&st, std::slice::from_ref(&g), &one_run(30.0, 30.0, 0.0), 0);
     // by hand in f64
     let cf = 0.9 + 0.1 * 50.0;
     let s1: f64 = (50.0 - cf) / cf;
@@ -168,7 +168,7 @@ fn toroid_wraps_with_random_reappearance() {
     // full speed straight up from just below the top edge of the world (100 m)
     let g = genome(|g| g[ctrnn::THETA_O + 2] = 2.0);
     let plan = one_run(50.0, 99.9, std::f32::consts::FRAC_PI_2);
-    let t = trace::trace(&st, &[g.clone()], &plan, 0);
+    let t = trace::trace(&st, std::slice::from_ref(&g), &plan, 0);
     let v = ((2.0f64).tanh() + 1.0) / 2.0 * 0.4;
     let y_expect = 99.9 + v * 0.5 - 120.0;
     assert!(
@@ -208,7 +208,7 @@ fn accumulators_and_cost() {
     let states: Vec<RobotState> = {
         let mut e = gpuevo::eval::cpu::CpuEvaluator::new(st.clone());
         use gpuevo::eval::Evaluator;
-        e.run_states(&[g.clone()], &plan).unwrap()
+        e.run_states(std::slice::from_ref(&g), &plan).unwrap()
     };
     assert_eq!(states[0].n, [0, 0, 0, 10]);
     assert_eq!(states[0].c_sum, 400);

@@ -106,7 +106,8 @@ fn full_runs_agree_statistically() {
     assert!(plan.len() >= 1000);
     let rc = cpu.evaluate(&genomes, &plan).unwrap();
     let rg = gpu.evaluate(&genomes, &plan).unwrap();
-    let comps: [(&str, fn(&gpuevo::cost::RunResult) -> f64, f64); 6] = [
+    type Component = (&'static str, fn(&gpuevo::cost::RunResult) -> f64, f64);
+    let comps: [Component; 6] = [
         ("cost", |r| r.cost, 100.0),
         ("d_T", |r| r.d_t, 40.0),
         ("c_mean", |r| r.c_mean, 20.0),
