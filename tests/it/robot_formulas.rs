@@ -140,13 +140,11 @@ fn ctrnn_step_and_kinematics_by_hand() {
     }
     let a_new = (y0 + 0.2).tanh();
     let o = [(-1.0f64).tanh(), (1.0f64).tanh(), (1.5 * a_new).tanh(), 0.0];
-    for i in 0..4 {
+    for (i, (got, want)) in t[0].o.iter().zip(o).enumerate() {
         assert!(
-            (t[0].o[i] as f64 - o[i]).abs() < 1e-5,
-            "o{} {} vs {}",
-            i + 1,
-            t[0].o[i],
-            o[i]
+            (*got as f64 - want).abs() < 1e-5,
+            "o{} {got} vs {want}",
+            i + 1
         );
     }
     let v = (o[2] + 1.0) / 2.0 * 0.4;
