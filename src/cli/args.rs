@@ -26,9 +26,11 @@ pub enum Command {
     /// Generate, inspect and render plume scenarios.
     #[command(subcommand)]
     Plume(PlumeCmd),
+    /// Evaluate one genome (JSON) on a preset's scenarios.
+    Eval(EvalArgs),
     /// List the GPU adapters wgpu can see and what --backend auto picks.
     Adapters,
-    /// Measure throughput (plume generation) on each available backend.
+    /// Measure throughput (robot-steps/s; plume frames/s with --what plume) per backend.
     Bench(BenchArgs),
 }
 
@@ -111,6 +113,38 @@ pub struct RenderArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Genome file: {"format": "gpuevo-genome", "version": 1, "genes": [204 numbers]}.
+    pub genome: PathBuf,
+    /// Turbulence preset: low or high.
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// Preset file (TOML) instead of a built-in preset.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Evaluate on the test scenario or the three training scenarios.
+    #[arg(long, default_value = "test", value_parser = ["test", "train"])]
+    pub scenario: String,
+    /// Number of runs (spread evenly over the scenarios).
+    #[arg(long, default_value_t = 1000)]
+    pub runs: u32,
+    /// Start positions: random (x in [56, 80], y in [0, 80]) or plume (x in [40, 60], y in [25, 55]).
+    #[arg(long, value_enum, default_value = "random")]
+    pub start: crate::eval::StartMode,
+    /// Seed of the start positions and toroid draws.
+    #[arg(long, default_value_t = 2013)]
+    pub seed: u64,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub backend: BackendArg,
+}
+
+#[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Print a JSON list of rows instead of text.
     #[arg(long)]
@@ -118,6 +152,15 @@ pub struct BenchArgs {
     /// Frames generated per plume measurement.
     #[arg(long, default_value_t = 600)]
     pub frames: u32,
+    /// Robot batch sizes to measure (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "180,4096,65536")]
+    pub batches: Vec<usize>,
+    /// What to measure.
+    #[arg(long, default_value = "robots", value_parser = ["all", "plume", "robots"])]
+    pub what: String,
+    /// Scenario cache folder for the robot bench.
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
     /// Preset to generate.
     #[arg(long, default_value = "low")]
     pub preset: String,

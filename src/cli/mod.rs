@@ -4,6 +4,8 @@
 //! turns them into messages and exit codes.
 
 pub mod args;
+pub mod common;
+pub mod eval_cmd;
 pub mod plume_cmd;
 
 use anyhow::Result;
@@ -13,6 +15,7 @@ pub use args::{Cli, Command};
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Plume(p) => plume_cmd::run(p),
+        Command::Eval(a) => eval_cmd::run(a),
         Command::Adapters => plume_cmd::adapters(),
         Command::Bench(b) => plume_cmd::bench(b),
     }

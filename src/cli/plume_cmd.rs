@@ -1,7 +1,8 @@
 //! `gpuevo plume ...`, `gpuevo adapters` and `gpuevo bench`.
 
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
+
+use super::common::{check_writable, frames_bar, load_preset};
 
 use super::args::{BenchArgs, GenerateArgs, PlumeCmd, RenderArgs, StatsArgs};
 use crate::bench;
@@ -18,54 +19,6 @@ pub fn run(cmd: PlumeCmd) -> Result<()> {
     }
 }
 
-/// Resolves `--preset` / `--config` into a validated preset.
-pub fn load_preset(name: &str, config: Option<&std::path::Path>) -> Result<Preset> {
-    match config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            Ok(Preset::from_toml(&text, &path.display().to_string())?)
-        }
-        None => Ok(Preset::builtin(name)?),
-    }
-}
-
-fn bar(len: u64, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    pb.set_message(what.to_string());
-    pb
-}
-
-/// Checks up front that `path` can be written, so a long computation is not lost.
-pub fn check_writable(path: &std::path::Path) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        return Err(Error::Input(format!(
-            "cannot write {}: folder {} does not exist",
-            path.display(),
-            dir.display()
-        ))
-        .into());
-    }
-    if path.is_dir() {
-        return Err(
-            Error::Input(format!("cannot write {}: it is a folder", path.display())).into(),
-        );
-    }
-    let probe = dir.join(format!(".gpuevo-write-test.{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .map_err(|e| Error::Input(format!("cannot write into {}: {e}", dir.display())))?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
-}
-
 fn generate(a: GenerateArgs) -> Result<()> {
     let mut preset = load_preset(&a.preset, a.config.as_deref())?;
     if let Some(f) = a.frames {
@@ -78,7 +31,7 @@ fn generate(a: GenerateArgs) -> Result<()> {
     let backend = Backend::resolve(a.backend.backend)?;
     eprintln!("backend: {}", backend.describe());
     let model = PlumeModel::new(&preset, a.seed);
-    let pb = bar(
+    let pb = frames_bar(
         model.frames() as u64,
         &format!("plume {} seed {}", preset.name, a.seed),
     );
@@ -158,8 +111,10 @@ pub fn adapters() -> Result<()> {
 
 pub fn bench(a: BenchArgs) -> Result<()> {
     let preset = Preset::builtin(&a.preset)?;
-    if a.frames == 0 {
-        return Err(Error::Input("--frames must be at least 1".into()).into());
+    if a.frames == 0 || a.batches.contains(&0) {
+        return Err(
+            Error::Input("--frames and every --batches value must be at least 1".into()).into(),
+        );
     }
     let mut backends = Vec::new();
     if a.backends != "gpu" {
@@ -168,26 +123,55 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     if a.backends != "cpu" {
         match Backend::resolve(BackendChoice::Gpu) {
             Ok(b) => backends.push(b),
-            Err(e) if a.backends == "all" => eprintln!("skipping gpu rows: {e}"),
+            Err(e) if a.backends == "all" => eprintln!("no gpu rows: {e}"),
             Err(e) => return Err(e.into()),
         }
     }
-    let mut rows = Vec::new();
-    for b in &backends {
-        eprintln!("measuring plume generation on {} ...", b.describe());
-        let row = bench::plume_generation(b, &preset, a.frames, 12345).context("plume bench")?;
-        if !a.json {
-            println!(
-                "{:<8} {:<60} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s)",
-                row.backend,
-                row.adapter,
-                row.frames_per_s,
-                row.cell_updates_per_s,
-                row.frames,
-                row.seconds
-            );
+    let mut rows: Vec<serde_json::Value> = Vec::new();
+    if a.what != "robots" {
+        for b in &backends {
+            eprintln!("measuring plume generation on {} ...", b.describe());
+            let row =
+                bench::plume_generation(b, &preset, a.frames, 12345).context("plume bench")?;
+            if !a.json {
+                println!(
+                    "plume   {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s)",
+                    row.backend, row.adapter, row.frames_per_s, row.cell_updates_per_s, row.frames, row.seconds
+                );
+            }
+            rows.push(serde_json::to_value(row)?);
         }
-        rows.push(row);
+    }
+    if a.what != "plume" {
+        let scen = super::common::scenarios(
+            &preset,
+            &preset.train_seeds,
+            a.cache.as_deref(),
+            &Backend::Cpu,
+        )?;
+        let setup = crate::eval::EvalSetup::new(&preset, scen)?;
+        for b in &backends {
+            let mut ev = crate::eval::evaluator(b, setup.clone())?;
+            for &batch in &a.batches {
+                eprintln!(
+                    "measuring robot steps on {} at batch {batch} ...",
+                    ev.describe()
+                );
+                let row =
+                    bench::robot_throughput(ev.as_mut(), b.name(), batch).context("robot bench")?;
+                if !a.json {
+                    println!(
+                        "robots  {:<6} {:<55} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s)",
+                        row.backend,
+                        row.adapter,
+                        row.batch,
+                        row.robot_steps_per_s / 1e6,
+                        row.seconds
+                    );
+                }
+                rows.push(serde_json::to_value(row)?);
+            }
+        }
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);

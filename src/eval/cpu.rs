@@ -1,5 +1,7 @@
-//! CPU backend: robots grouped by scenario into lane groups of 8, each group
-//! stepped through the whole run with `robot::Lanes::<8>` (genomes transposed
+//! CPU backend: robots grouped by scenario into lane groups of 8; blocks of
+//! up to 32 groups advance in lockstep, step by step (so the step's frame
+//! stays in L1 cache; the backend is otherwise bound by the random reads of
+//! concentration and wind), each group stepped with `robot::Lanes::<8>` (genomes transposed
 //! to `[gene][lane]`, so LLVM vectorises every loop over lanes). Groups run in
 //! parallel on all cores (rayon). On x86-64 with AVX2 the same code is
 //! compiled a second time with AVX2 enabled and picked at run time; FMA is
@@ -10,6 +12,7 @@ use rayon::prelude::*;
 use super::{EvalSetup, Evaluator, RunPlan};
 use crate::ctrnn::Genome;
 use crate::error::Result;
+use crate::plume::Scenario;
 use crate::robot::{FrameView, Lanes, RobotState, RobotStatic};
 
 pub const LANES: usize = 8;
@@ -47,83 +50,108 @@ impl CpuEvaluator {
             groups.push(&order[start..end]);
             start = end;
         }
+        // Blocks of up to BLOCK_GROUPS groups of one scenario advance in
+        // lockstep, step by step, so each step's frame stays in L1 while
+        // every group of the block reads it.
+        let mut blocks: Vec<&[&[usize]]> = Vec::new();
+        let mut b0 = 0;
+        while b0 < groups.len() {
+            let sc = plan.runs[groups[b0][0]].scenario;
+            let mut b1 = b0;
+            while b1 < groups.len()
+                && b1 - b0 < BLOCK_GROUPS
+                && plan.runs[groups[b1][0]].scenario == sc
+            {
+                b1 += 1;
+            }
+            blocks.push(&groups[b0..b1]);
+            b0 = b1;
+        }
         let scen = &self.setup.scenarios;
         let snapshot: &[RobotState] = states;
-        let done: Vec<(usize, Vec<RobotState>)> = groups
+        let done: Vec<Vec<(usize, RobotState)>> = blocks
             .par_iter()
-            .enumerate()
-            .map(|(gi, idx)| {
-                let mut st: Vec<RobotState> = idx.iter().map(|&i| snapshot[i]).collect();
-                let gs: Vec<&[f32]> = st
+            .map(|block| {
+                let scenario = &scen[plan.runs[block[0][0]].scenario as usize];
+                let mut rs_b = rs;
+                rs_b.src_x = scenario.info.source[0];
+                rs_b.src_y = scenario.info.source[1];
+                let mut st: Vec<Vec<RobotState>> = block
                     .iter()
-                    .map(|s| genomes[s.genome as usize].genes())
+                    .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
                     .collect();
-                let scenario = &scen[plan.runs[idx[0]].scenario as usize];
-                let mut rs_g = rs;
-                rs_g.src_x = scenario.info.source[0];
-                rs_g.src_y = scenario.info.source[1];
-                run_group(&rs_g, scenario, &mut st, &gs, k0, k1);
-                (gi, st)
+                let gs: Vec<Vec<&[f32]>> = st
+                    .iter()
+                    .map(|g| {
+                        g.iter()
+                            .map(|s| genomes[s.genome as usize].genes())
+                            .collect()
+                    })
+                    .collect();
+                run_block(&rs_b, scenario, &mut st, &gs, k0, k1);
+                block
+                    .iter()
+                    .zip(st)
+                    .flat_map(|(idx, g)| idx.iter().copied().zip(g))
+                    .collect()
             })
             .collect();
-        for (gi, st) in done {
-            for (&i, s) in groups[gi].iter().zip(st) {
-                states[i] = s;
-            }
+        for (i, s) in done.into_iter().flatten() {
+            states[i] = s;
         }
     }
 }
 
-fn run_group(
+/// Lane groups per cache block.
+const BLOCK_GROUPS: usize = 32;
+
+type Block<'a> = (&'a RobotStatic, &'a Scenario, u32, u32);
+
+fn run_block(
     rs: &RobotStatic,
-    s: &crate::plume::Scenario,
-    st: &mut [RobotState],
-    gs: &[&[f32]],
+    s: &Scenario,
+    st: &mut [Vec<RobotState>],
+    gs: &[Vec<&[f32]>],
     k0: u32,
     k1: u32,
 ) {
+    let b: Block = (rs, s, k0, k1);
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { run_group_avx2(rs, s, st, gs, k0, k1) };
+            unsafe { run_block_avx2(b, st, gs) };
             return;
         }
     }
-    run_group_body(rs, s, st, gs, k0, k1);
+    run_block_body(b, st, gs);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_group_avx2(
-    rs: &RobotStatic,
-    s: &crate::plume::Scenario,
-    st: &mut [RobotState],
-    gs: &[&[f32]],
-    k0: u32,
-    k1: u32,
-) {
-    run_group_body(rs, s, st, gs, k0, k1)
+unsafe fn run_block_avx2(b: Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>]) {
+    run_block_body(b, st, gs)
 }
 
 #[inline(always)]
-fn run_group_body(
-    rs: &RobotStatic,
-    s: &crate::plume::Scenario,
-    st: &mut [RobotState],
-    gs: &[&[f32]],
-    k0: u32,
-    k1: u32,
-) {
-    let mut lanes = Lanes::<LANES>::load(st, gs);
+fn run_block_body((rs, s, k0, k1): Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>]) {
+    let mut lanes: Vec<Lanes<LANES>> = st
+        .iter()
+        .zip(gs)
+        .map(|(g, w)| Lanes::<LANES>::load(g, w))
+        .collect();
     for k in k0..k1 {
         let frame = FrameView {
             conc: s.frame(k),
             wind: s.wind_frame(k),
         };
-        lanes.step(rs, frame, k);
+        for l in lanes.iter_mut() {
+            l.step(rs, frame, k);
+        }
     }
-    lanes.store(st);
+    for (l, g) in lanes.iter().zip(st.iter_mut()) {
+        l.store(g);
+    }
 }
 
 impl Evaluator for CpuEvaluator {

@@ -185,3 +185,64 @@ pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<
         crate::gpu::Backend::Gpu(ctx) => Box::new(gpu::GpuEvaluator::new(ctx.clone(), setup)?),
     })
 }
+
+/// Means and standard deviations of the cost components over runs.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct Summary {
+    pub runs: usize,
+    pub cost_mean: f64,
+    pub cost_std: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub c_mean_mean: f64,
+    pub c_mean_std: f64,
+    /// Fraction of runs that ever came within the radius (B1).
+    pub p_passed: f64,
+    /// P(d_T <= 6 m) (B2).
+    pub p_within_6m: f64,
+    pub mi_norm_mean: f64,
+    pub mi_norm_std: f64,
+}
+
+pub fn summarize(r: &[RunResult]) -> Summary {
+    let ms = |f: fn(&RunResult) -> f64| cost::mean_std(r.iter().map(f));
+    let (cost_mean, cost_std) = ms(|x| x.cost);
+    let (d_t_mean, d_t_std) = ms(|x| x.d_t);
+    let (c_mean_mean, c_mean_std) = ms(|x| x.c_mean);
+    let (mi_norm_mean, mi_norm_std) = ms(|x| x.mi_norm);
+    let n = r.len().max(1) as f64;
+    Summary {
+        runs: r.len(),
+        cost_mean,
+        cost_std,
+        d_t_mean,
+        d_t_std,
+        c_mean_mean,
+        c_mean_std,
+        p_passed: r.iter().filter(|x| x.passed).count() as f64 / n,
+        p_within_6m: r.iter().filter(|x| x.ended).count() as f64 / n,
+        mi_norm_mean,
+        mi_norm_std,
+    }
+}
+
+impl Summary {
+    pub fn to_text(&self) -> String {
+        format!(
+            "runs              {}\ncost              {:.2} +- {:.2}\nd_T               {:.2} +- {:.2} m\nP(d_T <= 6 m)     {:.3}\nP(ever <= 6 m)    {:.3}\nc_mean            {:.2} +- {:.2}\nI(Q;O4)/H(Q)      {:.3} +- {:.3}\n",
+            self.runs,
+            self.cost_mean,
+            self.cost_std,
+            self.d_t_mean,
+            self.d_t_std,
+            self.p_within_6m,
+            self.p_passed,
+            self.c_mean_mean,
+            self.c_mean_std,
+            self.mi_norm_mean,
+            self.mi_norm_std
+        )
+    }
+}

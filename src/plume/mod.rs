@@ -38,6 +38,7 @@
 //! the filaments near each 8x8 tile but keeps slot order, so it sums the same
 //! terms in the same order as the GPU.
 
+pub mod cache;
 pub mod cpu;
 pub mod gpu;
 pub mod render;

@@ -1,0 +1,103 @@
+//! Helpers shared by the commands: presets, backend, cache, progress bars,
+//! output checks.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::config::Preset;
+use crate::error::Error;
+use crate::gpu::Backend;
+use crate::plume::{cache, Scenario};
+
+/// Resolves `--preset` / `--config` into a validated preset.
+pub fn load_preset(name: &str, config: Option<&Path>) -> Result<Preset> {
+    match config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            Ok(Preset::from_toml(&text, &path.display().to_string())?)
+        }
+        None => Ok(Preset::builtin(name)?),
+    }
+}
+
+pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(template)
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    pb.set_message(msg.to_string());
+    pb
+}
+
+pub fn frames_bar(len: u64, msg: &str) -> ProgressBar {
+    bar(
+        len,
+        "{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})",
+        msg,
+    )
+}
+
+/// Loads (or generates into the cache) the scenarios `seeds` of `preset`.
+pub fn scenarios(
+    preset: &Preset,
+    seeds: &[u64],
+    cache_dir: Option<&Path>,
+    backend: &Backend,
+) -> Result<Vec<Scenario>> {
+    let dir: PathBuf = cache_dir
+        .map(Path::to_path_buf)
+        .unwrap_or_else(cache::default_dir);
+    let mut out = Vec::new();
+    for &seed in seeds {
+        let name = dir.join(cache::file_name(&preset.name, seed, &preset.plume));
+        let pb = frames_bar(
+            preset.plume.frames as u64,
+            &format!("scenario {} seed {seed}", preset.name),
+        );
+        if !name.exists() {
+            eprintln!(
+                "generating scenario {} seed {seed} into {}",
+                preset.name,
+                dir.display()
+            );
+        } else {
+            pb.finish_and_clear();
+        }
+        let s = cache::load_or_generate(&dir, preset, seed, backend, |f, _| {
+            pb.set_position(f as u64)
+        })?;
+        pb.finish_and_clear();
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// Checks up front that `path` can be written, so a long computation is not lost.
+pub fn check_writable(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        return Err(Error::Input(format!(
+            "cannot write {}: folder {} does not exist",
+            path.display(),
+            dir.display()
+        ))
+        .into());
+    }
+    if path.is_dir() {
+        return Err(
+            Error::Input(format!("cannot write {}: it is a folder", path.display())).into(),
+        );
+    }
+    let probe = dir.join(format!(".gpuevo-write-test.{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| Error::Input(format!("cannot write into {}: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}

@@ -1,0 +1,61 @@
+//! `gpuevo eval GENOME.json`: evaluates one genome on a preset's test or
+//! training scenarios and prints each cost component's mean and std.
+
+use anyhow::Result;
+
+use super::args::EvalArgs;
+use super::common::{load_preset, scenarios};
+use crate::ctrnn::Genome;
+use crate::error::Error;
+use crate::eval::{self, EvalSetup, RunPlan};
+use crate::gpu::Backend;
+
+pub fn run(a: EvalArgs) -> Result<()> {
+    let preset = load_preset(&a.preset, a.config.as_deref())?;
+    if a.runs == 0 {
+        return Err(Error::Input("--runs must be at least 1".into()).into());
+    }
+    let genome = Genome::load(&a.genome)?;
+    let backend = Backend::resolve(a.backend.backend)?;
+    let seeds: Vec<u64> = match a.scenario.as_str() {
+        "test" => vec![preset.test_seed],
+        _ => preset.train_seeds.to_vec(),
+    };
+    let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
+    let setup = EvalSetup::new(&preset, scen)?;
+    let mut ev = eval::evaluator(&backend, setup.clone())?;
+    eprintln!(
+        "evaluating on {} ({} scenario{}, {} runs)",
+        ev.describe(),
+        seeds.len(),
+        if seeds.len() > 1 { "s" } else { "" },
+        a.runs
+    );
+    let ids: Vec<u32> = (0..seeds.len() as u32).collect();
+    let per = a.runs.div_ceil(seeds.len() as u32);
+    let mut plan = RunPlan::build(
+        crate::rng::key_from_seed(a.seed),
+        1,
+        &ids,
+        per,
+        a.start,
+        &setup.robot,
+    );
+    plan.runs.truncate(a.runs as usize);
+    let results = ev.evaluate(std::slice::from_ref(&genome), &plan)?;
+    let s = eval::summarize(&results);
+    if a.json {
+        let mut v = serde_json::to_value(&s)?;
+        let o = v.as_object_mut().expect("object");
+        o.insert("preset".into(), preset.name.clone().into());
+        o.insert("scenario".into(), a.scenario.clone().into());
+        o.insert("start".into(), serde_json::to_value(a.start)?);
+        o.insert("backend".into(), backend.name().into());
+        o.insert("adapter".into(), ev.describe().into());
+        o.insert("seed".into(), a.seed.into());
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", s.to_text());
+    }
+    Ok(())
+}
