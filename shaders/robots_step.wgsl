@@ -114,11 +114,11 @@ fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         // 5. random toroid
         if (st.y > hi || st.y < lo) {
             st.y = st.y + select(span, -span, st.y > hi);
-            st.x = lo + span * rand_uniform(rs.key, st.entity, k, P_TOROID_X);
+            st.x = lo + span * rand_uniform(st.key, st.entity, k, P_TOROID_X);
         }
         if (st.x > hi || st.x < lo) {
             st.x = st.x + select(span, -span, st.x > hi);
-            st.y = lo + span * rand_uniform(rs.key, st.entity, k, P_TOROID_Y);
+            st.y = lo + span * rand_uniform(st.key, st.entity, k, P_TOROID_Y);
         }
     }
     for (var j = 0u; j < N_HID; j = j + 1u) {

@@ -4,7 +4,7 @@
 struct RobotStatic {
     n_robots: u32,
     steps: u32,
-    key: u32,
+    _pad1: u32,
     thr: u32,
     nx: u32,
     ny: u32,
@@ -51,7 +51,7 @@ struct RobotState {
     n: vec4<u32>,
     h: array<f32, 10>,
     entity: u32,
-    _pad0: u32,
+    key: u32,
 }
 
 @group(0) @binding(0) var<uniform> rs: RobotStatic;

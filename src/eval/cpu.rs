@@ -35,7 +35,7 @@ impl CpuEvaluator {
         k0: u32,
         k1: u32,
     ) {
-        let rs = self.setup.robot_static(states.len() as u32, plan.key);
+        let rs = self.setup.robot_static(states.len() as u32);
         // group robot indices by scenario, then into lane groups
         let mut order: Vec<usize> = (0..states.len()).collect();
         order.sort_by_key(|&i| plan.runs[i].scenario);

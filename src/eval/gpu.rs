@@ -150,7 +150,7 @@ impl GpuEvaluator {
             ranges.push((sc as usize, s0 as u32, (e - s0) as u32));
             s0 = e;
         }
-        let rs = self.setup.robot_static(n as u32, plan.key);
+        let rs = self.setup.robot_static(n as u32);
         let genes: Vec<f32> = genomes
             .iter()
             .flat_map(|g| g.genes().iter().copied())

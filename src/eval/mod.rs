@@ -74,13 +74,13 @@ impl EvalSetup {
     }
 
     /// The uniform parameters of the robot kernel for a plan with `key`.
-    pub fn robot_static(&self, n_robots: u32, key: u32) -> RobotStatic {
+    pub fn robot_static(&self, n_robots: u32) -> RobotStatic {
         let i = &self.scenarios[0].info;
         let r = &self.robot;
         RobotStatic {
             n_robots,
             steps: r.steps,
-            key,
+            _pad1: 0,
             thr: self.c_thr as u32,
             nx: i.nx,
             ny: i.ny,
@@ -111,7 +111,15 @@ impl EvalSetup {
             .iter()
             .enumerate()
             .map(|(i, r)| {
-                RobotState::start(r.x0, r.y0, r.psi0, r.genome, i as u32, self.robot.cf_init)
+                RobotState::start(
+                    r.x0,
+                    r.y0,
+                    r.psi0,
+                    r.genome,
+                    r.key,
+                    i as u32,
+                    self.robot.cf_init,
+                )
             })
             .collect()
     }

@@ -19,6 +19,8 @@ pub enum StartMode {
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
+    /// RNG key of this run's start and toroid draws.
+    pub key: u32,
     pub genome: u32,
     pub scenario: u32,
     pub x0: f32,
@@ -28,8 +30,6 @@ pub struct RunSpec {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunPlan {
-    /// Key of every random draw of these runs (starts and toroid).
-    pub key: u32,
     pub runs: Vec<RunSpec>,
 }
 
@@ -57,6 +57,7 @@ impl RunPlan {
                     let i = runs.len() as u32;
                     let u = |p| rng::uniform(key, i, 0, p) as f64;
                     runs.push(RunSpec {
+                        key,
                         genome: g,
                         scenario: s,
                         x0: (b[0] as f64 + (b[1] - b[0]) as f64 * u(purpose::START_X)) as f32,
@@ -68,7 +69,48 @@ impl RunPlan {
                 }
             }
         }
-        RunPlan { key, runs }
+        RunPlan { runs }
+    }
+
+    /// `runs` runs of each of `n_genomes` genomes, run r of a genome on
+    /// scenario `scenarios[r % len]` (the paper's 2 runs per training scenario
+    /// for R = 6), genome-major; genome indices start at `genome0`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn round_robin(
+        key: u32,
+        genome0: u32,
+        n_genomes: u32,
+        scenarios: &[u32],
+        runs: u32,
+        mode: StartMode,
+        robot: &RobotParams,
+    ) -> RunPlan {
+        let b = match mode {
+            StartMode::Random => robot.random_box,
+            StartMode::Plume => robot.plume_box,
+        };
+        let mut out = Vec::with_capacity(n_genomes as usize * runs as usize);
+        for g in 0..n_genomes {
+            for r in 0..runs {
+                let i = g * runs + r;
+                let u = |p| rng::uniform(key, i, 0, p) as f64;
+                out.push(RunSpec {
+                    key,
+                    genome: genome0 + g,
+                    scenario: scenarios[r as usize % scenarios.len()],
+                    x0: (b[0] as f64 + (b[1] - b[0]) as f64 * u(purpose::START_X)) as f32,
+                    y0: (b[2] as f64 + (b[3] - b[2]) as f64 * u(purpose::START_Y)) as f32,
+                    psi0: (-std::f64::consts::PI + std::f64::consts::TAU * u(purpose::START_PSI))
+                        as f32,
+                });
+            }
+        }
+        RunPlan { runs: out }
+    }
+
+    /// Appends another plan's runs (their keys travel with them).
+    pub fn extend(&mut self, other: RunPlan) {
+        self.runs.extend(other.runs);
     }
 
     pub fn len(&self) -> usize {

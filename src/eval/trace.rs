@@ -28,7 +28,7 @@ pub fn trace(setup: &EvalSetup, genomes: &[Genome], plan: &RunPlan, run: usize) 
     let spec = plan.runs[run];
     let init = setup.initial_states(plan)[run];
     let scen = &setup.scenarios[spec.scenario as usize];
-    let mut rs = setup.robot_static(plan.len() as u32, plan.key);
+    let mut rs = setup.robot_static(plan.len() as u32);
     rs.src_x = scen.info.source[0];
     rs.src_y = scen.info.source[1];
     let mut lanes = Lanes::<1>::load(&[init], &[genomes[spec.genome as usize].genes()]);

@@ -19,7 +19,7 @@
 //!    move along h by v dt, then rotate h by psi_dot dt.
 //! 5. **random toroid**: leaving the world [-b, area + b] through the top or
 //!    bottom wraps y and draws x uniformly; through left/right wraps x and
-//!    draws y (shared counter-based RNG: `(key, robot, step, TOROID_*)`).
+//!    draws y (shared counter-based RNG: `(run key, run index, step, TOROID_*)`).
 //!
 //! The step is written once, over `L` lanes of robots: L = 1 for traces and
 //! the reference, L = 8 for the vectorised CPU backend.
@@ -44,7 +44,7 @@ pub const CF_FLOOR: f32 = 1e-30;
 pub struct RobotStatic {
     pub n_robots: u32,
     pub steps: u32,
-    pub key: u32,
+    pub _pad1: u32,
     pub thr: u32,
     pub nx: u32,
     pub ny: u32,
@@ -68,8 +68,8 @@ pub struct RobotStatic {
     pub _pad0: u32,
 }
 
-/// One robot's state between dispatches (storage). `entity` is the robot's
-/// index in its run plan: the RNG counter of its toroid draws.
+/// One robot's state between dispatches (storage). `(key, entity)` name the
+/// robot's RNG stream for its toroid draws.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
 pub struct RobotState {
@@ -85,11 +85,20 @@ pub struct RobotState {
     pub n: [u32; 4],
     pub h: [f32; N_HID],
     pub entity: u32,
-    pub _pad0: u32,
+    /// The run's RNG key (each run may carry its own, e.g. one per evolution).
+    pub key: u32,
 }
 
 impl RobotState {
-    pub fn start(x: f32, y: f32, psi: f32, genome: u32, entity: u32, cf_init: f32) -> RobotState {
+    pub fn start(
+        x: f32,
+        y: f32,
+        psi: f32,
+        genome: u32,
+        key: u32,
+        entity: u32,
+        cf_init: f32,
+    ) -> RobotState {
         RobotState {
             x,
             y,
@@ -98,6 +107,7 @@ impl RobotState {
             cf: cf_init,
             genome,
             entity,
+            key,
             ..Default::default()
         }
     }
@@ -153,6 +163,7 @@ pub struct Lanes<const L: usize> {
     /// tanh(h + theta) of the current state (derived; recomputed on load).
     pub a: [[f32; L]; N_HID],
     pub entity: [u32; L],
+    pub key: [u32; L],
     pub w: Box<[[f32; L]; N_GENES]>,
 }
 
@@ -181,6 +192,7 @@ impl<const L: usize> Lanes<L> {
             h: std::array::from_fn(|j| std::array::from_fn(|l| st(l).h[j])),
             a: [[0.0; L]; N_HID],
             entity: std::array::from_fn(|l| st(l).entity),
+            key: std::array::from_fn(|l| st(l).key),
             w,
         };
         lanes.refresh_activations();
@@ -316,13 +328,13 @@ impl<const L: usize> Lanes<L> {
         for l in 0..L {
             if self.y[l] > hi || self.y[l] < lo {
                 self.y[l] += if self.y[l] > hi { -span } else { span };
-                self.x[l] =
-                    lo + span * rng::uniform(rs.key, self.entity[l], k, rng::purpose::TOROID_X);
+                self.x[l] = lo
+                    + span * rng::uniform(self.key[l], self.entity[l], k, rng::purpose::TOROID_X);
             }
             if self.x[l] > hi || self.x[l] < lo {
                 self.x[l] += if self.x[l] > hi { -span } else { span };
-                self.y[l] =
-                    lo + span * rng::uniform(rs.key, self.entity[l], k, rng::purpose::TOROID_Y);
+                self.y[l] = lo
+                    + span * rng::uniform(self.key[l], self.entity[l], k, rng::purpose::TOROID_Y);
             }
         }
         StepOut { c, s, o, v, w: wr }

@@ -149,3 +149,100 @@ fn bad_input_exits_2_with_a_message() {
         "invalid value",
     );
 }
+
+/// A genome file with all genes at `v` (inv_tau clamped to its bounds).
+fn genome_file(dir: &std::path::Path, v: f32) -> std::path::PathBuf {
+    let genes: Vec<f32> = (0..gpuevo::ctrnn::N_GENES)
+        .map(|g| {
+            let (lo, hi) = gpuevo::ctrnn::bounds(g);
+            v.clamp(lo, hi)
+        })
+        .collect();
+    let p = dir.join("g.json");
+    let doc = gpuevo::ctrnn::Genome::new(genes)
+        .unwrap()
+        .to_json(serde_json::json!({"note": "test"}));
+    std::fs::write(&p, doc.to_string()).unwrap();
+    p
+}
+
+#[test]
+fn eval_prints_json_and_rejects_bad_genomes() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let cfg = dir.path().join("short.toml");
+    // a short preset keeps the test fast: 200 frames, runs of 200 steps
+    let mut p = gpuevo::config::Preset::builtin("high").unwrap();
+    p.plume.frames = 200;
+    p.robot.steps = 200;
+    std::fs::write(&cfg, p.to_toml()).unwrap();
+    let g = genome_file(dir.path(), 0.3);
+    let args = [
+        "eval",
+        g.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--runs",
+        "40",
+        "--start",
+        "plume",
+    ];
+    let mut a: Vec<&str> = args.to_vec();
+    a.extend(["--cache", cache.to_str().unwrap(), "--json"]);
+    let out = gpuevo(&a);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in [
+        "cost_mean",
+        "d_T_mean",
+        "d_T_std",
+        "p_within_6m",
+        "mi_norm_mean",
+        "runs",
+    ] {
+        assert!(v.get(k).is_some(), "missing key {k} in {v}");
+    }
+    assert_eq!(v["runs"], 40);
+    let d = v["d_T_mean"].as_f64().unwrap();
+    assert!(d > 0.0 && d < 200.0, "{d}");
+    // the same command again reads the cached scenario and gives the same numbers
+    let again = gpuevo(&a);
+    assert_eq!(out.stdout, again.stdout);
+
+    let bad = dir.path().join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"format":"gpuevo-genome","version":1,"genes":[1,2,3]}"#,
+    )
+    .unwrap();
+    assert_user_error(&gpuevo(&["eval", bad.to_str().unwrap()]), "204 genes");
+    let mut genes = vec![serde_json::json!(0.0); 204];
+    genes[5] = serde_json::json!(7.5);
+    std::fs::write(
+        &bad,
+        serde_json::json!({"format":"gpuevo-genome","version":1,"genes":genes}).to_string(),
+    )
+    .unwrap();
+    assert_user_error(
+        &gpuevo(&["eval", bad.to_str().unwrap()]),
+        "outside its bounds",
+    );
+    std::fs::write(&bad, "{\"format\": \"gpuevo-genome\", \"genes\": [").unwrap();
+    assert_user_error(&gpuevo(&["eval", bad.to_str().unwrap()]), "malformed JSON");
+    assert_user_error(
+        &gpuevo(&["eval", "/nonexistent-genome.json"]),
+        "no such file",
+    );
+    assert_user_error(
+        &gpuevo(&["eval", g.to_str().unwrap(), "--preset", "medium"]),
+        "unknown preset",
+    );
+    assert_user_error(
+        &gpuevo(&["eval", g.to_str().unwrap(), "--runs", "0"]),
+        "--runs",
+    );
+}

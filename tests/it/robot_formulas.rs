@@ -30,8 +30,8 @@ fn setup(s: Scenario, steps: u32, c_thr: u8) -> EvalSetup {
 
 fn one_run(x0: f32, y0: f32, psi0: f32) -> RunPlan {
     RunPlan {
-        key: 77,
         runs: vec![RunSpec {
+            key: 77,
             genome: 0,
             scenario: 0,
             x0,

@@ -120,7 +120,7 @@ fn robot_struct_layouts_match_rust() {
     check(
         &m,
         "RobotStatic",
-        rust_layout!(RobotStatic; n_robots, steps, key, thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
+        rust_layout!(RobotStatic; n_robots, steps, _pad1, thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
             v_max, psi_dot_max, cf_alpha, c_max, near_r2, src_x, src_y, cf_floor, _pad0),
     );
     check(
@@ -131,7 +131,7 @@ fn robot_struct_layouts_match_rust() {
     check(
         &m,
         "RobotState",
-        rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, _pad0),
+        rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, key),
     );
     for (name, v) in [
         ("P_TOROID_X", gpuevo::rng::purpose::TOROID_X),
