@@ -28,8 +28,10 @@ pub mod ctrnn;
 pub mod error;
 pub mod eval;
 pub mod fastmath;
+pub mod ga;
 pub mod gpu;
 pub mod plume;
+pub mod protocol;
 pub mod rng;
 pub mod robot;
 

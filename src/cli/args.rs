@@ -26,6 +26,8 @@ pub enum Command {
     /// Generate, inspect and render plume scenarios.
     #[command(subcommand)]
     Plume(PlumeCmd),
+    /// Evolve CTRNN controllers with the paper's GA and protocol (the main job).
+    Evolve(EvolveArgs),
     /// Evaluate one genome (JSON) on a preset's scenarios.
     Eval(EvalArgs),
     /// List the GPU adapters wgpu can see and what --backend auto picks.
@@ -110,6 +112,63 @@ pub struct RenderArgs {
     /// Pixels per cell.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub scale: u32,
+}
+
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Outputs in DIR: config.toml, generations.csv, best_per_generation.jsonl, champion.json, \
+results.json, results.md, fitness.png, checkpoint.json. Scenarios are generated on first use and cached \
+(--cache, default $GPUEVO_CACHE or ~/.cache/gpuevo)."
+)]
+pub struct EvolveArgs {
+    /// Turbulence preset: low (C_thr 0) or high (C_thr 20). Default: low.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Generations (default 400).
+    #[arg(long)]
+    pub generations: Option<usize>,
+    /// Population size mu (default 30).
+    #[arg(long)]
+    pub pop: Option<usize>,
+    /// Parents selected by roulette, lambda (default 6).
+    #[arg(long)]
+    pub lambda: Option<usize>,
+    /// Runs per individual per generation, spread over the 3 training scenarios (default 6).
+    #[arg(long)]
+    pub runs: Option<u32>,
+    /// Master seed; evolution e uses seed + e (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Independent evolutionary runs stepped in one batch (default 1; the paper ran 6).
+    #[arg(long)]
+    pub evolutions: Option<u32>,
+    /// Post-evaluation runs of every generation's best (default 30).
+    #[arg(long)]
+    pub post_runs: Option<u32>,
+    /// Test runs of the champion, from random starts and inside the plume (default 1000 each).
+    #[arg(long)]
+    pub test_runs: Option<u32>,
+    /// Checkpoint every K generations (default 10).
+    #[arg(long)]
+    pub checkpoint_every: Option<u32>,
+    /// Output folder (default runs/<preset>-seed<seed>-<time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run configuration (TOML; any subset of config.toml's fields). Flags win over the file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Where to compute: auto, gpu or cpu (default auto).
+    #[arg(long, value_enum, env = "GPUEVO_BACKEND")]
+    pub backend: Option<BackendChoice>,
+    /// Continue the run in DIR from its last checkpoint.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "config", "preset", "generations", "pop", "lambda", "runs", "seed", "evolutions", "post_runs", "test_runs", "checkpoint_every"])]
+    pub resume: Option<PathBuf>,
+    /// Overwrite a non-empty output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

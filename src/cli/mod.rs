@@ -6,6 +6,7 @@
 pub mod args;
 pub mod common;
 pub mod eval_cmd;
+pub mod evolve_cmd;
 pub mod plume_cmd;
 
 use anyhow::Result;
@@ -15,6 +16,7 @@ pub use args::{Cli, Command};
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Plume(p) => plume_cmd::run(p),
+        Command::Evolve(a) => evolve_cmd::run(a),
         Command::Eval(a) => eval_cmd::run(a),
         Command::Adapters => plume_cmd::adapters(),
         Command::Bench(b) => plume_cmd::bench(b),

@@ -1,0 +1,9 @@
+//! The paper's protocol on top of the evaluator and the GA: evolution with
+//! checkpoints, post-evaluation of every generation's best, the test of the
+//! champion, and the reports (CSV, JSON lines, JSON, Markdown, PNG).
+
+pub mod checkpoint;
+pub mod config;
+pub mod evolve;
+pub mod plot;
+pub mod report;

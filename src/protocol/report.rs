@@ -1,0 +1,255 @@
+//! Output files of `evolve` (all written atomically): `generations.csv`,
+//! `best_per_generation.jsonl`, `champion.json` (+ `champion_e<K>.json`),
+//! `results.json`, `results.md`, `fitness.png`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::checkpoint::Checkpoint;
+use super::evolve::EvoResult;
+use super::plot::{line_plot, Series};
+use crate::ctrnn::Genome;
+use crate::error::Result;
+use crate::plume::scenario::write_atomic;
+
+pub const GEN_CSV_HEADER: &str =
+    "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
+
+pub fn write_generations_csv(dir: &Path, ck: &Checkpoint) -> Result<()> {
+    let mut s = String::from(GEN_CSV_HEADER);
+    s.push('\n');
+    let n = ck
+        .evolutions
+        .iter()
+        .map(|e| e.rows.len())
+        .max()
+        .unwrap_or(0);
+    for g in 0..n {
+        for e in &ck.evolutions {
+            if let Some(r) = e.rows.get(g) {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{}",
+                    r.evolution,
+                    r.generation,
+                    r.best_cost,
+                    r.mean_cost,
+                    r.worst_cost,
+                    r.best_d_t,
+                    r.best_c_mean,
+                    r.best_p_passed,
+                    r.best_p_within_6m,
+                    r.best_mi_norm
+                );
+            }
+        }
+    }
+    write_atomic(&dir.join("generations.csv"), s.as_bytes())
+}
+
+pub fn write_bests_jsonl(dir: &Path, ck: &Checkpoint) -> Result<()> {
+    let mut s = String::new();
+    for e in &ck.evolutions {
+        for b in &e.bests {
+            s.push_str(&serde_json::to_string(b).expect("serialises"));
+            s.push('\n');
+        }
+    }
+    write_atomic(&dir.join("best_per_generation.jsonl"), s.as_bytes())
+}
+
+pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
+    let palette = [
+        [31, 119, 180],
+        [214, 39, 40],
+        [44, 160, 44],
+        [148, 103, 189],
+        [140, 86, 75],
+        [23, 190, 207],
+    ];
+    let mut series = Vec::new();
+    for (i, e) in ck.evolutions.iter().enumerate() {
+        let c = palette[i % palette.len()];
+        let light = [c[0] / 2 + 127, c[1] / 2 + 127, c[2] / 2 + 127];
+        let tag = if ck.evolutions.len() > 1 {
+            format!(" E{i}")
+        } else {
+            String::new()
+        };
+        series.push(Series {
+            label: if i < 3 {
+                format!("MEAN{tag}")
+            } else {
+                String::new()
+            },
+            color: light,
+            points: e
+                .rows
+                .iter()
+                .map(|r| (r.generation as f64, r.mean_cost))
+                .collect(),
+        });
+        series.push(Series {
+            label: if i < 3 {
+                format!("BEST{tag}")
+            } else {
+                String::new()
+            },
+            color: c,
+            points: e
+                .rows
+                .iter()
+                .map(|r| (r.generation as f64, r.best_cost))
+                .collect(),
+        });
+    }
+    line_plot(
+        "COST PER GENERATION",
+        "GENERATION",
+        "COST",
+        &series,
+        &dir.join("fitness.png"),
+    )
+}
+
+#[derive(Serialize)]
+pub struct Results<'a> {
+    pub format: &'static str,
+    pub version: u32,
+    pub preset: &'a str,
+    pub seed: u64,
+    pub generations: usize,
+    pub pop: usize,
+    pub runs: u32,
+    pub backend: String,
+    /// Evolution whose champion has the lowest post-evaluation cost.
+    pub best_evolution: u32,
+    pub evolutions: &'a [EvoResult],
+    pub timing_s: Timing,
+    pub robot_steps: u64,
+}
+
+#[derive(Serialize, Clone, Copy, Default)]
+pub struct Timing {
+    pub scenarios: f64,
+    pub evolution: f64,
+    pub post_and_test: f64,
+}
+
+pub fn best_evolution(res: &[EvoResult]) -> usize {
+    let mut b = 0;
+    for (i, r) in res.iter().enumerate() {
+        if r.post_cost_mean < res[b].post_cost_mean {
+            b = i;
+        }
+    }
+    b
+}
+
+fn champion_doc(ck: &Checkpoint, r: &EvoResult) -> serde_json::Value {
+    Genome(r.genes.clone()).to_json(serde_json::json!({
+        "preset": ck.config.preset.name,
+        "evolution": r.evolution,
+        "seed": r.seed,
+        "generation": r.champion_generation,
+        "post_cost_mean": r.post_cost_mean,
+        "post_runs": r.post_runs,
+    }))
+}
+
+/// Writes champions, results.json and results.md.
+pub fn write_results(
+    dir: &Path,
+    ck: &Checkpoint,
+    res: &[EvoResult],
+    backend: &str,
+    timing: Timing,
+) -> Result<()> {
+    let b = best_evolution(res);
+    for r in res {
+        let doc = serde_json::to_string_pretty(&champion_doc(ck, r)).expect("serialises");
+        write_atomic(
+            &dir.join(format!("champion_e{}.json", r.evolution)),
+            doc.as_bytes(),
+        )?;
+    }
+    let doc = serde_json::to_string_pretty(&champion_doc(ck, &res[b])).expect("serialises");
+    write_atomic(&dir.join("champion.json"), doc.as_bytes())?;
+    let c = &ck.config;
+    let out = Results {
+        format: "gpuevo-results",
+        version: 1,
+        preset: &c.preset.name,
+        seed: c.seed,
+        generations: c.ga.generations,
+        pop: c.ga.pop,
+        runs: c.runs,
+        backend: backend.to_string(),
+        best_evolution: b as u32,
+        evolutions: res,
+        timing_s: timing,
+        robot_steps: ck.robot_steps,
+    };
+    write_atomic(
+        &dir.join("results.json"),
+        serde_json::to_string_pretty(&out)
+            .expect("serialises")
+            .as_bytes(),
+    )?;
+    write_atomic(&dir.join("results.md"), table_markdown(ck, res).as_bytes())
+}
+
+/// The paper's Table 1 columns, one row per evolution.
+pub fn table_markdown(ck: &Checkpoint, res: &[EvoResult]) -> String {
+    let c = &ck.config;
+    let n = c.test_runs;
+    let mut s = format!(
+        "# gpuevo evolve: {} turbulence, seed {}, {} generations, pop {}, R = {}\n\n\
+         Test scenario (seed {}), R = {n} from random starts; the last two columns start inside the plume.\n\n\
+         | evolution | champion gen | C mean | d_T | P(d_T <= 6 m) | I/H | d_T (plume start) | P (plume start) |\n\
+         |---|---|---|---|---|---|---|---|\n",
+        c.preset.name, c.seed, c.ga.generations, c.ga.pop, c.runs, c.preset.test_seed
+    );
+    for r in res {
+        let (t, p) = (&r.test_random, &r.test_plume);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1} | {:.2} (+-{:.2}) | {:.3} | {:.3} (+-{:.3}) | {:.2} (+-{:.2}) | {:.3} |",
+            r.evolution,
+            r.champion_generation,
+            t.cost_mean,
+            t.d_t_mean,
+            t.d_t_std,
+            t.p_within_6m,
+            t.mi_norm_mean,
+            t.mi_norm_std,
+            p.d_t_mean,
+            p.d_t_std,
+            p.p_within_6m
+        );
+    }
+    let paper = if c.preset.name == "high" {
+        "| paper (high, robot 1) | | -137 | 7.85 (+-17.3) | 0.843 | 0.439 | 4.3 (+-12.7) | 0.933 |"
+    } else {
+        "| paper (low, robot 2) | | -289 | 2.60 (+-8.68) | 0.974 | 0.731 | 1.5 (+-2.6) | 0.998 |"
+    };
+    let _ = writeln!(s, "{paper}");
+    s
+}
+
+/// A plain-text version of the table for the terminal.
+pub fn table_text(ck: &Checkpoint, res: &[EvoResult]) -> String {
+    let mut s = String::from("evo  gen   C mean        d_T (+-std)   P(d<=6)   I/H (+-std)      plume: d_T     P(d<=6)\n");
+    for r in res {
+        let (t, p) = (&r.test_random, &r.test_plume);
+        let _ = writeln!(
+            s,
+            "{:>3} {:>4} {:>8.1} {:>7.2} (+-{:>5.2}) {:>8.3} {:>6.3} (+-{:.3}) {:>7.2} (+-{:>5.2}) {:>7.3}",
+            r.evolution, r.champion_generation, t.cost_mean, t.d_t_mean, t.d_t_std, t.p_within_6m, t.mi_norm_mean, t.mi_norm_std, p.d_t_mean, p.d_t_std, p.p_within_6m
+        );
+    }
+    let _ = ck;
+    s
+}
