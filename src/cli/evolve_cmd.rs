@@ -167,6 +167,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         c.save(&dir)?;
         evolve::write_progress_files(&dir, c)
     };
+    let steps_before = ck.robot_steps;
     let done = evolve::run_generations(&mut ck, ev.as_mut(), &stop, &mut save, &mut progress)?;
     pb.finish_and_clear();
     let t_evo = t1.elapsed().as_secs_f64();
@@ -201,7 +202,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     );
     println!(
         "time: scenarios {t_scen:.1} s, evolution {t_evo:.1} s ({:.1} M robot-steps/s), post-evaluation and test {t_post:.1} s, total {:.1} s",
-        ck.robot_steps as f64 / t_evo.max(1e-9) / 1e6,
+        (ck.robot_steps - steps_before) as f64 / t_evo.max(1e-9) / 1e6,
         t_start.elapsed().as_secs_f64()
     );
     Ok(())

@@ -134,10 +134,11 @@ pub fn run_generations(
         let steps = plan.len() as u64 * ev.setup().robot.steps as u64;
         ck.robot_steps += steps;
         if pause_at == Some(g) {
-            // Test hook for the kill-and-resume test: wait here to be killed.
+            // Test hook (kill-and-resume tests): wait here until killed, or
+            // until Ctrl-C, which then finishes this generation normally.
             eprintln!("gpuevo-test: paused at generation {g}");
-            loop {
-                std::thread::sleep(std::time::Duration::from_secs(3600));
+            while !stop.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(20));
             }
         }
         for (e, st) in ck.evolutions.iter_mut().enumerate() {

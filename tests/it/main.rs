@@ -4,6 +4,7 @@
 
 mod cli;
 mod common;
+mod evolve;
 mod files;
 mod plume_parity;
 mod plume_physics;

@@ -1,0 +1,337 @@
+//! `gpuevo evolve`: outputs, determinism, kill-and-resume, Ctrl-C, bad input.
+//! Runs use a shortened preset (120 frames, runs of 120 steps) and a small
+//! GA so that each takes a fraction of a second.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+
+use gpuevo::protocol::config::{Overrides, RunConfig};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_gpuevo"));
+    c.env("GPUEVO_BACKEND", "cpu")
+        .env_remove("GPUEVO_TEST_PAUSE_AT_GENERATION");
+    c
+}
+
+/// A small run configuration file (runs of 120 steps).
+fn small_config(dir: &Path, generations: usize, evolutions: u32) -> PathBuf {
+    config_with(dir, generations, evolutions, 8, 120)
+}
+
+fn config_with(dir: &Path, generations: usize, evolutions: u32, pop: usize, steps: u32) -> PathBuf {
+    let o = Overrides {
+        preset: Some("low".into()),
+        pop: Some(pop),
+        lambda: Some(3),
+        runs: Some(3),
+        generations: Some(generations),
+        evolutions: Some(evolutions),
+        post_runs: Some(3),
+        test_runs: Some(10),
+        checkpoint_every: Some(5),
+        seed: Some(42),
+        ..Default::default()
+    };
+    let mut cfg = RunConfig::resolve(None, &o).unwrap();
+    cfg.preset.plume.frames = steps;
+    cfg.preset.robot.steps = steps;
+    let p = dir.join(format!(
+        "small-{generations}-{evolutions}-{pop}-{steps}.toml"
+    ));
+    std::fs::write(&p, cfg.to_toml()).unwrap();
+    p
+}
+
+fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Output {
+    let mut c = bin();
+    c.args([
+        "evolve",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+    ]);
+    c.args(extra);
+    c.output().unwrap()
+}
+
+fn resume(out: &Path, cache: &Path) -> Output {
+    bin()
+        .args([
+            "evolve",
+            "--resume",
+            out.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstderr: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Starts a run that pauses at generation `g` and returns once it has.
+fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
+    let mut child = bin()
+        .args([
+            "evolve",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+        ])
+        .env("GPUEVO_TEST_PAUSE_AT_GENERATION", g.to_string())
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let err = child.stderr.take().unwrap();
+    let mut lines = BufReader::new(err).lines();
+    loop {
+        let line = lines.next().expect("child exited before pausing").unwrap();
+        if line.contains(&format!("paused at generation {g}")) {
+            break;
+        }
+    }
+    // keep draining stderr so the child never blocks on a full pipe
+    std::thread::spawn(move || for _ in lines {});
+    child
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn outputs_and_kill_resume_give_identical_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let cfg = small_config(tmp.path(), 24, 1);
+    let a = tmp.path().join("a");
+    ok(&evolve(&cfg, &a, &cache, &[]));
+    for f in [
+        "config.toml",
+        "generations.csv",
+        "best_per_generation.jsonl",
+        "champion.json",
+        "results.json",
+        "results.md",
+        "fitness.png",
+        "checkpoint.json",
+    ] {
+        assert!(a.join(f).is_file(), "missing {f}");
+    }
+    let csv = read(&a.join("generations.csv"));
+    assert_eq!(csv.lines().count(), 25, "header + 24 generations");
+    assert!(csv.starts_with("evolution,generation,best_cost,mean_cost,worst_cost,best_d_T"));
+    assert_eq!(
+        read(&a.join("best_per_generation.jsonl")).lines().count(),
+        24
+    );
+    let champ =
+        gpuevo::ctrnn::Genome::load(&a.join("champion.json")).expect("champion loads as a genome");
+    assert_eq!(champ.genes().len(), 204);
+    let res: serde_json::Value = serde_json::from_str(&read(&a.join("results.json"))).unwrap();
+    assert_eq!(res["evolutions"][0]["test_random"]["runs"], 10);
+    assert!(read(&a.join("results.md")).contains("| evolution | champion gen | C mean |"));
+    // the run is repeatable from its own config.toml
+    let a2 = tmp.path().join("a2");
+    ok(&evolve(&a.join("config.toml"), &a2, &cache, &[]));
+    assert_eq!(
+        read(&a2.join("champion.json")),
+        read(&a.join("champion.json"))
+    );
+
+    // SIGKILL between checkpoints (after generation 10's checkpoint, at 12),
+    // and before the first checkpoint (at 3), then resume.
+    for g in [12u32, 3] {
+        let b = tmp.path().join(format!("killed{g}"));
+        let mut child = start_paused(&cfg, &b, &cache, g);
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        assert!(!b.join("champion.json").exists());
+        let out = resume(&b, &cache);
+        ok(&out);
+        assert_eq!(
+            read(&b.join("generations.csv")),
+            csv,
+            "generations.csv differs after kill at {g} and resume"
+        );
+        assert_eq!(
+            read(&b.join("champion.json")),
+            read(&a.join("champion.json")),
+            "champion differs after kill at {g}"
+        );
+    }
+
+    // Ctrl-C (SIGINT): checkpoint, exit 130, and the resume matches too.
+    let c = tmp.path().join("interrupted");
+    let child = start_paused(&cfg, &c, &cache, 7);
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let ck = gpuevo::protocol::checkpoint::Checkpoint::load(&c).unwrap();
+    assert_eq!(
+        ck.next_generation, 8,
+        "the interrupted generation is completed and checkpointed"
+    );
+    ok(&resume(&c, &cache));
+    assert_eq!(read(&c.join("generations.csv")), csv);
+    assert_eq!(
+        read(&c.join("champion.json")),
+        read(&a.join("champion.json"))
+    );
+
+    // A corrupt checkpoint is detected.
+    let mut bytes = std::fs::read(c.join("checkpoint.json")).unwrap();
+    let n = bytes.len();
+    bytes[n - 20] ^= 0x21;
+    std::fs::write(c.join("checkpoint.json"), bytes).unwrap();
+    let out = resume(&c, &cache);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("checksum mismatch"));
+}
+
+#[test]
+fn batched_evolutions_equal_separate_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let cfg = small_config(tmp.path(), 12, 2);
+    let both = tmp.path().join("both");
+    ok(&evolve(&cfg, &both, &cache, &[]));
+    // evolution 1 of the batch is seed 43 run alone
+    let single = tmp.path().join("single");
+    ok(&evolve(
+        &cfg,
+        &single,
+        &cache,
+        &["--evolutions", "1", "--seed", "43"],
+    ));
+    let rows_b: Vec<String> = read(&both.join("generations.csv"))
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("1,"))
+        .map(|l| l[2..].to_string())
+        .collect();
+    let rows_s: Vec<String> = read(&single.join("generations.csv"))
+        .lines()
+        .skip(1)
+        .map(|l| l[2..].to_string())
+        .collect();
+    assert_eq!(rows_b.len(), 12);
+    assert_eq!(
+        rows_b, rows_s,
+        "an evolution must not depend on the others in its batch"
+    );
+    let c1: serde_json::Value =
+        serde_json::from_str(&read(&both.join("champion_e1.json"))).unwrap();
+    let c0: serde_json::Value =
+        serde_json::from_str(&read(&single.join("champion_e0.json"))).unwrap();
+    assert_eq!(c1["genes"], c0["genes"]);
+}
+
+/// A short evolution (runs of 300 s, so robots can reach the source)
+/// lowers the population's mean cost.
+#[test]
+fn evolution_improves_the_cost() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let cfg = config_with(tmp.path(), 30, 1, 20, 600);
+    let out = tmp.path().join("run");
+    ok(&evolve(&cfg, &out, &cache, &["--runs", "6"]));
+    let rows: Vec<(u32, f64, f64)> = read(&out.join("generations.csv"))
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[1].parse().unwrap(),
+                f[2].parse().unwrap(),
+                f[3].parse().unwrap(),
+            )
+        })
+        .collect();
+    let avg = |lo: u32, hi: u32, col: usize| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| (lo..hi).contains(&r.0))
+            .map(|r| if col == 1 { r.1 } else { r.2 })
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (m0, m1) = (avg(0, 5, 2), avg(25, 30, 2));
+    let (b0, b1) = (avg(0, 5, 1), avg(25, 30, 1));
+    eprintln!(
+        "mean population cost: generations 0-4 {m0:.2}, 25-29 {m1:.2}; best: {b0:.2} -> {b1:.2}"
+    );
+    assert!(
+        m1 < m0 - 3.0,
+        "evolution did not improve the mean cost: {m0} -> {m1}"
+    );
+}
+
+#[test]
+fn bad_input_exits_2_and_overwrites_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let out = tmp.path().join("o");
+    let o = out.to_str().unwrap();
+    let c = cache.to_str().unwrap();
+    let check = |args: &[&str], needle: &str| {
+        let mut a = vec!["evolve", "--out", o, "--cache", c];
+        a.extend_from_slice(args);
+        let r = bin().args(&a).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr).to_string();
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            err.to_lowercase().contains(&needle.to_lowercase()),
+            "{args:?}: '{needle}' not in {err}"
+        );
+    };
+    check(&["--pop", "1"], "at least 2");
+    check(&["--pop", "4", "--lambda", "5"], "lambda");
+    check(&["--runs", "0"], "runs must be at least 1");
+    check(&["--generations", "0"], "generations must be at least 1");
+    check(&["--preset", "medium"], "unknown preset");
+    check(&["--pop", "-3"], "'-3'");
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, "[ga]\nmutation_rate = nan\n").unwrap();
+    check(&["--config", bad.to_str().unwrap()], "mutation_rate");
+    std::fs::write(&bad, "[ga]\ncrossover_rate = 1.5\n").unwrap();
+    check(&["--config", bad.to_str().unwrap()], "crossover_rate");
+    std::fs::write(&bad, "popsize = 3\n").unwrap();
+    check(&["--config", bad.to_str().unwrap()], "unknown field");
+    // an existing non-empty folder is not touched
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "precious").unwrap();
+    check(&[], "--resume");
+    assert_eq!(read(&out.join("keep.txt")), "precious");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+    let r = bin()
+        .args([
+            "evolve",
+            "--resume",
+            tmp.path().join("nothing").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+}
