@@ -232,32 +232,18 @@ impl<const L: usize> Lanes<L> {
     #[inline(always)]
     pub fn step(&mut self, rs: &RobotStatic, frame: FrameView<'_>, k: u32) -> StepOut<L> {
         let w = &*self.w;
-        let thr = rs.thr;
         // 1. sense
         let mut c = [0f32; L];
-        let mut ux = [0f32; L];
-        let mut uy = [0f32; L];
-        for l in 0..L {
-            let raw = conc_lookup(rs, frame.conc, self.x[l], self.y[l]);
-            let r = if raw >= thr { raw } else { 0 };
-            self.c_sum[l] += r;
-            c[l] = r as f32;
-            let u = wind_sample(
-                frame.wind, rs.wnx, rs.wny, rs.wx0, rs.wy0, rs.wdx, self.x[l], self.y[l],
-            );
-            ux[l] = -u[0];
-            uy[l] = -u[1];
-        }
         let mut s = [[0f32; L]; N_IN];
         for l in 0..L {
-            let cf = (rs.cf_alpha * self.cf[l] + (1.0 - rs.cf_alpha) * c[l]).max(rs.cf_floor);
-            self.cf[l] = cf;
-            s[0][l] = (c[l] - cf) / cf;
-            s[1][l] = 2.0 * cf / rs.c_max - 1.0;
-            let dot = self.hx[l] * ux[l] + self.hy[l] * uy[l];
-            let cr = self.hx[l] * uy[l] - self.hy[l] * ux[l];
-            s[2][l] = 2.0 * atan2_approx(cr.abs(), dot) / PI - 1.0;
-            s[3][l] = 2.0 * atan2_approx(dot.abs(), cr) / PI - 1.0;
+            let r = sense_reading(rs, frame.conc, self.x[l], self.y[l]);
+            self.c_sum[l] += r;
+            c[l] = r as f32;
+            let u = sense_upwind(rs, frame.wind, self.x[l], self.y[l]);
+            let si = ctrnn_inputs(rs, c[l], &mut self.cf[l], u, self.hx[l], self.hy[l]);
+            for (sj, v) in s.iter_mut().zip(si) {
+                sj[l] = v;
+            }
         }
         // 2. CTRNN
         let mut acc = [[0f32; L]; N_HID];
@@ -304,39 +290,93 @@ impl<const L: usize> Lanes<L> {
         // 3. accumulate, 4. act, 5. toroid
         let mut v = [0f32; L];
         let mut wr = [0f32; L];
-        let lo = -rs.border;
-        let hi = rs.area + rs.border;
-        let span = hi - lo;
         for l in 0..L {
-            let dx = self.x[l] - rs.src_x;
-            let dy = self.y[l] - rs.src_y;
-            let q = (dx * dx + dy * dy <= rs.near_r2) as usize;
-            let o4 = (o[3][l] >= 0.0) as usize;
-            self.n[q * 2 + o4][l] += 1;
-            self.passed[l] |= q as u32;
+            let q = accumulate(rs, self.x[l], self.y[l], o[3][l] >= 0.0, &mut self.n, l);
+            self.passed[l] |= q;
             v[l] = (o[2][l] + 1.0) * 0.5 * rs.v_max;
             wr[l] = (o[1][l] - o[0][l]) * 0.5 * rs.psi_dot_max;
-            self.x[l] += v[l] * self.hx[l] * rs.dt;
-            self.y[l] += v[l] * self.hy[l] * rs.dt;
-            let (ca, sa) = sincos_small(wr[l] * rs.dt);
-            let nhx = self.hx[l] * ca - self.hy[l] * sa;
-            let nhy = self.hx[l] * sa + self.hy[l] * ca;
-            let f = (3.0 - (nhx * nhx + nhy * nhy)) * 0.5;
-            self.hx[l] = nhx * f;
-            self.hy[l] = nhy * f;
-        }
-        for l in 0..L {
-            if self.y[l] > hi || self.y[l] < lo {
-                self.y[l] += if self.y[l] > hi { -span } else { span };
-                self.x[l] = lo
-                    + span * rng::uniform(self.key[l], self.entity[l], k, rng::purpose::TOROID_X);
-            }
-            if self.x[l] > hi || self.x[l] < lo {
-                self.x[l] += if self.x[l] > hi { -span } else { span };
-                self.y[l] = lo
-                    + span * rng::uniform(self.key[l], self.entity[l], k, rng::purpose::TOROID_Y);
-            }
+            let mut p = Pose { x: self.x[l], y: self.y[l], hx: self.hx[l], hy: self.hy[l] };
+            act(rs, &mut p, v[l], wr[l], self.key[l], self.entity[l], k);
+            (self.x[l], self.y[l], self.hx[l], self.hy[l]) = (p.x, p.y, p.hx, p.hy);
         }
         StepOut { c, s, o, v, w: wr }
+    }
+}
+
+/// Position and unit heading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub x: f32,
+    pub y: f32,
+    pub hx: f32,
+    pub hy: f32,
+}
+
+/// The chemical reading at (x, y): the u8 concentration, 0 below C_thr or
+/// outside the plume area.
+#[inline(always)]
+pub fn sense_reading(rs: &RobotStatic, conc: &[u8], x: f32, y: f32) -> u32 {
+    let raw = conc_lookup(rs, conc, x, y);
+    if raw >= rs.thr {
+        raw
+    } else {
+        0
+    }
+}
+
+/// The upwind vector -u at (x, y) (the wind sensor).
+#[inline(always)]
+pub fn sense_upwind(rs: &RobotStatic, wind: &[[f32; 2]], x: f32, y: f32) -> [f32; 2] {
+    let u = wind_sample(wind, rs.wnx, rs.wny, rs.wx0, rs.wy0, rs.wdx, x, y);
+    [-u[0], -u[1]]
+}
+
+/// Updates c_f with reading c and returns the CTRNN inputs s1..s4.
+#[inline(always)]
+pub fn ctrnn_inputs(rs: &RobotStatic, c: f32, cf: &mut f32, up: [f32; 2], hx: f32, hy: f32) -> [f32; 4] {
+    let f = (rs.cf_alpha * *cf + (1.0 - rs.cf_alpha) * c).max(rs.cf_floor);
+    *cf = f;
+    let dot = hx * up[0] + hy * up[1];
+    let cr = hx * up[1] - hy * up[0];
+    [
+        (c - f) / f,
+        2.0 * f / rs.c_max - 1.0,
+        2.0 * atan2_approx(cr.abs(), dot) / PI - 1.0,
+        2.0 * atan2_approx(dot.abs(), cr) / PI - 1.0,
+    ]
+}
+
+/// Counts (Q, O4) for lane `l` at the sensing position; returns Q.
+#[inline(always)]
+pub fn accumulate<const L: usize>(rs: &RobotStatic, x: f32, y: f32, o4: bool, n: &mut [[u32; L]; 4], l: usize) -> u32 {
+    let dx = x - rs.src_x;
+    let dy = y - rs.src_y;
+    let q = (dx * dx + dy * dy <= rs.near_r2) as usize;
+    n[q * 2 + o4 as usize][l] += 1;
+    q as u32
+}
+
+/// Moves along the heading by v dt, turns by psi_dot dt (small-angle
+/// rotation, renormalised), then applies the random toroid.
+#[inline(always)]
+pub fn act(rs: &RobotStatic, p: &mut Pose, v: f32, psi_dot: f32, key: u32, entity: u32, k: u32) {
+    p.x += v * p.hx * rs.dt;
+    p.y += v * p.hy * rs.dt;
+    let (ca, sa) = sincos_small(psi_dot * rs.dt);
+    let nhx = p.hx * ca - p.hy * sa;
+    let nhy = p.hx * sa + p.hy * ca;
+    let f = (3.0 - (nhx * nhx + nhy * nhy)) * 0.5;
+    p.hx = nhx * f;
+    p.hy = nhy * f;
+    let lo = -rs.border;
+    let hi = rs.area + rs.border;
+    let span = hi - lo;
+    if p.y > hi || p.y < lo {
+        p.y += if p.y > hi { -span } else { span };
+        p.x = lo + span * rng::uniform(key, entity, k, rng::purpose::TOROID_X);
+    }
+    if p.x > hi || p.x < lo {
+        p.x += if p.x > hi { -span } else { span };
+        p.y = lo + span * rng::uniform(key, entity, k, rng::purpose::TOROID_Y);
     }
 }
