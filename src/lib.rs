@@ -34,5 +34,6 @@ pub mod plume;
 pub mod protocol;
 pub mod rng;
 pub mod robot;
+pub mod strategies;
 
 pub use error::{Error, Result};

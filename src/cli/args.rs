@@ -28,6 +28,11 @@ pub enum Command {
     Plume(PlumeCmd),
     /// Evolve CTRNN controllers with the paper's GA and protocol (the main job).
     Evolve(EvolveArgs),
+    /// The silkworm moth benchmark strategy.
+    #[command(subcommand)]
+    Moth(MothCmd),
+    /// Compare an evolved champion with the optimised moth and the FSM (paper 3.2, 4.2).
+    Compare(CompareArgs),
     /// Evaluate one genome (JSON) on a preset's scenarios.
     Eval(EvalArgs),
     /// List the GPU adapters wgpu can see and what --backend auto picks.
@@ -169,6 +174,63 @@ pub struct EvolveArgs {
     /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum MothCmd {
+    /// Optimise the moth's four parameters with the GA on the training scenarios.
+    Optimize(MothOptimizeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct MothOptimizeArgs {
+    /// Turbulence preset: low or high.
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// Parameter file to write (default moth-<preset>.json).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// GA generations.
+    #[arg(long, default_value_t = 400)]
+    pub generations: usize,
+    /// Runs per individual per generation (from inside the plume).
+    #[arg(long, default_value_t = 6)]
+    pub runs: u32,
+    /// Post-evaluation runs of each generation's best.
+    #[arg(long, default_value_t = 30)]
+    pub post_runs: u32,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Scenario cache folder.
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Turbulence preset: low or high.
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// An `evolve` output folder (its champion.json is compared).
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Moth parameter file; without it the moth is optimised first (and cached).
+    #[arg(long)]
+    pub moth: Option<PathBuf>,
+    /// Test runs per strategy and start mode.
+    #[arg(long, default_value_t = 1000)]
+    pub runs: u32,
+    /// Seed of the test starts and the bootstrap.
+    #[arg(long, default_value_t = 2013)]
+    pub seed: u64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Scenario cache folder.
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    #[command(flatten)]
+    pub backend: BackendArg,
 }
 
 #[derive(Args, Debug)]

@@ -5,6 +5,7 @@
 
 pub mod args;
 pub mod common;
+pub mod compare_cmd;
 pub mod eval_cmd;
 pub mod evolve_cmd;
 pub mod plume_cmd;
@@ -18,6 +19,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Plume(p) => plume_cmd::run(p),
         Command::Evolve(a) => evolve_cmd::run(a),
         Command::Eval(a) => eval_cmd::run(a),
+        Command::Moth(args::MothCmd::Optimize(a)) => compare_cmd::moth_optimize(a),
+        Command::Compare(a) => compare_cmd::compare(a),
         Command::Adapters => plume_cmd::adapters(),
         Command::Bench(b) => plume_cmd::bench(b),
     }

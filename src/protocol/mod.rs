@@ -3,6 +3,7 @@
 //! champion, and the reports (CSV, JSON lines, JSON, Markdown, PNG).
 
 pub mod checkpoint;
+pub mod compare;
 pub mod config;
 pub mod evolve;
 pub mod plot;

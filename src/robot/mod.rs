@@ -228,24 +228,11 @@ impl<const L: usize> Lanes<L> {
         }
     }
 
-    /// One step at step index `k` over `frame` (see the module docs).
+    /// The CTRNN step from inputs `s`: Euler update of the hidden state, new
+    /// activations, outputs o1..o4.
     #[inline(always)]
-    pub fn step(&mut self, rs: &RobotStatic, frame: FrameView<'_>, k: u32) -> StepOut<L> {
+    pub fn think(&mut self, rs: &RobotStatic, s: &[[f32; L]; N_IN]) -> [[f32; L]; N_OUT] {
         let w = &*self.w;
-        // 1. sense
-        let mut c = [0f32; L];
-        let mut s = [[0f32; L]; N_IN];
-        for l in 0..L {
-            let r = sense_reading(rs, frame.conc, self.x[l], self.y[l]);
-            self.c_sum[l] += r;
-            c[l] = r as f32;
-            let u = sense_upwind(rs, frame.wind, self.x[l], self.y[l]);
-            let si = ctrnn_inputs(rs, c[l], &mut self.cf[l], u, self.hx[l], self.hy[l]);
-            for (sj, v) in s.iter_mut().zip(si) {
-                sj[l] = v;
-            }
-        }
-        // 2. CTRNN
         let mut acc = [[0f32; L]; N_HID];
         for i in 0..N_HID {
             for l in 0..L {
@@ -287,6 +274,27 @@ impl<const L: usize> Lanes<L> {
                 o[i][l] = tanh_approx(z[l]);
             }
         }
+        o
+    }
+
+    /// One step at step index `k` over `frame` (see the module docs).
+    #[inline(always)]
+    pub fn step(&mut self, rs: &RobotStatic, frame: FrameView<'_>, k: u32) -> StepOut<L> {
+        // 1. sense
+        let mut c = [0f32; L];
+        let mut s = [[0f32; L]; N_IN];
+        for l in 0..L {
+            let r = sense_reading(rs, frame.conc, self.x[l], self.y[l]);
+            self.c_sum[l] += r;
+            c[l] = r as f32;
+            let u = sense_upwind(rs, frame.wind, self.x[l], self.y[l]);
+            let si = ctrnn_inputs(rs, c[l], &mut self.cf[l], u, self.hx[l], self.hy[l]);
+            for (sj, v) in s.iter_mut().zip(si) {
+                sj[l] = v;
+            }
+        }
+        // 2. CTRNN
+        let o = self.think(rs, &s);
         // 3. accumulate, 4. act, 5. toroid
         let mut v = [0f32; L];
         let mut wr = [0f32; L];
@@ -295,7 +303,12 @@ impl<const L: usize> Lanes<L> {
             self.passed[l] |= q;
             v[l] = (o[2][l] + 1.0) * 0.5 * rs.v_max;
             wr[l] = (o[1][l] - o[0][l]) * 0.5 * rs.psi_dot_max;
-            let mut p = Pose { x: self.x[l], y: self.y[l], hx: self.hx[l], hy: self.hy[l] };
+            let mut p = Pose {
+                x: self.x[l],
+                y: self.y[l],
+                hx: self.hx[l],
+                hy: self.hy[l],
+            };
             act(rs, &mut p, v[l], wr[l], self.key[l], self.entity[l], k);
             (self.x[l], self.y[l], self.hx[l], self.hy[l]) = (p.x, p.y, p.hx, p.hy);
         }
@@ -333,7 +346,14 @@ pub fn sense_upwind(rs: &RobotStatic, wind: &[[f32; 2]], x: f32, y: f32) -> [f32
 
 /// Updates c_f with reading c and returns the CTRNN inputs s1..s4.
 #[inline(always)]
-pub fn ctrnn_inputs(rs: &RobotStatic, c: f32, cf: &mut f32, up: [f32; 2], hx: f32, hy: f32) -> [f32; 4] {
+pub fn ctrnn_inputs(
+    rs: &RobotStatic,
+    c: f32,
+    cf: &mut f32,
+    up: [f32; 2],
+    hx: f32,
+    hy: f32,
+) -> [f32; 4] {
     let f = (rs.cf_alpha * *cf + (1.0 - rs.cf_alpha) * c).max(rs.cf_floor);
     *cf = f;
     let dot = hx * up[0] + hy * up[1];
@@ -348,7 +368,14 @@ pub fn ctrnn_inputs(rs: &RobotStatic, c: f32, cf: &mut f32, up: [f32; 2], hx: f3
 
 /// Counts (Q, O4) for lane `l` at the sensing position; returns Q.
 #[inline(always)]
-pub fn accumulate<const L: usize>(rs: &RobotStatic, x: f32, y: f32, o4: bool, n: &mut [[u32; L]; 4], l: usize) -> u32 {
+pub fn accumulate<const L: usize>(
+    rs: &RobotStatic,
+    x: f32,
+    y: f32,
+    o4: bool,
+    n: &mut [[u32; L]; 4],
+    l: usize,
+) -> u32 {
     let dx = x - rs.src_x;
     let dy = y - rs.src_y;
     let q = (dx * dx + dy * dy <= rs.near_r2) as usize;

@@ -12,3 +12,4 @@ mod rng_parity;
 mod robot_formulas;
 mod robot_parity;
 mod shaders;
+mod strategies;

@@ -1,0 +1,357 @@
+//! Finite state machines re-implementing the evolved behaviours.
+//!
+//! **FSM-low** (paper Fig. 11, isoline following). `Search`: hold a
+//! cross-wind heading (upwind at `search_deg` to the left). Odor (a positive
+//! reading) switches to `Plume`: if the reading is above its low-pass filtered
+//! value (concentration rising, as the CTRNN's s1 sees it) steer right at
+//! `turn_right`, if below steer left at the larger `turn_left`, else go
+//! straight; while the heading is more than `downwind_deg` from
+//! upwind, turn left at `turn_max` until within `upwind_deg` (the "turn left
+//! when heading downwind" rule). After `lost_s` without odor, back to
+//! `Search`. O4 = reading >= `source_c`.
+//!
+//! **FSM-high** (paper Fig. 22, cross-wind search with loops). `Search`:
+//! hold a cross-wind heading on the current side. A hit (a positive reading
+//! after a step without) switches to `Cross`: turn at `turn_max` until
+//! heading cross-wind the other way, then `Circle`: turn clockwise at
+//! `circle_rate` for `circles` full circles. A new hit while circling
+//! restarts the circles; when they end without one, back to `Search` (on the
+//! new side). O4 = reading >= `source_c`.
+//!
+//! Defaults were tuned by hand (small grid searches) on the low/high training
+//! scenarios, not with the GA and never on the test scenario.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Act, Controller, Obs};
+
+fn wrap(a: f32) -> f32 {
+    let mut a = a % std::f32::consts::TAU;
+    if a > std::f32::consts::PI {
+        a -= std::f32::consts::TAU;
+    } else if a < -std::f32::consts::PI {
+        a += std::f32::consts::TAU;
+    }
+    a
+}
+
+/// Turn rate that brings the signed upwind angle `a` to `target` (rad),
+/// proportional with gain `k`, saturated at `max`.
+fn steer_to(a: f32, target: f32, k: f32, max: f32) -> f32 {
+    // psi_dot > 0 turns left, which decreases the angle to upwind measured
+    // leftward (da/dt = -psi_dot), so turn at k (a - target)
+    (k * wrap(a - target)).clamp(-max, max)
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FsmLowParams {
+    pub v: f32,
+    pub search_deg: f32,
+    pub turn_right: f32,
+    pub turn_left: f32,
+    pub turn_max: f32,
+    pub downwind_deg: f32,
+    pub upwind_deg: f32,
+    pub lost_s: f32,
+    pub source_c: f32,
+    /// Low-pass factor of the concentration the reading is compared with
+    /// (as the CTRNN's c_f): cf <- alpha cf + (1 - alpha) c.
+    pub cf_alpha: f32,
+    /// Relative margin: rising if c > cf (1 + margin), falling if c < cf (1 - margin).
+    pub margin: f32,
+}
+
+impl Default for FsmLowParams {
+    fn default() -> Self {
+        FsmLowParams {
+            v: 0.4,
+            search_deg: 90.0,
+            turn_right: 0.25,
+            turn_left: 0.5,
+            turn_max: 0.5,
+            downwind_deg: 100.0,
+            upwind_deg: 30.0,
+            lost_s: 30.0,
+            source_c: 250.0,
+            cf_alpha: 0.8,
+            margin: 0.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LowState {
+    Search,
+    Plume { last_seen: f32 },
+    Recover { last_seen: f32 },
+}
+
+pub struct FsmLow {
+    pub p: FsmLowParams,
+    pub state: LowState,
+    cf: f32,
+}
+
+impl FsmLow {
+    pub fn new(p: FsmLowParams) -> Self {
+        FsmLow {
+            p,
+            state: LowState::Search,
+            cf: 0.0,
+        }
+    }
+}
+
+impl Controller for FsmLow {
+    fn step(&mut self, o: &Obs, _dt: f32) -> Act {
+        let p = self.p;
+        let a = o.upwind_angle();
+        let seen = o.c > 0.0;
+        let last_seen = match self.state {
+            LowState::Search => None,
+            LowState::Plume { last_seen } | LowState::Recover { last_seen } => Some(last_seen),
+        };
+        let last = if seen { Some(o.t) } else { last_seen };
+        // transitions
+        self.state = match (self.state, last) {
+            (_, None) => LowState::Search,
+            (_, Some(l)) if o.t - l > p.lost_s => LowState::Search,
+            (LowState::Recover { .. }, Some(l)) if a.abs() > p.upwind_deg.to_radians() => {
+                LowState::Recover { last_seen: l }
+            }
+            (_, Some(l)) if a.abs() > p.downwind_deg.to_radians() => {
+                LowState::Recover { last_seen: l }
+            }
+            (_, Some(l)) => LowState::Plume { last_seen: l },
+        };
+        let psi_dot = match self.state {
+            LowState::Search => steer_to(a, p.search_deg.to_radians(), 1.0, p.turn_max),
+            LowState::Recover { .. } => p.turn_max,
+            LowState::Plume { .. } => {
+                if o.c > self.cf * (1.0 + p.margin) {
+                    -p.turn_right
+                } else if o.c < self.cf * (1.0 - p.margin) {
+                    p.turn_left
+                } else {
+                    0.0
+                }
+            }
+        };
+        self.cf = p.cf_alpha * self.cf + (1.0 - p.cf_alpha) * o.c;
+        Act {
+            v: p.v,
+            psi_dot,
+            o4: o.c >= p.source_c,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FsmHighParams {
+    pub v: f32,
+    pub search_deg: f32,
+    pub turn_max: f32,
+    pub circle_rate: f32,
+    pub circles: f32,
+    pub source_c: f32,
+}
+
+impl Default for FsmHighParams {
+    fn default() -> Self {
+        FsmHighParams {
+            v: 0.4,
+            search_deg: 80.0,
+            turn_max: 0.5,
+            circle_rate: 0.3,
+            circles: 2.0,
+            source_c: 250.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HighState {
+    /// Cross-wind search with upwind on the left (`left`) or right.
+    Search { left: bool },
+    /// Turning until cross-wind on side `left`.
+    Cross { left: bool },
+    /// Clockwise circles; `turned` radians so far; then search on side `left`.
+    Circle { left: bool, turned: f32 },
+}
+
+pub struct FsmHigh {
+    pub p: FsmHighParams,
+    pub state: HighState,
+    prev_c: f32,
+}
+
+impl FsmHigh {
+    pub fn new(p: FsmHighParams) -> Self {
+        FsmHigh {
+            p,
+            state: HighState::Search { left: true },
+            prev_c: 0.0,
+        }
+    }
+}
+
+impl Controller for FsmHigh {
+    fn step(&mut self, o: &Obs, dt: f32) -> Act {
+        let p = self.p;
+        let a = o.upwind_angle();
+        let hit = o.c > 0.0 && self.prev_c <= 0.0;
+        self.prev_c = o.c;
+        let target = |left: bool| {
+            if left {
+                p.search_deg.to_radians()
+            } else {
+                -p.search_deg.to_radians()
+            }
+        };
+        self.state = match self.state {
+            HighState::Search { left } if hit => HighState::Cross { left: !left },
+            HighState::Circle { left, .. } if hit => HighState::Circle { left, turned: 0.0 },
+            HighState::Cross { left } if wrap(target(left) - a).abs() < 10f32.to_radians() => {
+                HighState::Circle { left, turned: 0.0 }
+            }
+            HighState::Circle { left, turned } if turned >= p.circles * std::f32::consts::TAU => {
+                HighState::Search { left }
+            }
+            s => s,
+        };
+        let psi_dot = match &mut self.state {
+            HighState::Search { left } => steer_to(a, target(*left), 1.0, p.turn_max),
+            HighState::Cross { left } => {
+                // turn the short way round toward the other cross-wind heading
+                if wrap(target(*left) - a) > 0.0 {
+                    -p.turn_max
+                } else {
+                    p.turn_max
+                }
+            }
+            HighState::Circle { turned, .. } => {
+                *turned += p.circle_rate * dt;
+                -p.circle_rate
+            }
+        };
+        Act {
+            v: p.v,
+            psi_dot,
+            o4: o.c >= p.source_c,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Observation with heading angle `psi` and wind toward +x (upwind = -x).
+    fn obs(t: f32, c: f32, psi: f32) -> Obs {
+        Obs {
+            t,
+            c,
+            up: [-1.0, 0.0],
+            hx: psi.cos(),
+            hy: psi.sin(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn upwind_angle_convention() {
+        // heading +y (north): upwind (-x, west) is 90 deg to the left
+        assert!(
+            (obs(0.0, 0.0, std::f32::consts::FRAC_PI_2).upwind_angle()
+                - std::f32::consts::FRAC_PI_2)
+                .abs()
+                < 1e-6
+        );
+        // heading -y: upwind to the right
+        assert!(
+            (obs(0.0, 0.0, -std::f32::consts::FRAC_PI_2).upwind_angle()
+                + std::f32::consts::FRAC_PI_2)
+                .abs()
+                < 1e-6
+        );
+    }
+
+    #[test]
+    fn fsm_low_transitions() {
+        let p = FsmLowParams {
+            margin: 0.5,
+            ..Default::default()
+        };
+        let mut f = FsmLow::new(p);
+        // search: heading north = upwind at +90 deg = target, so straight
+        let a = f.step(&obs(0.0, 0.0, std::f32::consts::FRAC_PI_2), 0.5);
+        assert_eq!(f.state, LowState::Search);
+        assert!(a.psi_dot.abs() < 1e-5);
+        // heading upwind (west, psi = pi): angle 0, steer right toward +90 deg
+        let a = f.step(&obs(0.5, 0.0, std::f32::consts::PI), 0.5);
+        assert!(
+            a.psi_dot < 0.0,
+            "search turns to put upwind on the left: {a:?}"
+        );
+        // odor above its filtered value (0): plume state, steer right; filtered value -> 2
+        let a = f.step(&obs(1.0, 10.0, std::f32::consts::PI), 0.5);
+        assert!(matches!(f.state, LowState::Plume { .. }));
+        assert_eq!(a.psi_dot, -p.turn_right);
+        // 0.5 < 2 (1 - 0.5): falling, steer left harder; filtered value -> 1.7
+        let a = f.step(&obs(1.5, 0.5, std::f32::consts::PI), 0.5);
+        assert_eq!(a.psi_dot, p.turn_left);
+        // within the margin of the filtered value: straight
+        let a = f.step(&obs(2.0, 1.7, std::f32::consts::PI), 0.5);
+        assert_eq!(a.psi_dot, 0.0);
+        // heading downwind (east): recover by turning left until facing upwind
+        let a = f.step(&obs(2.5, 1.7, 0.0), 0.5);
+        assert!(matches!(f.state, LowState::Recover { .. }));
+        assert_eq!(a.psi_dot, p.turn_max);
+        let a = f.step(&obs(3.0, 0.0, 1.2), 0.5); // still > upwind_deg from upwind
+        assert_eq!(a.psi_dot, p.turn_max);
+        f.step(&obs(3.5, 0.0, std::f32::consts::PI - 0.1), 0.5); // facing upwind again
+        assert!(matches!(f.state, LowState::Plume { .. }));
+        // lost for longer than lost_s: search again
+        f.step(&obs(3.5 + p.lost_s + 1.0, 0.0, std::f32::consts::PI), 0.5);
+        assert_eq!(f.state, LowState::Search);
+        assert!(f.step(&obs(40.0, 251.0, 1.0), 0.5).o4);
+    }
+
+    #[test]
+    fn fsm_high_transitions() {
+        let p = FsmHighParams::default();
+        let mut f = FsmHigh::new(p);
+        let north = std::f32::consts::FRAC_PI_2;
+        f.step(&obs(0.0, 0.0, north), 0.5);
+        assert_eq!(f.state, HighState::Search { left: true });
+        // a hit: cross-wind the other way (upwind on the right)
+        f.step(&obs(0.5, 30.0, north), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: false });
+        // a continuing reading is not a new hit
+        f.step(&obs(1.0, 30.0, north), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: false });
+        // heading south: cross-wind the other way reached -> clockwise circles
+        let target = -p.search_deg.to_radians();
+        let psi = std::f32::consts::PI - target; // upwind angle = target
+        let a = f.step(&obs(1.5, 0.0, psi), 0.5);
+        assert!(matches!(f.state, HighState::Circle { left: false, .. }));
+        assert_eq!(a.psi_dot, -p.circle_rate);
+        // circles run for 2 full turns: 4 pi / (rate dt) steps
+        let steps = (p.circles * std::f32::consts::TAU / (p.circle_rate * 0.5)).ceil() as usize;
+        for i in 0..steps - 3 {
+            f.step(&obs(2.0 + i as f32, 0.0, psi), 0.5);
+        }
+        assert!(matches!(f.state, HighState::Circle { .. }));
+        // a new hit restarts the circles
+        f.step(&obs(500.0, 5.0, psi), 0.5);
+        assert!(
+            matches!(f.state, HighState::Circle { turned, .. } if turned <= p.circle_rate * 0.5 + 1e-6)
+        );
+        for i in 0..steps + 2 {
+            f.step(&obs(501.0 + i as f32, 0.0, psi), 0.5);
+        }
+        assert_eq!(f.state, HighState::Search { left: false });
+    }
+}

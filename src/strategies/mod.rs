@@ -1,0 +1,208 @@
+//! Controllers: every strategy a robot can run — the evolved CTRNN, the
+//! silkworm moth, FSM-low and FSM-high — behind one [`Controller`] trait,
+//! and a generic runner that steps any controller through the same world as
+//! the CTRNN backends (same sensing, cost accumulators, kinematics, random
+//! toroid: `robot::{sense_reading, sense_upwind, accumulate, act}`).
+//!
+//! The runner is scalar and runs on all cores (one run per task). The
+//! evolved CTRNN has fast paths (`eval::cpu`, `eval::gpu`); its controller
+//! here runs the very same network code (`Lanes::<1>::think`), and a test
+//! checks that both give identical results.
+
+pub mod fsm;
+pub mod moth;
+
+use rayon::prelude::*;
+
+use crate::cost::RunResult;
+use crate::ctrnn::Genome;
+use crate::eval::{EvalSetup, RunPlan, RunSpec};
+use crate::robot::{accumulate, act, sense_reading, sense_upwind, Lanes, Pose, RobotStatic};
+
+/// What a controller observes at one step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Obs {
+    /// Time since the start of the run (s).
+    pub t: f32,
+    /// Chemical reading at the robot's centre (threshold applied).
+    pub c: f32,
+    /// Readings of two antennae at +-`SIDE_ANGLE` from the heading, `SIDE_DIST`
+    /// from the centre (the moth's sensors; 0 unless `needs_sides`).
+    pub c_left: f32,
+    pub c_right: f32,
+    /// Upwind vector -u at the robot.
+    pub up: [f32; 2],
+    /// Unit heading.
+    pub hx: f32,
+    pub hy: f32,
+}
+
+impl Obs {
+    /// Signed angle from the heading to the upwind direction (rad, positive:
+    /// upwind lies to the left).
+    pub fn upwind_angle(&self) -> f32 {
+        let dot = self.hx * self.up[0] + self.hy * self.up[1];
+        let cr = self.hx * self.up[1] - self.hy * self.up[0];
+        cr.atan2(dot)
+    }
+}
+
+/// What a controller does.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Act {
+    /// Forward speed (m/s).
+    pub v: f32,
+    /// Turn rate (rad/s, positive = left).
+    pub psi_dot: f32,
+    /// Source identification output (O4).
+    pub o4: bool,
+}
+
+/// A strategy. One instance drives one run.
+pub trait Controller: Send {
+    fn step(&mut self, obs: &Obs, dt: f32) -> Act;
+    /// Whether the two antennae must be read.
+    fn needs_sides(&self) -> bool {
+        false
+    }
+}
+
+/// Antennae of the moth (paper 2.5): +-30 degrees, 0.75 m from the centre.
+pub const SIDE_ANGLE_DEG: f32 = 30.0;
+pub const SIDE_DIST: f32 = 0.75;
+
+/// The evolved CTRNN as a controller (same code as the batch backends).
+pub struct CtrnnController {
+    lanes: Lanes<1>,
+    rs: RobotStatic,
+}
+
+impl CtrnnController {
+    pub fn new(genome: &Genome, rs: RobotStatic, cf_init: f32) -> Self {
+        let st = crate::robot::RobotState {
+            cf: cf_init,
+            hx: 1.0,
+            ..Default::default()
+        };
+        CtrnnController {
+            lanes: Lanes::<1>::load(&[st], &[genome.genes()]),
+            rs,
+        }
+    }
+}
+
+impl Controller for CtrnnController {
+    fn step(&mut self, o: &Obs, _dt: f32) -> Act {
+        let rs = self.rs;
+        let s = crate::robot::ctrnn_inputs(&rs, o.c, &mut self.lanes.cf[0], o.up, o.hx, o.hy);
+        let out = self.lanes.think(&rs, &s.map(|v| [v]));
+        Act {
+            v: (out[2][0] + 1.0) * 0.5 * rs.v_max,
+            psi_dot: (out[1][0] - out[0][0]) * 0.5 * rs.psi_dot_max,
+            o4: out[3][0] >= 0.0,
+        }
+    }
+}
+
+/// One recorded step of a controller run (for traces and plots).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Sample {
+    pub t: f32,
+    pub x: f32,
+    pub y: f32,
+    pub c: f32,
+    pub v: f32,
+    pub psi_dot: f32,
+    pub o4: bool,
+}
+
+/// Runs one run of `plan` with `ctrl`; returns its result and, when
+/// `record`, every step.
+pub fn run_one(
+    setup: &EvalSetup,
+    spec: &RunSpec,
+    entity: u32,
+    ctrl: &mut dyn Controller,
+    record: bool,
+) -> (RunResult, Vec<Sample>) {
+    let scen = &setup.scenarios[spec.scenario as usize];
+    let mut rs = setup.robot_static(1);
+    rs.src_x = scen.info.source[0];
+    rs.src_y = scen.info.source[1];
+    let init = crate::robot::RobotState::start(
+        spec.x0,
+        spec.y0,
+        spec.psi0,
+        spec.genome,
+        spec.key,
+        entity,
+        setup.robot.cf_init,
+    );
+    let mut p = Pose {
+        x: init.x,
+        y: init.y,
+        hx: init.hx,
+        hy: init.hy,
+    };
+    let mut st = init;
+    let mut n = [[0u32; 1]; 4];
+    let (ca, sa) = (
+        SIDE_ANGLE_DEG.to_radians().cos(),
+        SIDE_ANGLE_DEG.to_radians().sin(),
+    );
+    let sides = ctrl.needs_sides();
+    let mut trace = Vec::new();
+    for k in 0..setup.robot.steps {
+        let conc = scen.frame(k);
+        let r = sense_reading(&rs, conc, p.x, p.y);
+        st.c_sum += r;
+        let mut o = Obs {
+            t: k as f32 * rs.dt,
+            c: r as f32,
+            up: sense_upwind(&rs, scen.wind_frame(k), p.x, p.y),
+            hx: p.hx,
+            hy: p.hy,
+            ..Default::default()
+        };
+        if sides {
+            let (lx, ly) = (p.hx * ca - p.hy * sa, p.hx * sa + p.hy * ca);
+            let (rx, ry) = (p.hx * ca + p.hy * sa, -p.hx * sa + p.hy * ca);
+            o.c_left = sense_reading(&rs, conc, p.x + SIDE_DIST * lx, p.y + SIDE_DIST * ly) as f32;
+            o.c_right = sense_reading(&rs, conc, p.x + SIDE_DIST * rx, p.y + SIDE_DIST * ry) as f32;
+        }
+        let a = ctrl.step(&o, rs.dt);
+        if record {
+            trace.push(Sample {
+                t: o.t,
+                x: p.x,
+                y: p.y,
+                c: o.c,
+                v: a.v,
+                psi_dot: a.psi_dot,
+                o4: a.o4,
+            });
+        }
+        st.passed |= accumulate(&rs, p.x, p.y, a.o4, &mut n, 0);
+        act(&rs, &mut p, a.v, a.psi_dot, spec.key, entity, k);
+    }
+    st.x = p.x;
+    st.y = p.y;
+    st.n = [n[0][0], n[1][0], n[2][0], n[3][0]];
+    (setup.finalize(&st, spec), trace)
+}
+
+/// Runs every run of `plan` in parallel; `make` builds run i's controller.
+pub fn run_plan(
+    setup: &EvalSetup,
+    plan: &RunPlan,
+    make: &(dyn Fn(&RunSpec) -> Box<dyn Controller> + Sync),
+) -> Vec<RunResult> {
+    plan.runs
+        .par_iter()
+        .enumerate()
+        .map(|(i, spec)| {
+            let mut c = make(spec);
+            run_one(setup, spec, i as u32, c.as_mut(), false).0
+        })
+        .collect()
+}

@@ -1,0 +1,262 @@
+//! The controller abstraction and the benchmark commands.
+
+use std::process::{Command, Output};
+
+use gpuevo::bench::random_genomes;
+use gpuevo::config::Preset;
+use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
+use gpuevo::plume::{self, PlumeModel};
+use gpuevo::strategies::{run_plan, Controller, CtrnnController};
+
+fn short_setup() -> EvalSetup {
+    short_setup_of("low")
+}
+
+/// Two full-length (1200 s) scenarios of a preset.
+fn full_setup_of(preset: &str) -> EvalSetup {
+    let p = Preset::builtin(preset).unwrap();
+    let s: Vec<_> = [5u64, 6]
+        .iter()
+        .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
+        .collect();
+    EvalSetup::new(&p, s).unwrap()
+}
+
+fn short_setup_of(preset: &str) -> EvalSetup {
+    let mut p = Preset::builtin(preset).unwrap();
+    p.plume.frames = 400;
+    p.robot.steps = 400;
+    let s: Vec<_> = [5u64, 6]
+        .iter()
+        .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
+        .collect();
+    EvalSetup::new(&p, s).unwrap()
+}
+
+/// The CTRNN run through the generic controller runner gives exactly the
+/// batch CPU backend's results: one world, one network, two drivers.
+#[test]
+fn ctrnn_controller_equals_batch_backend() {
+    let setup = short_setup();
+    let genomes = random_genomes(12, 8);
+    let plan = RunPlan::build(4, 12, &[0, 1], 3, StartMode::Plume, &setup.robot);
+    let batch = CpuEvaluator::new(setup.clone())
+        .evaluate(&genomes, &plan)
+        .unwrap();
+    let rs = setup.robot_static(1);
+    let cf = setup.robot.cf_init;
+    let gen = &genomes;
+    let generic = run_plan(&setup, &plan, &|spec| {
+        Box::new(CtrnnController::new(&gen[spec.genome as usize], rs, cf)) as Box<dyn Controller>
+    });
+    assert_eq!(batch, generic);
+    assert!(batch.iter().any(|r| r.c_mean > 0.0));
+}
+
+/// The moth (briefly optimised, as the product optimises it) and the FSMs do
+/// what they are for: over full 1200 s runs from inside the plume they end
+/// up clearly closer to the source than a robot that drives straight.
+#[test]
+fn hand_coded_strategies_follow_the_plume() {
+    use gpuevo::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
+    use gpuevo::strategies::moth::Moth;
+    use gpuevo::strategies::{Act, Obs};
+    struct Straight;
+    impl Controller for Straight {
+        fn step(&mut self, _: &Obs, _: f32) -> Act {
+            Act {
+                v: 0.4,
+                psi_dot: 0.0,
+                o4: false,
+            }
+        }
+    }
+    let mean = |setup: &EvalSetup, make: &(dyn Fn() -> Box<dyn Controller> + Sync)| {
+        let plan = RunPlan::build(11, 1, &[0, 1], 60, StartMode::Plume, &setup.robot);
+        let r = run_plan(setup, &plan, &|_| make());
+        r.iter().map(|x| x.d_t).sum::<f64>() / r.len() as f64
+    };
+    for preset in ["low", "high"] {
+        let setup = full_setup_of(preset);
+        let straight = mean(&setup, &|| Box::new(Straight));
+        // the moth as the product uses it: parameters optimised by the GA (briefly here)
+        let gp = gpuevo::ga::GaParams {
+            pop: 16,
+            generations: 8,
+            ..Default::default()
+        };
+        let (mp, _) =
+            gpuevo::protocol::compare::optimize_moth(&setup, &gp, 4, 6, 3, &mut |_, _| {});
+        let moth = mean(&setup, &|| Box::new(Moth::new(mp)));
+        let (name, fsm) = if preset == "low" {
+            (
+                "fsm-low",
+                mean(&setup, &|| Box::new(FsmLow::new(FsmLowParams::default()))),
+            )
+        } else {
+            (
+                "fsm-high",
+                mean(&setup, &|| Box::new(FsmHigh::new(FsmHighParams::default()))),
+            )
+        };
+        eprintln!("{preset}: mean d_T after 1200 s from plume starts: straight {straight:.1}, moth {moth:.1}, {name} {fsm:.1}");
+        // Measured when written: moth and FSM-low at about 0.55-0.7 of the
+        // straight-line distance, FSM-high at about 0.85 (it is the weakest
+        // strategy in this plume model), hence its looser bound.
+        for (n, d, bound) in [
+            ("moth", moth, 0.8),
+            (name, fsm, if preset == "low" { 0.8 } else { 0.9 }),
+        ] {
+            assert!(d < straight * bound, "{preset}: {n} ({d:.1} m) not clearly better than driving straight ({straight:.1} m)");
+        }
+    }
+}
+
+fn gpuevo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gpuevo"))
+        .args(args)
+        .env("GPUEVO_BACKEND", "cpu")
+        .output()
+        .unwrap()
+}
+
+fn user_error(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        err.to_lowercase().contains(&needle.to_lowercase()),
+        "'{needle}' not in: {err}"
+    );
+}
+
+#[test]
+fn moth_optimize_and_compare_commands() {
+    let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("scenario-cache");
+    let c = cache.to_str().unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let moth = tmp.path().join("moth.json");
+    let out = gpuevo(&[
+        "moth",
+        "optimize",
+        "--preset",
+        "low",
+        "--generations",
+        "2",
+        "--runs",
+        "3",
+        "--post-runs",
+        "3",
+        "--out",
+        moth.to_str().unwrap(),
+        "--cache",
+        c,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&moth).unwrap()).unwrap();
+    assert_eq!(f["format"], "gpuevo-moth");
+    let v = f["params"]["v"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&v));
+    // a run folder with a champion (here: a fixed genome)
+    let run = tmp.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    let g = random_genomes(1, 3).remove(0);
+    std::fs::write(
+        run.join("champion.json"),
+        g.to_json(serde_json::json!({})).to_string(),
+    )
+    .unwrap();
+    let out = gpuevo(&[
+        "compare",
+        "--preset",
+        "low",
+        "--run",
+        run.to_str().unwrap(),
+        "--moth",
+        moth.to_str().unwrap(),
+        "--runs",
+        "40",
+        "--json",
+        "--cache",
+        c,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = j["rows"].as_array().unwrap();
+    let names: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["strategy"].as_str().unwrap().into(),
+                r["start"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    for want in [
+        ("ctrnn", "plume"),
+        ("moth", "plume"),
+        ("fsm-low", "plume"),
+        ("ctrnn", "random"),
+        ("fsm-low", "random"),
+    ] {
+        assert!(
+            names.contains(&(want.0.to_string(), want.1.to_string())),
+            "missing row {want:?}: {names:?}"
+        );
+    }
+    for r in rows {
+        for k in ["d_T_mean", "d_T_std", "p_within_6m", "runs"] {
+            assert!(r.get(k).is_some(), "row lacks {k}");
+        }
+        assert_eq!(r["runs"], 40);
+    }
+    let p = j["p_value_ctrnn_vs_moth"].as_f64().unwrap();
+    assert!(p > 0.0 && p <= 1.0);
+
+    // bad input
+    let rs = run.to_str().unwrap();
+    user_error(
+        &gpuevo(&["compare", "--preset", "medium", "--run", rs]),
+        "unknown preset",
+    );
+    user_error(
+        &gpuevo(&[
+            "compare",
+            "--run",
+            tmp.path().to_str().unwrap(),
+            "--moth",
+            moth.to_str().unwrap(),
+        ]),
+        "no champion.json",
+    );
+    user_error(
+        &gpuevo(&["compare", "--run", rs, "--moth", "/nonexistent-moth.json"]),
+        "no such file",
+    );
+    let bad = tmp.path().join("bad.json");
+    std::fs::write(&bad, "{\"format\": \"gpuevo-moth\"").unwrap();
+    user_error(
+        &gpuevo(&["compare", "--run", rs, "--moth", bad.to_str().unwrap()]),
+        "not a moth parameter file",
+    );
+    let mut wrong = f.clone();
+    wrong["params"]["v"] = serde_json::json!(3.0);
+    std::fs::write(&bad, wrong.to_string()).unwrap();
+    user_error(
+        &gpuevo(&["compare", "--run", rs, "--moth", bad.to_str().unwrap()]),
+        "outside",
+    );
+    user_error(
+        &gpuevo(&["moth", "optimize", "--preset", "x"]),
+        "unknown preset",
+    );
+}
