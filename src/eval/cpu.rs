@@ -36,37 +36,20 @@ impl CpuEvaluator {
         k1: u32,
     ) {
         let rs = self.setup.robot_static(states.len() as u32);
-        // group robot indices by scenario, then into lane groups
-        let mut order: Vec<usize> = (0..states.len()).collect();
-        order.sort_by_key(|&i| plan.runs[i].scenario);
+        // robots of one scenario, in lane groups, in blocks of up to
+        // BLOCK_GROUPS groups that advance in lockstep, step by step, so each
+        // step's frame stays in L1 while every group of the block reads it
+        let (order, ranges) = plan.by_scenario();
         let mut groups: Vec<&[usize]> = Vec::new();
-        let mut start = 0;
-        while start < order.len() {
-            let s = plan.runs[order[start]].scenario;
-            let mut end = start;
-            while end < order.len() && end - start < LANES && plan.runs[order[end]].scenario == s {
-                end += 1;
+        let mut blocks: Vec<std::ops::Range<usize>> = Vec::new();
+        for &(_, start, count) in &ranges {
+            let g0 = groups.len();
+            groups.extend(order[start..start + count].chunks(LANES));
+            for b in (g0..groups.len()).step_by(BLOCK_GROUPS) {
+                blocks.push(b..(b + BLOCK_GROUPS).min(groups.len()));
             }
-            groups.push(&order[start..end]);
-            start = end;
         }
-        // Blocks of up to BLOCK_GROUPS groups of one scenario advance in
-        // lockstep, step by step, so each step's frame stays in L1 while
-        // every group of the block reads it.
-        let mut blocks: Vec<&[&[usize]]> = Vec::new();
-        let mut b0 = 0;
-        while b0 < groups.len() {
-            let sc = plan.runs[groups[b0][0]].scenario;
-            let mut b1 = b0;
-            while b1 < groups.len()
-                && b1 - b0 < BLOCK_GROUPS
-                && plan.runs[groups[b1][0]].scenario == sc
-            {
-                b1 += 1;
-            }
-            blocks.push(&groups[b0..b1]);
-            b0 = b1;
-        }
+        let blocks: Vec<&[&[usize]]> = blocks.into_iter().map(|r| &groups[r]).collect();
         let scen = &self.setup.scenarios;
         let snapshot: &[RobotState] = states;
         let done: Vec<Vec<(usize, RobotState)>> = blocks

@@ -136,20 +136,12 @@ impl GpuEvaluator {
             return Ok(());
         }
         // permutation: robots of each scenario contiguous
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by_key(|&i| plan.runs[i].scenario);
+        let (order, by) = plan.by_scenario();
         let sorted: Vec<RobotState> = order.iter().map(|&i| states[i]).collect();
-        let mut ranges = Vec::new(); // (scenario, start, count)
-        let mut s0 = 0;
-        while s0 < n {
-            let sc = plan.runs[order[s0]].scenario;
-            let mut e = s0;
-            while e < n && plan.runs[order[e]].scenario == sc {
-                e += 1;
-            }
-            ranges.push((sc as usize, s0 as u32, (e - s0) as u32));
-            s0 = e;
-        }
+        let ranges: Vec<(usize, u32, u32)> = by
+            .iter()
+            .map(|&(sc, s0, c)| (sc as usize, s0 as u32, c as u32))
+            .collect();
         let rs = self.setup.robot_static(n as u32);
         let genes: Vec<f32> = genomes
             .iter()

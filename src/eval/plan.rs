@@ -28,6 +28,23 @@ pub struct RunSpec {
     pub psi0: f32,
 }
 
+/// Run `i`'s start under `key`: uniform in the mode's box, heading in [-pi, pi].
+fn draw_start(key: u32, i: u32, b: [f32; 4]) -> (f32, f32, f32) {
+    let u = |p| rng::uniform(key, i, 0, p) as f64;
+    (
+        (b[0] as f64 + (b[1] - b[0]) as f64 * u(purpose::START_X)) as f32,
+        (b[2] as f64 + (b[3] - b[2]) as f64 * u(purpose::START_Y)) as f32,
+        (-std::f64::consts::PI + std::f64::consts::TAU * u(purpose::START_PSI)) as f32,
+    )
+}
+
+fn start_box(mode: StartMode, robot: &RobotParams) -> [f32; 4] {
+    match mode {
+        StartMode::Random => robot.random_box,
+        StartMode::Plume => robot.plume_box,
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunPlan {
     pub runs: Vec<RunSpec>,
@@ -45,26 +62,20 @@ impl RunPlan {
         mode: StartMode,
         robot: &RobotParams,
     ) -> RunPlan {
-        let b = match mode {
-            StartMode::Random => robot.random_box,
-            StartMode::Plume => robot.plume_box,
-        };
+        let b = start_box(mode, robot);
         let mut runs =
             Vec::with_capacity((n_genomes as usize) * scenarios.len() * per_scenario as usize);
         for g in 0..n_genomes {
             for &s in scenarios {
                 for _ in 0..per_scenario {
-                    let i = runs.len() as u32;
-                    let u = |p| rng::uniform(key, i, 0, p) as f64;
+                    let (x0, y0, psi0) = draw_start(key, runs.len() as u32, b);
                     runs.push(RunSpec {
                         key,
                         genome: g,
                         scenario: s,
-                        x0: (b[0] as f64 + (b[1] - b[0]) as f64 * u(purpose::START_X)) as f32,
-                        y0: (b[2] as f64 + (b[3] - b[2]) as f64 * u(purpose::START_Y)) as f32,
-                        psi0: (-std::f64::consts::PI
-                            + std::f64::consts::TAU * u(purpose::START_PSI))
-                            as f32,
+                        x0,
+                        y0,
+                        psi0,
                     });
                 }
             }
@@ -85,23 +96,18 @@ impl RunPlan {
         mode: StartMode,
         robot: &RobotParams,
     ) -> RunPlan {
-        let b = match mode {
-            StartMode::Random => robot.random_box,
-            StartMode::Plume => robot.plume_box,
-        };
+        let b = start_box(mode, robot);
         let mut out = Vec::with_capacity(n_genomes as usize * runs as usize);
         for g in 0..n_genomes {
             for r in 0..runs {
-                let i = g * runs + r;
-                let u = |p| rng::uniform(key, i, 0, p) as f64;
+                let (x0, y0, psi0) = draw_start(key, g * runs + r, b);
                 out.push(RunSpec {
                     key,
                     genome: genome0 + g,
                     scenario: scenarios[r as usize % scenarios.len()],
-                    x0: (b[0] as f64 + (b[1] - b[0]) as f64 * u(purpose::START_X)) as f32,
-                    y0: (b[2] as f64 + (b[3] - b[2]) as f64 * u(purpose::START_Y)) as f32,
-                    psi0: (-std::f64::consts::PI + std::f64::consts::TAU * u(purpose::START_PSI))
-                        as f32,
+                    x0,
+                    y0,
+                    psi0,
                 });
             }
         }
@@ -111,6 +117,25 @@ impl RunPlan {
     /// Appends another plan's runs (their keys travel with them).
     pub fn extend(&mut self, other: RunPlan) {
         self.runs.extend(other.runs);
+    }
+
+    /// Run indices sorted by scenario, and the `(scenario, start, count)`
+    /// ranges of that order: both backends step one scenario's robots together.
+    pub fn by_scenario(&self) -> (Vec<usize>, Vec<(u32, usize, usize)>) {
+        let mut order: Vec<usize> = (0..self.runs.len()).collect();
+        order.sort_by_key(|&i| self.runs[i].scenario);
+        let mut ranges = Vec::new();
+        let mut s0 = 0;
+        while s0 < order.len() {
+            let sc = self.runs[order[s0]].scenario;
+            let mut e = s0;
+            while e < order.len() && self.runs[order[e]].scenario == sc {
+                e += 1;
+            }
+            ranges.push((sc, s0, e - s0));
+            s0 = e;
+        }
+        (order, ranges)
     }
 
     pub fn len(&self) -> usize {

@@ -1,25 +1,7 @@
 //! The binary: main commands work, bad input gives a clear message and exit
 //! code 2 without a panic.
 
-use std::process::{Command, Output};
-
-fn gpuevo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gpuevo"))
-        .args(args)
-        .env("GPUEVO_BACKEND", "cpu")
-        .output()
-        .unwrap()
-}
-
-fn assert_user_error(out: &Output, needle: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "expected exit 2, stderr: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    assert!(
-        err.to_lowercase().contains(&needle.to_lowercase()),
-        "message lacks '{needle}': {err}"
-    );
-}
+use crate::common::{assert_user_error, gpuevo};
 
 #[test]
 fn generate_stats_render_roundtrip() {

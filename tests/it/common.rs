@@ -29,3 +29,23 @@ pub fn short_model(preset: &str, seed: u64, frames: u32) -> PlumeModel {
     p.plume.frames = frames;
     PlumeModel::new(&p, seed)
 }
+
+/// Runs the binary on the CPU backend.
+pub fn gpuevo(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_gpuevo"))
+        .args(args)
+        .env("GPUEVO_BACKEND", "cpu")
+        .output()
+        .unwrap()
+}
+
+/// Asserts a user error: exit code 2, no panic, a message containing `needle`.
+pub fn assert_user_error(out: &std::process::Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "expected exit 2, stderr: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    assert!(
+        err.to_lowercase().contains(&needle.to_lowercase()),
+        "message lacks '{needle}': {err}"
+    );
+}

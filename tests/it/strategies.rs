@@ -1,12 +1,12 @@
 //! The controller abstraction and the benchmark commands.
 
-use std::process::{Command, Output};
-
 use gpuevo::bench::random_genomes;
 use gpuevo::config::Preset;
 use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel};
 use gpuevo::strategies::{run_plan, Controller, CtrnnController};
+
+use crate::common::{assert_user_error, gpuevo};
 
 fn short_setup() -> EvalSetup {
     short_setup_of("low")
@@ -112,24 +112,6 @@ fn hand_coded_strategies_follow_the_plume() {
     }
 }
 
-fn gpuevo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gpuevo"))
-        .args(args)
-        .env("GPUEVO_BACKEND", "cpu")
-        .output()
-        .unwrap()
-}
-
-fn user_error(out: &Output, needle: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(
-        err.to_lowercase().contains(&needle.to_lowercase()),
-        "'{needle}' not in: {err}"
-    );
-}
-
 #[test]
 fn moth_optimize_and_compare_commands() {
     let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("scenario-cache");
@@ -224,11 +206,11 @@ fn moth_optimize_and_compare_commands() {
 
     // bad input
     let rs = run.to_str().unwrap();
-    user_error(
+    assert_user_error(
         &gpuevo(&["compare", "--preset", "medium", "--run", rs]),
         "unknown preset",
     );
-    user_error(
+    assert_user_error(
         &gpuevo(&[
             "compare",
             "--run",
@@ -238,24 +220,24 @@ fn moth_optimize_and_compare_commands() {
         ]),
         "no champion.json",
     );
-    user_error(
+    assert_user_error(
         &gpuevo(&["compare", "--run", rs, "--moth", "/nonexistent-moth.json"]),
         "no such file",
     );
     let bad = tmp.path().join("bad.json");
     std::fs::write(&bad, "{\"format\": \"gpuevo-moth\"").unwrap();
-    user_error(
+    assert_user_error(
         &gpuevo(&["compare", "--run", rs, "--moth", bad.to_str().unwrap()]),
         "not a moth parameter file",
     );
     let mut wrong = f.clone();
     wrong["params"]["v"] = serde_json::json!(3.0);
     std::fs::write(&bad, wrong.to_string()).unwrap();
-    user_error(
+    assert_user_error(
         &gpuevo(&["compare", "--run", rs, "--moth", bad.to_str().unwrap()]),
         "outside",
     );
-    user_error(
+    assert_user_error(
         &gpuevo(&["moth", "optimize", "--preset", "x"]),
         "unknown preset",
     );
