@@ -31,6 +31,9 @@ pub enum Command {
     /// The silkworm moth benchmark strategy.
     #[command(subcommand)]
     Moth(MothCmd),
+    /// The FSM re-implementations of the evolved behaviours.
+    #[command(subcommand)]
+    Fsm(FsmCmd),
     /// Compare an evolved champion with the optimised moth and the FSM (paper 3.2, 4.2).
     Compare(CompareArgs),
     /// Evaluate one genome (JSON) on a preset's scenarios.
@@ -187,7 +190,7 @@ pub struct MothOptimizeArgs {
     /// Turbulence preset: low or high.
     #[arg(long, default_value = "low")]
     pub preset: String,
-    /// Parameter file to write (default moth-<preset>.json).
+    /// Parameter file to write (default moth-<preset>.json or fsm-<preset>.json).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// GA generations.
@@ -206,6 +209,12 @@ pub struct MothOptimizeArgs {
     pub cache: Option<PathBuf>,
 }
 
+#[derive(Subcommand, Debug)]
+pub enum FsmCmd {
+    /// Optimise the preset's FSM parameters with the GA on the training scenarios (random starts).
+    Optimize(MothOptimizeArgs),
+}
+
 #[derive(Args, Debug)]
 pub struct CompareArgs {
     /// Turbulence preset: low or high.
@@ -217,6 +226,9 @@ pub struct CompareArgs {
     /// Moth parameter file; without it the moth is optimised first (and cached).
     #[arg(long)]
     pub moth: Option<PathBuf>,
+    /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in FSM parameters.
+    #[arg(long)]
+    pub fsm: Option<PathBuf>,
     /// Test runs per strategy and start mode.
     #[arg(long, default_value_t = 1000)]
     pub runs: u32,

@@ -14,6 +14,7 @@ use crate::ga::GaParams;
 use crate::gpu::Backend;
 use crate::plume::cache;
 use crate::protocol::compare;
+use crate::strategies::fsm::{FsmFile, FsmHighParams, FsmLowParams, FSM_FORMAT};
 use crate::strategies::moth::{MothFile, MOTH_FORMAT};
 
 fn optimize(
@@ -85,6 +86,86 @@ pub fn moth_optimize(a: MothOptimizeArgs) -> Result<()> {
     Ok(())
 }
 
+pub fn fsm_optimize(a: MothOptimizeArgs) -> Result<()> {
+    let preset = Preset::builtin(&a.preset)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("fsm-{}.json", preset.name)));
+    check_writable(&out)?;
+    if a.generations == 0 || a.runs == 0 || a.post_runs == 0 {
+        return Err(Error::Input(
+            "--generations, --runs and --post-runs must be at least 1".into(),
+        )
+        .into());
+    }
+    let train = scenarios(
+        &preset,
+        &preset.train_seeds,
+        a.cache.as_deref(),
+        &Backend::Cpu,
+    )?;
+    let setup = EvalSetup::new(&preset, train)?;
+    let gp = GaParams {
+        generations: a.generations,
+        ..Default::default()
+    };
+    let pb = bar(
+        a.generations as u64,
+        "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
+        "optimising the FSM",
+    );
+    let (genes, d) = compare::optimize_fsm(
+        &setup,
+        &preset.name,
+        &gp,
+        a.runs,
+        a.post_runs,
+        a.seed,
+        &mut |g, best| {
+            pb.set_position(g as u64);
+            pb.set_message(format!("optimising the FSM: best mean d_T {best:6.2} m"));
+        },
+    );
+    pb.finish_and_clear();
+    let (strategy, names): (&str, Vec<String>) = if preset.name == "high" {
+        (
+            "fsm-high",
+            FsmHighParams::NAMES.iter().map(|s| s.to_string()).collect(),
+        )
+    } else {
+        (
+            "fsm-low",
+            FsmLowParams::NAMES.iter().map(|s| s.to_string()).collect(),
+        )
+    };
+    let f = FsmFile {
+        format: FSM_FORMAT.into(),
+        version: 1,
+        preset: preset.name.clone(),
+        strategy: strategy.into(),
+        names,
+        genes,
+        train_d_t_mean: d,
+        generations: a.generations,
+        seed: a.seed,
+    };
+    f.save(&out)?;
+    let pairs: Vec<String> = f
+        .names
+        .iter()
+        .zip(&f.genes)
+        .map(|(n, g)| format!("{n} = {g:.3}"))
+        .collect();
+    eprintln!(
+        "{strategy} ({}): {} (training mean d_T {d:.2} m)",
+        preset.name,
+        pairs.join(", ")
+    );
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
 pub fn compare(a: CompareArgs) -> Result<()> {
     let preset = Preset::builtin(&a.preset)?;
     if a.runs == 0 {
@@ -133,6 +214,27 @@ pub fn compare(a: CompareArgs) -> Result<()> {
     let backend = Backend::resolve(a.backend.backend)?;
     let test = scenarios(&preset, &[preset.test_seed], a.cache.as_deref(), &backend)?;
     let mut ev = eval::evaluator(&backend, EvalSetup::new(&preset, test)?)?;
+    let fsm_genes = match &a.fsm {
+        Some(p) => {
+            let f = FsmFile::load(p)?;
+            let want = if preset.name == "high" {
+                "fsm-high"
+            } else {
+                "fsm-low"
+            };
+            if f.strategy != want {
+                return Err(Error::Input(format!(
+                    "{} holds {} parameters but preset {} uses {want}",
+                    p.display(),
+                    f.strategy,
+                    preset.name
+                ))
+                .into());
+            }
+            Some(f.genes)
+        }
+        None => None,
+    };
     let c = compare::compare(
         &preset.name,
         &champion,
@@ -140,6 +242,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         ev.as_mut(),
         a.runs,
         a.seed,
+        fsm_genes,
     )?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&c)?);

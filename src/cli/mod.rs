@@ -20,6 +20,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Evolve(a) => evolve_cmd::run(a),
         Command::Eval(a) => eval_cmd::run(a),
         Command::Moth(args::MothCmd::Optimize(a)) => compare_cmd::moth_optimize(a),
+        Command::Fsm(args::FsmCmd::Optimize(a)) => compare_cmd::fsm_optimize(a),
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Adapters => plume_cmd::adapters(),
         Command::Bench(b) => plume_cmd::bench(b),

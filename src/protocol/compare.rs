@@ -20,11 +20,17 @@ use crate::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
 use crate::strategies::moth::{Moth, MothParams, BOUNDS};
 use crate::strategies::{run_plan, Controller};
 
-/// Mean d_T of moth parameter sets over a plan (genome index = parameter set).
-fn moth_costs(setup: &EvalSetup, plan: &RunPlan, params: &[MothParams]) -> Vec<f64> {
-    let res = run_plan(setup, plan, &|spec| {
-        Box::new(Moth::new(params[spec.genome as usize])) as Box<dyn Controller>
-    });
+/// Builds a controller from a parameter vector.
+pub type Maker<'a> = &'a (dyn Fn(&[f32]) -> Box<dyn Controller> + Sync);
+
+/// Mean d_T of parameter vectors over a plan (genome index = vector).
+fn param_costs(
+    setup: &EvalSetup,
+    plan: &RunPlan,
+    params: &[Vec<f32>],
+    make: Maker<'_>,
+) -> Vec<f64> {
+    let res = run_plan(setup, plan, &|spec| make(&params[spec.genome as usize]));
     let mut sum = vec![0f64; params.len()];
     let mut n = vec![0u32; params.len()];
     for (r, s) in res.iter().zip(&plan.runs) {
@@ -37,7 +43,50 @@ fn moth_costs(setup: &EvalSetup, plan: &RunPlan, params: &[MothParams]) -> Vec<f
         .collect()
 }
 
-/// Optimises the moth's parameters; returns them and their post-evaluation mean d_T.
+/// Optimises a controller's parameters (within `bounds`) with the GA for the
+/// lowest mean final distance from `start`, post-evaluating every
+/// generation's best; returns the winner and its post-evaluation mean d_T.
+#[allow(clippy::too_many_arguments)]
+pub fn optimize_params(
+    setup: &EvalSetup,
+    bounds: &[(f32, f32)],
+    make: Maker<'_>,
+    start: StartMode,
+    gp: &GaParams,
+    runs: u32,
+    post_runs: u32,
+    seed: u64,
+    progress: &mut dyn FnMut(usize, f64),
+) -> (Vec<f32>, f64) {
+    let key = rng::key_from_seed(seed);
+    let scen: Vec<u32> = (0..setup.scenarios.len() as u32).collect();
+    let mut pop = ga::initial_population(gp.pop, bounds, rng::derive_key(key, 1));
+    let mut bests = Vec::new();
+    for g in 0..gp.generations {
+        let k = rng::derive_key(rng::derive_key(key, 2), g as u32);
+        let plan = RunPlan::round_robin(k, 0, pop.len() as u32, &scen, runs, start, &setup.robot);
+        let costs = param_costs(setup, &plan, &pop, make);
+        let b = ga::best_index(&costs);
+        bests.push(pop[b].clone());
+        progress(g + 1, costs[b]);
+        pop = ga::next_generation(gp, &pop, &costs, bounds, rng::derive_key(key, 3), g as u32);
+    }
+    let plan = RunPlan::round_robin(
+        rng::derive_key(key, 4),
+        0,
+        bests.len() as u32,
+        &scen,
+        post_runs,
+        start,
+        &setup.robot,
+    );
+    let post = param_costs(setup, &plan, &bests, make);
+    let w = ga::best_index(&post);
+    (bests[w].clone(), post[w])
+}
+
+/// Optimises the moth's parameters (from plume starts: the moth only follows
+/// plumes); returns them and their post-evaluation mean d_T.
 pub fn optimize_moth(
     setup: &EvalSetup,
     gp: &GaParams,
@@ -46,41 +95,19 @@ pub fn optimize_moth(
     seed: u64,
     progress: &mut dyn FnMut(usize, f64),
 ) -> (MothParams, f64) {
-    let key = rng::key_from_seed(seed);
-    let bounds = BOUNDS.to_vec();
-    let scen: Vec<u32> = (0..setup.scenarios.len() as u32).collect();
-    let mut pop = ga::initial_population(gp.pop, &bounds, rng::derive_key(key, 1));
-    let mut bests = Vec::new();
-    for g in 0..gp.generations {
-        let params: Vec<MothParams> = pop.iter().map(|x| MothParams::from_genes(x)).collect();
-        let k = rng::derive_key(rng::derive_key(key, 2), g as u32);
-        let plan = RunPlan::round_robin(
-            k,
-            0,
-            pop.len() as u32,
-            &scen,
-            runs,
-            StartMode::Plume,
-            &setup.robot,
-        );
-        let costs = moth_costs(setup, &plan, &params);
-        let b = ga::best_index(&costs);
-        bests.push(params[b]);
-        progress(g + 1, costs[b]);
-        pop = ga::next_generation(gp, &pop, &costs, &bounds, rng::derive_key(key, 3), g as u32);
-    }
-    let plan = RunPlan::round_robin(
-        rng::derive_key(key, 4),
-        0,
-        bests.len() as u32,
-        &scen,
-        post_runs,
+    let make = |g: &[f32]| Box::new(Moth::new(MothParams::from_genes(g))) as Box<dyn Controller>;
+    let (g, d) = optimize_params(
+        setup,
+        &BOUNDS,
+        &make,
         StartMode::Plume,
-        &setup.robot,
+        gp,
+        runs,
+        post_runs,
+        seed,
+        progress,
     );
-    let post = moth_costs(setup, &plan, &bests);
-    let w = ga::best_index(&post);
-    (bests[w], post[w])
+    (MothParams::from_genes(&g), d)
 }
 
 /// One row of the comparison table.
@@ -138,17 +165,65 @@ pub fn bootstrap_p(a: &[f64], b: &[f64], resamples: usize, key: u32) -> f64 {
 /// Builds a fresh controller.
 pub type Factory = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
 
-/// The preset's FSM as a controller factory.
-pub fn fsm_for(preset: &str) -> (&'static str, Factory) {
+/// The preset's FSM (with `genes`, or its defaults) as a controller factory.
+pub fn fsm_for(preset: &str, genes: Option<Vec<f32>>) -> (&'static str, Factory) {
     if preset == "high" {
+        let p = genes
+            .map(|g| FsmHighParams::from_genes(&g))
+            .unwrap_or_default();
         (
             "fsm-high",
-            Box::new(|| Box::new(FsmHigh::new(FsmHighParams::default())) as Box<dyn Controller>),
+            Box::new(move || Box::new(FsmHigh::new(p)) as Box<dyn Controller>),
         )
     } else {
+        let p = genes
+            .map(|g| FsmLowParams::from_genes(&g))
+            .unwrap_or_default();
         (
             "fsm-low",
-            Box::new(|| Box::new(FsmLow::new(FsmLowParams::default())) as Box<dyn Controller>),
+            Box::new(move || Box::new(FsmLow::new(p)) as Box<dyn Controller>),
+        )
+    }
+}
+
+/// Optimises the preset's FSM parameters (from random starts: the FSMs
+/// search, follow and stay); returns the genes and their post-evaluation mean d_T.
+pub fn optimize_fsm(
+    setup: &EvalSetup,
+    preset: &str,
+    gp: &GaParams,
+    runs: u32,
+    post_runs: u32,
+    seed: u64,
+    progress: &mut dyn FnMut(usize, f64),
+) -> (Vec<f32>, f64) {
+    if preset == "high" {
+        let make =
+            |g: &[f32]| Box::new(FsmHigh::new(FsmHighParams::from_genes(g))) as Box<dyn Controller>;
+        optimize_params(
+            setup,
+            &FsmHighParams::BOUNDS,
+            &make,
+            StartMode::Random,
+            gp,
+            runs,
+            post_runs,
+            seed,
+            progress,
+        )
+    } else {
+        let make =
+            |g: &[f32]| Box::new(FsmLow::new(FsmLowParams::from_genes(g))) as Box<dyn Controller>;
+        optimize_params(
+            setup,
+            &FsmLowParams::BOUNDS,
+            &make,
+            StartMode::Random,
+            gp,
+            runs,
+            post_runs,
+            seed,
+            progress,
         )
     }
 }
@@ -171,11 +246,12 @@ pub fn compare(
     test: &mut dyn Evaluator,
     runs: u32,
     seed: u64,
+    fsm_genes: Option<Vec<f32>>,
 ) -> crate::error::Result<Comparison> {
     let setup = test.setup().clone();
     let key = rng::key_from_seed(seed);
     let mut rows = Vec::new();
-    let (fsm_name, fsm) = fsm_for(preset);
+    let (fsm_name, fsm) = fsm_for(preset, fsm_genes);
     let mut ctrnn_plume = Vec::new();
     let mut moth_plume = Vec::new();
     for (i, start) in [StartMode::Plume, StartMode::Random]

@@ -204,6 +204,59 @@ fn moth_optimize_and_compare_commands() {
     let p = j["p_value_ctrnn_vs_moth"].as_f64().unwrap();
     assert!(p > 0.0 && p <= 1.0);
 
+    // GA-tuned FSM parameters can be passed to compare
+    let fsm = tmp.path().join("fsm.json");
+    let out = gpuevo(&[
+        "fsm",
+        "optimize",
+        "--preset",
+        "low",
+        "--generations",
+        "2",
+        "--runs",
+        "3",
+        "--post-runs",
+        "3",
+        "--out",
+        fsm.to_str().unwrap(),
+        "--cache",
+        c,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ff: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&fsm).unwrap()).unwrap();
+    assert_eq!(ff["strategy"], "fsm-low");
+    assert_eq!(ff["genes"].as_array().unwrap().len(), 9);
+    let args = [
+        "compare",
+        "--preset",
+        "low",
+        "--run",
+        run.to_str().unwrap(),
+        "--moth",
+        moth.to_str().unwrap(),
+        "--fsm",
+        fsm.to_str().unwrap(),
+        "--runs",
+        "20",
+        "--json",
+        "--cache",
+        c,
+    ];
+    let out = gpuevo(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut args_high = args.to_vec();
+    args_high[2] = "high";
+    assert_user_error(&gpuevo(&args_high), "uses fsm-high");
+
     // bad input
     let rs = run.to_str().unwrap();
     assert_user_error(
