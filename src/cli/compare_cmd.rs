@@ -180,6 +180,27 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         .into());
     }
     let champion = Genome::load(&champ_path)?;
+    let fsm_genes = match &a.fsm {
+        Some(p) => {
+            let f = FsmFile::load(p)?;
+            let want = if preset.name == "high" {
+                "fsm-high"
+            } else {
+                "fsm-low"
+            };
+            if f.strategy != want {
+                return Err(Error::Input(format!(
+                    "{} holds {} parameters but preset {} uses {want}",
+                    p.display(),
+                    f.strategy,
+                    preset.name
+                ))
+                .into());
+            }
+            Some(f.genes)
+        }
+        None => None,
+    };
     let moth = match &a.moth {
         Some(p) => MothFile::load(p)?,
         None => {
@@ -214,27 +235,6 @@ pub fn compare(a: CompareArgs) -> Result<()> {
     let backend = Backend::resolve(a.backend.backend)?;
     let test = scenarios(&preset, &[preset.test_seed], a.cache.as_deref(), &backend)?;
     let mut ev = eval::evaluator(&backend, EvalSetup::new(&preset, test)?)?;
-    let fsm_genes = match &a.fsm {
-        Some(p) => {
-            let f = FsmFile::load(p)?;
-            let want = if preset.name == "high" {
-                "fsm-high"
-            } else {
-                "fsm-low"
-            };
-            if f.strategy != want {
-                return Err(Error::Input(format!(
-                    "{} holds {} parameters but preset {} uses {want}",
-                    p.display(),
-                    f.strategy,
-                    preset.name
-                ))
-                .into());
-            }
-            Some(f.genes)
-        }
-        None => None,
-    };
     let c = compare::compare(
         &preset.name,
         &champion,
