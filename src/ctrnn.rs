@@ -133,7 +133,24 @@ impl Genome {
                 .ok_or_else(|| format!("gene {i} is not a number: {x}"))?;
             genes.push(f as f32);
         }
-        Genome::new(genes)
+        let g = Genome::new(genes)?;
+        // files written by gpuevo carry a checksum of the genes; hand-written ones may omit it
+        if let Some(c) = v.get("checksum") {
+            let want = c.as_str().ok_or("\"checksum\" must be a string")?;
+            if want != g.checksum() {
+                return Err(format!(
+                    "checksum mismatch (file says {want}, genes give {}): the genome file is corrupt",
+                    g.checksum()
+                ));
+            }
+        }
+        Ok(g)
+    }
+
+    /// CRC-32 (hex) of the genes as little-endian f32 bytes.
+    pub fn checksum(&self) -> String {
+        let bytes: Vec<u8> = self.0.iter().flat_map(|g| g.to_le_bytes()).collect();
+        format!("{:08x}", crc32fast::hash(&bytes))
     }
 
     /// The JSON document, with optional provenance fields merged in.
@@ -142,6 +159,7 @@ impl Genome {
             "format": GENOME_FORMAT,
             "version": GENOME_VERSION,
             "genes": self.0,
+            "checksum": self.checksum(),
         });
         if let (Some(d), serde_json::Value::Object(e)) = (doc.as_object_mut(), extra) {
             for (k, v) in e {
@@ -217,5 +235,12 @@ mod tests {
                 .unwrap_err()
                 .contains("not a genome")
         );
+        // a written file carries a checksum; a changed gene is detected
+        let mut doc = ok.to_json(serde_json::json!({}));
+        assert_eq!(doc["checksum"], ok.checksum());
+        doc["genes"][7] = serde_json::json!(0.25);
+        assert!(Genome::from_json(&doc.to_string())
+            .unwrap_err()
+            .contains("checksum mismatch"));
     }
 }

@@ -55,6 +55,7 @@ fn optimize(
         train_d_t_mean: d,
         generations,
         seed,
+        checksum: String::new(), // filled in by save()
     })
 }
 
@@ -149,6 +150,7 @@ pub fn fsm_optimize(a: MothOptimizeArgs) -> Result<()> {
         train_d_t_mean: d,
         generations: a.generations,
         seed: a.seed,
+        checksum: String::new(), // filled in by save()
     };
     f.save(&out)?;
     let pairs: Vec<String> = f

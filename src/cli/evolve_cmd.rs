@@ -191,6 +191,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         post_and_test: t_post,
     };
     report::write_results(&dir, &ck, &res, &backend.describe(), timing)?;
+    report::write_manifest(&dir)?;
     println!("{}", report::table_text(&ck, &res));
     let b = report::best_evolution(&res);
     println!(

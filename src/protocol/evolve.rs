@@ -311,5 +311,6 @@ pub fn evaluators(
 /// Writes the per-generation files from a checkpoint's state.
 pub fn write_progress_files(dir: &Path, ck: &Checkpoint) -> Result<()> {
     super::report::write_generations_csv(dir, ck)?;
-    super::report::write_bests_jsonl(dir, ck)
+    super::report::write_bests_jsonl(dir, ck)?;
+    super::report::write_manifest(dir)
 }

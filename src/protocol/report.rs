@@ -253,3 +253,29 @@ pub fn table_text(ck: &Checkpoint, res: &[EvoResult]) -> String {
     let _ = ck;
     s
 }
+
+/// Writes `DIR/manifest.json`: format, version and the size and CRC-32 of
+/// every other file in DIR, so any output can be checked after the fact.
+pub fn write_manifest(dir: &Path) -> Result<()> {
+    let mut files = serde_json::Map::new();
+    let mut names: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| crate::error::Error::io(dir, e))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_file())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n != "manifest.json" && !n.starts_with('.'))
+        .collect();
+    names.sort();
+    for n in names {
+        let p = dir.join(&n);
+        let bytes = std::fs::read(&p).map_err(|e| crate::error::Error::io(&p, e))?;
+        files.insert(n, serde_json::json!({"bytes": bytes.len(), "crc32": format!("{:08x}", crc32fast::hash(&bytes))}));
+    }
+    let doc = serde_json::json!({"format": "gpuevo-manifest", "version": 1, "files": files});
+    write_atomic(
+        &dir.join("manifest.json"),
+        serde_json::to_string_pretty(&doc)
+            .expect("serialises")
+            .as_bytes(),
+    )
+}

@@ -261,6 +261,9 @@ pub struct FsmFile {
     pub train_d_t_mean: f64,
     pub generations: usize,
     pub seed: u64,
+    /// CRC-32 (hex) of the genes.
+    #[serde(default)]
+    pub checksum: String,
 }
 
 pub const FSM_FORMAT: &str = "gpuevo-fsm";

@@ -81,9 +81,18 @@ pub struct MothFile {
     pub train_d_t_mean: f64,
     pub generations: usize,
     pub seed: u64,
+    /// CRC-32 (hex) of the parameters (see `params_checksum`).
+    #[serde(default)]
+    pub checksum: String,
 }
 
 pub const MOTH_FORMAT: &str = "gpuevo-moth";
+
+/// CRC-32 (hex) of parameters as little-endian f32 bytes.
+pub fn params_checksum(genes: &[f32]) -> String {
+    let bytes: Vec<u8> = genes.iter().flat_map(|g| g.to_le_bytes()).collect();
+    format!("{:08x}", crc32fast::hash(&bytes))
+}
 
 impl MothFile {
     pub fn load(path: &std::path::Path) -> Result<MothFile> {
