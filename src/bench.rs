@@ -86,9 +86,10 @@ pub fn random_genomes(n: usize, key: u32) -> Vec<crate::ctrnn::Genome> {
         .collect()
 }
 
-/// Robot-steps per second of `eval` on a batch of `batch` runs (30 genomes
-/// per 6 runs pattern: `batch / 6` genomes, 2 runs per each of 3 scenarios
-/// when the setup has 3, else all runs on scenario 0), over `steps` steps.
+/// Robot-steps per second of `eval` on a batch of `batch` full-length runs:
+/// random genomes, 2 runs per genome on each of the setup's scenarios (the
+/// 30 x 6 pattern of evolution), random starts; the time includes the device
+/// wait (evaluate downloads the final states).
 pub fn robot_throughput(
     eval: &mut dyn crate::eval::Evaluator,
     backend: &str,

@@ -21,8 +21,6 @@
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{Error, Result};
 
 pub const N_IN: usize = 4;
@@ -183,12 +181,6 @@ pub fn gene_name(g: usize) -> String {
         _ if g < INV_TAU => format!("theta_o[o{}]", g - THETA_O + 1),
         _ => format!("inv_tau[h{}]", g - INV_TAU),
     }
-}
-
-/// Serialisable description of the layout (for docs and tools).
-#[derive(Serialize, Deserialize)]
-pub struct Layout {
-    pub blocks: Vec<(String, usize, usize)>,
 }
 
 #[cfg(test)]

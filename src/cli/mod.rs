@@ -4,6 +4,7 @@
 //! turns them into messages and exit codes.
 
 pub mod args;
+pub mod bench_cmd;
 pub mod common;
 pub mod compare_cmd;
 pub mod eval_cmd;
@@ -22,7 +23,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Moth(args::MothCmd::Optimize(a)) => compare_cmd::moth_optimize(a),
         Command::Fsm(args::FsmCmd::Optimize(a)) => compare_cmd::fsm_optimize(a),
         Command::Compare(a) => compare_cmd::compare(a),
-        Command::Adapters => plume_cmd::adapters(),
-        Command::Bench(b) => plume_cmd::bench(b),
+        Command::Adapters => bench_cmd::adapters(),
+        Command::Bench(b) => bench_cmd::bench(b),
     }
 }

@@ -1,0 +1,95 @@
+//! `gpuevo adapters` and `gpuevo bench`.
+
+use anyhow::{Context, Result};
+
+use super::args::BenchArgs;
+use crate::bench;
+use crate::config::Preset;
+use crate::error::Error;
+use crate::gpu::{self, Backend, BackendChoice};
+
+pub fn adapters() -> Result<()> {
+    let list = gpu::list_adapters();
+    if list.is_empty() {
+        println!("no wgpu adapters found");
+    }
+    for i in &list {
+        println!(
+            "{:<50} {:?} {:?} driver: {} {}",
+            i.name, i.backend, i.device_type, i.driver, i.driver_info
+        );
+    }
+    let auto = Backend::resolve(BackendChoice::Auto)?;
+    println!("--backend auto -> {}", auto.describe());
+    Ok(())
+}
+
+pub fn bench(a: BenchArgs) -> Result<()> {
+    let preset = Preset::builtin(&a.preset)?;
+    if a.frames == 0 || a.batches.contains(&0) {
+        return Err(
+            Error::Input("--frames and every --batches value must be at least 1".into()).into(),
+        );
+    }
+    let mut backends = Vec::new();
+    if a.backends != "gpu" {
+        backends.push(Backend::Cpu);
+    }
+    if a.backends != "cpu" {
+        match Backend::resolve(BackendChoice::Gpu) {
+            Ok(b) => backends.push(b),
+            Err(e) if a.backends == "all" => eprintln!("no gpu rows: {e}"),
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let mut rows: Vec<serde_json::Value> = Vec::new();
+    if a.what != "robots" {
+        for b in &backends {
+            eprintln!("measuring plume generation on {} ...", b.describe());
+            let row =
+                bench::plume_generation(b, &preset, a.frames, 12345).context("plume bench")?;
+            if !a.json {
+                println!(
+                    "plume   {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s)",
+                    row.backend, row.adapter, row.frames_per_s, row.cell_updates_per_s, row.frames, row.seconds
+                );
+            }
+            rows.push(serde_json::to_value(row)?);
+        }
+    }
+    if a.what != "plume" {
+        let scen = super::common::scenarios(
+            &preset,
+            &preset.train_seeds,
+            a.cache.as_deref(),
+            &Backend::Cpu,
+        )?;
+        let setup = crate::eval::EvalSetup::new(&preset, scen)?;
+        for b in &backends {
+            let mut ev = crate::eval::evaluator(b, setup.clone())?;
+            for &batch in &a.batches {
+                eprintln!(
+                    "measuring robot steps on {} at batch {batch} ...",
+                    ev.describe()
+                );
+                let row =
+                    bench::robot_throughput(ev.as_mut(), b.name(), batch).context("robot bench")?;
+                if !a.json {
+                    println!(
+                        "robots  {:<6} {:<55} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s)",
+                        row.backend,
+                        row.adapter,
+                        row.batch,
+                        row.robot_steps_per_s / 1e6,
+                        row.seconds
+                    );
+                }
+                rows.push(serde_json::to_value(row)?);
+            }
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    Ok(())
+}
