@@ -6,8 +6,8 @@ use gpuevo::config::Preset;
 use gpuevo::gpu::GpuContext;
 use gpuevo::plume::PlumeModel;
 
-/// The GPU context for tests: software adapters allowed. Panics (fails the
-/// test) when no adapter exists at all — GPU tests never skip.
+/// The GPU context for tests: software adapters allowed. When wgpu finds
+/// none at all this panics, so every GPU test fails loudly.
 pub fn gpu() -> Arc<GpuContext> {
     static CTX: OnceLock<Arc<GpuContext>> = OnceLock::new();
     CTX.get_or_init(|| {
