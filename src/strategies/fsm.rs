@@ -300,12 +300,20 @@ impl FsmFile {
                 ),
             ));
         }
+        if f.checksum != super::moth::params_checksum(&f.genes) {
+            return Err(Error::format(
+                path,
+                "checksum mismatch: the FSM parameter file is corrupt or was edited",
+            ));
+        }
         Ok(f)
     }
     pub fn save(&self, path: &std::path::Path) -> crate::error::Result<()> {
+        let mut f = self.clone();
+        f.checksum = super::moth::params_checksum(&f.genes);
         crate::plume::scenario::write_atomic(
             path,
-            serde_json::to_string_pretty(self)
+            serde_json::to_string_pretty(&f)
                 .expect("serialises")
                 .as_bytes(),
         )

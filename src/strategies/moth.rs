@@ -109,12 +109,20 @@ impl MothFile {
             ));
         }
         f.params.validate().map_err(|m| Error::format(path, m))?;
+        if f.checksum != params_checksum(&f.params.genes()) {
+            return Err(Error::format(
+                path,
+                "checksum mismatch: the moth parameter file is corrupt or was edited",
+            ));
+        }
         Ok(f)
     }
     pub fn save(&self, path: &std::path::Path) -> Result<()> {
+        let mut f = self.clone();
+        f.checksum = params_checksum(&f.params.genes());
         crate::plume::scenario::write_atomic(
             path,
-            serde_json::to_string_pretty(self)
+            serde_json::to_string_pretty(&f)
                 .expect("serialises")
                 .as_bytes(),
         )

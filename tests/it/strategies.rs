@@ -283,6 +283,33 @@ fn moth_optimize_and_compare_commands() {
         &gpuevo(&["compare", "--run", rs, "--moth", bad.to_str().unwrap()]),
         "not a moth parameter file",
     );
+    assert_eq!(
+        f["checksum"].as_str().unwrap().len(),
+        8,
+        "moth file carries a checksum"
+    );
+    let mut edited = f.clone();
+    edited["params"]["t_m"] = serde_json::json!(f["params"]["t_m"].as_f64().unwrap() * 0.5);
+    std::fs::write(&bad, edited.to_string()).unwrap();
+    assert_user_error(
+        &gpuevo(&["compare", "--run", rs, "--moth", bad.to_str().unwrap()]),
+        "checksum mismatch",
+    );
+    let mut edited = ff.clone();
+    edited["genes"][0] = serde_json::json!(0.2);
+    std::fs::write(&bad, edited.to_string()).unwrap();
+    assert_user_error(
+        &gpuevo(&[
+            "compare",
+            "--run",
+            rs,
+            "--moth",
+            moth.to_str().unwrap(),
+            "--fsm",
+            bad.to_str().unwrap(),
+        ]),
+        "checksum mismatch",
+    );
     let mut wrong = f.clone();
     wrong["params"]["v"] = serde_json::json!(3.0);
     std::fs::write(&bad, wrong.to_string()).unwrap();
