@@ -197,35 +197,30 @@ pub fn optimize_fsm(
     seed: u64,
     progress: &mut dyn FnMut(usize, f64),
 ) -> (Vec<f32>, f64) {
-    if preset == "high" {
-        let make =
-            |g: &[f32]| Box::new(FsmHigh::new(FsmHighParams::from_genes(g))) as Box<dyn Controller>;
-        optimize_params(
-            setup,
-            &FsmHighParams::BOUNDS,
-            &make,
-            StartMode::Random,
-            gp,
-            runs,
-            post_runs,
-            seed,
-            progress,
-        )
+    let high = preset == "high";
+    let bounds: &[(f32, f32)] = if high {
+        &FsmHighParams::BOUNDS
     } else {
-        let make =
-            |g: &[f32]| Box::new(FsmLow::new(FsmLowParams::from_genes(g))) as Box<dyn Controller>;
-        optimize_params(
-            setup,
-            &FsmLowParams::BOUNDS,
-            &make,
-            StartMode::Random,
-            gp,
-            runs,
-            post_runs,
-            seed,
-            progress,
-        )
-    }
+        &FsmLowParams::BOUNDS
+    };
+    let make = move |g: &[f32]| -> Box<dyn Controller> {
+        if high {
+            Box::new(FsmHigh::new(FsmHighParams::from_genes(g)))
+        } else {
+            Box::new(FsmLow::new(FsmLowParams::from_genes(g)))
+        }
+    };
+    optimize_params(
+        setup,
+        bounds,
+        &make,
+        StartMode::Random,
+        gp,
+        runs,
+        post_runs,
+        seed,
+        progress,
+    )
 }
 
 #[derive(Clone, Debug, Serialize)]
