@@ -17,7 +17,7 @@ fn filament_derive(x: f32, y: f32, r2: f32, amp_in: f32) -> Filament {
     return f;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn plume_filaments(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= ps.n_slots) {

@@ -2,7 +2,7 @@
 // one invocation per word. Sums live filaments in slot order, rounds to u8.
 // Twin: plume::cpu::plume_raster.
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn plume_raster(@builtin(global_invocation_id) gid: vec3<u32>) {
     let w = gid.x;
     let wpr = ps.nx / 4u;

@@ -2,7 +2,7 @@
 // mean wind + advected coloured-noise inflow + the node's eddy (OU state).
 // Twin: plume::cpu::plume_wind.
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn plume_wind(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = gid.x;
     let nodes = ps.wnx * ps.wny;

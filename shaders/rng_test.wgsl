@@ -11,7 +11,7 @@ struct RngTestParams {
 @group(0) @binding(0) var<uniform> rp: RngTestParams;
 @group(0) @binding(1) var<storage, read_write> rng_out: array<vec4<u32>>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn rng_test(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= rp.count) {

@@ -1,6 +1,7 @@
 // robots_step: advances robots [robot0, robot0 + count) of one scenario by
 // steps [k0, k1): sensors, CTRNN, cost accumulators, kinematics, random
-// toroid. One invocation per robot. Twin: robot::Lanes::step (L = 1).
+// toroid. One invocation per robot; each step of its loop is the CPU twin
+// robot::Lanes::robots_step (src/robot/robots_step.rs).
 
 fn conc_lookup(k: u32, x: f32, y: f32) -> u32 {
     if (x >= 0.0 && y >= 0.0 && x < rs.area && y < rs.area) {
@@ -12,24 +13,14 @@ fn conc_lookup(k: u32, x: f32, y: f32) -> u32 {
     return 0u;
 }
 
+// Bilinear wind at (x, y) in frame k (common/wind.wgsl).
 fn wind_at(k: u32, x: f32, y: f32) -> vec2<f32> {
-    let gx = clamp((x - rs.wx0) / rs.wdx, 0.0, f32(rs.wnx - 1u));
-    let gy = clamp((y - rs.wy0) / rs.wdx, 0.0, f32(rs.wny - 1u));
-    let i0 = min(u32(floor(gx)), rs.wnx - 2u);
-    let j0 = min(u32(floor(gy)), rs.wny - 2u);
-    let fx = gx - f32(i0);
-    let fy = gy - f32(j0);
-    let n = k * (rs.wnx * rs.wny) + j0 * rs.wnx + i0;
-    let w00 = wind[n];
-    let w10 = wind[n + 1u];
-    let w01 = wind[n + rs.wnx];
-    let w11 = wind[n + rs.wnx + 1u];
-    let a = w00 * (1.0 - fx) + w10 * fx;
-    let b = w01 * (1.0 - fx) + w11 * fx;
-    return a * (1.0 - fy) + b * fy;
+    let c = wind_cell(x, y, rs.wx0, rs.wy0, rs.wdx, rs.wnx, rs.wny);
+    let n = k * (rs.wnx * rs.wny) + c.n;
+    return wind_mix(c, wind[n], wind[n + 1u], wind[n + rs.wnx], wind[n + rs.wnx + 1u]);
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= ch.count) {
         return;
@@ -37,8 +28,8 @@ fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let r = ch.robot0 + gid.x;
     var st = robots[r];
     let g0 = st.genome * N_GENES;
-    var h: array<f32, 10>;
-    var a: array<f32, 10>;
+    var h: array<f32, N_HID>;
+    var a: array<f32, N_HID>;
     for (var j = 0u; j < N_HID; j = j + 1u) {
         h[j] = st.h[j];
         a[j] = tanh_approx(h[j] + genomes[g0 + G_THETA_H + j]);
@@ -57,7 +48,7 @@ fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         let uy = -u.y;
         let cf = max(rs.cf_alpha * st.cf + (1.0 - rs.cf_alpha) * c, rs.cf_floor);
         st.cf = cf;
-        var s: array<f32, 4>;
+        var s: array<f32, N_IN>;
         s[0] = (c - cf) / cf;
         s[1] = 2.0 * cf / rs.c_max - 1.0;
         let dotp = st.hx * ux + st.hy * uy;
@@ -65,7 +56,7 @@ fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         s[2] = 2.0 * atan2_approx(abs(cr), dotp) / PI_F - 1.0;
         s[3] = 2.0 * atan2_approx(abs(dotp), cr) / PI_F - 1.0;
         // 2. CTRNN
-        var acc: array<f32, 10>;
+        var acc: array<f32, N_HID>;
         for (var i = 0u; i < N_HID; i = i + 1u) {
             acc[i] = -h[i];
         }
@@ -85,7 +76,7 @@ fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             h[i] = h[i] + (rs.dt * genomes[g0 + G_INV_TAU + i]) * acc[i];
             a[i] = tanh_approx(h[i] + genomes[g0 + G_THETA_H + i]);
         }
-        var o: array<f32, 4>;
+        var o: array<f32, N_OUT>;
         for (var i = 0u; i < N_OUT; i = i + 1u) {
             var z = genomes[g0 + G_THETA_O + i];
             for (var j = 0u; j < N_HID; j = j + 1u) {

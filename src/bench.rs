@@ -71,20 +71,6 @@ pub struct RobotBenchRow {
     pub robot_steps_per_s: f64,
 }
 
-/// Random genomes within bounds (deterministic in `key`).
-pub fn random_genomes(n: usize, key: u32) -> Vec<crate::ctrnn::Genome> {
-    (0..n)
-        .map(|g| {
-            let genes = (0..crate::ctrnn::N_GENES)
-                .map(|i| {
-                    let (lo, hi) = crate::ctrnn::bounds(i);
-                    lo + (hi - lo) * crate::rng::uniform(key, g as u32, i as u32, 0xbe9c)
-                })
-                .collect();
-            crate::ctrnn::Genome::new(genes).expect("in bounds")
-        })
-        .collect()
-}
 
 /// Robot-steps per second of `eval` on a batch of `batch` full-length runs:
 /// random genomes, 2 runs per genome on each of the setup's scenarios (the
@@ -99,7 +85,7 @@ pub fn robot_throughput(
     let setup = eval.setup().clone();
     let ns = setup.scenarios.len() as u32;
     let per = (batch as u32).div_ceil(ns * 2).max(1);
-    let genomes = random_genomes(per as usize, 99);
+    let genomes = crate::ctrnn::random_genomes(per as usize, 99);
     let scen: Vec<u32> = (0..ns).collect();
     let mut plan = RunPlan::build(7, per, &scen, 2, StartMode::Random, &setup.robot);
     plan.runs.truncate(batch);

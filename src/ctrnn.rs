@@ -1,6 +1,6 @@
 //! The CTRNN genome: one table of gene offsets and bounds shared by the CPU
 //! and GPU code (the WGSL kernel receives the offsets as constants generated
-//! from this module), and the genome file format.
+//! from this module by `gpu::shaders::constants`), and the genome file format.
 //!
 //! Network (paper 2.3): 4 inputs, 10 fully recurrent hidden neurons, 4
 //! outputs, sigma = tanh.
@@ -51,19 +51,10 @@ pub fn all_bounds() -> Vec<(f32, f32)> {
     (0..N_GENES).map(bounds).collect()
 }
 
-/// The WGSL constants for the genome layout (prepended to the robot kernel).
-pub fn wgsl_constants() -> String {
-    format!(
-        "const N_IN: u32 = {N_IN}u;\nconst N_HID: u32 = {N_HID}u;\nconst N_OUT: u32 = {N_OUT}u;\n\
-         const G_W_IN: u32 = {W_IN}u;\nconst G_W_HH: u32 = {W_HH}u;\nconst G_THETA_H: u32 = {THETA_H}u;\n\
-         const G_W_HO: u32 = {W_HO}u;\nconst G_THETA_O: u32 = {THETA_O}u;\nconst G_INV_TAU: u32 = {INV_TAU}u;\n\
-         const N_GENES: u32 = {N_GENES}u;\n"
-    )
-}
-
-/// A validated genome of `N_GENES` values within bounds.
+/// A validated genome of `N_GENES` values within bounds: [`Genome::new`] is
+/// the only way to make one.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Genome(pub Vec<f32>);
+pub struct Genome(Vec<f32>);
 
 impl Genome {
     /// Checks length, finiteness and bounds.
@@ -94,6 +85,19 @@ impl Genome {
 
     pub fn genes(&self) -> &[f32] {
         &self.0
+    }
+
+    /// Genome `index` of a reproducible random set: every gene uniform within
+    /// its bounds, drawn from `key` (benches and tests).
+    pub fn random(key: u32, index: u32) -> Genome {
+        let genes = (0..N_GENES)
+            .map(|i| {
+                let (lo, hi) = bounds(i);
+                lo + (hi - lo)
+                    * crate::rng::uniform(key, index, i as u32, crate::rng::purpose::RANDOM_GENOME)
+            })
+            .collect();
+        Genome::new(genes).expect("uniform draws lie within the bounds")
     }
 
     /// Loads `{"format": "gpuevo-genome", "version": 1, "genes": [...]}`.
@@ -147,8 +151,7 @@ impl Genome {
 
     /// CRC-32 (hex) of the genes as little-endian f32 bytes.
     pub fn checksum(&self) -> String {
-        let bytes: Vec<u8> = self.0.iter().flat_map(|g| g.to_le_bytes()).collect();
-        format!("{:08x}", crc32fast::hash(&bytes))
+        crate::io::f32s_checksum(&self.0)
     }
 
     /// The JSON document, with optional provenance fields merged in.
@@ -166,6 +169,11 @@ impl Genome {
         }
         doc
     }
+}
+
+/// `n` random genomes (see [`Genome::random`]).
+pub fn random_genomes(n: usize, key: u32) -> Vec<Genome> {
+    (0..n as u32).map(|g| Genome::random(key, g)).collect()
 }
 
 pub const GENOME_FORMAT: &str = "gpuevo-genome";

@@ -21,7 +21,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::rng;
 
 /// GA parameters; defaults are the paper's.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -98,39 +97,7 @@ impl GaParams {
     }
 }
 
-/// A stream of uniform draws: `(key, generation, counter)`.
-pub struct Draws {
-    key: u32,
-    gen: u32,
-    ctr: u32,
-}
-
-impl Draws {
-    pub fn new(key: u32, generation: u32) -> Self {
-        Draws {
-            key,
-            gen: generation,
-            ctr: 0,
-        }
-    }
-    /// Uniform in [0, 1) with 53 random bits.
-    pub fn uniform(&mut self) -> f64 {
-        let hi = rng::rand_u32(self.key, self.ctr, self.gen, 0x6a09) as u64;
-        let lo = rng::rand_u32(self.key, self.ctr, self.gen, 0x6a0a) as u64;
-        self.ctr += 1;
-        (((hi << 21) ^ lo) & ((1u64 << 53) - 1)) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform integer in 0..n.
-    pub fn below(&mut self, n: usize) -> usize {
-        ((self.uniform() * n as f64) as usize).min(n - 1)
-    }
-    /// Standard normal (Box-Muller on two uniforms).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
+pub use crate::rng::Draws;
 
 /// Roulette selection of `n` indices (with replacement).
 pub fn roulette(costs: &[f64], n: usize, d: &mut Draws) -> Vec<usize> {

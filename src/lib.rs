@@ -30,6 +30,7 @@ pub mod eval;
 pub mod fastmath;
 pub mod ga;
 pub mod gpu;
+pub mod io;
 pub mod plume;
 pub mod protocol;
 pub mod rng;

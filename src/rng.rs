@@ -15,7 +15,8 @@
 //! [`normal_box_muller`] for true Gaussian tails.
 
 /// Purposes: each stream of random numbers in the project has its own tag so
-/// that no two streams ever share draws. Mirrored as `P_*` constants in WGSL.
+/// that no two streams ever share draws. WGSL receives every one of them as a
+/// `P_<NAME>` constant generated from [`purpose::ALL`] (`gpu::shaders`).
 pub mod purpose {
     /// Wind model: Ornstein-Uhlenbeck innovations (host only).
     pub const WIND_OU: u32 = 1;
@@ -37,6 +38,32 @@ pub mod purpose {
     /// Filament random walk per step.
     pub const FIL_WALK_X: u32 = 18;
     pub const FIL_WALK_Y: u32 = 19;
+    /// Host streams ([`super::Draws`]: the GA, the bootstrap): high and low
+    /// bits of a 53-bit uniform.
+    pub const DRAWS_HI: u32 = 0x6a09;
+    pub const DRAWS_LO: u32 = 0x6a0a;
+    /// Random genomes for benches and tests (host only).
+    pub const RANDOM_GENOME: u32 = 0xbe9c;
+
+    /// Every purpose with its name: the source of the WGSL `P_*` constants.
+    pub const ALL: [(&str, u32); 16] = [
+        ("WIND_OU", WIND_OU),
+        ("WIND_PHASE", WIND_PHASE),
+        ("EDDY_X", EDDY_X),
+        ("EDDY_Y", EDDY_Y),
+        ("TOROID_X", TOROID_X),
+        ("TOROID_Y", TOROID_Y),
+        ("START_X", START_X),
+        ("START_Y", START_Y),
+        ("START_PSI", START_PSI),
+        ("FIL_INIT_X", FIL_INIT_X),
+        ("FIL_INIT_Y", FIL_INIT_Y),
+        ("FIL_WALK_X", FIL_WALK_X),
+        ("FIL_WALK_Y", FIL_WALK_Y),
+        ("DRAWS_HI", DRAWS_HI),
+        ("DRAWS_LO", DRAWS_LO),
+        ("RANDOM_GENOME", RANDOM_GENOME),
+    ];
 }
 
 /// The lowbias32 integer hash (bijective on u32).
@@ -99,6 +126,41 @@ pub fn normal_box_muller(key: u32, entity: u32, step: u32, purpose: u32) -> f64 
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
+/// A host-side stream of draws `(key, generation, counter)`: the GA's
+/// selection, crossover and mutation, and the bootstrap's resampling.
+pub struct Draws {
+    key: u32,
+    gen: u32,
+    ctr: u32,
+}
+
+impl Draws {
+    pub fn new(key: u32, generation: u32) -> Self {
+        Draws {
+            key,
+            gen: generation,
+            ctr: 0,
+        }
+    }
+    /// Uniform in [0, 1) with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        let hi = rand_u32(self.key, self.ctr, self.gen, purpose::DRAWS_HI) as u64;
+        let lo = rand_u32(self.key, self.ctr, self.gen, purpose::DRAWS_LO) as u64;
+        self.ctr += 1;
+        (((hi << 21) ^ lo) & ((1u64 << 53) - 1)) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform integer in 0..n.
+    pub fn below(&mut self, n: usize) -> usize {
+        ((self.uniform() * n as f64) as usize).min(n - 1)
+    }
+    /// Standard normal (Box-Muller on two uniforms).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,6 +209,16 @@ mod tests {
         let var = s2 / n as f64 - m * m;
         assert!(m.abs() < 0.01, "mean {m}");
         assert!((var - 1.0).abs() < 0.02, "var {var}");
+    }
+
+    #[test]
+    fn purposes_are_distinct() {
+        // normal_approx uses purpose*4 + 0..3 and Box-Muller purpose*2 + 0..1,
+        // so compare the plain tags only; every tag is unique.
+        let mut v: Vec<u32> = purpose::ALL.iter().map(|p| p.1).collect();
+        v.sort_unstable();
+        v.dedup();
+        assert_eq!(v.len(), purpose::ALL.len());
     }
 
     #[test]

@@ -1,9 +1,6 @@
 // Twin of src/fastmath.rs: tanh, atan2 and small-angle sin/cos from
-// +, -, *, / only, so CPU and GPU evaluate the same expressions.
-
-const PI_F: f32 = 3.14159265358979;
-const FRAC_PI_2_F: f32 = 1.57079632679490;
-const FRAC_PI_4_F: f32 = 0.78539816339745;
+// +, -, *, / only, so CPU and GPU evaluate the same expressions. PI_F,
+// FRAC_PI_2_F and FRAC_PI_4_F are generated from fastmath's constants.
 
 fn tanh_approx(x_in: f32) -> f32 {
     let x = clamp(x_in, -7.905311, 7.905311);

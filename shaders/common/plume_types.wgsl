@@ -67,21 +67,9 @@ struct Filament {
 @group(0) @binding(6) var<storage, read_write> filaments: array<Filament>;
 @group(0) @binding(7) var<storage, read_write> conc_frames: array<u32>;
 
-// Bilinear wind at (x, y) from the current step's grid, clamped at the edge.
-// Twin of plume::wind_sample.
+// Bilinear wind at (x, y) from the current step's grid (common/wind.wgsl).
 fn wind_sample(x: f32, y: f32) -> vec2<f32> {
-    let gx = clamp((x - ps.wx0) / ps.wdx, 0.0, f32(ps.wnx - 1u));
-    let gy = clamp((y - ps.wy0) / ps.wdx, 0.0, f32(ps.wny - 1u));
-    let i0 = min(u32(floor(gx)), ps.wnx - 2u);
-    let j0 = min(u32(floor(gy)), ps.wny - 2u);
-    let fx = gx - f32(i0);
-    let fy = gy - f32(j0);
-    let n = j0 * ps.wnx + i0;
-    let w00 = wind_cur[n].xy;
-    let w10 = wind_cur[n + 1u].xy;
-    let w01 = wind_cur[n + ps.wnx].xy;
-    let w11 = wind_cur[n + ps.wnx + 1u].xy;
-    let a = w00 * (1.0 - fx) + w10 * fx;
-    let b = w01 * (1.0 - fx) + w11 * fx;
-    return a * (1.0 - fy) + b * fy;
+    let c = wind_cell(x, y, ps.wx0, ps.wy0, ps.wdx, ps.wnx, ps.wny);
+    let n = c.n;
+    return wind_mix(c, wind_cur[n].xy, wind_cur[n + 1u].xy, wind_cur[n + ps.wnx].xy, wind_cur[n + ps.wnx + 1u].xy);
 }

@@ -1,14 +1,6 @@
 // Counter-based RNG: twin of src/rng.rs (same hash, same float mapping).
-// Every draw is a pure function of (key, entity, step, purpose).
-
-const P_EDDY_X: u32 = 3u;
-const P_EDDY_Y: u32 = 4u;
-const P_TOROID_X: u32 = 5u;
-const P_TOROID_Y: u32 = 6u;
-const P_FIL_INIT_X: u32 = 16u;
-const P_FIL_INIT_Y: u32 = 17u;
-const P_FIL_WALK_X: u32 = 18u;
-const P_FIL_WALK_Y: u32 = 19u;
+// Every draw is a pure function of (key, entity, step, purpose); the
+// purpose tags P_* are generated from rng::purpose::ALL.
 
 fn hash32(x_in: u32) -> u32 {
     var x = x_in;

@@ -1,10 +1,7 @@
-// Structs and bindings of the robot kernel. Twin of src/robot/mod.rs and
-// src/eval/gpu.rs; a test checks sizes and offsets with naga.
+// Structs and bindings of the robot kernel. Twin of the Pod structs in
+// src/robot/robots_step.rs; a test checks sizes and offsets with naga.
 
 struct RobotStatic {
-    n_robots: u32,
-    steps: u32,
-    _pad1: u32,
     thr: u32,
     nx: u32,
     ny: u32,
@@ -22,10 +19,9 @@ struct RobotStatic {
     cf_alpha: f32,
     c_max: f32,
     near_r2: f32,
-    src_x: f32,
-    src_y: f32,
     cf_floor: f32,
     _pad0: u32,
+    _pad1: u32,
 }
 
 struct RobotChunk {
@@ -49,7 +45,7 @@ struct RobotState {
     genome: u32,
     passed: u32,
     n: vec4<u32>,
-    h: array<f32, 10>,
+    h: array<f32, N_HID>,
     entity: u32,
     key: u32,
 }

@@ -116,7 +116,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
             let cfg = RunConfig::resolve(file, &o)?;
             let dir = a.out.clone().unwrap_or_else(|| default_out(&cfg));
             prepare_dir(&dir, a.force)?;
-            crate::plume::scenario::write_atomic(
+            crate::io::write_atomic(
                 &dir.join("config.toml"),
                 cfg.to_toml().as_bytes(),
             )?;
@@ -165,7 +165,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     };
     let mut save = |c: &Checkpoint| -> crate::error::Result<()> {
         c.save(&dir)?;
-        evolve::write_progress_files(&dir, c)
+        report::write_progress_files(&dir, c)
     };
     let steps_before = ck.robot_steps;
     let done = evolve::run_generations(&mut ck, ev.as_mut(), &stop, &mut save, &mut progress)?;

@@ -1,7 +1,8 @@
 //! CPU backend: robots grouped by scenario into lane groups of 8; blocks of
 //! up to 32 groups advance in lockstep, step by step (so the step's frame
 //! stays in L1 cache; the backend is otherwise bound by the random reads of
-//! concentration and wind), each group stepped with `robot::Lanes::<8>` (genomes transposed
+//! concentration and wind), each group stepped with `robot::Lanes::<8>::robots_step`, the CPU twin of
+//! the `robots_step` kernel (genomes transposed
 //! to `[gene][lane]`, so LLVM vectorises every loop over lanes). Groups run in
 //! parallel on all cores (rayon). On x86-64 with AVX2 the same code is
 //! compiled a second time with AVX2 enabled and picked at run time; FMA is
@@ -13,7 +14,7 @@ use super::{EvalSetup, Evaluator, RunPlan};
 use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::plume::Scenario;
-use crate::robot::{FrameView, Lanes, RobotState, RobotStatic};
+use crate::robot::{FrameView, Lanes, RobotChunk, RobotState, RobotStatic};
 
 pub const LANES: usize = 8;
 
@@ -35,7 +36,7 @@ impl CpuEvaluator {
         k0: u32,
         k1: u32,
     ) {
-        let rs = self.setup.robot_static(states.len() as u32);
+        let rs = self.setup.robot_static();
         // robots of one scenario, in lane groups, in blocks of up to
         // BLOCK_GROUPS groups that advance in lockstep, step by step, so each
         // step's frame stays in L1 while every group of the block reads it
@@ -56,9 +57,7 @@ impl CpuEvaluator {
             .par_iter()
             .map(|block| {
                 let scenario = &scen[plan.runs[block[0][0]].scenario as usize];
-                let mut rs_b = rs;
-                rs_b.src_x = scenario.info.source[0];
-                rs_b.src_y = scenario.info.source[1];
+                let ch = RobotChunk::new(k0, k1, 0, LANES as u32, scenario);
                 let mut st: Vec<Vec<RobotState>> = block
                     .iter()
                     .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
@@ -71,7 +70,7 @@ impl CpuEvaluator {
                             .collect()
                     })
                     .collect();
-                run_block(&rs_b, scenario, &mut st, &gs, k0, k1);
+                run_block(&rs, &ch, scenario, &mut st, &gs);
                 block
                     .iter()
                     .zip(st)
@@ -88,17 +87,16 @@ impl CpuEvaluator {
 /// Lane groups per cache block.
 const BLOCK_GROUPS: usize = 32;
 
-type Block<'a> = (&'a RobotStatic, &'a Scenario, u32, u32);
+type Block<'a> = (&'a RobotStatic, &'a RobotChunk, &'a Scenario);
 
 fn run_block(
     rs: &RobotStatic,
+    ch: &RobotChunk,
     s: &Scenario,
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
-    k0: u32,
-    k1: u32,
 ) {
-    let b: Block = (rs, s, k0, k1);
+    let b: Block = (rs, ch, s);
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
@@ -117,19 +115,19 @@ unsafe fn run_block_avx2(b: Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>
 }
 
 #[inline(always)]
-fn run_block_body((rs, s, k0, k1): Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>]) {
+fn run_block_body((rs, ch, s): Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>]) {
     let mut lanes: Vec<Lanes<LANES>> = st
         .iter()
         .zip(gs)
         .map(|(g, w)| Lanes::<LANES>::load(g, w))
         .collect();
-    for k in k0..k1 {
+    for k in ch.k0..ch.k1 {
         let frame = FrameView {
             conc: s.frame(k),
             wind: s.wind_frame(k),
         };
         for l in lanes.iter_mut() {
-            l.step(rs, frame, k);
+            l.robots_step(rs, ch, frame, k);
         }
     }
     for (l, g) in lanes.iter().zip(st.iter_mut()) {

@@ -73,14 +73,11 @@ impl EvalSetup {
         Ok(())
     }
 
-    /// The uniform parameters of the robot kernel for a plan with `key`.
-    pub fn robot_static(&self, n_robots: u32) -> RobotStatic {
+    /// The batch parameters of the robot kernel (`robots_step`'s binding 0).
+    pub fn robot_static(&self) -> RobotStatic {
         let i = &self.scenarios[0].info;
         let r = &self.robot;
         RobotStatic {
-            n_robots,
-            steps: r.steps,
-            _pad1: 0,
             thr: self.c_thr as u32,
             nx: i.nx,
             ny: i.ny,
@@ -98,10 +95,9 @@ impl EvalSetup {
             cf_alpha: r.cf_alpha,
             c_max: r.c_max,
             near_r2: r.near_radius * r.near_radius,
-            src_x: i.source[0],
-            src_y: i.source[1],
             cf_floor: CF_FLOOR,
             _pad0: 0,
+            _pad1: 0,
         }
     }
 

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::{EvalSetup, RunPlan};
 use crate::ctrnn::{Genome, N_HID};
-use crate::robot::{FrameView, Lanes};
+use crate::robot::{FrameView, Lanes, RobotChunk};
 
 #[derive(Clone, Debug, Serialize)]
 pub struct TraceStep {
@@ -28,15 +28,15 @@ pub fn trace(setup: &EvalSetup, genomes: &[Genome], plan: &RunPlan, run: usize) 
     let spec = plan.runs[run];
     let init = setup.initial_states(plan)[run];
     let scen = &setup.scenarios[spec.scenario as usize];
-    let mut rs = setup.robot_static(plan.len() as u32);
-    rs.src_x = scen.info.source[0];
-    rs.src_y = scen.info.source[1];
+    let rs = setup.robot_static();
+    let ch = RobotChunk::new(0, setup.robot.steps, 0, 1, scen);
     let mut lanes = Lanes::<1>::load(&[init], &[genomes[spec.genome as usize].genes()]);
     let mut out = Vec::with_capacity(setup.robot.steps as usize);
     for k in 0..setup.robot.steps {
         let (x, y, psi) = (lanes.x[0], lanes.y[0], lanes.hy[0].atan2(lanes.hx[0]));
-        let so = lanes.step(
+        let so = lanes.robots_step(
             &rs,
+            &ch,
             FrameView {
                 conc: scen.frame(k),
                 wind: scen.wind_frame(k),

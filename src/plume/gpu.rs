@@ -8,7 +8,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::{Filament, PlumeModel, PlumeStatic, PlumeStep, Scenario, WORKGROUP};
+use super::{Filament, PlumeModel, PlumeStatic, PlumeStep, Scenario};
 use crate::error::{Error, Result};
 use crate::gpu::{layout_entry, shaders, GpuContext};
 
@@ -209,7 +209,7 @@ pub fn generate(
         (conc, wind, bind, steps_buf)
     })?;
 
-    let groups = |n: u32| n.div_ceil(WORKGROUP);
+    let groups = |n: u32| n.div_ceil(shaders::WORKGROUP_SIZE);
     let g_wind = groups(model.wind_nodes() as u32);
     let g_fil = groups(s.n_slots);
     let g_raster = groups(s.nx / 4 * s.ny);

@@ -53,9 +53,6 @@ use crate::rng;
 
 pub use scenario::Scenario;
 
-/// Workgroup size of every plume kernel (also in the WGSL sources).
-pub const WORKGROUP: u32 = 64;
-
 /// Parameters every plume kernel reads (uniform binding 0). Layout checked
 /// against the WGSL struct `PlumeStatic` by naga reflection in a test.
 #[repr(C)]

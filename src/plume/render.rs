@@ -94,7 +94,7 @@ pub fn write_png(s: &Scenario, k: u32, threshold: u8, scale: u32, path: &Path) -
         wr.write_image_data(&px)
             .map_err(|e| Error::Input(format!("PNG: {e}")))?;
     }
-    super::scenario::write_atomic(path, &buf)
+    crate::io::write_atomic(path, &buf)
 }
 
 /// Writes an animation of frames `start, start+every, ...` (at most `max`) as a GIF
@@ -145,5 +145,5 @@ pub fn write_gif(
             n += 1;
         }
     }
-    super::scenario::write_atomic(path, &buf)
+    crate::io::write_atomic(path, &buf)
 }

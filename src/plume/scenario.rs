@@ -15,11 +15,11 @@
 //! exact length (truncation) and the checksum (corruption), each with its own
 //! message.
 
-use std::io::Write;
 use std::path::Path;
 
 use super::{wind_sample, ScenarioInfo};
 use crate::error::{Error, Result};
+use crate::io::write_atomic;
 
 pub const MAGIC: &[u8; 16] = b"GPUEVO-SCENARIO\0";
 pub const VERSION: u32 = 1;
@@ -157,39 +157,3 @@ impl Scenario {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync,
-/// then rename over the target.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        return Err(Error::io(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                format!("folder {} does not exist", dir.display()),
-            ),
-        ));
-    }
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::Input(format!("{} is not a file path", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
-}

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::RunConfig;
 use crate::error::{Error, Result};
-use crate::plume::scenario::write_atomic;
+use crate::io::write_atomic;
 
 pub const FORMAT: &str = "gpuevo-checkpoint";
 pub const VERSION: u32 = 1;

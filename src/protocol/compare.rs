@@ -150,7 +150,7 @@ pub fn bootstrap_p(a: &[f64], b: &[f64], resamples: usize, key: u32) -> f64 {
     let a0: Vec<f64> = a.iter().map(|x| x - ma + pooled).collect();
     let b0: Vec<f64> = b.iter().map(|x| x - mb + pooled).collect();
     let observed = mb - ma;
-    let mut d = ga::Draws::new(key, 0xb007);
+    let mut d = rng::Draws::new(key, 0xb007);
     let mut count = 0usize;
     for _ in 0..resamples {
         let sa: f64 = (0..a0.len()).map(|_| a0[d.below(a0.len())]).sum::<f64>() / a0.len() as f64;
@@ -298,7 +298,7 @@ mod tests {
 
     #[test]
     fn bootstrap_detects_a_real_difference_and_not_a_null_one() {
-        let mut d = ga::Draws::new(5, 0);
+        let mut d = rng::Draws::new(5, 0);
         let a: Vec<f64> = (0..300).map(|_| 5.0 + 3.0 * d.normal()).collect();
         let b: Vec<f64> = (0..300).map(|_| 7.0 + 3.0 * d.normal()).collect();
         let p = bootstrap_p(&a, &b, 5000, 1);

@@ -16,7 +16,6 @@
 //!
 //! Evolution e depends only on seed + e and the backend, not on K.
 
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -24,7 +23,7 @@ use super::checkpoint::{BestEntry, Checkpoint, EvoState, GenRow};
 use super::config::RunConfig;
 use crate::cost::RunResult;
 use crate::ctrnn::{self, Genome};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::eval::{self, EvalSetup, Evaluator, RunPlan, StartMode, Summary};
 use crate::ga;
 use crate::gpu::Backend;
@@ -90,8 +89,13 @@ fn per_genome(results: &[RunResult], plan: &RunPlan, n: usize) -> Vec<[f64; 6]> 
     acc
 }
 
-fn genomes_of(pop: &[Vec<f32>]) -> Vec<Genome> {
-    pop.iter().map(|g| Genome(g.clone())).collect()
+/// Validated genomes of a checkpoint's gene vectors (a checkpoint edited to
+/// hold a wrong length or out-of-bounds genes is an error, not a panic).
+fn genomes_of<'a>(genes: impl IntoIterator<Item = &'a Vec<f32>>) -> Result<Vec<Genome>> {
+    genes
+        .into_iter()
+        .map(|g| Genome::new(g.clone()).map_err(|m| Error::Input(format!("checkpoint genome: {m}"))))
+        .collect()
 }
 
 /// Runs generations `ck.next_generation..` in place. Writes a checkpoint
@@ -127,7 +131,7 @@ pub fn run_generations(
                 StartMode::Random,
                 &ev.setup().robot,
             ));
-            genomes.extend(genomes_of(&st.population));
+            genomes.extend(genomes_of(&st.population)?);
         }
         let results = ev.evaluate(&genomes, &plan)?;
         let comp = per_genome(&results, &plan, genomes.len());
@@ -231,7 +235,7 @@ pub fn post_and_test(
             StartMode::Random,
             &ev.setup().robot,
         ));
-        genomes.extend(st.bests.iter().map(|b| Genome(b.genes.clone())));
+        genomes.extend(genomes_of(st.bests.iter().map(|b| &b.genes))?);
     }
     let res = ev.evaluate(&genomes, &plan)?;
     let comp = per_genome(&res, &plan, genomes.len());
@@ -245,12 +249,12 @@ pub fn post_and_test(
         champions.push((w, costs[w]));
     }
     // test: every champion, random starts and inside the plume, one batch
-    let champ_genomes: Vec<Genome> = ck
-        .evolutions
-        .iter()
-        .zip(&champions)
-        .map(|(st, &(w, _))| Genome(st.bests[w].genes.clone()))
-        .collect();
+    let champ_genomes = genomes_of(
+        ck.evolutions
+            .iter()
+            .zip(&champions)
+            .map(|(st, &(w, _))| &st.bests[w].genes),
+    )?;
     let mut tplan = RunPlan { runs: Vec::new() };
     for e in 0..ck.evolutions.len() as u32 {
         let k = evo_key(cfg, e);
@@ -306,11 +310,4 @@ pub fn evaluators(
     let tr = eval::evaluator(backend, EvalSetup::new(&cfg.preset, train)?)?;
     let te = eval::evaluator(backend, EvalSetup::new(&cfg.preset, vec![test])?)?;
     Ok((tr, te))
-}
-
-/// Writes the per-generation files from a checkpoint's state.
-pub fn write_progress_files(dir: &Path, ck: &Checkpoint) -> Result<()> {
-    super::report::write_generations_csv(dir, ck)?;
-    super::report::write_bests_jsonl(dir, ck)?;
-    super::report::write_manifest(dir)
 }

@@ -110,7 +110,7 @@ impl Canvas {
             wr.write_image_data(&self.px)
                 .map_err(|e| Error::Input(format!("PNG: {e}")))?;
         }
-        crate::plume::scenario::write_atomic(path, &buf)
+        crate::io::write_atomic(path, &buf)
     }
 }
 

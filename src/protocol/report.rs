@@ -11,8 +11,8 @@ use super::checkpoint::Checkpoint;
 use super::evolve::EvoResult;
 use super::plot::{line_plot, Series};
 use crate::ctrnn::Genome;
-use crate::error::Result;
-use crate::plume::scenario::write_atomic;
+use crate::error::{Error, Result};
+use crate::io::write_atomic;
 
 pub const GEN_CSV_HEADER: &str =
     "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
@@ -138,6 +138,13 @@ pub struct Timing {
     pub post_and_test: f64,
 }
 
+/// Writes the per-generation files from a checkpoint's state.
+pub fn write_progress_files(dir: &Path, ck: &Checkpoint) -> Result<()> {
+    write_generations_csv(dir, ck)?;
+    write_bests_jsonl(dir, ck)?;
+    write_manifest(dir)
+}
+
 pub fn best_evolution(res: &[EvoResult]) -> usize {
     let mut b = 0;
     for (i, r) in res.iter().enumerate() {
@@ -148,15 +155,16 @@ pub fn best_evolution(res: &[EvoResult]) -> usize {
     b
 }
 
-fn champion_doc(ck: &Checkpoint, r: &EvoResult) -> serde_json::Value {
-    Genome(r.genes.clone()).to_json(serde_json::json!({
+fn champion_doc(ck: &Checkpoint, r: &EvoResult) -> Result<serde_json::Value> {
+    let g = Genome::new(r.genes.clone()).map_err(|m| Error::Input(format!("champion: {m}")))?;
+    Ok(g.to_json(serde_json::json!({
         "preset": ck.config.preset.name,
         "evolution": r.evolution,
         "seed": r.seed,
         "generation": r.champion_generation,
         "post_cost_mean": r.post_cost_mean,
         "post_runs": r.post_runs,
-    }))
+    })))
 }
 
 /// Writes champions, results.json and results.md.
@@ -169,13 +177,13 @@ pub fn write_results(
 ) -> Result<()> {
     let b = best_evolution(res);
     for r in res {
-        let doc = serde_json::to_string_pretty(&champion_doc(ck, r)).expect("serialises");
+        let doc = serde_json::to_string_pretty(&champion_doc(ck, r)?).expect("serialises");
         write_atomic(
             &dir.join(format!("champion_e{}.json", r.evolution)),
             doc.as_bytes(),
         )?;
     }
-    let doc = serde_json::to_string_pretty(&champion_doc(ck, &res[b])).expect("serialises");
+    let doc = serde_json::to_string_pretty(&champion_doc(ck, &res[b])?).expect("serialises");
     write_atomic(&dir.join("champion.json"), doc.as_bytes())?;
     let c = &ck.config;
     let out = Results {

@@ -311,7 +311,7 @@ impl FsmFile {
     pub fn save(&self, path: &std::path::Path) -> crate::error::Result<()> {
         let mut f = self.clone();
         f.checksum = super::moth::params_checksum(&f.genes);
-        crate::plume::scenario::write_atomic(
+        crate::io::write_atomic(
             path,
             serde_json::to_string_pretty(&f)
                 .expect("serialises")

@@ -126,9 +126,8 @@ pub fn run_one(
     record: bool,
 ) -> (RunResult, Vec<Sample>) {
     let scen = &setup.scenarios[spec.scenario as usize];
-    let mut rs = setup.robot_static(1);
-    rs.src_x = scen.info.source[0];
-    rs.src_y = scen.info.source[1];
+    let rs = setup.robot_static();
+    let src = scen.info.source;
     let init = crate::robot::RobotState::start(
         spec.x0,
         spec.y0,
@@ -182,7 +181,7 @@ pub fn run_one(
                 o4: a.o4,
             });
         }
-        st.passed |= accumulate(&rs, p.x, p.y, a.o4, &mut n, 0);
+        st.passed |= accumulate(&rs, src, p.x, p.y, a.o4, &mut n, 0);
         act(&rs, &mut p, a.v, a.psi_dot, spec.key, entity, k);
     }
     st.x = p.x;

@@ -120,7 +120,7 @@ impl MothFile {
     pub fn save(&self, path: &std::path::Path) -> Result<()> {
         let mut f = self.clone();
         f.checksum = params_checksum(&f.params.genes());
-        crate::plume::scenario::write_atomic(
+        crate::io::write_atomic(
             path,
             serde_json::to_string_pretty(&f)
                 .expect("serialises")

@@ -31,7 +31,7 @@ fn wgsl_rng_matches_rust() {
                 ),
             ],
         });
-    let k = shaders::rng_test_kernel();
+    let k = shaders::rng_test();
     let pipe = ctx.pipeline(k.entry, &k.source, k.entry, &layout).unwrap();
     let params = ctx
         .device

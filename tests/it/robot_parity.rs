@@ -16,7 +16,7 @@
 
 use std::sync::OnceLock;
 
-use gpuevo::bench::random_genomes;
+use gpuevo::ctrnn::random_genomes;
 use gpuevo::config::Preset;
 use gpuevo::eval::{
     cpu::CpuEvaluator, gpu::GpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode,

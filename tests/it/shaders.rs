@@ -96,32 +96,105 @@ fn plume_struct_layouts_match_rust() {
 }
 
 #[test]
-fn rng_purpose_constants_match() {
-    let src = shaders::RNG;
-    for (name, v) in [
-        ("P_EDDY_X", gpuevo::rng::purpose::EDDY_X),
-        ("P_EDDY_Y", gpuevo::rng::purpose::EDDY_Y),
-        ("P_FIL_INIT_X", gpuevo::rng::purpose::FIL_INIT_X),
-        ("P_FIL_INIT_Y", gpuevo::rng::purpose::FIL_INIT_Y),
-        ("P_FIL_WALK_X", gpuevo::rng::purpose::FIL_WALK_X),
-        ("P_FIL_WALK_Y", gpuevo::rng::purpose::FIL_WALK_Y),
-    ] {
-        let line = format!("const {name}: u32 = {v}u;");
-        assert!(src.contains(&line), "rng.wgsl lacks `{line}`");
+fn generated_constants_carry_the_rust_values() {
+    let c = shaders::constants();
+    for (name, v) in gpuevo::rng::purpose::ALL {
+        let line = format!("const P_{name}: u32 = {v}u;");
+        assert!(c.contains(&line), "constants() lacks `{line}`");
     }
+    for (name, v) in [
+        ("N_IN", gpuevo::ctrnn::N_IN),
+        ("N_HID", gpuevo::ctrnn::N_HID),
+        ("N_OUT", gpuevo::ctrnn::N_OUT),
+        ("N_GENES", gpuevo::ctrnn::N_GENES),
+        ("G_INV_TAU", gpuevo::ctrnn::INV_TAU),
+        ("WORKGROUP_SIZE", shaders::WORKGROUP_SIZE as usize),
+    ] {
+        assert!(c.contains(&format!("const {name}: u32 = {v}u;")), "{name}");
+    }
+    // every kernel is assembled on top of the generated constants
+    for k in shaders::all() {
+        assert!(k.source.starts_with(&c), "{} lacks the constants", k.entry);
+    }
+    // and the values survive naga's parse: the workgroup size it reflects
+    let k = shaders::robots_step();
+    let m = parse(&k.source, k.entry);
+    let ep = m.entry_points.iter().find(|e| e.name == k.entry).unwrap();
+    assert_eq!(ep.workgroup_size, [shaders::WORKGROUP_SIZE, 1, 1]);
+}
+
+/// No size or tag shared with Rust is written as a literal in a `.wgsl`
+/// file: array lengths, workgroup sizes and RNG purposes come from
+/// `shaders::constants()` only, and nothing it generates is declared again.
+#[test]
+fn no_shared_literal_in_wgsl_files() {
+    let generated: Vec<String> = shaders::constants()
+        .lines()
+        .filter_map(|l| l.strip_prefix("const "))
+        .map(|l| l.split(':').next().unwrap().trim().to_string())
+        .collect();
+    assert!(generated.len() > 20);
+    let mut problems = Vec::new();
+    for (file, text) in shaders::FILES {
+        // the files as they are on disk (the registry compiles them in)
+        let path = format!("{}/shaders/{file}", env!("CARGO_MANIFEST_DIR"));
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text, "{path}");
+        for (i, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap();
+            let at = format!("shaders/{file}:{}: {}", i + 1, line.trim());
+            if let Some(p) = code.find("@workgroup_size(") {
+                if code[p + 16..].trim_start().starts_with(|c: char| c.is_ascii_digit()) {
+                    problems.push(format!("{at}: literal workgroup size"));
+                }
+            }
+            let mut rest = code;
+            while let Some(p) = rest.find("array<") {
+                let inner = &rest[p + 6..];
+                let end = inner.find('>').unwrap_or(inner.len());
+                if let Some((_, n)) = inner[..end].split_once(',') {
+                    if n.trim().starts_with(|c: char| c.is_ascii_digit()) {
+                        problems.push(format!("{at}: literal array length"));
+                    }
+                }
+                rest = &inner[end.min(inner.len())..];
+            }
+            if let Some(decl) = code.trim_start().strip_prefix("const ") {
+                let name = decl.split(':').next().unwrap().trim();
+                if generated.iter().any(|g| g == name) || name.starts_with("P_") {
+                    problems.push(format!("{at}: redeclares a generated constant"));
+                }
+            }
+        }
+    }
+    // the WGSL files themselves are all registered
+    let on_disk = walk(&format!("{}/shaders", env!("CARGO_MANIFEST_DIR")));
+    assert_eq!(on_disk.len(), shaders::FILES.len(), "unregistered .wgsl files: {on_disk:?}");
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+fn walk(dir: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(p.to_str().unwrap()));
+        } else if p.extension().is_some_and(|x| x == "wgsl") {
+            out.push(p.display().to_string());
+        }
+    }
+    out
 }
 
 #[test]
 fn robot_struct_layouts_match_rust() {
-    use gpuevo::eval::gpu::RobotChunk;
-    use gpuevo::robot::{RobotState, RobotStatic};
-    let src = gpuevo::eval::gpu::kernel_source();
-    let m = parse(&src, "robots_step");
+    use gpuevo::robot::{RobotChunk, RobotState, RobotStatic};
+    let k = shaders::robots_step();
+    let m = parse(&k.source, k.entry);
     check(
         &m,
         "RobotStatic",
-        rust_layout!(RobotStatic; n_robots, steps, _pad1, thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
-            v_max, psi_dot_max, cf_alpha, c_max, near_r2, src_x, src_y, cf_floor, _pad0),
+        rust_layout!(RobotStatic; thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
+            v_max, psi_dot_max, cf_alpha, c_max, near_r2, cf_floor, _pad0, _pad1),
     );
     check(
         &m,
@@ -133,10 +206,4 @@ fn robot_struct_layouts_match_rust() {
         "RobotState",
         rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, key),
     );
-    for (name, v) in [
-        ("P_TOROID_X", gpuevo::rng::purpose::TOROID_X),
-        ("P_TOROID_Y", gpuevo::rng::purpose::TOROID_Y),
-    ] {
-        assert!(shaders::RNG.contains(&format!("const {name}: u32 = {v}u;")));
-    }
 }

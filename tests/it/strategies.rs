@@ -1,6 +1,6 @@
 //! The controller abstraction and the benchmark commands.
 
-use gpuevo::bench::random_genomes;
+use gpuevo::ctrnn::random_genomes;
 use gpuevo::config::Preset;
 use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel};
@@ -43,7 +43,7 @@ fn ctrnn_controller_equals_batch_backend() {
     let batch = CpuEvaluator::new(setup.clone())
         .evaluate(&genomes, &plan)
         .unwrap();
-    let rs = setup.robot_static(1);
+    let rs = setup.robot_static();
     let cf = setup.robot.cf_init;
     let gen = &genomes;
     let generic = run_plan(&setup, &plan, &|spec| {
