@@ -14,7 +14,7 @@ use gpuevo::gpu::GpuContext;
 use gpuevo::plume::{self, PlumeModel};
 
 fn bench(c: &mut Criterion) {
-    let p = Preset::builtin("low").unwrap();
+    let p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
     let scen = p
         .train_seeds
         .iter()

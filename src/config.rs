@@ -2,9 +2,9 @@
 //! (`configs/low.toml`, `configs/high.toml`, compiled into the binary so that
 //! no file has to be prepared), and validation into typed errors.
 //!
-//! A preset file holds one table per pipeline stage. This stage is the
-//! plume (`[plume]`); later stages add their own tables with serde defaults,
-//! so older files keep loading.
+//! A preset file holds the sensing threshold and scenario seeds, then one
+//! table per pipeline stage: `[plume]` (required), `[robot]` and `[cost]`
+//! (serde defaults: the paper's values).
 
 use serde::{Deserialize, Serialize};
 
@@ -14,8 +14,47 @@ use crate::error::{Error, Result};
 pub const PRESET_LOW: &str = include_str!("../configs/low.toml");
 pub const PRESET_HIGH: &str = include_str!("../configs/high.toml");
 
-/// Names accepted by `--preset`.
-pub const PRESET_NAMES: [&str; 2] = ["low", "high"];
+/// The built-in presets (`--preset`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum PresetKind {
+    /// Low turbulence: a diffuse plume, C_thr 0 (paper section 3).
+    Low,
+    /// High turbulence: filaments of patches, C_thr 20 (paper section 4).
+    High,
+}
+
+impl PresetKind {
+    pub const ALL: [PresetKind; 2] = [PresetKind::Low, PresetKind::High];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            PresetKind::Low => "low",
+            PresetKind::High => "high",
+        }
+    }
+
+    /// The built-in preset of this name, if any.
+    pub fn from_name(name: &str) -> Option<PresetKind> {
+        PresetKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The preset's TOML text, compiled in from `configs/`.
+    pub fn text(self) -> &'static str {
+        match self {
+            PresetKind::Low => PRESET_LOW,
+            PresetKind::High => PRESET_HIGH,
+        }
+    }
+}
+
+impl std::fmt::Display for PresetKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
 
 /// A complete preset: the turbulence scenario family and its sensing threshold.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -173,19 +212,14 @@ pub struct PlumeParams {
 }
 
 impl Preset {
-    /// Loads a built-in preset by name.
-    pub fn builtin(name: &str) -> Result<Preset> {
-        let text = match name {
-            "low" => PRESET_LOW,
-            "high" => PRESET_HIGH,
-            other => {
-                return Err(Error::Input(format!(
-                    "unknown preset '{other}': choose one of {}",
-                    PRESET_NAMES.join(", ")
-                )))
-            }
-        };
-        Preset::from_toml(text, &format!("built-in preset '{name}'"))
+    /// Loads a built-in preset.
+    pub fn builtin(kind: PresetKind) -> Result<Preset> {
+        Preset::from_toml(kind.text(), &format!("built-in preset '{kind}'"))
+    }
+
+    /// Which built-in preset this is by name (`None` for a user's own).
+    pub fn kind(&self) -> Option<PresetKind> {
+        PresetKind::from_name(&self.name)
     }
 
     /// Parses and validates a preset from TOML text.
@@ -336,8 +370,8 @@ mod tests {
 
     #[test]
     fn builtin_presets_load_and_validate() {
-        let low = Preset::builtin("low").unwrap();
-        let high = Preset::builtin("high").unwrap();
+        let low = Preset::builtin(PresetKind::Low).unwrap();
+        let high = Preset::builtin(PresetKind::High).unwrap();
         assert_eq!(low.name, "low");
         assert_eq!(high.name, "high");
         assert_eq!(low.c_thr, 0);
@@ -351,14 +385,19 @@ mod tests {
 
     #[test]
     fn roundtrip_toml() {
-        let low = Preset::builtin("low").unwrap();
+        let low = Preset::builtin(PresetKind::Low).unwrap();
         let again = Preset::from_toml(&low.to_toml(), "roundtrip").unwrap();
         assert_eq!(low, again);
     }
 
+    fn low_kind() -> Option<PresetKind> {
+        Preset::builtin(PresetKind::Low).unwrap().kind()
+    }
+
     #[test]
     fn unknown_preset_and_bad_values_are_errors() {
-        assert!(matches!(Preset::builtin("medium"), Err(Error::Input(_))));
+        assert_eq!(PresetKind::from_name("medium"), None);
+        assert_eq!(low_kind(), Some(PresetKind::Low));
         let bad = PRESET_LOW.replace("dt = 0.5", "dt = -1.0");
         let e = Preset::from_toml(&bad, "test").unwrap_err().to_string();
         assert!(e.contains("plume.dt"), "{e}");

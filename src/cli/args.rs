@@ -1,10 +1,16 @@
-//! clap structs: parsing only, no behaviour.
+//! clap structs: parsing only, no behaviour. Each command's options are
+//! resolved in one step by its command module (defaults live with the
+//! library types they belong to and are quoted into the help from there).
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::config::PresetKind;
+use crate::eval::StartMode;
 use crate::gpu::BackendChoice;
+use crate::protocol::config::Overrides;
+use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -48,8 +54,19 @@ pub enum Command {
 pub struct BackendArg {
     /// Where to compute: auto (a hardware GPU if present, else the native CPU
     /// path), gpu (any wgpu adapter, software ones included), cpu.
-    #[arg(long, value_enum, env = "GPUEVO_BACKEND", default_value = "auto")]
+    #[arg(long, value_enum, env = "GPUEVO_BACKEND", default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+}
+
+/// A built-in preset, or a preset file instead.
+#[derive(Args, Debug, Clone)]
+pub struct PresetArg {
+    /// Turbulence preset: low (diffuse plume, C_thr 0) or high (filaments, C_thr 20).
+    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
+    pub preset: PresetKind,
+    /// Preset file (TOML, as configs/low.toml) to use instead of a built-in preset.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -64,12 +81,8 @@ pub enum PlumeCmd {
 
 #[derive(Args, Debug)]
 pub struct GenerateArgs {
-    /// Turbulence preset: low (diffuse) or high (filamentous).
-    #[arg(long, default_value = "low")]
-    pub preset: String,
-    /// Preset file (TOML) to use instead of a built-in preset.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub preset: PresetArg,
     /// Scenario seed (a non-negative integer).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -77,7 +90,7 @@ pub struct GenerateArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Number of frames (overrides the preset; 2400 = 1200 s at 2 Hz).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: Option<u32>,
     #[command(flatten)]
     pub backend: BackendArg,
@@ -129,51 +142,25 @@ results.json, results.md, fitness.png, checkpoint.json. Scenarios are generated 
 (--cache, default $GPUEVO_CACHE or ~/.cache/gpuevo)."
 )]
 pub struct EvolveArgs {
-    /// Turbulence preset: low (C_thr 0) or high (C_thr 20). Default: low.
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Generations (default 400).
-    #[arg(long)]
-    pub generations: Option<usize>,
-    /// Population size mu (default 30).
-    #[arg(long)]
-    pub pop: Option<usize>,
-    /// Parents selected by roulette, lambda (default 6).
-    #[arg(long)]
-    pub lambda: Option<usize>,
-    /// Runs per individual per generation, spread over the 3 training scenarios (default 6).
-    #[arg(long)]
-    pub runs: Option<u32>,
-    /// Master seed; evolution e uses seed + e (default 1).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Independent evolutionary runs stepped in one batch (default 1; the paper ran 6).
-    #[arg(long)]
-    pub evolutions: Option<u32>,
-    /// Post-evaluation runs of every generation's best (default 30).
-    #[arg(long)]
-    pub post_runs: Option<u32>,
-    /// Test runs of the champion, from random starts and inside the plume (default 1000 each).
-    #[arg(long)]
-    pub test_runs: Option<u32>,
-    /// Checkpoint every K generations (default 10).
-    #[arg(long)]
-    pub checkpoint_every: Option<u32>,
+    #[command(flatten)]
+    pub run: Overrides,
     /// Output folder (default runs/<preset>-seed<seed>-<time>).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Run configuration (TOML; any subset of config.toml's fields). Flags win over the file.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Where to compute: auto, gpu or cpu (default auto).
-    #[arg(long, value_enum, env = "GPUEVO_BACKEND")]
-    pub backend: Option<BackendChoice>,
-    /// Continue the run in DIR from its last checkpoint.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "config", "preset", "generations", "pop", "lambda", "runs", "seed", "evolutions", "post_runs", "test_runs", "checkpoint_every"])]
+    /// Continue the run in DIR from its last checkpoint (only --backend and --cache may be given with it).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["Overrides", "out", "config"])]
     pub resume: Option<PathBuf>,
     /// Overwrite a non-empty output folder.
     #[arg(long)]
     pub force: bool,
+    /// Where to compute: auto (a hardware GPU if present, else the native
+    /// CPU path), gpu (any wgpu adapter, software ones included), cpu
+    /// (default auto).
+    #[arg(long, value_enum, env = "GPUEVO_BACKEND")]
+    pub backend: Option<BackendChoice>,
     /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
     #[arg(long)]
     pub cache: Option<PathBuf>,
@@ -181,45 +168,46 @@ pub struct EvolveArgs {
 
 #[derive(Subcommand, Debug)]
 pub enum MothCmd {
-    /// Optimise the moth's four parameters with the GA on the training scenarios.
-    Optimize(MothOptimizeArgs),
+    /// Optimise the moth's four parameters with the GA on the training scenarios (starts inside the plume).
+    Optimize(OptimizeArgs),
+}
+
+#[derive(Subcommand, Debug)]
+pub enum FsmCmd {
+    /// Optimise the preset's FSM parameters with the GA on the training scenarios (random starts).
+    Optimize(OptimizeArgs),
 }
 
 #[derive(Args, Debug)]
-pub struct MothOptimizeArgs {
+pub struct OptimizeArgs {
     /// Turbulence preset: low or high.
-    #[arg(long, default_value = "low")]
-    pub preset: String,
+    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
+    pub preset: PresetKind,
     /// Parameter file to write (default moth-<preset>.json or fsm-<preset>.json).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// GA generations.
-    #[arg(long, default_value_t = 400)]
-    pub generations: usize,
-    /// Runs per individual per generation (from inside the plume).
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.generations, value_parser = clap::value_parser!(u32).range(1..))]
+    pub generations: u32,
+    /// Runs per individual per generation.
+    #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.runs, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// Post-evaluation runs of each generation's best.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.post_runs, value_parser = clap::value_parser!(u32).range(1..))]
     pub post_runs: u32,
-    #[arg(long, default_value_t = 1)]
+    /// Seed of the GA and the runs' starts.
+    #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.seed)]
     pub seed: u64,
     /// Scenario cache folder.
     #[arg(long)]
     pub cache: Option<PathBuf>,
 }
 
-#[derive(Subcommand, Debug)]
-pub enum FsmCmd {
-    /// Optimise the preset's FSM parameters with the GA on the training scenarios (random starts).
-    Optimize(MothOptimizeArgs),
-}
-
 #[derive(Args, Debug)]
 pub struct CompareArgs {
     /// Turbulence preset: low or high.
-    #[arg(long, default_value = "low")]
-    pub preset: String,
+    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
+    pub preset: PresetKind,
     /// An `evolve` output folder (its champion.json is compared).
     #[arg(long)]
     pub run: PathBuf,
@@ -230,7 +218,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub fsm: Option<PathBuf>,
     /// Test runs per strategy and start mode.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// Seed of the test starts and the bootstrap.
     #[arg(long, default_value_t = 2013)]
@@ -245,25 +233,31 @@ pub struct CompareArgs {
     pub backend: BackendArg,
 }
 
+/// Which scenarios of a preset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScenarioSet {
+    /// The test scenario (the 4th seed).
+    Test,
+    /// The three training scenarios.
+    Train,
+}
+
 #[derive(Args, Debug)]
 pub struct EvalArgs {
     /// Genome file: {"format": "gpuevo-genome", "version": 1, "genes": [204 numbers]}.
     pub genome: PathBuf,
-    /// Turbulence preset: low or high.
-    #[arg(long, default_value = "low")]
-    pub preset: String,
-    /// Preset file (TOML) instead of a built-in preset.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub preset: PresetArg,
     /// Evaluate on the test scenario or the three training scenarios.
-    #[arg(long, default_value = "test", value_parser = ["test", "train"])]
-    pub scenario: String,
+    #[arg(long, value_enum, default_value_t = ScenarioSet::Test)]
+    pub scenario: ScenarioSet,
     /// Number of runs (spread evenly over the scenarios).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// Start positions: random (x in [56, 80], y in [0, 80]) or plume (x in [40, 60], y in [25, 55]).
-    #[arg(long, value_enum, default_value = "random")]
-    pub start: crate::eval::StartMode,
+    #[arg(long, value_enum, default_value_t = StartMode::Random)]
+    pub start: StartMode,
     /// Seed of the start positions and toroid draws.
     #[arg(long, default_value_t = 2013)]
     pub seed: u64,
@@ -277,27 +271,44 @@ pub struct EvalArgs {
     pub backend: BackendArg,
 }
 
+/// What `gpuevo bench` measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchWhat {
+    All,
+    Plume,
+    Robots,
+}
+
+/// Which backends `gpuevo bench` measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchBackends {
+    /// cpu, plus gpu when an adapter exists.
+    All,
+    Cpu,
+    Gpu,
+}
+
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Print a JSON list of rows instead of text.
     #[arg(long)]
     pub json: bool,
     /// Frames generated per plume measurement.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: u32,
     /// Robot batch sizes to measure (comma-separated).
-    #[arg(long, value_delimiter = ',', default_value = "180,4096,65536")]
-    pub batches: Vec<usize>,
+    #[arg(long, value_delimiter = ',', default_value = "180,4096,65536", value_parser = clap::value_parser!(u64).range(1..))]
+    pub batches: Vec<u64>,
     /// What to measure.
-    #[arg(long, default_value = "robots", value_parser = ["all", "plume", "robots"])]
-    pub what: String,
+    #[arg(long, value_enum, default_value_t = BenchWhat::Robots)]
+    pub what: BenchWhat,
     /// Scenario cache folder for the robot bench.
     #[arg(long)]
     pub cache: Option<PathBuf>,
     /// Preset to generate.
-    #[arg(long, default_value = "low")]
-    pub preset: String,
-    /// Backends to measure: all (cpu, plus gpu when an adapter exists), cpu or gpu.
-    #[arg(long, default_value = "all", value_parser = ["all", "cpu", "gpu"])]
-    pub backends: String,
+    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
+    pub preset: PresetKind,
+    /// Backends to measure.
+    #[arg(long, value_enum, default_value_t = BenchBackends::All)]
+    pub backends: BenchBackends,
 }

@@ -2,10 +2,9 @@
 
 use anyhow::{Context, Result};
 
-use super::args::BenchArgs;
+use super::args::{BenchArgs, BenchBackends, BenchWhat};
 use crate::bench;
 use crate::config::Preset;
-use crate::error::Error;
 use crate::gpu::{self, Backend, BackendChoice};
 
 pub fn adapters() -> Result<()> {
@@ -25,25 +24,20 @@ pub fn adapters() -> Result<()> {
 }
 
 pub fn bench(a: BenchArgs) -> Result<()> {
-    let preset = Preset::builtin(&a.preset)?;
-    if a.frames == 0 || a.batches.contains(&0) {
-        return Err(
-            Error::Input("--frames and every --batches value must be at least 1".into()).into(),
-        );
-    }
+    let preset = Preset::builtin(a.preset)?;
     let mut backends = Vec::new();
-    if a.backends != "gpu" {
+    if a.backends != BenchBackends::Gpu {
         backends.push(Backend::Cpu);
     }
-    if a.backends != "cpu" {
+    if a.backends != BenchBackends::Cpu {
         match Backend::resolve(BackendChoice::Gpu) {
             Ok(b) => backends.push(b),
-            Err(e) if a.backends == "all" => eprintln!("no gpu rows: {e}"),
+            Err(e) if a.backends == BenchBackends::All => eprintln!("no gpu rows: {e}"),
             Err(e) => return Err(e.into()),
         }
     }
     let mut rows: Vec<serde_json::Value> = Vec::new();
-    if a.what != "robots" {
+    if a.what != BenchWhat::Robots {
         for b in &backends {
             eprintln!("measuring plume generation on {} ...", b.describe());
             let row =
@@ -57,7 +51,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             rows.push(serde_json::to_value(row)?);
         }
     }
-    if a.what != "plume" {
+    if a.what != BenchWhat::Plume {
         let scen = super::common::scenarios(
             &preset,
             &preset.train_seeds,
@@ -68,6 +62,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         for b in &backends {
             let mut ev = crate::eval::evaluator(b, setup.clone())?;
             for &batch in &a.batches {
+                let batch = batch as usize;
                 eprintln!(
                     "measuring robot steps on {} at batch {batch} ...",
                     ev.describe()

@@ -6,19 +6,20 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::args::PresetArg;
 use crate::config::Preset;
 use crate::error::Error;
 use crate::gpu::Backend;
 use crate::plume::{cache, Scenario};
 
 /// Resolves `--preset` / `--config` into a validated preset.
-pub fn load_preset(name: &str, config: Option<&Path>) -> Result<Preset> {
-    match config {
+pub fn load_preset(a: &PresetArg) -> Result<Preset> {
+    match &a.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
             Ok(Preset::from_toml(&text, &path.display().to_string())?)
         }
-        None => Ok(Preset::builtin(name)?),
+        None => Ok(Preset::builtin(a.preset)?),
     }
 }
 

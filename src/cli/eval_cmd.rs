@@ -3,23 +3,19 @@
 
 use anyhow::Result;
 
-use super::args::EvalArgs;
+use super::args::{EvalArgs, ScenarioSet};
 use super::common::{load_preset, scenarios};
 use crate::ctrnn::Genome;
-use crate::error::Error;
 use crate::eval::{self, EvalSetup, RunPlan};
 use crate::gpu::Backend;
 
 pub fn run(a: EvalArgs) -> Result<()> {
-    let preset = load_preset(&a.preset, a.config.as_deref())?;
-    if a.runs == 0 {
-        return Err(Error::Input("--runs must be at least 1".into()).into());
-    }
+    let preset = load_preset(&a.preset)?;
     let genome = Genome::load(&a.genome)?;
     let backend = Backend::resolve(a.backend.backend)?;
-    let seeds: Vec<u64> = match a.scenario.as_str() {
-        "test" => vec![preset.test_seed],
-        _ => preset.train_seeds.to_vec(),
+    let seeds: Vec<u64> = match a.scenario {
+        ScenarioSet::Test => vec![preset.test_seed],
+        ScenarioSet::Train => preset.train_seeds.to_vec(),
     };
     let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
     let setup = EvalSetup::new(&preset, scen)?;
@@ -48,7 +44,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         let mut v = serde_json::to_value(&s)?;
         let o = v.as_object_mut().expect("object");
         o.insert("preset".into(), preset.name.clone().into());
-        o.insert("scenario".into(), a.scenario.clone().into());
+        o.insert("scenario".into(), serde_json::to_value(a.scenario)?);
         o.insert("start".into(), serde_json::to_value(a.start)?);
         o.insert("backend".into(), backend.name().into());
         o.insert("adapter".into(), ev.describe().into());

@@ -100,20 +100,11 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         }
         None => {
             let file = a.config.as_deref().map(RunConfig::from_file).transpose()?;
-            let o = Overrides {
-                preset: a.preset.clone(),
-                seed: a.seed,
-                evolutions: a.evolutions,
-                runs: a.runs,
-                post_runs: a.post_runs,
-                test_runs: a.test_runs,
-                checkpoint_every: a.checkpoint_every,
+            let flags = Overrides {
                 backend: a.backend,
-                pop: a.pop,
-                lambda: a.lambda,
-                generations: a.generations,
+                ..a.run.clone()
             };
-            let cfg = RunConfig::resolve(file, &o)?;
+            let cfg = RunConfig::resolve(file, &flags)?;
             let dir = a.out.clone().unwrap_or_else(|| default_out(&cfg));
             prepare_dir(&dir, a.force)?;
             crate::io::write_atomic(

@@ -9,6 +9,7 @@ pub mod common;
 pub mod compare_cmd;
 pub mod eval_cmd;
 pub mod evolve_cmd;
+pub mod optimize_cmd;
 pub mod plume_cmd;
 
 use anyhow::Result;
@@ -20,8 +21,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Plume(p) => plume_cmd::run(p),
         Command::Evolve(a) => evolve_cmd::run(a),
         Command::Eval(a) => eval_cmd::run(a),
-        Command::Moth(args::MothCmd::Optimize(a)) => compare_cmd::moth_optimize(a),
-        Command::Fsm(args::FsmCmd::Optimize(a)) => compare_cmd::fsm_optimize(a),
+        Command::Moth(args::MothCmd::Optimize(a)) => optimize_cmd::moth(a),
+        Command::Fsm(args::FsmCmd::Optimize(a)) => optimize_cmd::fsm(a),
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Adapters => bench_cmd::adapters(),
         Command::Bench(b) => bench_cmd::bench(b),

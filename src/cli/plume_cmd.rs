@@ -4,7 +4,6 @@ use anyhow::Result;
 
 use super::args::{GenerateArgs, PlumeCmd, RenderArgs, StatsArgs};
 use super::common::{check_writable, frames_bar, load_preset};
-use crate::error::Error;
 use crate::gpu::Backend;
 use crate::plume::{self, render, stats, PlumeModel, Scenario};
 
@@ -17,11 +16,8 @@ pub fn run(cmd: PlumeCmd) -> Result<()> {
 }
 
 fn generate(a: GenerateArgs) -> Result<()> {
-    let mut preset = load_preset(&a.preset, a.config.as_deref())?;
+    let mut preset = load_preset(&a.preset)?;
     if let Some(f) = a.frames {
-        if f == 0 {
-            return Err(Error::Input("--frames must be at least 1".into()).into());
-        }
         preset.plume.frames = f;
     }
     check_writable(&a.out)?;

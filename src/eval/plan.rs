@@ -17,6 +17,15 @@ pub enum StartMode {
     Plume,
 }
 
+impl std::fmt::Display for StartMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            StartMode::Random => "random",
+            StartMode::Plume => "plume",
+        })
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
     /// RNG key of this run's start and toroid draws.

@@ -1,120 +1,22 @@
-//! Benchmarks of paper 2.5 / 3.2 / 4.2: the silkworm moth optimised by the
-//! same GA on the same training scenarios, the FSMs, and the comparison
-//! with an evolved champion on the test scenario, with a single-sided
-//! bootstrap test.
-//!
-//! Moth optimisation: the moth only follows plumes, so (as in the paper's
-//! comparison) its cost is the mean final distance d_T from starts inside
-//! the plume (x in [40, 60], y in [25, 55]), `runs` runs per individual
-//! spread over the training scenarios, fresh starts every generation; every
-//! generation's best is post-evaluated with `post_runs` runs and the lowest
-//! mean wins — the same protocol as `evolve`.
+//! The comparison of paper 3.2 / 4.2: an evolved champion against the
+//! optimised silkworm moth (`protocol::optimize`) and the preset's FSM on the
+//! test scenario, with the same starts for every strategy, and a
+//! single-sided bootstrap test.
 
 use serde::Serialize;
 
 use crate::cost::RunResult;
-use crate::eval::{self, EvalSetup, Evaluator, RunPlan, StartMode};
-use crate::ga::{self, GaParams};
+use crate::eval::{self, Evaluator, RunPlan, StartMode};
 use crate::rng;
 use crate::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
-use crate::strategies::moth::{Moth, MothParams, BOUNDS};
-use crate::strategies::{run_plan, Controller};
-
-/// Builds a controller from a parameter vector.
-pub type Maker<'a> = &'a (dyn Fn(&[f32]) -> Box<dyn Controller> + Sync);
-
-/// Mean d_T of parameter vectors over a plan (genome index = vector).
-fn param_costs(
-    setup: &EvalSetup,
-    plan: &RunPlan,
-    params: &[Vec<f32>],
-    make: Maker<'_>,
-) -> Vec<f64> {
-    let res = run_plan(setup, plan, &|spec| make(&params[spec.genome as usize]));
-    let mut sum = vec![0f64; params.len()];
-    let mut n = vec![0u32; params.len()];
-    for (r, s) in res.iter().zip(&plan.runs) {
-        sum[s.genome as usize] += r.d_t;
-        n[s.genome as usize] += 1;
-    }
-    sum.iter()
-        .zip(n)
-        .map(|(s, n)| s / n.max(1) as f64)
-        .collect()
-}
-
-/// Optimises a controller's parameters (within `bounds`) with the GA for the
-/// lowest mean final distance from `start`, post-evaluating every
-/// generation's best; returns the winner and its post-evaluation mean d_T.
-#[allow(clippy::too_many_arguments)]
-pub fn optimize_params(
-    setup: &EvalSetup,
-    bounds: &[(f32, f32)],
-    make: Maker<'_>,
-    start: StartMode,
-    gp: &GaParams,
-    runs: u32,
-    post_runs: u32,
-    seed: u64,
-    progress: &mut dyn FnMut(usize, f64),
-) -> (Vec<f32>, f64) {
-    let key = rng::key_from_seed(seed);
-    let scen: Vec<u32> = (0..setup.scenarios.len() as u32).collect();
-    let mut pop = ga::initial_population(gp.pop, bounds, rng::derive_key(key, 1));
-    let mut bests = Vec::new();
-    for g in 0..gp.generations {
-        let k = rng::derive_key(rng::derive_key(key, 2), g as u32);
-        let plan = RunPlan::round_robin(k, 0, pop.len() as u32, &scen, runs, start, &setup.robot);
-        let costs = param_costs(setup, &plan, &pop, make);
-        let b = ga::best_index(&costs);
-        bests.push(pop[b].clone());
-        progress(g + 1, costs[b]);
-        pop = ga::next_generation(gp, &pop, &costs, bounds, rng::derive_key(key, 3), g as u32);
-    }
-    let plan = RunPlan::round_robin(
-        rng::derive_key(key, 4),
-        0,
-        bests.len() as u32,
-        &scen,
-        post_runs,
-        start,
-        &setup.robot,
-    );
-    let post = param_costs(setup, &plan, &bests, make);
-    let w = ga::best_index(&post);
-    (bests[w].clone(), post[w])
-}
-
-/// Optimises the moth's parameters (from plume starts: the moth only follows
-/// plumes); returns them and their post-evaluation mean d_T.
-pub fn optimize_moth(
-    setup: &EvalSetup,
-    gp: &GaParams,
-    runs: u32,
-    post_runs: u32,
-    seed: u64,
-    progress: &mut dyn FnMut(usize, f64),
-) -> (MothParams, f64) {
-    let make = |g: &[f32]| Box::new(Moth::new(MothParams::from_genes(g))) as Box<dyn Controller>;
-    let (g, d) = optimize_params(
-        setup,
-        &BOUNDS,
-        &make,
-        StartMode::Plume,
-        gp,
-        runs,
-        post_runs,
-        seed,
-        progress,
-    );
-    (MothParams::from_genes(&g), d)
-}
+use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::{run_plan, Controller, StrategyKind};
 
 /// One row of the comparison table.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
-    pub strategy: String,
-    pub start: String,
+    pub strategy: StrategyKind,
+    pub start: StartMode,
     #[serde(rename = "d_T_mean")]
     pub d_t_mean: f64,
     #[serde(rename = "d_T_std")]
@@ -123,14 +25,11 @@ pub struct Row {
     pub runs: usize,
 }
 
-fn row(strategy: &str, start: StartMode, r: &[RunResult]) -> Row {
+fn row(strategy: StrategyKind, start: StartMode, r: &[RunResult]) -> Row {
     let s = eval::summarize(r);
     Row {
-        strategy: strategy.into(),
-        start: match start {
-            StartMode::Random => "random".into(),
-            StartMode::Plume => "plume".into(),
-        },
+        strategy,
+        start,
         d_t_mean: s.d_t_mean,
         d_t_std: s.d_t_std,
         p_within_6m: s.p_within_6m,
@@ -165,62 +64,19 @@ pub fn bootstrap_p(a: &[f64], b: &[f64], resamples: usize, key: u32) -> f64 {
 /// Builds a fresh controller.
 pub type Factory = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
 
-/// The preset's FSM (with `genes`, or its defaults) as a controller factory.
-pub fn fsm_for(preset: &str, genes: Option<Vec<f32>>) -> (&'static str, Factory) {
-    if preset == "high" {
+/// FSM `fsm` (with `genes`, or its defaults) as a controller factory.
+pub fn fsm_factory(fsm: StrategyKind, genes: Option<Vec<f32>>) -> Factory {
+    if fsm == StrategyKind::FsmHigh {
         let p = genes
             .map(|g| FsmHighParams::from_genes(&g))
             .unwrap_or_default();
-        (
-            "fsm-high",
-            Box::new(move || Box::new(FsmHigh::new(p)) as Box<dyn Controller>),
-        )
+        Box::new(move || Box::new(FsmHigh::new(p)) as Box<dyn Controller>)
     } else {
         let p = genes
             .map(|g| FsmLowParams::from_genes(&g))
             .unwrap_or_default();
-        (
-            "fsm-low",
-            Box::new(move || Box::new(FsmLow::new(p)) as Box<dyn Controller>),
-        )
+        Box::new(move || Box::new(FsmLow::new(p)) as Box<dyn Controller>)
     }
-}
-
-/// Optimises the preset's FSM parameters (from random starts: the FSMs
-/// search, follow and stay); returns the genes and their post-evaluation mean d_T.
-pub fn optimize_fsm(
-    setup: &EvalSetup,
-    preset: &str,
-    gp: &GaParams,
-    runs: u32,
-    post_runs: u32,
-    seed: u64,
-    progress: &mut dyn FnMut(usize, f64),
-) -> (Vec<f32>, f64) {
-    let high = preset == "high";
-    let bounds: &[(f32, f32)] = if high {
-        &FsmHighParams::BOUNDS
-    } else {
-        &FsmLowParams::BOUNDS
-    };
-    let make = move |g: &[f32]| -> Box<dyn Controller> {
-        if high {
-            Box::new(FsmHigh::new(FsmHighParams::from_genes(g)))
-        } else {
-            Box::new(FsmLow::new(FsmLowParams::from_genes(g)))
-        }
-    };
-    optimize_params(
-        setup,
-        bounds,
-        &make,
-        StartMode::Random,
-        gp,
-        runs,
-        post_runs,
-        seed,
-        progress,
-    )
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -233,9 +89,11 @@ pub struct Comparison {
 }
 
 /// Runs the comparison on the test scenario (`test` evaluator for the
-/// CTRNN; `setup` with the test scenario for the hand-coded strategies).
+/// CTRNN; its setup for the hand-coded strategies) with FSM `fsm`.
+#[allow(clippy::too_many_arguments)]
 pub fn compare(
     preset: &str,
+    fsm_kind: StrategyKind,
     champion: &crate::ctrnn::Genome,
     moth: MothParams,
     test: &mut dyn Evaluator,
@@ -246,7 +104,7 @@ pub fn compare(
     let setup = test.setup().clone();
     let key = rng::key_from_seed(seed);
     let mut rows = Vec::new();
-    let (fsm_name, fsm) = fsm_for(preset, fsm_genes);
+    let fsm = fsm_factory(fsm_kind, fsm_genes);
     let mut ctrnn_plume = Vec::new();
     let mut moth_plume = Vec::new();
     for (i, start) in [StartMode::Plume, StartMode::Random]
@@ -264,17 +122,17 @@ pub fn compare(
             &setup.robot,
         );
         let rc = test.evaluate(std::slice::from_ref(champion), &plan)?;
-        rows.push(row("ctrnn", start, &rc));
+        rows.push(row(StrategyKind::Ctrnn, start, &rc));
         if start == StartMode::Plume {
             let rm = run_plan(&setup, &plan, &|_| {
                 Box::new(Moth::new(moth)) as Box<dyn Controller>
             });
-            rows.push(row("moth", start, &rm));
+            rows.push(row(StrategyKind::Moth, start, &rm));
             ctrnn_plume = rc.iter().map(|r| r.d_t).collect();
             moth_plume = rm.iter().map(|r| r.d_t).collect();
         }
         let rf = run_plan(&setup, &plan, &|_| fsm());
-        rows.push(row(fsm_name, start, &rf));
+        rows.push(row(fsm_kind, start, &rf));
     }
     let resamples = 10_000;
     let p = bootstrap_p(

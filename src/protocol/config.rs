@@ -1,11 +1,13 @@
-//! The resolved configuration of an `evolve` run: built-in defaults, then a
-//! config file (TOML; every field optional), then command-line flags. The
+//! The resolved configuration of an `evolve` run, in one step as ripgrep
+//! does it: built-in defaults ([`DEFAULTS`], `GaParams::default`, preset
+//! `low`), then a config file (TOML; every field optional), then the
+//! command-line flags ([`Overrides`], parsed by clap), then validation. The
 //! fully resolved form is written as `DIR/config.toml`, and is itself a valid
 //! `--config` file, so a run can be repeated exactly.
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::Preset;
+use crate::config::{Preset, PresetKind};
 use crate::error::{Error, Result};
 use crate::ga::GaParams;
 use crate::gpu::BackendChoice;
@@ -45,32 +47,74 @@ pub struct RunConfigFile {
     pub preset: Option<Preset>,
 }
 
-/// Command-line overrides (None = not given).
-#[derive(Clone, Debug, Default)]
+/// Every run option a command-line flag can set (`None` = not given): the
+/// clap group `gpuevo evolve` flattens, and the override layer of
+/// [`RunConfig::resolve`]. Defaults are not written here: they are
+/// [`DEFAULTS`] (and `GaParams::default`), quoted into the help.
+#[derive(Clone, Debug, Default, clap::Args)]
 pub struct Overrides {
-    pub preset: Option<String>,
-    pub seed: Option<u64>,
-    pub evolutions: Option<u32>,
-    pub runs: Option<u32>,
-    pub post_runs: Option<u32>,
-    pub test_runs: Option<u32>,
-    pub checkpoint_every: Option<u32>,
-    pub backend: Option<BackendChoice>,
-    pub pop: Option<usize>,
-    pub lambda: Option<usize>,
+    #[arg(long, value_enum, help = with_default("Turbulence preset", PresetKind::Low))]
+    pub preset: Option<PresetKind>,
+    #[arg(long, help = with_default("Generations", GaParams::default().generations))]
     pub generations: Option<usize>,
+    #[arg(long, help = with_default("Population size mu", GaParams::default().pop))]
+    pub pop: Option<usize>,
+    #[arg(long, help = with_default("Parents selected by roulette, lambda", GaParams::default().lambda))]
+    pub lambda: Option<usize>,
+    #[arg(long, help = with_default("Runs per individual per generation, spread over the 3 training scenarios", DEFAULTS.runs))]
+    pub runs: Option<u32>,
+    #[arg(long, help = with_default("Master seed; evolution e uses seed + e", DEFAULTS.seed))]
+    pub seed: Option<u64>,
+    #[arg(long, help = with_default("Independent evolutionary runs stepped in one batch (the paper ran 6)", DEFAULTS.evolutions))]
+    pub evolutions: Option<u32>,
+    #[arg(long, help = with_default("Post-evaluation runs of every generation's best", DEFAULTS.post_runs))]
+    pub post_runs: Option<u32>,
+    #[arg(long, help = with_default("Test runs of the champion, from random starts and from inside the plume, each", DEFAULTS.test_runs))]
+    pub test_runs: Option<u32>,
+    #[arg(long, help = with_default("Checkpoint every K generations", DEFAULTS.checkpoint_every))]
+    pub checkpoint_every: Option<u32>,
+    /// The backend (`gpuevo evolve --backend`, outside this group because
+    /// it may also be given with `--resume`).
+    #[arg(skip)]
+    pub backend: Option<BackendChoice>,
 }
+
+fn with_default(text: &str, v: impl std::fmt::Display) -> String {
+    format!("{text} (default {v})")
+}
+
+/// The defaults of a run's own options (the GA's are `GaParams::default`,
+/// the preset's `low`).
+pub struct Defaults {
+    pub seed: u64,
+    pub evolutions: u32,
+    pub runs: u32,
+    pub post_runs: u32,
+    pub test_runs: u32,
+    pub checkpoint_every: u32,
+    pub backend: BackendChoice,
+}
+
+pub const DEFAULTS: Defaults = Defaults {
+    seed: 1,
+    evolutions: 1,
+    runs: 6,
+    post_runs: 30,
+    test_runs: 1000,
+    checkpoint_every: 10,
+    backend: BackendChoice::Auto,
+};
 
 impl RunConfig {
     pub fn resolve(file: Option<RunConfigFile>, o: &Overrides) -> Result<RunConfig> {
         let f = file.unwrap_or_default();
         let preset = match (&o.preset, f.preset) {
-            (Some(name), _) => Preset::builtin(name)?,
+            (Some(kind), _) => Preset::builtin(*kind)?,
             (None, Some(p)) => {
                 p.validate().map_err(Error::Config)?;
                 p
             }
-            (None, None) => Preset::builtin("low")?,
+            (None, None) => Preset::builtin(PresetKind::Low)?,
         };
         let mut ga = f.ga.unwrap_or_default();
         if let Some(v) = o.pop {
@@ -82,14 +126,18 @@ impl RunConfig {
         if let Some(v) = o.generations {
             ga.generations = v;
         }
+        let d = &DEFAULTS;
         let cfg = RunConfig {
-            seed: o.seed.or(f.seed).unwrap_or(1),
-            evolutions: o.evolutions.or(f.evolutions).unwrap_or(1),
-            runs: o.runs.or(f.runs).unwrap_or(6),
-            post_runs: o.post_runs.or(f.post_runs).unwrap_or(30),
-            test_runs: o.test_runs.or(f.test_runs).unwrap_or(1000),
-            checkpoint_every: o.checkpoint_every.or(f.checkpoint_every).unwrap_or(10),
-            backend: o.backend.or(f.backend).unwrap_or(BackendChoice::Auto),
+            seed: o.seed.or(f.seed).unwrap_or(d.seed),
+            evolutions: o.evolutions.or(f.evolutions).unwrap_or(d.evolutions),
+            runs: o.runs.or(f.runs).unwrap_or(d.runs),
+            post_runs: o.post_runs.or(f.post_runs).unwrap_or(d.post_runs),
+            test_runs: o.test_runs.or(f.test_runs).unwrap_or(d.test_runs),
+            checkpoint_every: o
+                .checkpoint_every
+                .or(f.checkpoint_every)
+                .unwrap_or(d.checkpoint_every),
+            backend: o.backend.or(f.backend).unwrap_or(d.backend),
             ga,
             preset,
         };

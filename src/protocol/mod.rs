@@ -1,10 +1,12 @@
 //! The paper's protocol on top of the evaluator and the GA: evolution with
 //! checkpoints, post-evaluation of every generation's best, the test of the
-//! champion, and the reports (CSV, JSON lines, JSON, Markdown, PNG).
+//! champion, the optimisation of the hand-coded strategies, the comparison
+//! with them, and the reports (CSV, JSON lines, JSON, Markdown, PNG).
 
 pub mod checkpoint;
 pub mod compare;
 pub mod config;
 pub mod evolve;
+pub mod optimize;
 pub mod plot;
 pub mod report;

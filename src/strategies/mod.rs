@@ -11,13 +11,59 @@
 
 pub mod fsm;
 pub mod moth;
+pub mod params;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
+use crate::config::PresetKind;
 use crate::cost::RunResult;
 use crate::ctrnn::Genome;
 use crate::eval::{EvalSetup, RunPlan, RunSpec};
 use crate::robot::{accumulate, act, sense_reading, sense_upwind, Lanes, Pose, RobotStatic};
+
+/// Every strategy the tool can run or compare.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+#[value(rename_all = "kebab-case")]
+pub enum StrategyKind {
+    /// An evolved CTRNN (a genome).
+    Ctrnn,
+    /// The silkworm moth (paper 2.5).
+    Moth,
+    /// The FSM re-implementation of the low-turbulence behaviour (paper Fig. 11).
+    FsmLow,
+    /// The FSM re-implementation of the high-turbulence behaviour (paper Fig. 22).
+    FsmHigh,
+}
+
+impl StrategyKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            StrategyKind::Ctrnn => "ctrnn",
+            StrategyKind::Moth => "moth",
+            StrategyKind::FsmLow => "fsm-low",
+            StrategyKind::FsmHigh => "fsm-high",
+        }
+    }
+
+    /// The FSM that re-implements a preset's evolved behaviour: FSM-high for
+    /// the high preset, FSM-low for every other.
+    pub fn fsm_for(preset: Option<PresetKind>) -> StrategyKind {
+        match preset {
+            Some(PresetKind::High) => StrategyKind::FsmHigh,
+            _ => StrategyKind::FsmLow,
+        }
+    }
+}
+
+impl std::fmt::Display for StrategyKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
 
 /// What a controller observes at one step.
 #[derive(Clone, Copy, Debug, Default)]

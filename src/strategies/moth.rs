@@ -25,7 +25,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Act, Controller, Obs};
-use crate::error::{Error, Result};
 
 /// The four parameters, with the paper's bounds.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
@@ -67,65 +66,6 @@ impl MothParams {
             }
         }
         Ok(())
-    }
-}
-
-/// The moth parameter file written by `gpuevo moth optimize`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct MothFile {
-    pub format: String,
-    pub version: u32,
-    pub preset: String,
-    pub params: MothParams,
-    /// Mean final distance on the training scenarios (plume starts) when optimised.
-    pub train_d_t_mean: f64,
-    pub generations: usize,
-    pub seed: u64,
-    /// CRC-32 (hex) of the parameters (see `params_checksum`).
-    #[serde(default)]
-    pub checksum: String,
-}
-
-pub const MOTH_FORMAT: &str = "gpuevo-moth";
-
-/// CRC-32 (hex) of parameters as little-endian f32 bytes.
-pub fn params_checksum(genes: &[f32]) -> String {
-    let bytes: Vec<u8> = genes.iter().flat_map(|g| g.to_le_bytes()).collect();
-    format!("{:08x}", crc32fast::hash(&bytes))
-}
-
-impl MothFile {
-    pub fn load(path: &std::path::Path) -> Result<MothFile> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let f: MothFile = serde_json::from_str(&text)
-            .map_err(|e| Error::format(path, format!("not a moth parameter file: {e}")))?;
-        if f.format != MOTH_FORMAT || f.version != 1 {
-            return Err(Error::format(
-                path,
-                format!(
-                    "not a moth parameter file (format {:?} version {})",
-                    f.format, f.version
-                ),
-            ));
-        }
-        f.params.validate().map_err(|m| Error::format(path, m))?;
-        if f.checksum != params_checksum(&f.params.genes()) {
-            return Err(Error::format(
-                path,
-                "checksum mismatch: the moth parameter file is corrupt or was edited",
-            ));
-        }
-        Ok(f)
-    }
-    pub fn save(&self, path: &std::path::Path) -> Result<()> {
-        let mut f = self.clone();
-        f.checksum = params_checksum(&f.params.genes());
-        crate::io::write_atomic(
-            path,
-            serde_json::to_string_pretty(&f)
-                .expect("serialises")
-                .as_bytes(),
-        )
     }
 }
 

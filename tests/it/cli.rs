@@ -68,7 +68,7 @@ fn bad_input_exits_2_with_a_message() {
     let fs = f.to_str().unwrap();
     assert_user_error(
         &gpuevo(&["plume", "generate", "--preset", "medium", "--out", fs]),
-        "unknown preset 'medium'",
+        "invalid value 'medium'",
     );
     assert_user_error(
         &gpuevo(&["plume", "generate", "--seed", "-3", "--out", fs]),
@@ -154,7 +154,7 @@ fn eval_prints_json_and_rejects_bad_genomes() {
     let cache = dir.path().join("cache");
     let cfg = dir.path().join("short.toml");
     // a short preset keeps the test fast: 200 frames, runs of 200 steps
-    let mut p = gpuevo::config::Preset::builtin("high").unwrap();
+    let mut p = gpuevo::config::Preset::builtin(gpuevo::config::PresetKind::High).unwrap();
     p.plume.frames = 200;
     p.robot.steps = 200;
     std::fs::write(&cfg, p.to_toml()).unwrap();
@@ -221,7 +221,7 @@ fn eval_prints_json_and_rejects_bad_genomes() {
     );
     assert_user_error(
         &gpuevo(&["eval", g.to_str().unwrap(), "--preset", "medium"]),
-        "unknown preset",
+        "possible values: low, high",
     );
     assert_user_error(
         &gpuevo(&["eval", g.to_str().unwrap(), "--runs", "0"]),

@@ -25,7 +25,7 @@ pub fn gpu() -> Arc<GpuContext> {
 
 /// A preset's model shortened to `frames` frames.
 pub fn short_model(preset: &str, seed: u64, frames: u32) -> PlumeModel {
-    let mut p = Preset::builtin(preset).unwrap();
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
     p.plume.frames = frames;
     PlumeModel::new(&p, seed)
 }

@@ -22,7 +22,7 @@ fn small_config(dir: &Path, generations: usize, evolutions: u32) -> PathBuf {
 
 fn config_with(dir: &Path, generations: usize, evolutions: u32, pop: usize, steps: u32) -> PathBuf {
     let o = Overrides {
-        preset: Some("low".into()),
+        preset: Some(gpuevo::config::PresetKind::Low),
         pop: Some(pop),
         lambda: Some(3),
         runs: Some(3),
@@ -310,7 +310,7 @@ fn bad_input_exits_2_and_overwrites_nothing() {
     check(&["--pop", "4", "--lambda", "5"], "lambda");
     check(&["--runs", "0"], "runs must be at least 1");
     check(&["--generations", "0"], "generations must be at least 1");
-    check(&["--preset", "medium"], "unknown preset");
+    check(&["--preset", "medium"], "invalid value");
     check(&["--pop", "-3"], "'-3'");
     let bad = tmp.path().join("bad.toml");
     std::fs::write(&bad, "[ga]\nmutation_rate = nan\n").unwrap();

@@ -11,7 +11,7 @@ use gpuevo::robot::RobotState;
 /// A scenario of `frames` frames with concentration `c` everywhere in the plume
 /// area and wind (wx, wy) everywhere.
 fn uniform(c: u8, wx: f32, wy: f32, frames: u32) -> Scenario {
-    let mut p = Preset::builtin("low").unwrap();
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
     p.plume.frames = frames;
     let m = PlumeModel::new(&p, 1);
     let info = m.info("synthetic");
@@ -21,7 +21,7 @@ fn uniform(c: u8, wx: f32, wy: f32, frames: u32) -> Scenario {
 }
 
 fn setup(s: Scenario, steps: u32, c_thr: u8) -> EvalSetup {
-    let mut p = Preset::builtin("low").unwrap();
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
     p.robot.steps = steps;
     p.c_thr = c_thr;
     p.plume.frames = steps;

@@ -29,7 +29,7 @@ use crate::common::gpu;
 fn scenarios() -> Vec<Scenario> {
     static S: OnceLock<Vec<Scenario>> = OnceLock::new();
     S.get_or_init(|| {
-        let p = Preset::builtin("low").unwrap();
+        let p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
         [11u64, 12]
             .iter()
             .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
@@ -39,7 +39,7 @@ fn scenarios() -> Vec<Scenario> {
 }
 
 fn setup() -> EvalSetup {
-    EvalSetup::new(&Preset::builtin("low").unwrap(), scenarios()).unwrap()
+    EvalSetup::new(&Preset::builtin(gpuevo::config::PresetKind::Low).unwrap(), scenarios()).unwrap()
 }
 
 #[test]

@@ -14,7 +14,7 @@ fn short_setup() -> EvalSetup {
 
 /// Two full-length (1200 s) scenarios of a preset.
 fn full_setup_of(preset: &str) -> EvalSetup {
-    let p = Preset::builtin(preset).unwrap();
+    let p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
     let s: Vec<_> = [5u64, 6]
         .iter()
         .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
@@ -23,7 +23,7 @@ fn full_setup_of(preset: &str) -> EvalSetup {
 }
 
 fn short_setup_of(preset: &str) -> EvalSetup {
-    let mut p = Preset::builtin(preset).unwrap();
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
     p.plume.frames = 400;
     p.robot.steps = 400;
     let s: Vec<_> = [5u64, 6]
@@ -86,7 +86,7 @@ fn hand_coded_strategies_follow_the_plume() {
             ..Default::default()
         };
         let (mp, _) =
-            gpuevo::protocol::compare::optimize_moth(&setup, &gp, 4, 6, 3, &mut |_, _| {});
+            gpuevo::protocol::optimize::optimize_moth(&setup, &gp, 4, 6, 3, &mut |_, _| {});
         let moth = mean(&setup, &|| Box::new(Moth::new(mp)));
         let (name, fsm) = if preset == "low" {
             (
@@ -261,7 +261,7 @@ fn moth_optimize_and_compare_commands() {
     let rs = run.to_str().unwrap();
     assert_user_error(
         &gpuevo(&["compare", "--preset", "medium", "--run", rs]),
-        "unknown preset",
+        "invalid value",
     );
     assert_user_error(
         &gpuevo(&[
@@ -319,6 +319,6 @@ fn moth_optimize_and_compare_commands() {
     );
     assert_user_error(
         &gpuevo(&["moth", "optimize", "--preset", "x"]),
-        "unknown preset",
+        "invalid value",
     );
 }

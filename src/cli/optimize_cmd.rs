@@ -1,0 +1,164 @@
+//! `gpuevo moth optimize` and `gpuevo fsm optimize`: the GA over a
+//! hand-coded strategy's parameters (`protocol::optimize`), written as a
+//! parameter file (`strategies::params`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use super::args::OptimizeArgs;
+use super::common::{bar, check_writable, scenarios};
+use crate::config::Preset;
+use crate::eval::EvalSetup;
+use crate::ga::GaParams;
+use crate::gpu::Backend;
+use crate::protocol::optimize::{self, OptimizeDefaults};
+use crate::strategies::params::{FsmBody, FsmFile, MothBody, MothFile};
+use crate::strategies::StrategyKind;
+
+/// What one optimisation runs (resolved from the flags or the defaults).
+pub struct Optimize {
+    pub generations: u32,
+    pub runs: u32,
+    pub post_runs: u32,
+    pub seed: u64,
+}
+
+impl From<&OptimizeArgs> for Optimize {
+    fn from(a: &OptimizeArgs) -> Self {
+        Optimize {
+            generations: a.generations,
+            runs: a.runs,
+            post_runs: a.post_runs,
+            seed: a.seed,
+        }
+    }
+}
+
+impl From<&OptimizeDefaults> for Optimize {
+    fn from(d: &OptimizeDefaults) -> Self {
+        Optimize {
+            generations: d.generations,
+            runs: d.runs,
+            post_runs: d.post_runs,
+            seed: d.seed,
+        }
+    }
+}
+
+impl Optimize {
+    fn ga(&self) -> GaParams {
+        GaParams {
+            generations: self.generations as usize,
+            ..Default::default()
+        }
+    }
+}
+
+fn training_setup(preset: &Preset, cache: Option<&Path>) -> Result<EvalSetup> {
+    let train = scenarios(preset, &preset.train_seeds, cache, &Backend::Cpu)?;
+    Ok(EvalSetup::new(preset, train)?)
+}
+
+/// Optimises the moth on `preset`'s training scenarios.
+pub fn optimize_moth(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Result<MothFile> {
+    let setup = training_setup(preset, cache)?;
+    let pb = bar(
+        o.generations as u64,
+        "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
+        "optimising the moth",
+    );
+    let (params, d) = optimize::optimize_moth(
+        &setup,
+        &o.ga(),
+        o.runs,
+        o.post_runs,
+        o.seed,
+        &mut |g, best| {
+            pb.set_position(g as u64);
+            pb.set_message(format!("optimising the moth: best mean d_T {best:6.2} m"));
+        },
+    );
+    pb.finish_and_clear();
+    Ok(MothFile::new(
+        &preset.name,
+        MothBody { params },
+        d,
+        o.generations as usize,
+        o.seed,
+    ))
+}
+
+pub fn print_moth(f: &MothFile) {
+    let p = &f.body.params;
+    eprintln!(
+        "moth ({}): t_m = {:.2} s, v = {:.2} m/s, C_m = {:.1}, turn = {:.1} deg/s (training mean d_T {:.2} m)",
+        f.preset, p.t_m, p.v, p.c_m, p.turn_deg_s, f.train_d_t_mean
+    );
+}
+
+pub fn moth(a: OptimizeArgs) -> Result<()> {
+    let preset = Preset::builtin(a.preset)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("moth-{}.json", preset.name)));
+    check_writable(&out)?;
+    let f = optimize_moth(&preset, &Optimize::from(&a), a.cache.as_deref())?;
+    f.save(&out)?;
+    print_moth(&f);
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+pub fn fsm(a: OptimizeArgs) -> Result<()> {
+    let preset = Preset::builtin(a.preset)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("fsm-{}.json", preset.name)));
+    check_writable(&out)?;
+    let o = Optimize::from(&a);
+    let setup = training_setup(&preset, a.cache.as_deref())?;
+    let kind = StrategyKind::fsm_for(preset.kind());
+    let pb = bar(
+        o.generations as u64,
+        "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
+        "optimising the FSM",
+    );
+    let (genes, d) = optimize::optimize_fsm(
+        &setup,
+        kind,
+        &o.ga(),
+        o.runs,
+        o.post_runs,
+        o.seed,
+        &mut |g, best| {
+            pb.set_position(g as u64);
+            pb.set_message(format!("optimising the FSM: best mean d_T {best:6.2} m"));
+        },
+    );
+    pb.finish_and_clear();
+    let f = FsmFile::new(
+        &preset.name,
+        FsmBody::new(kind, genes),
+        d,
+        o.generations as usize,
+        o.seed,
+    );
+    f.save(&out)?;
+    let pairs: Vec<String> = f
+        .body
+        .names
+        .iter()
+        .zip(&f.body.genes)
+        .map(|(n, g)| format!("{n} = {g:.3}"))
+        .collect();
+    eprintln!(
+        "{kind} ({}): {} (training mean d_T {d:.2} m)",
+        preset.name,
+        pairs.join(", ")
+    );
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
