@@ -10,7 +10,9 @@ use gpuevo::gpu::GpuContext;
 use gpuevo::plume::{self, PlumeModel};
 
 fn model(preset: &str, frames: u32) -> PlumeModel {
-    let mut p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
+    let mut p =
+        Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset"))
+            .unwrap();
     p.plume.frames = frames;
     PlumeModel::new(&p, 42)
 }

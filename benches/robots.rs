@@ -5,8 +5,8 @@
 //! downloads the final states). `gpuevo bench` also measures batch 65536.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use gpuevo::ctrnn::random_genomes;
 use gpuevo::config::Preset;
+use gpuevo::ctrnn::random_genomes;
 use gpuevo::eval::{
     cpu::CpuEvaluator, gpu::GpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode,
 };

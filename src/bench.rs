@@ -71,7 +71,6 @@ pub struct RobotBenchRow {
     pub robot_steps_per_s: f64,
 }
 
-
 /// Robot-steps per second of `eval` on a batch of `batch` full-length runs:
 /// random genomes, 2 runs per genome on each of the setup's scenarios (the
 /// 30 x 6 pattern of evolution), random starts; the time includes the device

@@ -15,9 +15,7 @@ pub const PRESET_LOW: &str = include_str!("../configs/low.toml");
 pub const PRESET_HIGH: &str = include_str!("../configs/high.toml");
 
 /// The built-in presets (`--preset`).
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PresetKind {
     /// Low turbulence: a diffuse plume, C_thr 0 (paper section 3).

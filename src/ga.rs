@@ -21,7 +21,6 @@
 
 use serde::{Deserialize, Serialize};
 
-
 /// GA parameters; defaults are the paper's.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]

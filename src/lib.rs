@@ -12,12 +12,34 @@
 //! twin, cached on disk) -> robots and CTRNNs stepped over them -> cost ->
 //! GA -> protocol -> reports.
 //!
-//! Modules:
-//! * [`config`] — parameters, built-in presets, validation.
-//! * [`rng`] — the counter-based RNG shared with WGSL.
-//! * [`gpu`] — adapter selection, device, pipelines, error scopes, shaders.
-//! * [`plume`] — the plume model: CPU twin, GPU driver, files, stats, pictures.
+//! Modules, in pipeline order (each owns what its line says; nothing
+//! upstream imports anything downstream):
+//! * [`config`] — parameters of plume, robot and cost; built-in presets
+//!   ([`config::PresetKind`]); validation.
+//! * [`rng`] — the counter-based RNG shared with WGSL, its purpose tags, and
+//!   the host stream [`rng::Draws`] (GA, bootstrap).
+//! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`.
+//! * [`io`] — atomic writes and CRC-32 checksums.
+//! * [`ctrnn`] — the genome layout (one table of offsets and bounds) and the
+//!   validated [`ctrnn::Genome`] with its file format.
+//! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
+//!   registry [`gpu::shaders`] (every kernel's assembly, and the WGSL
+//!   constants generated from Rust).
+//! * [`plume`] — the plume model: kernels' CPU twins (`plume::cpu`), GPU
+//!   driver, scenario files, cache, stats, pictures.
+//! * [`robot`] — the world every controller lives in (sensing, kinematics,
+//!   toroid, accumulators) and the `robots_step` kernel module
+//!   ([`robot::robots_step`]: structs, CPU twin, bind layout, GPU driver).
+//! * [`cost`] — cost components and mutual information.
+//! * [`eval`] — run plans and the [`eval::Evaluator`] trait with its CPU and
+//!   GPU backends; traces.
+//! * [`strategies`] — the [`strategies::Controller`] trait, the moth and the
+//!   FSMs, [`strategies::StrategyKind`], their parameter files.
+//! * [`ga`] — the simple GA (genomes and costs only).
+//! * [`protocol`] — evolve with checkpoints, post-evaluation and test; the
+//!   strategies' optimisation; the comparison; reports and plots.
 //! * [`bench`] — throughput measurements behind `gpuevo bench`.
+//! * [`cli`] — clap structs (parse only) and the commands.
 //! * [`error`] — typed errors and their exit codes.
 
 pub mod bench;

@@ -107,10 +107,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
             let cfg = RunConfig::resolve(file, &flags)?;
             let dir = a.out.clone().unwrap_or_else(|| default_out(&cfg));
             prepare_dir(&dir, a.force)?;
-            crate::io::write_atomic(
-                &dir.join("config.toml"),
-                cfg.to_toml().as_bytes(),
-            )?;
+            crate::io::write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
             let ck = evolve::initial_checkpoint(&cfg);
             (dir, cfg, ck)
         }
@@ -146,7 +143,19 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     pb.set_position(ck.next_generation as u64);
     let t1 = Instant::now();
     let k = cfg.evolutions;
+    // For the kill-and-resume tests: after generation N, before its
+    // checkpoint, wait until killed or until Ctrl-C (which then checkpoints).
+    let pause_at: Option<u32> = std::env::var("GPUEVO_TEST_PAUSE_AT_GENERATION")
+        .ok()
+        .and_then(|v| v.parse().ok());
+    let stop_flag = stop.clone();
     let mut progress = |g: u32, _t: u32, best: f64, mean: f64, rate: f64| {
+        if pause_at == Some(g - 1) {
+            eprintln!("gpuevo-test: paused at generation {}", g - 1);
+            while !stop_flag.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        }
         pb.set_position(g as u64);
         pb.set_message(format!(
             "best {best:8.1} mean {mean:8.1} | {:5.1} M robot-steps/s{}",
@@ -183,7 +192,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     };
     report::write_results(&dir, &ck, &res, &backend.describe(), timing)?;
     report::write_manifest(&dir)?;
-    println!("{}", report::table_text(&ck, &res));
+    println!("{}", report::table_text(&res));
     let b = report::best_evolution(&res);
     println!(
         "champion: evolution {} generation {} (post-evaluation cost {:.1}) -> {}",

@@ -156,4 +156,3 @@ impl Scenario {
         Scenario::from_bytes(&bytes, path)
     }
 }
-

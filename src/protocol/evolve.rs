@@ -94,7 +94,9 @@ fn per_genome(results: &[RunResult], plan: &RunPlan, n: usize) -> Vec<[f64; 6]> 
 fn genomes_of<'a>(genes: impl IntoIterator<Item = &'a Vec<f32>>) -> Result<Vec<Genome>> {
     genes
         .into_iter()
-        .map(|g| Genome::new(g.clone()).map_err(|m| Error::Input(format!("checkpoint genome: {m}"))))
+        .map(|g| {
+            Genome::new(g.clone()).map_err(|m| Error::Input(format!("checkpoint genome: {m}")))
+        })
         .collect()
 }
 
@@ -112,9 +114,6 @@ pub fn run_generations(
     let bounds = ctrnn::all_bounds();
     let pop = cfg.ga.pop;
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
-    let pause_at: Option<u32> = std::env::var("GPUEVO_TEST_PAUSE_AT_GENERATION")
-        .ok()
-        .and_then(|v| v.parse().ok());
     while (ck.next_generation as usize) < cfg.ga.generations {
         let g = ck.next_generation;
         let t0 = Instant::now();
@@ -137,14 +136,6 @@ pub fn run_generations(
         let comp = per_genome(&results, &plan, genomes.len());
         let steps = plan.len() as u64 * ev.setup().robot.steps as u64;
         ck.robot_steps += steps;
-        if pause_at == Some(g) {
-            // Test hook (kill-and-resume tests): wait here until killed, or
-            // until Ctrl-C, which then finishes this generation normally.
-            eprintln!("gpuevo-test: paused at generation {g}");
-            while !stop.load(Ordering::SeqCst) {
-                std::thread::sleep(std::time::Duration::from_millis(20));
-            }
-        }
         for (e, st) in ck.evolutions.iter_mut().enumerate() {
             let c = &comp[e * pop..(e + 1) * pop];
             let costs: Vec<f64> = c.iter().map(|v| v[0]).collect();

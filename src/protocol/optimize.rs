@@ -156,4 +156,3 @@ pub fn optimize_fsm(
         progress,
     )
 }
-

@@ -248,7 +248,7 @@ pub fn table_markdown(ck: &Checkpoint, res: &[EvoResult]) -> String {
 }
 
 /// A plain-text version of the table for the terminal.
-pub fn table_text(ck: &Checkpoint, res: &[EvoResult]) -> String {
+pub fn table_text(res: &[EvoResult]) -> String {
     let mut s = String::from("evo  gen   C mean        d_T (+-std)   P(d<=6)   I/H (+-std)      plume: d_T     P(d<=6)\n");
     for r in res {
         let (t, p) = (&r.test_random, &r.test_plume);
@@ -258,7 +258,6 @@ pub fn table_text(ck: &Checkpoint, res: &[EvoResult]) -> String {
             r.evolution, r.champion_generation, t.cost_mean, t.d_t_mean, t.d_t_std, t.p_within_6m, t.mi_norm_mean, t.mi_norm_std, p.d_t_mean, p.d_t_std, p.p_within_6m
         );
     }
-    let _ = ck;
     s
 }
 

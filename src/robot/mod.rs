@@ -30,7 +30,9 @@
 
 pub mod robots_step;
 
-pub use robots_step::{FrameView, Lanes, RobotChunk, RobotState, RobotStatic, StepOut, CHUNK_STEPS};
+pub use robots_step::{
+    FrameView, Lanes, RobotChunk, RobotState, RobotStatic, StepOut, CHUNK_STEPS,
+};
 
 use crate::fastmath::{atan2_approx, sincos_small, PI};
 use crate::plume::wind_sample;

@@ -315,7 +315,15 @@ impl<const L: usize> Lanes<L> {
         let mut v = [0f32; L];
         let mut wr = [0f32; L];
         for l in 0..L {
-            let q = accumulate(rs, ch.source(), self.x[l], self.y[l], o[3][l] >= 0.0, &mut self.n, l);
+            let q = accumulate(
+                rs,
+                ch.source(),
+                self.x[l],
+                self.y[l],
+                o[3][l] >= 0.0,
+                &mut self.n,
+                l,
+            );
             self.passed[l] |= q;
             v[l] = (o[2][l] + 1.0) * 0.5 * rs.v_max;
             wr[l] = (o[1][l] - o[0][l]) * 0.5 * rs.psi_dot_max;
@@ -483,7 +491,10 @@ impl RobotsStepGpu {
                 offset: 0,
                 size: std::num::NonZeroU64::new(std::mem::size_of::<RobotChunk>() as u64),
             };
-            fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {
+            fn entry(
+                binding: u32,
+                resource: wgpu::BindingResource<'_>,
+            ) -> wgpu::BindGroupEntry<'_> {
                 wgpu::BindGroupEntry { binding, resource }
             }
             let binds: Vec<wgpu::BindGroup> = self

@@ -13,6 +13,7 @@ pub mod fsm;
 pub mod moth;
 pub mod params;
 
+use glam::Vec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -23,9 +24,7 @@ use crate::eval::{EvalSetup, RunPlan, RunSpec};
 use crate::robot::{accumulate, act, sense_reading, sense_upwind, Lanes, Pose, RobotStatic};
 
 /// Every strategy the tool can run or compare.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 #[value(rename_all = "kebab-case")]
 pub enum StrategyKind {
@@ -191,10 +190,9 @@ pub fn run_one(
     };
     let mut st = init;
     let mut n = [[0u32; 1]; 4];
-    let (ca, sa) = (
-        SIDE_ANGLE_DEG.to_radians().cos(),
-        SIDE_ANGLE_DEG.to_radians().sin(),
-    );
+    // the antennae's directions as rotations of the heading
+    let to_left = Vec2::from_angle(SIDE_ANGLE_DEG.to_radians());
+    let to_right = Vec2::new(to_left.x, -to_left.y);
     let sides = ctrl.needs_sides();
     let mut trace = Vec::new();
     for k in 0..setup.robot.steps {
@@ -210,10 +208,11 @@ pub fn run_one(
             ..Default::default()
         };
         if sides {
-            let (lx, ly) = (p.hx * ca - p.hy * sa, p.hx * sa + p.hy * ca);
-            let (rx, ry) = (p.hx * ca + p.hy * sa, -p.hx * sa + p.hy * ca);
-            o.c_left = sense_reading(&rs, conc, p.x + SIDE_DIST * lx, p.y + SIDE_DIST * ly) as f32;
-            o.c_right = sense_reading(&rs, conc, p.x + SIDE_DIST * rx, p.y + SIDE_DIST * ry) as f32;
+            let (pos, h) = (Vec2::new(p.x, p.y), Vec2::new(p.hx, p.hy));
+            let l = pos + SIDE_DIST * to_left.rotate(h);
+            let r = pos + SIDE_DIST * to_right.rotate(h);
+            o.c_left = sense_reading(&rs, conc, l.x, l.y) as f32;
+            o.c_right = sense_reading(&rs, conc, r.x, r.y) as f32;
         }
         let a = ctrl.step(&o, rs.dt);
         if record {

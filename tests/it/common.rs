@@ -1,31 +1,54 @@
 //! Shared test helpers.
 
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use gpuevo::config::Preset;
 use gpuevo::gpu::GpuContext;
 use gpuevo::plume::PlumeModel;
 
-/// The GPU context for tests: software adapters allowed. When wgpu finds
-/// none at all this panics, so every GPU test fails loudly.
-pub fn gpu() -> Arc<GpuContext> {
+/// The GPU context for tests, leased to one test at a time: software
+/// adapters allowed. When wgpu finds none at all this panics, so every GPU
+/// test fails loudly. Tests run in parallel threads, but GL's adapter context
+/// is one lock that wgpu gives up on after a few seconds; on a loaded machine
+/// a long llvmpipe dispatch in one test would make another test's call panic,
+/// so GPU tests take turns (CPU tests still run beside them).
+pub fn gpu() -> GpuLease {
     static CTX: OnceLock<Arc<GpuContext>> = OnceLock::new();
-    CTX.get_or_init(|| {
-        let ctx = GpuContext::new(true).unwrap_or_else(|e| {
-            panic!(
-                "GPU tests need a wgpu adapter; a software one is enough (Mesa llvmpipe via GL, or \
-                 lavapipe: apt-get install -y mesa-vulkan-drivers libvulkan1). {e}"
-            )
-        });
-        eprintln!("GPU tests run on {}", ctx.describe());
-        Arc::new(ctx)
-    })
-    .clone()
+    static TURN: Mutex<()> = Mutex::new(());
+    let guard = TURN.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    let ctx = CTX
+        .get_or_init(|| {
+            let ctx = GpuContext::new(true).unwrap_or_else(|e| {
+                panic!(
+                    "GPU tests need a wgpu adapter; a software one is enough (Mesa llvmpipe via GL, or \
+                     lavapipe: apt-get install -y mesa-vulkan-drivers libvulkan1). {e}"
+                )
+            });
+            eprintln!("GPU tests run on {}", ctx.describe());
+            Arc::new(ctx)
+        })
+        .clone();
+    GpuLease { ctx, _turn: guard }
+}
+
+/// The shared GPU context while a test holds its turn.
+pub struct GpuLease {
+    ctx: Arc<GpuContext>,
+    _turn: MutexGuard<'static, ()>,
+}
+
+impl std::ops::Deref for GpuLease {
+    type Target = Arc<GpuContext>;
+    fn deref(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
 }
 
 /// A preset's model shortened to `frames` frames.
 pub fn short_model(preset: &str, seed: u64, frames: u32) -> PlumeModel {
-    let mut p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
+    let mut p =
+        Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset"))
+            .unwrap();
     p.plume.frames = frames;
     PlumeModel::new(&p, seed)
 }

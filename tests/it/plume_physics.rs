@@ -130,10 +130,36 @@ fn gradient_misleads_and_plume_has_holes() {
 #[test]
 fn border_and_wind() {
     let s = scenario("high", 205, 200);
+    // The odor reaches the downwind edge of the area; just beyond it, in the
+    // border, a robot reads 0 (the edge cell is not clamped into the border).
+    let low = scenario("low", 206, 200);
+    let i = &low.info;
+    let mut p = gpuevo::config::Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
+    p.robot.steps = 200;
+    let rs = gpuevo::eval::EvalSetup::new(&p, vec![low.clone()])
+        .unwrap()
+        .robot_static();
+    let edge_x = i.area - 0.5 * i.cell;
+    let mut edge_hits = 0;
+    for k in (0..200).step_by(10) {
+        for row in 0..i.ny {
+            let y = (row as f32 + 0.5) * i.cell;
+            if low.conc_at(k, edge_x, y) > 0 {
+                edge_hits += 1;
+                let frame = low.frame(k);
+                assert!(gpuevo::robot::sense_reading(&rs, frame, edge_x, y) > 0);
+                for x in [i.area + 0.01, i.area + 5.0, -0.01, -5.0] {
+                    assert_eq!(low.conc_at(k, x, y), 0, "border at x = {x}");
+                    assert_eq!(gpuevo::robot::sense_reading(&rs, frame, x, y), 0);
+                }
+            }
+        }
+    }
+    assert!(
+        edge_hits > 10,
+        "odor at the downwind edge in only {edge_hits} rows: the check would prove little"
+    );
     for k in [0, 100, 199] {
-        assert_eq!(s.conc_at(k, -5.0, 40.0), 0);
-        assert_eq!(s.conc_at(k, 85.0, 40.0), 0);
-        assert_eq!(s.conc_at(k, 40.0, 95.0), 0);
         let w = s.wind_at(k, -15.0, 95.0);
         assert!(w[0].is_finite() && w[0] > 0.0, "border wind {w:?}");
     }

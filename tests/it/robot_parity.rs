@@ -16,8 +16,8 @@
 
 use std::sync::OnceLock;
 
-use gpuevo::ctrnn::random_genomes;
 use gpuevo::config::Preset;
+use gpuevo::ctrnn::random_genomes;
 use gpuevo::eval::{
     cpu::CpuEvaluator, gpu::GpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode,
 };
@@ -39,14 +39,19 @@ fn scenarios() -> Vec<Scenario> {
 }
 
 fn setup() -> EvalSetup {
-    EvalSetup::new(&Preset::builtin(gpuevo::config::PresetKind::Low).unwrap(), scenarios()).unwrap()
+    EvalSetup::new(
+        &Preset::builtin(gpuevo::config::PresetKind::Low).unwrap(),
+        scenarios(),
+    )
+    .unwrap()
 }
 
 #[test]
 fn states_agree_for_100_steps() {
     let setup = setup();
+    let ctx = gpu();
     let cpu = CpuEvaluator::new(setup.clone());
-    let gpu = GpuEvaluator::new(gpu(), setup.clone()).unwrap();
+    let gpu = GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap();
     let genomes = random_genomes(64, 3);
     // start inside the plume so sensors see odor from the first step
     let plan = RunPlan::build(21, 64, &[0, 1], 2, StartMode::Plume, &setup.robot);
@@ -94,13 +99,22 @@ fn states_agree_for_100_steps() {
         deviating.len(),
         a.len()
     );
+    if ctx.is_software() {
+        assert_eq!(
+            a,
+            b,
+            "the software adapter {} must agree bit for bit",
+            ctx.describe()
+        );
+    }
 }
 
 #[test]
 fn full_runs_agree_statistically() {
     let setup = setup();
+    let ctx = gpu();
     let mut cpu = CpuEvaluator::new(setup.clone());
-    let mut gpu = GpuEvaluator::new(gpu(), setup.clone()).unwrap();
+    let mut gpu = GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap();
     let genomes = random_genomes(256, 5);
     let plan = RunPlan::build(33, 256, &[0, 1], 2, StartMode::Plume, &setup.robot);
     assert!(plan.len() >= 1000);
@@ -133,13 +147,20 @@ fn full_runs_agree_statistically() {
             "{name}: CPU mean {mc} vs GPU mean {mg} (tolerance {tol})"
         );
     }
-    let identical = rc
-        .iter()
-        .zip(&rg)
-        .filter(|(a, b)| (a.d_t - b.d_t).abs() < 1e-3)
-        .count();
+    let identical = rc.iter().zip(&rg).filter(|(a, b)| a == b).count();
     eprintln!(
-        "runs with identical final distance: {identical} of {}",
+        "runs with bit-identical results: {identical} of {}",
         rc.len()
     );
+    // A software adapter (llvmpipe, lavapipe) compiles the kernel without
+    // fused multiply-adds, so it reproduces the CPU path bit for bit; a
+    // hardware GPU may fuse them, and is held to the statistics above.
+    if ctx.is_software() {
+        assert_eq!(
+            identical,
+            rc.len(),
+            "the software adapter {} must agree bit for bit",
+            ctx.describe()
+        );
+    }
 }

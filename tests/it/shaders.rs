@@ -143,7 +143,10 @@ fn no_shared_literal_in_wgsl_files() {
             let code = line.split("//").next().unwrap();
             let at = format!("shaders/{file}:{}: {}", i + 1, line.trim());
             if let Some(p) = code.find("@workgroup_size(") {
-                if code[p + 16..].trim_start().starts_with(|c: char| c.is_ascii_digit()) {
+                if code[p + 16..]
+                    .trim_start()
+                    .starts_with(|c: char| c.is_ascii_digit())
+                {
                     problems.push(format!("{at}: literal workgroup size"));
                 }
             }
@@ -168,7 +171,11 @@ fn no_shared_literal_in_wgsl_files() {
     }
     // the WGSL files themselves are all registered
     let on_disk = walk(&format!("{}/shaders", env!("CARGO_MANIFEST_DIR")));
-    assert_eq!(on_disk.len(), shaders::FILES.len(), "unregistered .wgsl files: {on_disk:?}");
+    assert_eq!(
+        on_disk.len(),
+        shaders::FILES.len(),
+        "unregistered .wgsl files: {on_disk:?}"
+    );
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 

@@ -1,7 +1,7 @@
 //! The controller abstraction and the benchmark commands.
 
-use gpuevo::ctrnn::random_genomes;
 use gpuevo::config::Preset;
+use gpuevo::ctrnn::random_genomes;
 use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel};
 use gpuevo::strategies::{run_plan, Controller, CtrnnController};
@@ -14,7 +14,9 @@ fn short_setup() -> EvalSetup {
 
 /// Two full-length (1200 s) scenarios of a preset.
 fn full_setup_of(preset: &str) -> EvalSetup {
-    let p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
+    let p =
+        Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset"))
+            .unwrap();
     let s: Vec<_> = [5u64, 6]
         .iter()
         .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
@@ -23,7 +25,9 @@ fn full_setup_of(preset: &str) -> EvalSetup {
 }
 
 fn short_setup_of(preset: &str) -> EvalSetup {
-    let mut p = Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset")).unwrap();
+    let mut p =
+        Preset::builtin(gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset"))
+            .unwrap();
     p.plume.frames = 400;
     p.robot.steps = 400;
     let s: Vec<_> = [5u64, 6]
