@@ -272,10 +272,16 @@ impl Preset {
                 r.steps, self.plume.frames
             ));
         }
+        let (lo, hi) = (-self.plume.border, self.plume.area + self.plume.border);
         for (n, b) in [("random_box", r.random_box), ("plume_box", r.plume_box)] {
             if !(b.iter().all(|v| v.is_finite()) && b[0] <= b[1] && b[2] <= b[3]) {
                 return Err(format!(
                     "robot.{n} must be [x_lo, x_hi, y_lo, y_hi] with lo <= hi"
+                ));
+            }
+            if b.iter().any(|&v| v < lo || v > hi) {
+                return Err(format!(
+                    "robot.{n} = {b:?} must lie inside the world [{lo}, {hi}] m (plume area and border)"
                 ));
             }
         }
@@ -341,7 +347,7 @@ impl PlumeParams {
             return Err("plume.filaments_per_puff must be in 1..=4096".into());
         }
         let n = (self.area / self.cell).round();
-        if (n * self.cell - self.area).abs() > 1e-3 || n as u32 % 4 != 0 || n > 4096.0 {
+        if (n * self.cell - self.area).abs() > 1e-3 || !(n as u32).is_multiple_of(4) || n > 4096.0 {
             return Err(format!(
                 "plume.area / plume.cell must be a whole multiple of 4 cells (at most 4096), got {}",
                 self.area / self.cell
@@ -358,9 +364,83 @@ impl PlumeParams {
                 ));
             }
         }
+        // physical and size limits, so that no size derived from the
+        // parameters can overflow or ask for absurd amounts of memory
+        let at_most =
+            |name: &str, v: f64, max: f64, unit: &str| -> std::result::Result<(), String> {
+                if v <= max {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "plume.{name} must be at most {max} {unit}, got {v}"
+                    ))
+                }
+            };
+        at_most("area", self.area as f64, LIMITS.area_m, "m")?;
+        at_most("border", self.border as f64, LIMITS.border_m, "m")?;
+        at_most("spinup_s", self.spinup_s as f64, LIMITS.time_s, "s")?;
+        at_most(
+            "puff_lifetime_s",
+            self.puff_lifetime_s as f64,
+            LIMITS.time_s,
+            "s",
+        )?;
+        at_most("frames", self.frames as f64, LIMITS.frames as f64, "frames")?;
+        if self.dt < LIMITS.min_dt_s {
+            return Err(format!(
+                "plume.dt must be at least {} s, got {}",
+                LIMITS.min_dt_s, self.dt
+            ));
+        }
+        let span = (self.area + 2.0 * self.border) as f64;
+        let nodes = (span / self.wind_cell as f64).ceil() + 1.0;
+        if nodes > LIMITS.wind_nodes_per_side as f64 {
+            return Err(format!(
+                "plume.wind_cell = {} m gives {nodes} wind-grid nodes per side; at most {} (use a coarser wind_cell)",
+                self.wind_cell, LIMITS.wind_nodes_per_side
+            ));
+        }
+        let steps = (self.spinup_s / self.dt).round() as f64 + self.frames as f64;
+        let lag = (span / (nodes - 1.0)) / (self.wind_wave_speed as f64 * self.dt as f64) * nodes;
+        if steps + lag > LIMITS.frames as f64 * 4.0 {
+            return Err(format!(
+                "spin-up plus frames ({steps} steps) and the inflow delay across the grid ({lag:.0} steps) exceed {} steps: lower spinup_s or frames, or raise wind_wave_speed",
+                LIMITS.frames * 4
+            ));
+        }
+        let puffs = (self.puff_lifetime_s / self.release_period_s).ceil() as f64;
+        let slots = puffs * self.filaments_per_puff as f64;
+        if slots > LIMITS.filament_slots as f64 {
+            return Err(format!(
+                "puff_lifetime_s / release_period_s x filaments_per_puff = {slots} filament slots; at most {} (shorten puff_lifetime_s or use fewer filaments)",
+                LIMITS.filament_slots
+            ));
+        }
         Ok(())
     }
 }
+
+/// Bounds on the parameters (far beyond any physical use), so that every
+/// size derived from a configuration fits its integer type and memory.
+pub struct Limits {
+    pub area_m: f64,
+    pub border_m: f64,
+    pub time_s: f64,
+    pub min_dt_s: f32,
+    pub frames: u32,
+    pub wind_nodes_per_side: u32,
+    pub filament_slots: u32,
+}
+
+pub const LIMITS: Limits = Limits {
+    area_m: 2048.0,
+    border_m: 1000.0,
+    time_s: 86_400.0,
+    min_dt_s: 1e-3,
+    frames: 1_000_000,
+    wind_nodes_per_side: 2048,
+    filament_slots: 1 << 20,
+};
 
 #[cfg(test)]
 mod tests {

@@ -1,6 +1,7 @@
 //! Typed errors of the library. The binary maps them to exit codes:
 //! input, configuration, file-format and I/O errors are the user's to fix
-//! (exit 2); GPU failures are the machine's (exit 1).
+//! (exit 2); GPU failures are the machine's (exit 1); Ctrl-C at a safe
+//! point exits 130.
 
 use std::path::PathBuf;
 
@@ -26,6 +27,9 @@ pub enum Error {
     /// No suitable adapter, or the GPU reported an error.
     #[error("GPU: {0}")]
     Gpu(String),
+    /// Stopped by Ctrl-C at a safe point (what was computed is saved).
+    #[error("interrupted: {0}")]
+    Interrupted(String),
 }
 
 impl Error {
@@ -45,6 +49,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Gpu(_) => 1,
+            Error::Interrupted(_) => 130,
             _ => 2,
         }
     }

@@ -1,5 +1,7 @@
 //! Small file helpers every writer uses: atomic writes (temporary file,
-//! fsync, rename) and CRC-32 checksums in the project's hex form.
+//! fsync, rename), CRC-32 checksums in the project's hex form, and advisory
+//! locks on run folders and cache entries (released by the OS when the
+//! process ends, however it ends).
 
 use std::io::Write;
 use std::path::Path;
@@ -43,6 +45,88 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// The lock file of a run folder.
+pub const DIR_LOCK: &str = ".gpuevo.lock";
+
+/// An exclusive advisory lock, held while the value lives.
+#[derive(Debug)]
+pub struct Lock {
+    _file: std::fs::File,
+}
+
+fn open_lock_file(path: &Path) -> Result<std::fs::File> {
+    std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))
+}
+
+/// Locks run folder `dir` (which must exist) for this process, or says who
+/// holds it. The lock file records the holder's pid.
+pub fn lock_dir(dir: &Path) -> Result<Lock> {
+    let path = dir.join(DIR_LOCK);
+    let mut file = open_lock_file(&path)?;
+    match file.try_lock() {
+        Ok(()) => {
+            let _ = file.set_len(0);
+            let _ = writeln!(file, "{}", std::process::id());
+            Ok(Lock { _file: file })
+        }
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            Err(Error::Input(format!(
+                "{} is in use by another gpuevo process (pid {}): wait for it to finish, or choose another --out",
+                dir.display(),
+                holder.trim()
+            )))
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, e)),
+    }
+}
+
+/// Locks `path` (a lock file beside a shared file, e.g. a cache entry),
+/// waiting while another process holds it.
+pub fn lock_file_blocking(path: &Path) -> Result<Lock> {
+    let file = open_lock_file(path)?;
+    file.lock().map_err(|e| Error::io(path, e))?;
+    Ok(Lock { _file: file })
+}
+
+/// Removes temporary files `write_atomic` left in `dir` for `name` (every
+/// name when `None`); call it only while holding the lock that guards those
+/// files, so no live writer owns them. Returns how many were removed.
+pub fn remove_stale_temps(dir: &Path, name: Option<&str>) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut n = 0;
+    for e in entries.flatten() {
+        let f = e.file_name().to_string_lossy().to_string();
+        let ours = f.starts_with('.')
+            && f.ends_with(".tmp")
+            && name.is_none_or(|nm| f.starts_with(&format!(".{nm}.")));
+        if ours && std::fs::remove_file(e.path()).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Checks up front that files can be created in `dir` (creating it), so a
+/// long computation is not lost to a permission error at its end.
+pub fn check_dir_writable(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Input(format!("cannot create folder {}: {e}", dir.display())))?;
+    let probe = dir.join(format!(".gpuevo-write-test.{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| Error::Input(format!("cannot write into {}: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// CRC-32 of `bytes` as 8 lowercase hex digits.
 pub fn crc32_hex(bytes: &[u8]) -> String {
     format!("{:08x}", crc32fast::hash(bytes))
@@ -69,6 +153,27 @@ mod tests {
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "only the target remains");
         assert!(write_atomic(&dir.path().join("missing/b.txt"), b"x").is_err());
+    }
+
+    #[test]
+    fn a_locked_folder_refuses_a_second_lock_until_released() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = lock_dir(dir.path()).unwrap();
+        let e = lock_dir(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("in use by another gpuevo process"), "{e}");
+        drop(a);
+        lock_dir(dir.path()).unwrap();
+    }
+
+    #[test]
+    fn stale_temps_are_removed_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(".a.scn.123.tmp"), b"x").unwrap();
+        std::fs::write(dir.path().join(".b.scn.9.tmp"), b"x").unwrap();
+        std::fs::write(dir.path().join("a.scn"), b"keep").unwrap();
+        assert_eq!(remove_stale_temps(dir.path(), Some("a.scn")), 1);
+        assert_eq!(remove_stale_temps(dir.path(), None), 1);
+        assert!(dir.path().join("a.scn").exists());
     }
 
     #[test]

@@ -19,7 +19,8 @@
 //! * [`rng`] — the counter-based RNG shared with WGSL, its purpose tags, and
 //!   the host stream [`rng::Draws`] (GA, bootstrap).
 //! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`.
-//! * [`io`] — atomic writes and CRC-32 checksums.
+//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks.
+//! * [`resources`] — memory estimates checked before large allocations.
 //! * [`ctrnn`] — the genome layout (one table of offsets and bounds) and the
 //!   validated [`ctrnn::Genome`] with its file format.
 //! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
@@ -55,6 +56,7 @@ pub mod gpu;
 pub mod io;
 pub mod plume;
 pub mod protocol;
+pub mod resources;
 pub mod rng;
 pub mod robot;
 pub mod strategies;

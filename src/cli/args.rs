@@ -122,10 +122,10 @@ pub struct RenderArgs {
     #[arg(long)]
     pub gif: bool,
     /// With --gif: use every K-th frame.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..))]
     pub every: u32,
     /// With --gif: at most this many frames.
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_frames: u32,
     /// Show readings at or above this threshold in black (paper Fig. 16); 0 shows grey levels.
     #[arg(long, default_value_t = 0)]

@@ -20,6 +20,8 @@ use crate::strategies::StrategyKind;
 pub fn compare(a: CompareArgs) -> Result<()> {
     let preset = Preset::builtin(a.preset)?;
     let fsm_kind = StrategyKind::fsm_for(preset.kind());
+    // a finished run's files must be what its manifest recorded
+    crate::protocol::report::verify_manifest(&a.run, &|_, _| false)?;
     let champ_path = a.run.join("champion.json");
     if !champ_path.is_file() {
         return Err(Error::Input(format!(

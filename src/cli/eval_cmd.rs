@@ -11,7 +11,20 @@ use crate::gpu::Backend;
 
 pub fn run(a: EvalArgs) -> Result<()> {
     let preset = load_preset(&a.preset)?;
+    // a genome inside a run folder must be what its manifest recorded
+    if let Some(dir) = a.genome.parent() {
+        let name = a
+            .genome
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string());
+        crate::protocol::report::verify_manifest(dir, &|n, _| Some(n) != name.as_deref())?;
+    }
     let genome = Genome::load(&a.genome)?;
+    crate::resources::check(
+        "this evaluation",
+        a.runs as u64 * crate::resources::PER_RUN_BYTES
+            + 3 * crate::resources::scenario_bytes(&preset.plume),
+    )?;
     let backend = Backend::resolve(a.backend.backend)?;
     let seeds: Vec<u64> = match a.scenario {
         ScenarioSet::Test => vec![preset.test_seed],

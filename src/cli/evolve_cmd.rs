@@ -28,34 +28,49 @@ fn default_out(cfg: &RunConfig) -> PathBuf {
     PathBuf::from("runs").join(format!("{}-seed{}-{secs}", cfg.preset.name, cfg.seed))
 }
 
-fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(
-                Error::Input(format!("{} exists and is not a folder", dir.display())).into(),
-            );
-        }
-        let non_empty = std::fs::read_dir(dir)
-            .map_err(|e| Error::io(dir, e))?
-            .next()
-            .is_some();
-        if non_empty && !force {
-            return Err(Error::Input(format!(
-                "{} is not empty: continue it with --resume {}, or overwrite it with --force",
-                dir.display(),
-                dir.display()
-            ))
-            .into());
-        }
+/// Whether `name` is a file `evolve` writes into its folder.
+fn is_output(name: &str) -> bool {
+    const FILES: [&str; 9] = [
+        "config.toml",
+        report::GENERATIONS_CSV,
+        report::BESTS_JSONL,
+        "champion.json",
+        "results.json",
+        "results.md",
+        "fitness.png",
+        checkpoint::FILE,
+        report::MANIFEST,
+    ];
+    FILES.contains(&name) || (name.starts_with("champion_e") && name.ends_with(".json"))
+}
+
+/// Whether `dir` holds anything besides its lock file.
+fn has_files(dir: &Path) -> Result<bool> {
+    if !dir.exists() {
+        return Ok(false);
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Input(format!("cannot create {}: {e}", dir.display())))?;
-    Ok(())
+    if !dir.is_dir() {
+        return Err(Error::Input(format!("{} exists and is not a folder", dir.display())).into());
+    }
+    Ok(std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok())
+        .any(|e| e.file_name() != crate::io::DIR_LOCK))
+}
+
+fn not_empty(dir: &Path) -> anyhow::Error {
+    Error::Input(format!(
+        "{} is not empty: continue it with --resume {}, or overwrite it with --force",
+        dir.display(),
+        dir.display()
+    ))
+    .into()
 }
 
 pub fn run(a: EvolveArgs) -> Result<()> {
     let t_start = Instant::now();
-    let (dir, cfg, mut ck) = match &a.resume {
+    // 1. the configuration (nothing is written yet)
+    let (dir, cfg) = match &a.resume {
         Some(dir) => {
             let path = dir.join("config.toml");
             if !path.exists() {
@@ -73,16 +88,59 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 }
                 cfg.backend = b;
             }
+            (dir.clone(), cfg)
+        }
+        None => {
+            let file = a.config.as_deref().map(RunConfig::from_file).transpose()?;
+            let flags = Overrides {
+                backend: a.backend,
+                ..a.run.clone()
+            };
+            let cfg = RunConfig::resolve(file, &flags).map_err(|e| match &a.config {
+                Some(p) => Error::Config(format!("{} with the flags given: {e}", p.display())),
+                None => e,
+            })?;
+            let dir = a.out.clone().unwrap_or_else(|| default_out(&cfg));
+            (dir, cfg)
+        }
+    };
+    // 2. refuse what cannot fit, and what cannot be written, before any work
+    crate::resources::check("this run", cfg.memory_estimate())?;
+    if a.resume.is_none() && !a.force && has_files(&dir)? {
+        return Err(not_empty(&dir));
+    }
+    let cache_dir = a
+        .cache
+        .clone()
+        .unwrap_or_else(crate::plume::cache::default_dir);
+    crate::io::check_dir_writable(&cache_dir)?;
+    crate::io::check_dir_writable(&dir)?;
+    // 3. the folder is this process's until it exits (a second writer is refused)
+    let _lock = crate::io::lock_dir(&dir)?;
+    crate::io::remove_stale_temps(&dir, None);
+    let mut ck = match &a.resume {
+        Some(_) => {
             let ck = if dir.join(checkpoint::FILE).exists() {
-                let mut ck = Checkpoint::load(dir)?;
+                let mut ck = Checkpoint::load(&dir)?;
                 ck.config.backend = cfg.backend;
                 if ck.config != cfg {
                     return Err(Error::Input(format!(
                         "{} does not match the checkpoint (was it edited?)",
-                        path.display()
+                        dir.join("config.toml").display()
                     ))
                     .into());
                 }
+                // files the checkpoint regenerates may lag the manifest after
+                // a crash between two writes; anything else must match it
+                let csv = report::generations_csv(&ck);
+                let jsonl = report::bests_jsonl(&ck);
+                report::verify_manifest(&dir, &|name, bytes| match name {
+                    checkpoint::FILE => true,
+                    report::GENERATIONS_CSV => bytes == csv.as_bytes(),
+                    report::BESTS_JSONL => bytes == jsonl.as_bytes(),
+                    "config.toml" => a.backend.is_some(),
+                    _ => false,
+                })?;
                 ck
             } else {
                 eprintln!(
@@ -91,25 +149,42 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 );
                 evolve::initial_checkpoint(&cfg)
             };
+            let finished = ck.next_generation as usize == cfg.ga.generations
+                && dir.join("results.json").exists();
+            if finished && !a.force {
+                eprintln!(
+                    "{} is a finished run: nothing to do (its results are in results.json; add --force to post-evaluate and test again)",
+                    dir.display()
+                );
+                return Ok(());
+            }
+            // the configuration on disk names the backend the run continues on
+            crate::io::write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
             eprintln!(
                 "resuming {} at generation {}",
                 dir.display(),
                 ck.next_generation
             );
-            (dir.clone(), cfg, ck)
+            ck
         }
         None => {
-            let file = a.config.as_deref().map(RunConfig::from_file).transpose()?;
-            let flags = Overrides {
-                backend: a.backend,
-                ..a.run.clone()
-            };
-            let cfg = RunConfig::resolve(file, &flags)?;
-            let dir = a.out.clone().unwrap_or_else(|| default_out(&cfg));
-            prepare_dir(&dir, a.force)?;
+            // checked again under the lock: another run may have just finished here
+            if has_files(&dir)? {
+                if !a.force {
+                    return Err(not_empty(&dir));
+                }
+                for e in std::fs::read_dir(&dir)
+                    .map_err(|e| Error::io(&dir, e))?
+                    .flatten()
+                {
+                    let name = e.file_name().to_string_lossy().to_string();
+                    if is_output(&name) {
+                        std::fs::remove_file(e.path()).map_err(|err| Error::io(e.path(), err))?;
+                    }
+                }
+            }
             crate::io::write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
-            let ck = evolve::initial_checkpoint(&cfg);
-            (dir, cfg, ck)
+            evolve::initial_checkpoint(&cfg)
         }
     };
     let backend = Backend::resolve(cfg.backend)?;
@@ -118,8 +193,8 @@ pub fn run(a: EvolveArgs) -> Result<()> {
 
     let t0 = Instant::now();
     let p = &cfg.preset;
-    let train = scenarios(p, &p.train_seeds, a.cache.as_deref(), &backend)?;
-    let test = scenarios(p, &[p.test_seed], a.cache.as_deref(), &backend)?.remove(0);
+    let train = scenarios(p, &p.train_seeds, Some(&cache_dir), &backend)?;
+    let test = scenarios(p, &[p.test_seed], Some(&cache_dir), &backend)?.remove(0);
     let t_scen = t0.elapsed().as_secs_f64();
     let (mut ev, mut tev) = evolve::evaluators(&cfg, &backend, train, test)?;
 
@@ -131,7 +206,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 eprintln!("\nsecond Ctrl-C: exiting without a checkpoint");
                 std::process::exit(EXIT_INTERRUPTED);
             }
-            eprintln!("\nCtrl-C: finishing this generation and writing a checkpoint ...");
+            eprintln!("\nCtrl-C: stopping at the next safe point (end of a generation or of a chunk of runs) ...");
         });
     }
     let total = cfg.ga.generations as u64;
@@ -183,7 +258,26 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     report::write_fitness_png(&dir, &ck)?;
     eprintln!("evolution done in {t_evo:.1} s; post-evaluating {} bests per evolution and testing the champions ...", cfg.ga.generations);
     let t2 = Instant::now();
-    let res = evolve::post_and_test(&ck, ev.as_mut(), tev.as_mut())?;
+    let pb = bar(
+        0,
+        "{msg} [{bar:30}] {pos}/{len} runs ({eta})",
+        "post-evaluation and test",
+    );
+    let res = evolve::post_and_test(&ck, ev.as_mut(), tev.as_mut(), &stop, &mut |done, total| {
+        pb.set_length(total as u64);
+        pb.set_position(done as u64);
+    });
+    pb.finish_and_clear();
+    let res = match res {
+        Err(crate::error::Error::Interrupted(m)) => {
+            eprintln!(
+                "interrupted: {}",
+                m.replace("DIR", &dir.display().to_string())
+            );
+            std::process::exit(EXIT_INTERRUPTED);
+        }
+        r => r?,
+    };
     let t_post = t2.elapsed().as_secs_f64();
     let timing = report::Timing {
         scenarios: t_scen,

@@ -182,6 +182,40 @@ pub trait Evaluator {
     }
 }
 
+/// Runs per chunk of [`evaluate_in_chunks`]: about a second of work on a
+/// 2-core CPU, so Ctrl-C and progress are honoured within a second or two.
+pub const CHUNK_RUNS: usize = 8192;
+
+/// Evaluates `plan` in chunks of at most `chunk` runs, calling
+/// `between(runs done, total)` after each; when it returns false while runs
+/// remain, stops and returns `None` (a finished batch is always returned).
+/// Runs are independent, so the results equal those of one batch (tested).
+pub fn evaluate_in_chunks(
+    ev: &mut dyn Evaluator,
+    genomes: &[Genome],
+    plan: &RunPlan,
+    chunk: usize,
+    between: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<Option<Vec<RunResult>>> {
+    let total = plan.len();
+    if total <= chunk {
+        let r = ev.evaluate(genomes, plan)?;
+        between(total, total);
+        return Ok(Some(r));
+    }
+    let mut out = Vec::with_capacity(total);
+    for part in plan.runs.chunks(chunk.max(1)) {
+        let sub = RunPlan {
+            runs: part.to_vec(),
+        };
+        out.extend(ev.evaluate(genomes, &sub)?);
+        if !between(out.len(), total) && out.len() < total {
+            return Ok(None);
+        }
+    }
+    Ok(Some(out))
+}
+
 /// Opens the evaluator for a resolved backend.
 pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<dyn Evaluator>> {
     Ok(match backend {

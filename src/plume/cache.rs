@@ -1,7 +1,9 @@
 //! The scenario cache: scenarios are generated on first use and kept as
 //! files named `<preset>-<seed>-<params hash>.scn`, so a change of any
 //! model parameter gives new files instead of stale ones. A damaged cached
-//! file is regenerated with a warning.
+//! file is regenerated with a warning. An entry is locked while it is
+//! checked or written (`.<name>.lock`), so concurrent runs generate it once;
+//! temporary files a killed writer left behind are removed under the lock.
 //!
 //! Location: `--cache DIR`, else `$GPUEVO_CACHE`, else
 //! `$XDG_CACHE_HOME/gpuevo`, else `$HOME/.cache/gpuevo`, else `.gpuevo-cache`.
@@ -45,7 +47,17 @@ pub fn load_or_generate(
     backend: &Backend,
     mut progress: impl FnMut(u32, u32),
 ) -> Result<Scenario> {
-    let path = dir.join(file_name(&preset.name, seed, &preset.plume));
+    let name = file_name(&preset.name, seed, &preset.plume);
+    let path = dir.join(&name);
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    // one writer per entry: a second process waits here, then finds the file
+    let _lock = crate::io::lock_file_blocking(&dir.join(format!(".{name}.lock")))?;
+    let stale = crate::io::remove_stale_temps(dir, Some(&name));
+    if stale > 0 {
+        eprintln!(
+            "removed {stale} unfinished temporary file(s) of {name} left by a killed process"
+        );
+    }
     if path.exists() {
         match Scenario::load(&path) {
             Ok(s) if s.info.params == preset.plume && s.info.seed == seed => return Ok(s),
@@ -56,7 +68,6 @@ pub fn load_or_generate(
             Err(e) => eprintln!("warning: cached scenario unusable ({e}); regenerating"),
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let model = PlumeModel::new(preset, seed);
     let total = model.frames();
     let s = match backend {

@@ -278,7 +278,7 @@ impl PlumeModel {
 
     /// The per-step parameters of simulation step `step`.
     pub fn step_params(&self, step: u32) -> PlumeStep {
-        let release = step % self.release_steps == 0;
+        let release = step.is_multiple_of(self.release_steps);
         let record = step >= self.spinup_steps;
         PlumeStep {
             step,

@@ -113,6 +113,11 @@ impl Scenario {
         }
         let info: ScenarioInfo = serde_json::from_slice(&bytes[24..24 + hlen])
             .map_err(|e| bad(format!("corrupt scenario header: {e}")))?;
+        check_header(&info).map_err(|m| {
+            bad(format!(
+                "inconsistent scenario header: {m}; the file was edited or is corrupt, regenerate it"
+            ))
+        })?;
         let cells = (info.nx as usize) * (info.ny as usize) * info.frames as usize;
         let nodes = (info.wnx as usize) * (info.wny as usize) * info.frames as usize;
         let expect = 24 + hlen + cells + nodes * 8 + 4;
@@ -150,7 +155,47 @@ impl Scenario {
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, &self.to_bytes())
     }
+}
 
+/// A header's sizes and geometry are what its own model parameters give
+/// (so no size read from a file can be zero, huge or inconsistent).
+fn check_header(info: &ScenarioInfo) -> std::result::Result<(), String> {
+    info.params.validate()?;
+    let m = super::PlumeModel::from_params(&info.preset, &info.params, info.seed);
+    let s = &m.stat;
+    let same = |name: &str, got: f64, want: f64| -> std::result::Result<(), String> {
+        if got == want {
+            Ok(())
+        } else {
+            Err(format!("{name} is {got} but its parameters give {want}"))
+        }
+    };
+    same("nx", info.nx as f64, s.nx as f64)?;
+    same("ny", info.ny as f64, s.ny as f64)?;
+    same("wnx", info.wnx as f64, s.wnx as f64)?;
+    same("wny", info.wny as f64, s.wny as f64)?;
+    same("frames", info.frames as f64, m.frames() as f64)?;
+    same("cell", info.cell as f64, s.cell as f64)?;
+    same("dt", info.dt as f64, s.dt as f64)?;
+    same("wx0", info.wx0 as f64, s.wx0 as f64)?;
+    same("wy0", info.wy0 as f64, s.wy0 as f64)?;
+    same("wdx", info.wdx as f64, s.wdx as f64)?;
+    same("area", info.area as f64, info.params.area as f64)?;
+    same("border", info.border as f64, info.params.border as f64)?;
+    same(
+        "source x",
+        info.source[0] as f64,
+        info.params.source[0] as f64,
+    )?;
+    same(
+        "source y",
+        info.source[1] as f64,
+        info.params.source[1] as f64,
+    )?;
+    Ok(())
+}
+
+impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         Scenario::from_bytes(&bytes, path)

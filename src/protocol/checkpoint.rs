@@ -12,6 +12,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::config::RunConfig;
+use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
@@ -108,16 +109,81 @@ impl Checkpoint {
             )));
         }
         let body = &bytes[nl + 1..];
-        if body.len() as u64 != h.bytes {
+        // the checksum first: an edited file is "edited", not "truncated"
+        if crc32fast::hash(body) != h.crc32 {
             return Err(bad(&format!(
-                "truncated: {} of {} bytes",
+                "checksum mismatch: the file was edited or is corrupt ({} bytes; the header records {})",
                 body.len(),
                 h.bytes
             )));
         }
-        if crc32fast::hash(body) != h.crc32 {
-            return Err(bad("checksum mismatch: the file is corrupt"));
+        if body.len() as u64 != h.bytes {
+            return Err(bad(&format!(
+                "the header records {} bytes but the body has {}",
+                h.bytes,
+                body.len()
+            )));
         }
-        serde_json::from_slice(body).map_err(|e| bad(&format!("corrupt body: {e}")))
+        let ck: Checkpoint =
+            serde_json::from_slice(body).map_err(|e| bad(&format!("corrupt body: {e}")))?;
+        ck.validate().map_err(|m| bad(&m))?;
+        Ok(ck)
+    }
+
+    /// The contents agree with each other and the configuration: every
+    /// evolution has `pop` valid genomes (length and bounds) and exactly one
+    /// row and one best per finished generation, in order.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let cfg = &self.config;
+        cfg.validate().map_err(|e| e.to_string())?;
+        let g = self.next_generation as usize;
+        if g > cfg.ga.generations {
+            return Err(format!(
+                "next generation {g} is past the run's {} generations",
+                cfg.ga.generations
+            ));
+        }
+        if self.evolutions.len() != cfg.evolutions as usize {
+            return Err(format!(
+                "it holds {} evolutions but the configuration has {}",
+                self.evolutions.len(),
+                cfg.evolutions
+            ));
+        }
+        for (e, st) in self.evolutions.iter().enumerate() {
+            if st.population.len() != cfg.ga.pop {
+                return Err(format!(
+                    "the population of evolution {e} has {} individuals but the configuration says pop = {}",
+                    st.population.len(),
+                    cfg.ga.pop
+                ));
+            }
+            for (i, genes) in st.population.iter().enumerate() {
+                Genome::new(genes.clone())
+                    .map_err(|m| format!("evolution {e}, individual {i}: {m}"))?;
+            }
+            if st.rows.len() != g || st.bests.len() != g {
+                return Err(format!(
+                    "evolution {e} records {} generation rows and {} bests, but the next generation is {g}",
+                    st.rows.len(),
+                    st.bests.len()
+                ));
+            }
+            for (k, (r, b)) in st.rows.iter().zip(&st.bests).enumerate() {
+                if r.generation as usize != k
+                    || b.generation as usize != k
+                    || r.evolution as usize != e
+                    || b.evolution as usize != e
+                {
+                    return Err(format!(
+                        "evolution {e}: entry {k} is labelled evolution {} generation {}",
+                        r.evolution, r.generation
+                    ));
+                }
+                Genome::new(b.genes.clone())
+                    .map_err(|m| format!("evolution {e}, best of generation {k}: {m}"))?;
+            }
+        }
+        Ok(())
     }
 }

@@ -79,6 +79,18 @@ pub struct Overrides {
     pub backend: Option<BackendChoice>,
 }
 
+/// Lays `over` onto `base`, table by table.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 fn with_default(text: &str, v: impl std::fmt::Display) -> String {
     format!("{text} (default {v})")
 }
@@ -165,9 +177,42 @@ impl RunConfig {
         Ok(())
     }
 
+    /// Memory the run needs at its peak (four resident scenarios, the
+    /// populations and their history, one generation's batch), in bytes.
+    pub fn memory_estimate(&self) -> u64 {
+        let g = crate::ctrnn::N_GENES as f64 * 4.0;
+        let e = self.evolutions as f64;
+        let pop = self.ga.pop as f64;
+        let genomes = e * pop * g * 4.0; // population, next, batch copy, checkpoint text
+        let history = e * self.ga.generations as f64 * g * 4.0;
+        let batch = e * pop * self.runs as f64 * crate::resources::PER_RUN_BYTES as f64;
+        let post = e
+            * (self.ga.generations as f64 * self.post_runs as f64 + 2.0 * self.test_runs as f64)
+            * crate::resources::PER_RUN_BYTES as f64;
+        let scen = 4.0 * crate::resources::scenario_bytes(&self.preset.plume) as f64;
+        (scen + genomes + history + batch.max(post)) as u64
+    }
+
+    /// Reads a config file. Its `[preset]` table may hold any subset of a
+    /// preset: it is laid over the built-in preset it names (`name`), or
+    /// over `low`. Every error names the file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfigFile> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        toml::from_str(&text).map_err(|e| Error::Config(format!("{}: {e}", path.display())))
+        let at = |e: &dyn std::fmt::Display| Error::Config(format!("{}: {e}", path.display()));
+        let mut doc: toml::Table = toml::from_str(&text).map_err(|e| at(&e))?;
+        if let Some(toml::Value::Table(p)) = doc.get("preset") {
+            let base_name = p.get("name").and_then(|n| n.as_str()).unwrap_or("low");
+            let kind = PresetKind::from_name(base_name).unwrap_or(PresetKind::Low);
+            let mut base: toml::Table =
+                toml::from_str(kind.text()).expect("built-in preset parses");
+            merge(&mut base, p.clone());
+            doc.insert("preset".into(), toml::Value::Table(base));
+        }
+        let file: RunConfigFile = toml::Value::Table(doc).try_into().map_err(|e| at(&e))?;
+        if let Some(p) = &file.preset {
+            p.validate().map_err(|e| at(&e))?;
+        }
+        Ok(file)
     }
 
     pub fn to_toml(&self) -> String {

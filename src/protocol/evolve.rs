@@ -132,7 +132,24 @@ pub fn run_generations(
             ));
             genomes.extend(genomes_of(&st.population)?);
         }
-        let results = ev.evaluate(&genomes, &plan)?;
+        // a huge generation runs in chunks: progress, and Ctrl-C between them
+        // (the unfinished generation is then dropped; the checkpoint keeps
+        // the previous one)
+        let big = plan.len() > eval::CHUNK_RUNS;
+        let mut within = |done: usize, total: usize| {
+            if big {
+                eprintln!("  generation {g}: {done} of {total} runs");
+            }
+            !stop.load(Ordering::SeqCst)
+        };
+        let results =
+            match eval::evaluate_in_chunks(ev, &genomes, &plan, eval::CHUNK_RUNS, &mut within)? {
+                Some(r) => r,
+                None => {
+                    save(ck)?;
+                    return Ok(false);
+                }
+            };
         let comp = per_genome(&results, &plan, genomes.len());
         let steps = plan.len() as u64 * ev.setup().robot.steps as u64;
         ck.robot_steps += steps;
@@ -173,7 +190,7 @@ pub fn run_generations(
         );
         let stopping = stop.load(Ordering::SeqCst);
         if stopping
-            || ck.next_generation % cfg.checkpoint_every == 0
+            || ck.next_generation.is_multiple_of(cfg.checkpoint_every)
             || ck.next_generation as usize == cfg.ga.generations
         {
             save(ck)?;
@@ -203,10 +220,14 @@ pub struct EvoResult {
 
 /// Post-evaluates every generation's best (all evolutions in one batch),
 /// then tests each evolution's champion on the test scenario.
+/// Stops with `Error::Interrupted` between chunks when `stop` is raised;
+/// `progress(runs done, total)` reports both stages' runs.
 pub fn post_and_test(
     ck: &Checkpoint,
     ev: &mut dyn Evaluator,
     test: &mut dyn Evaluator,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
     let cfg = &ck.config;
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
@@ -228,7 +249,21 @@ pub fn post_and_test(
         ));
         genomes.extend(genomes_of(st.bests.iter().map(|b| &b.genes))?);
     }
-    let res = ev.evaluate(&genomes, &plan)?;
+    let total_runs = plan.len() + 2 * ck.evolutions.len() * cfg.test_runs as usize;
+    let interrupted = || {
+        Error::Interrupted(
+            "Ctrl-C during post-evaluation; the evolution itself is complete and checkpointed: \
+             `gpuevo evolve --resume DIR` post-evaluates and tests again"
+                .into(),
+        )
+    };
+    let mut between = |done: usize, _: usize| {
+        progress(done, total_runs);
+        !stop.load(Ordering::SeqCst)
+    };
+    let res = eval::evaluate_in_chunks(ev, &genomes, &plan, eval::CHUNK_RUNS, &mut between)?
+        .ok_or_else(interrupted)?;
+    let post_done = res.len();
     let comp = per_genome(&res, &plan, genomes.len());
     let mut champions = Vec::new();
     for (e, st) in ck.evolutions.iter().enumerate() {
@@ -268,7 +303,13 @@ pub fn post_and_test(
             &test.setup().robot,
         ));
     }
-    let tres = test.evaluate(&champ_genomes, &tplan)?;
+    let mut between = |done: usize, _: usize| {
+        progress(post_done + done, total_runs);
+        !stop.load(Ordering::SeqCst)
+    };
+    let tres =
+        eval::evaluate_in_chunks(test, &champ_genomes, &tplan, eval::CHUNK_RUNS, &mut between)?
+            .ok_or_else(interrupted)?;
     let per = cfg.test_runs as usize;
     Ok(ck
         .evolutions

@@ -18,6 +18,15 @@ pub const GEN_CSV_HEADER: &str =
     "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
 
 pub fn write_generations_csv(dir: &Path, ck: &Checkpoint) -> Result<()> {
+    write_atomic(&dir.join(GENERATIONS_CSV), generations_csv(ck).as_bytes())
+}
+
+pub const GENERATIONS_CSV: &str = "generations.csv";
+pub const BESTS_JSONL: &str = "best_per_generation.jsonl";
+pub const MANIFEST: &str = "manifest.json";
+
+/// The text of `generations.csv` for a checkpoint's state.
+pub fn generations_csv(ck: &Checkpoint) -> String {
     let mut s = String::from(GEN_CSV_HEADER);
     s.push('\n');
     let n = ck
@@ -46,10 +55,11 @@ pub fn write_generations_csv(dir: &Path, ck: &Checkpoint) -> Result<()> {
             }
         }
     }
-    write_atomic(&dir.join("generations.csv"), s.as_bytes())
+    s
 }
 
-pub fn write_bests_jsonl(dir: &Path, ck: &Checkpoint) -> Result<()> {
+/// The text of `best_per_generation.jsonl` for a checkpoint's state.
+pub fn bests_jsonl(ck: &Checkpoint) -> String {
     let mut s = String::new();
     for e in &ck.evolutions {
         for b in &e.bests {
@@ -57,7 +67,52 @@ pub fn write_bests_jsonl(dir: &Path, ck: &Checkpoint) -> Result<()> {
             s.push('\n');
         }
     }
-    write_atomic(&dir.join("best_per_generation.jsonl"), s.as_bytes())
+    s
+}
+
+pub fn write_bests_jsonl(dir: &Path, ck: &Checkpoint) -> Result<()> {
+    write_atomic(&dir.join(BESTS_JSONL), bests_jsonl(ck).as_bytes())
+}
+
+/// Checks every file `manifest.json` lists against its recorded size and
+/// CRC-32. A file that differs is an error naming it, unless
+/// `accept(name, bytes)` says its content is fine anyway (e.g. a file the
+/// checkpoint regenerates). A folder without a manifest passes.
+pub fn verify_manifest(dir: &Path, accept: &dyn Fn(&str, &[u8]) -> bool) -> Result<()> {
+    let path = dir.join(MANIFEST);
+    if !path.exists() {
+        return Ok(());
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let doc: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::format(&path, format!("not a gpuevo manifest: {e}")))?;
+    if doc.get("format").and_then(|f| f.as_str()) != Some("gpuevo-manifest") {
+        return Err(Error::format(&path, "not a gpuevo manifest"));
+    }
+    let files = doc
+        .get("files")
+        .and_then(|f| f.as_object())
+        .ok_or_else(|| Error::format(&path, "the manifest lists no files"))?;
+    for (name, entry) in files {
+        if name.contains('/') || name.contains('\\') || name.starts_with('.') {
+            return Err(Error::format(&path, format!("bad file name {name:?}")));
+        }
+        let file = dir.join(name);
+        let bytes = std::fs::read(&file).map_err(|e| Error::io(&file, e))?;
+        let size = entry.get("bytes").and_then(|b| b.as_u64());
+        let crc = entry.get("crc32").and_then(|c| c.as_str());
+        let matches =
+            size == Some(bytes.len() as u64) && crc == Some(crate::io::crc32_hex(&bytes).as_str());
+        if !matches && !accept(name, &bytes) {
+            return Err(Error::format(
+                &file,
+                format!(
+                    "does not match {MANIFEST} (size or CRC-32 differ): it was edited or is corrupt"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
@@ -276,7 +331,10 @@ pub fn write_manifest(dir: &Path) -> Result<()> {
     for n in names {
         let p = dir.join(&n);
         let bytes = std::fs::read(&p).map_err(|e| crate::error::Error::io(&p, e))?;
-        files.insert(n, serde_json::json!({"bytes": bytes.len(), "crc32": format!("{:08x}", crc32fast::hash(&bytes))}));
+        files.insert(
+            n,
+            serde_json::json!({"bytes": bytes.len(), "crc32": crate::io::crc32_hex(&bytes)}),
+        );
     }
     let doc = serde_json::json!({"format": "gpuevo-manifest", "version": 1, "files": files});
     write_atomic(

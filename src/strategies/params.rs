@@ -4,7 +4,8 @@
 //! parameters ([`MothBody`] or [`FsmBody`]), how it was optimised, and a
 //! CRC-32 of the parameter values. Loading checks, in this order: that the
 //! file parses and is of the right kind, that the parameters are within
-//! their bounds, then the checksum. Files are written atomically.
+//! their bounds, then the checksum (a hand-written file may omit it, as a
+//! genome file may). Files are written atomically.
 
 use std::path::Path;
 
@@ -86,7 +87,8 @@ impl<B: ParamBody> ParamFile<B> {
         let f: ParamFile<B> = serde_json::from_value(head)
             .map_err(|e| Error::format(path, format!("not a {}: {e}", B::WHAT)))?;
         f.body.check().map_err(|m| Error::format(path, m))?;
-        if f.checksum != f32s_checksum(&f.body.values()) {
+        // files gpuevo writes carry a checksum; a hand-written one may omit it
+        if !f.checksum.is_empty() && f.checksum != f32s_checksum(&f.body.values()) {
             return Err(Error::format(
                 path,
                 format!(

@@ -8,7 +8,7 @@ use std::process::{Child, Command, Output, Stdio};
 
 use gpuevo::protocol::config::{Overrides, RunConfig};
 
-fn bin() -> Command {
+pub(crate) fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_gpuevo"));
     c.env("GPUEVO_BACKEND", "cpu")
         .env_remove("GPUEVO_TEST_PAUSE_AT_GENERATION");
@@ -16,11 +16,17 @@ fn bin() -> Command {
 }
 
 /// A small run configuration file (runs of 120 steps).
-fn small_config(dir: &Path, generations: usize, evolutions: u32) -> PathBuf {
+pub(crate) fn small_config(dir: &Path, generations: usize, evolutions: u32) -> PathBuf {
     config_with(dir, generations, evolutions, 8, 120)
 }
 
-fn config_with(dir: &Path, generations: usize, evolutions: u32, pop: usize, steps: u32) -> PathBuf {
+pub(crate) fn config_with(
+    dir: &Path,
+    generations: usize,
+    evolutions: u32,
+    pop: usize,
+    steps: u32,
+) -> PathBuf {
     let o = Overrides {
         preset: Some(gpuevo::config::PresetKind::Low),
         pop: Some(pop),
@@ -44,7 +50,7 @@ fn config_with(dir: &Path, generations: usize, evolutions: u32, pop: usize, step
     p
 }
 
-fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Output {
+pub(crate) fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Output {
     let mut c = bin();
     c.args([
         "evolve",
@@ -59,7 +65,7 @@ fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Output {
     c.output().unwrap()
 }
 
-fn resume(out: &Path, cache: &Path) -> Output {
+pub(crate) fn resume(out: &Path, cache: &Path) -> Output {
     bin()
         .args([
             "evolve",
@@ -72,7 +78,7 @@ fn resume(out: &Path, cache: &Path) -> Output {
         .unwrap()
 }
 
-fn ok(o: &Output) {
+pub(crate) fn ok(o: &Output) {
     assert!(
         o.status.success(),
         "exit {:?}\nstderr: {}",
@@ -82,7 +88,7 @@ fn ok(o: &Output) {
 }
 
 /// Starts a run that pauses at generation `g` and returns once it has.
-fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
+pub(crate) fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
     let mut child = bin()
         .args([
             "evolve",
@@ -111,7 +117,7 @@ fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
     child
 }
 
-fn read(p: &Path) -> String {
+pub(crate) fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 

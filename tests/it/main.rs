@@ -9,6 +9,7 @@ mod files;
 mod modules;
 mod plume_parity;
 mod plume_physics;
+mod reliability;
 mod rng_parity;
 mod robot_formulas;
 mod robot_parity;

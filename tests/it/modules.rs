@@ -5,12 +5,13 @@
 use std::collections::BTreeSet;
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 16] = [
+const ORDER: [&str; 17] = [
     "error",
     "rng",
     "fastmath",
     "io",
     "config",
+    "resources",
     "ctrnn",
     "gpu",
     "plume",
