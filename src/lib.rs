@@ -21,6 +21,7 @@
 //! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`.
 //! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks.
 //! * [`resources`] — memory estimates checked before large allocations.
+//! * [`provenance`] — version, commit, date and host of every result.
 //! * [`ctrnn`] — the genome layout (one table of offsets and bounds) and the
 //!   validated [`ctrnn::Genome`] with its file format.
 //! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
@@ -56,6 +57,7 @@ pub mod gpu;
 pub mod io;
 pub mod plume;
 pub mod protocol;
+pub mod provenance;
 pub mod resources;
 pub mod rng;
 pub mod robot;

@@ -10,16 +10,20 @@ use crate::gpu::{self, Backend, BackendChoice};
 pub fn adapters() -> Result<()> {
     let list = gpu::list_adapters();
     if list.is_empty() {
-        println!("no wgpu adapters found");
+        outln!("no wgpu adapters found");
     }
     for i in &list {
-        println!(
+        outln!(
             "{:<50} {:?} {:?} driver: {} {}",
-            i.name, i.backend, i.device_type, i.driver, i.driver_info
+            i.name,
+            i.backend,
+            i.device_type,
+            i.driver,
+            i.driver_info
         );
     }
     let auto = Backend::resolve(BackendChoice::Auto)?;
-    println!("--backend auto -> {}", auto.describe());
+    outln!("--backend auto -> {}", auto.describe());
     Ok(())
 }
 
@@ -43,7 +47,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             let row =
                 bench::plume_generation(b, &preset, a.frames, 12345).context("plume bench")?;
             if !a.json {
-                println!(
+                outln!(
                     "plume   {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s)",
                     row.backend, row.adapter, row.frames_per_s, row.cell_updates_per_s, row.frames, row.seconds
                 );
@@ -70,7 +74,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 let row =
                     bench::robot_throughput(ev.as_mut(), b.name(), batch).context("robot bench")?;
                 if !a.json {
-                    println!(
+                    outln!(
                         "robots  {:<6} {:<55} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s)",
                         row.backend,
                         row.adapter,
@@ -84,7 +88,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        outln!("{}", serde_json::to_string_pretty(&rows)?);
     }
     Ok(())
 }

@@ -96,23 +96,39 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         fsm_genes,
     )?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&c)?);
+        let mut v = serde_json::to_value(&c)?;
+        let prov = crate::provenance::Provenance::now(backend.name(), &ev.describe());
+        if let (Some(o), serde_json::Value::Object(p)) =
+            (v.as_object_mut(), serde_json::to_value(prov)?)
+        {
+            o.extend(p);
+        }
+        outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!(
+        outln!(
             "test scenario (seed {}), {} runs each; preset {}",
-            preset.test_seed, a.runs, preset.name
+            preset.test_seed,
+            a.runs,
+            preset.name
         );
-        println!(
+        outln!(
             "{:<10} {:<7} {:>18} {:>14}",
-            "strategy", "start", "d_T mean (+-std)", "P(d_T <= 6 m)"
+            "strategy",
+            "start",
+            "d_T mean (+-std)",
+            "P(d_T <= 6 m)"
         );
         for r in &c.rows {
-            println!(
+            outln!(
                 "{:<10} {:<7} {:>9.2} (+-{:>5.2}) {:>14.3}",
-                r.strategy, r.start, r.d_t_mean, r.d_t_std, r.p_within_6m
+                r.strategy,
+                r.start,
+                r.d_t_mean,
+                r.d_t_std,
+                r.p_within_6m
             );
         }
-        println!(
+        outln!(
             "single-sided bootstrap ({} resamples), CTRNN closer than moth from plume starts: p = {:.4}",
             c.bootstrap_resamples, c.p_value_ctrnn_vs_moth
         );

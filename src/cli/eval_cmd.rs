@@ -62,9 +62,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
         o.insert("backend".into(), backend.name().into());
         o.insert("adapter".into(), ev.describe().into());
         o.insert("seed".into(), a.seed.into());
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        let prov = crate::provenance::Provenance::now(backend.name(), &ev.describe());
+        if let serde_json::Value::Object(p) = serde_json::to_value(prov)? {
+            o.extend(p);
+        }
+        outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        print!("{}", s.to_text());
+        super::out(&s.to_text());
     }
     Ok(())
 }

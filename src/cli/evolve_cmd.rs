@@ -30,13 +30,14 @@ fn default_out(cfg: &RunConfig) -> PathBuf {
 
 /// Whether `name` is a file `evolve` writes into its folder.
 fn is_output(name: &str) -> bool {
-    const FILES: [&str; 9] = [
+    const FILES: [&str; 10] = [
         "config.toml",
         report::GENERATIONS_CSV,
         report::BESTS_JSONL,
         "champion.json",
         "results.json",
         "results.md",
+        report::RESULTS_CSV,
         "fitness.png",
         checkpoint::FILE,
         report::MANIFEST,
@@ -284,18 +285,19 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         evolution: t_evo,
         post_and_test: t_post,
     };
-    report::write_results(&dir, &ck, &res, &backend.describe(), timing)?;
+    let prov = crate::provenance::Provenance::now(backend.name(), &backend.describe());
+    report::write_results(&dir, &ck, &res, &backend.describe(), prov, timing)?;
     report::write_manifest(&dir)?;
-    println!("{}", report::table_text(&res));
+    outln!("{}", report::table_text(&res));
     let b = report::best_evolution(&res);
-    println!(
+    outln!(
         "champion: evolution {} generation {} (post-evaluation cost {:.1}) -> {}",
         res[b].evolution,
         res[b].champion_generation,
         res[b].post_cost_mean,
         dir.join("champion.json").display()
     );
-    println!(
+    outln!(
         "time: scenarios {t_scen:.1} s, evolution {t_evo:.1} s ({:.1} M robot-steps/s), post-evaluation and test {t_post:.1} s, total {:.1} s",
         (ck.robot_steps - steps_before) as f64 / t_evo.max(1e-9) / 1e6,
         t_start.elapsed().as_secs_f64()

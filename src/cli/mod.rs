@@ -3,6 +3,28 @@
 //! overrides, backend) and executes. Library errors come back typed; `main`
 //! turns them into messages and exit codes.
 
+/// `println!` for a command's results on stdout: when stdout is a closed
+/// pipe (`gpuevo compare ... | head -1`) the process ends quietly with exit
+/// 0, as `head` expects (ripgrep does the same), instead of panicking.
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::cli::out(&format!("{}\n", format_args!($($t)*)))
+    };
+}
+
+/// Writes `text` to stdout (see [`outln!`]).
+pub fn out(text: &str) {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    if let Err(e) = o.write_all(text.as_bytes()).and_then(|_| o.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 pub mod args;
 pub mod bench_cmd;
 pub mod common;

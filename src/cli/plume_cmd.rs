@@ -58,9 +58,9 @@ fn stats_cmd(a: StatsArgs) -> Result<()> {
     let s = Scenario::load(&a.file)?;
     let st = stats::compute(&s, a.threshold);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&st)?);
+        outln!("{}", serde_json::to_string_pretty(&st)?);
     } else {
-        print!("{}", st.to_text());
+        super::out(&st.to_text());
     }
     Ok(())
 }

@@ -13,6 +13,7 @@ use super::plot::{line_plot, Series};
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
+use crate::provenance::Provenance;
 
 pub const GEN_CSV_HEADER: &str =
     "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
@@ -179,6 +180,8 @@ pub struct Results<'a> {
     pub pop: usize,
     pub runs: u32,
     pub backend: String,
+    #[serde(flatten)]
+    pub provenance: Provenance,
     /// Evolution whose champion has the lowest post-evaluation cost.
     pub best_evolution: u32,
     pub evolutions: &'a [EvoResult],
@@ -228,6 +231,7 @@ pub fn write_results(
     ck: &Checkpoint,
     res: &[EvoResult],
     backend: &str,
+    provenance: Provenance,
     timing: Timing,
 ) -> Result<()> {
     let b = best_evolution(res);
@@ -250,6 +254,7 @@ pub fn write_results(
         pop: c.ga.pop,
         runs: c.runs,
         backend: backend.to_string(),
+        provenance,
         best_evolution: b as u32,
         evolutions: res,
         timing_s: timing,
@@ -261,7 +266,44 @@ pub fn write_results(
             .expect("serialises")
             .as_bytes(),
     )?;
-    write_atomic(&dir.join("results.md"), table_markdown(ck, res).as_bytes())
+    write_atomic(&dir.join("results.md"), table_markdown(ck, res).as_bytes())?;
+    write_atomic(&dir.join(RESULTS_CSV), results_csv(res).as_bytes())
+}
+
+pub const RESULTS_CSV: &str = "results.csv";
+
+/// The flat table beside `results.json`: one row per evolution and start
+/// kind (test scenario), for pandas. Distances in m; cost and c_mean in
+/// the paper's units (cost points, u8 concentration).
+pub fn results_csv(res: &[EvoResult]) -> String {
+    let mut s = String::from(
+        "evolution,seed,start,champion_generation,post_cost_mean,post_runs,runs,cost_mean,cost_std,\
+         d_T_mean_m,d_T_std_m,c_mean_mean,p_passed,p_within_6m,mi_norm_mean,mi_norm_std\n",
+    );
+    for r in res {
+        for (start, t) in [("random", &r.test_random), ("plume", &r.test_plume)] {
+            let _ = writeln!(
+                s,
+                "{},{},{start},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.evolution,
+                r.seed,
+                r.champion_generation,
+                r.post_cost_mean,
+                r.post_runs,
+                t.runs,
+                t.cost_mean,
+                t.cost_std,
+                t.d_t_mean,
+                t.d_t_std,
+                t.c_mean_mean,
+                t.p_passed,
+                t.p_within_6m,
+                t.mi_norm_mean,
+                t.mi_norm_std
+            );
+        }
+    }
+    s
 }
 
 /// The paper's Table 1 columns, one row per evolution.

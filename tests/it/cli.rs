@@ -228,3 +228,52 @@ fn eval_prints_json_and_rejects_bad_genomes() {
         "--runs",
     );
 }
+
+/// `gpuevo ... | head -1`: a closed stdout ends the command quietly, exit 0.
+#[test]
+fn broken_pipe_ends_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("s.scn");
+    let fs = f.to_str().unwrap();
+    assert!(gpuevo(&["plume", "generate", "--frames", "4", "--out", fs])
+        .status
+        .success());
+    for args in [
+        &["plume", "stats", fs][..],
+        &["plume", "stats", fs, "--json"][..],
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gpuevo"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader is gone before anything is written
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+/// Results files carry their provenance.
+#[test]
+fn results_carry_provenance() {
+    let p = gpuevo::provenance::Provenance::now("cpu", "cpu (native)");
+    let v = serde_json::to_value(&p).unwrap();
+    for k in [
+        "gpuevo_version",
+        "commit",
+        "date",
+        "backend_used",
+        "adapter",
+        "host_cpu",
+    ] {
+        assert!(
+            v.get(k)
+                .is_some_and(|x| x.as_str().is_some_and(|s| !s.is_empty())),
+            "{k}"
+        );
+    }
+    assert_eq!(v["gpuevo_version"], env!("CARGO_PKG_VERSION"));
+}

@@ -5,11 +5,12 @@
 use std::collections::BTreeSet;
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 17] = [
+const ORDER: [&str; 18] = [
     "error",
     "rng",
     "fastmath",
     "io",
+    "provenance",
     "config",
     "resources",
     "ctrnn",

@@ -381,6 +381,25 @@ fn finished_runs_are_verified_and_not_recomputed() {
     let out = tmp.path().join("run");
     ok(&evolve(&cfg, &out, &cache, &[]));
     let results = std::fs::read(out.join("results.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_slice(&results).unwrap();
+    assert_eq!(r["backend_used"], "cpu");
+    for k in [
+        "version",
+        "gpuevo_version",
+        "commit",
+        "date",
+        "adapter",
+        "host_cpu",
+    ] {
+        assert!(r.get(k).is_some(), "results.json lacks {k}");
+    }
+    let csv = read(&out.join("results.csv"));
+    assert!(csv.starts_with("evolution,seed,start,"), "{csv}");
+    assert_eq!(
+        csv.lines().count(),
+        3,
+        "a header and one row per start kind"
+    );
     let o = resume(&out, &cache);
     ok(&o);
     assert!(
