@@ -183,6 +183,74 @@ pub struct EvolveArgs {
 pub enum MothCmd {
     /// Optimise the moth's four parameters with the GA on the training scenarios.
     Optimize(MothOptimizeArgs),
+    /// Evaluate moth parameters (a file, or the four values) on a preset's scenarios.
+    Eval(MothEvalArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("moth_params").required(true).multiple(true).args(["params", "t_m", "v", "c_m", "turn"])))]
+pub struct MothEvalArgs {
+    /// Turbulence preset: low or high.
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// Preset file (TOML) instead of a built-in preset.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Moth parameter file (from `gpuevo moth optimize`).
+    #[arg(long, conflicts_with_all = ["t_m", "v", "c_m", "turn"])]
+    pub params: Option<PathBuf>,
+    /// Surge time t_m (s), [0, 10]; with --v, --c-m and --turn.
+    #[arg(long = "t-m", requires_all = ["v", "c_m", "turn"])]
+    pub t_m: Option<f32>,
+    /// Speed (m/s), [0, 1].
+    #[arg(long, requires_all = ["t_m", "c_m", "turn"])]
+    pub v: Option<f32>,
+    /// Detection threshold C_m, [0, 100].
+    #[arg(long = "c-m", requires_all = ["t_m", "v", "turn"])]
+    pub c_m: Option<f32>,
+    /// Turn rate (deg/s), [0, 72].
+    #[arg(long, requires_all = ["t_m", "v", "c_m"])]
+    pub turn: Option<f32>,
+    #[command(flatten)]
+    pub common: StrategyEvalArgs,
+}
+
+/// What `moth eval` and `fsm eval` share.
+#[derive(Args, Debug)]
+pub struct StrategyEvalArgs {
+    /// Number of runs (spread evenly over the scenarios).
+    #[arg(long, default_value_t = 1000)]
+    pub runs: u32,
+    /// Start positions: plume (x in [40, 60], y in [25, 55]) or random (x in [56, 80], y in [0, 80]).
+    #[arg(long, value_enum)]
+    pub start: Option<crate::eval::StartMode>,
+    /// Evaluate on the test scenario or the three training scenarios.
+    #[arg(long, default_value = "test", value_parser = ["test", "train"])]
+    pub scenario: String,
+    /// Seed of the start positions and toroid draws.
+    #[arg(long, default_value_t = 2013)]
+    pub seed: u64,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct FsmEvalArgs {
+    /// Turbulence preset: low (FSM-low) or high (FSM-high).
+    #[arg(long, default_value = "low")]
+    pub preset: String,
+    /// Preset file (TOML) instead of a built-in preset.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in parameters.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: StrategyEvalArgs,
 }
 
 #[derive(Args, Debug)]
@@ -213,6 +281,8 @@ pub struct MothOptimizeArgs {
 pub enum FsmCmd {
     /// Optimise the preset's FSM parameters with the GA on the training scenarios (random starts).
     Optimize(MothOptimizeArgs),
+    /// Evaluate the preset's FSM (built-in or a parameter file) on its scenarios (random starts by default).
+    Eval(FsmEvalArgs),
 }
 
 #[derive(Args, Debug)]

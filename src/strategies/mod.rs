@@ -65,6 +65,13 @@ pub trait Controller: Send {
     fn needs_sides(&self) -> bool {
         false
     }
+    /// Whether the controller turns before it moves within a step (the
+    /// moth: it faces upwind on the spot). The runner then rotates the
+    /// heading exactly by `psi_dot * dt` (any angle) and moves along the new
+    /// heading; otherwise it moves, then turns, as the CTRNN robot does.
+    fn turns_first(&self) -> bool {
+        false
+    }
 }
 
 /// Antennae of the moth (paper 2.5): +-30 degrees, 0.75 m from the centre.
@@ -151,6 +158,7 @@ pub fn run_one(
         SIDE_ANGLE_DEG.to_radians().sin(),
     );
     let sides = ctrl.needs_sides();
+    let turns_first = ctrl.turns_first();
     let mut trace = Vec::new();
     for k in 0..setup.robot.steps {
         let conc = scen.frame(k);
@@ -183,7 +191,13 @@ pub fn run_one(
             });
         }
         st.passed |= accumulate(&rs, p.x, p.y, a.o4, &mut n, 0);
-        act(&rs, &mut p, a.v, a.psi_dot, spec.key, entity, k);
+        if turns_first {
+            let (s, c) = (a.psi_dot * rs.dt).sin_cos();
+            (p.hx, p.hy) = (p.hx * c - p.hy * s, p.hx * s + p.hy * c);
+            act(&rs, &mut p, a.v, 0.0, spec.key, entity, k);
+        } else {
+            act(&rs, &mut p, a.v, a.psi_dot, spec.key, entity, k);
+        }
     }
     st.x = p.x;
     st.y = p.y;

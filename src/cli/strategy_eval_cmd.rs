@@ -1,0 +1,147 @@
+//! `gpuevo moth eval` and `gpuevo fsm eval`: a hand-coded strategy on a
+//! preset's test (or training) scenarios, printing d_T mean and std and
+//! P(d_T <= 6 m).
+
+use anyhow::Result;
+use serde::Serialize;
+
+use super::args::{FsmEvalArgs, MothEvalArgs, StrategyEvalArgs};
+use super::common::{load_preset, scenarios};
+use crate::config::Preset;
+use crate::error::Error;
+use crate::eval::{self, EvalSetup, RunPlan, StartMode};
+use crate::gpu::Backend;
+use crate::protocol::compare::{fsm_for, Factory};
+use crate::strategies::fsm::FsmFile;
+use crate::strategies::moth::{Moth, MothFile, MothParams};
+use crate::strategies::{run_plan, Controller};
+
+#[derive(Serialize)]
+struct Output<P: Serialize> {
+    strategy: String,
+    preset: String,
+    scenario: String,
+    start: StartMode,
+    seed: u64,
+    runs: usize,
+    #[serde(rename = "d_T_mean")]
+    d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    d_t_std: f64,
+    p_within_6m: f64,
+    p_ever_within_6m: f64,
+    params: P,
+}
+
+fn evaluate<P: Serialize>(
+    preset: &Preset,
+    c: &StrategyEvalArgs,
+    default_start: StartMode,
+    strategy: &str,
+    params: P,
+    make: Factory,
+) -> Result<()> {
+    if c.runs == 0 {
+        return Err(Error::Input("--runs must be at least 1".into()).into());
+    }
+    let seeds: Vec<u64> = match c.scenario.as_str() {
+        "test" => vec![preset.test_seed],
+        _ => preset.train_seeds.to_vec(),
+    };
+    // the strategies run on the CPU runner; scenarios are generated there too
+    let scen = scenarios(preset, &seeds, c.cache.as_deref(), &Backend::Cpu)?;
+    let setup = EvalSetup::new(preset, scen)?;
+    let start = c.start.unwrap_or(default_start);
+    let ids: Vec<u32> = (0..seeds.len() as u32).collect();
+    let plan = RunPlan::round_robin(
+        crate::rng::key_from_seed(c.seed),
+        0,
+        1,
+        &ids,
+        c.runs,
+        start,
+        &setup.robot,
+    );
+    let res = run_plan(&setup, &plan, &|_| make());
+    let s = eval::summarize(&res);
+    let out = Output {
+        strategy: strategy.into(),
+        preset: preset.name.clone(),
+        scenario: c.scenario.clone(),
+        start,
+        seed: c.seed,
+        runs: s.runs,
+        d_t_mean: s.d_t_mean,
+        d_t_std: s.d_t_std,
+        p_within_6m: s.p_within_6m,
+        p_ever_within_6m: s.p_passed,
+        params,
+    };
+    if c.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{strategy} on preset {} ({} scenario, {start:?} starts, {} runs)\nd_T           {:.2} +- {:.2} m\nP(d_T <= 6 m) {:.3}\nP(ever <= 6 m) {:.3}",
+            preset.name, c.scenario, s.runs, s.d_t_mean, s.d_t_std, s.p_within_6m, s.p_passed
+        );
+    }
+    Ok(())
+}
+
+pub fn moth_eval(a: MothEvalArgs) -> Result<()> {
+    let preset = load_preset(&a.preset, a.config.as_deref())?;
+    let p = match &a.params {
+        Some(path) => MothFile::load(path)?.params,
+        None => {
+            let (Some(t_m), Some(v), Some(c_m), Some(turn)) = (a.t_m, a.v, a.c_m, a.turn) else {
+                return Err(Error::Input(
+                    "give --params FILE or all of --t-m, --v, --c-m and --turn".into(),
+                )
+                .into());
+            };
+            let p = MothParams {
+                t_m,
+                v,
+                c_m,
+                turn_deg_s: turn,
+            };
+            p.validate().map_err(Error::Input)?;
+            p
+        }
+    };
+    evaluate(
+        &preset,
+        &a.common,
+        StartMode::Plume,
+        "moth",
+        p,
+        Box::new(move || Box::new(Moth::new(p)) as Box<dyn Controller>),
+    )
+}
+
+pub fn fsm_eval(a: FsmEvalArgs) -> Result<()> {
+    let preset = load_preset(&a.preset, a.config.as_deref())?;
+    let want = if preset.name == "high" {
+        "fsm-high"
+    } else {
+        "fsm-low"
+    };
+    let genes = match &a.params {
+        Some(path) => {
+            let f = FsmFile::load(path)?;
+            if f.strategy != want {
+                return Err(Error::Input(format!(
+                    "{} holds {} parameters but preset {} uses {want}",
+                    path.display(),
+                    f.strategy,
+                    preset.name
+                ))
+                .into());
+            }
+            Some(f.genes)
+        }
+        None => None,
+    };
+    let (name, make) = fsm_for(&preset.name, genes.clone());
+    evaluate(&preset, &a.common, StartMode::Random, name, genes, make)
+}
