@@ -90,6 +90,12 @@ pub struct StatsArgs {
     /// Sensing threshold C_thr: readings below it count as 0.
     #[arg(long, default_value_t = 0)]
     pub threshold: u8,
+    /// Also the sensed fraction (and mean reading) per 8 m band along x (JSON key `by_x`).
+    #[arg(long)]
+    pub by_x: bool,
+    /// Also the mean reading within R m of the source (JSON key `near`).
+    #[arg(long, value_name = "R")]
+    pub near: Option<f32>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

@@ -60,7 +60,18 @@ fn generate(a: GenerateArgs) -> Result<()> {
 
 fn stats_cmd(a: StatsArgs) -> Result<()> {
     let s = Scenario::load(&a.file)?;
-    let st = stats::compute(&s, a.threshold);
+    let mut st = stats::compute(&s, a.threshold);
+    if a.by_x {
+        st.by_x = Some(stats::by_x(&s, a.threshold, 8.0));
+    }
+    if let Some(r) = a.near {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(
+                Error::Input(format!("--near must be a positive radius in m, got {r}")).into(),
+            );
+        }
+        st.near = Some(stats::near(&s, a.threshold, r));
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&st)?);
     } else {

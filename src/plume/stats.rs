@@ -31,6 +31,120 @@ pub struct PlumeStats {
     pub wind_direction_std_deg: f64,
     pub source: [f32; 2],
     pub backend: String,
+    /// Sensed fraction per band along x (`plume stats --by-x`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub by_x: Option<Vec<XBand>>,
+    /// Readings near the source (`plume stats --near R`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub near: Option<Near>,
+}
+
+/// One band of the along-x profile.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct XBand {
+    pub x_lo: f32,
+    pub x_hi: f32,
+    /// Mean over frames of the fraction of the band's cells with a non-zero reading.
+    pub sensed_fraction: f64,
+    /// Mean reading over the band's cells and frames (zeros included).
+    pub mean_reading: f64,
+}
+
+/// Readings within `radius_m` of the source (cell centres), over all frames.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Near {
+    pub radius_m: f32,
+    pub cells: usize,
+    /// Mean reading over the disk's cells and all frames (zeros included).
+    pub mean_reading: f64,
+    /// The same over the downwind half of the disk (x >= source x).
+    pub mean_reading_downwind: f64,
+    /// Mean of the non-zero readings in the disk.
+    pub mean_nonzero_reading: f64,
+    /// Fraction of the disk's cell-frames with a non-zero reading.
+    pub sensed_fraction: f64,
+}
+
+/// Sensed fraction and mean reading per `band_m`-wide band along x.
+pub fn by_x(s: &Scenario, threshold: u8, band_m: f32) -> Vec<XBand> {
+    let i = &s.info;
+    let (nx, ny) = (i.nx as usize, i.ny as usize);
+    let nb = (i.area / band_m).ceil().max(1.0) as usize;
+    let band_of: Vec<usize> = (0..nx)
+        .map(|x| ((((x as f32 + 0.5) * i.cell) / band_m) as usize).min(nb - 1))
+        .collect();
+    let mut cells = vec![0u64; nb];
+    for &b in &band_of {
+        cells[b] += ny as u64;
+    }
+    let (mut hit, mut sum) = (vec![0u64; nb], vec![0u64; nb]);
+    for k in 0..i.frames {
+        let f = s.frame(k);
+        for row in f.chunks(nx) {
+            for (x, &c) in row.iter().enumerate() {
+                let r = reading(c, threshold);
+                if r != 0 {
+                    hit[band_of[x]] += 1;
+                    sum[band_of[x]] += r as u64;
+                }
+            }
+        }
+    }
+    let n = i.frames.max(1) as f64;
+    (0..nb)
+        .map(|b| XBand {
+            x_lo: b as f32 * band_m,
+            x_hi: ((b + 1) as f32 * band_m).min(i.area),
+            sensed_fraction: hit[b] as f64 / (cells[b] as f64 * n),
+            mean_reading: sum[b] as f64 / (cells[b] as f64 * n),
+        })
+        .collect()
+}
+
+/// Readings within `radius_m` of the source.
+pub fn near(s: &Scenario, threshold: u8, radius_m: f32) -> Near {
+    let i = &s.info;
+    let nx = i.nx as usize;
+    let mut disk = Vec::new();
+    let mut downwind = Vec::new();
+    for y in 0..i.ny as usize {
+        for x in 0..nx {
+            let cx = (x as f32 + 0.5) * i.cell - i.source[0];
+            let cy = (y as f32 + 0.5) * i.cell - i.source[1];
+            if cx * cx + cy * cy <= radius_m * radius_m {
+                disk.push(y * nx + x);
+                if cx >= 0.0 {
+                    downwind.push(y * nx + x);
+                }
+            }
+        }
+    }
+    let (mut sum, mut sum_dw, mut hits) = (0u64, 0u64, 0u64);
+    for k in 0..i.frames {
+        let f = s.frame(k);
+        for &c in &disk {
+            let r = reading(f[c], threshold) as u64;
+            sum += r;
+            hits += (r != 0) as u64;
+        }
+        for &c in &downwind {
+            sum_dw += reading(f[c], threshold) as u64;
+        }
+    }
+    let n = i.frames.max(1) as f64;
+    let cells = disk.len().max(1) as f64;
+    Near {
+        radius_m,
+        cells: disk.len(),
+        mean_reading: sum as f64 / (cells * n),
+        mean_reading_downwind: sum_dw as f64 / (downwind.len().max(1) as f64 * n),
+        mean_nonzero_reading: if hits > 0 {
+            sum as f64 / hits as f64
+        } else {
+            0.0
+        },
+        sensed_fraction: hits as f64 / (cells * n),
+    }
 }
 
 /// A reading with the threshold applied: c if c >= threshold, else 0.
@@ -112,13 +226,15 @@ pub fn compute(s: &Scenario, threshold: u8) -> PlumeStats {
         wind_direction_std_deg: dstd,
         source: i.source,
         backend: i.backend.clone(),
+        by_x: None,
+        near: None,
     }
 }
 
 impl PlumeStats {
     /// Human-readable summary.
     pub fn to_text(&self) -> String {
-        format!(
+        let mut out = format!(
             "preset            {}\nseed              {}\nframes            {} ({} s at 2 Hz)\ngrid              {} x {} cells of {} m ({} m x {} m)\nthreshold         {}\nsensed_fraction   {:.4} (+- {:.4} over frames)\nmean sensed conc  {:.1}\nmax conc          {}\nmean wind         ({:.3}, {:.3}) m/s, speed {:.3} m/s\nwind dir std      {:.1} deg at the source\nsource            ({}, {}) m\nbackend           {}\n",
             self.preset,
             self.seed,
@@ -141,6 +257,66 @@ impl PlumeStats {
             self.source[0],
             self.source[1],
             self.backend
-        )
+        );
+        if let Some(b) = &self.by_x {
+            out.push_str("by x (m)          sensed fraction, mean reading\n");
+            for band in b {
+                out.push_str(&format!(
+                    "  {:>4.0}-{:<4.0}        {:.4}  {:7.2}\n",
+                    band.x_lo, band.x_hi, band.sensed_fraction, band.mean_reading
+                ));
+            }
+        }
+        if let Some(n) = &self.near {
+            out.push_str(&format!(
+                "near source       within {} m ({} cells): mean reading {:.2} (downwind half {:.2}), mean non-zero reading {:.2}, sensed {:.4}\n",
+                n.radius_m, n.cells, n.mean_reading, n.mean_reading_downwind, n.mean_nonzero_reading, n.sensed_fraction
+            ));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Preset;
+    use crate::plume::PlumeModel;
+
+    /// A scenario whose frames are set by hand: a block of 100 near the
+    /// source (12, 40) and a column of 10 at x in [40, 40.5).
+    #[test]
+    fn by_x_and_near_on_a_handmade_frame() {
+        let mut p = Preset::builtin("low").unwrap();
+        p.plume.frames = 2;
+        let m = PlumeModel::new(&p, 1);
+        let mut s = crate::plume::cpu::generate(&m, |_| {});
+        s.conc.iter_mut().for_each(|c| *c = 0);
+        let nx = s.info.nx as usize;
+        for k in 0..2 {
+            let f = &mut s.conc[k * nx * nx..(k + 1) * nx * nx];
+            for y in 0..nx {
+                f[y * nx + 80] = 10; // x = 40.25
+            }
+            if k == 0 {
+                f[80 * nx + 24] = 100; // (12.25, 40.25): inside 1 m, downwind
+            }
+        }
+        let b = by_x(&s, 0, 8.0);
+        assert_eq!(b.len(), 10);
+        assert_eq!((b[5].x_lo, b[5].x_hi), (40.0, 48.0));
+        // one column of 16 in band 5, every frame
+        assert!((b[5].sensed_fraction - 1.0 / 16.0).abs() < 1e-12);
+        assert!((b[5].mean_reading - 10.0 / 16.0).abs() < 1e-12);
+        // band 1 (8-16 m): one cell in one of two frames
+        assert!((b[1].sensed_fraction - 0.5 / (16.0 * 160.0)).abs() < 1e-12);
+        assert_eq!(b[0].sensed_fraction, 0.0);
+        // above the threshold only the 100 counts
+        assert_eq!(by_x(&s, 20, 8.0)[5].sensed_fraction, 0.0);
+        let n = near(&s, 0, 1.0);
+        assert!(n.cells > 0);
+        assert!((n.mean_reading - 100.0 / (2.0 * n.cells as f64)).abs() < 1e-9);
+        assert_eq!(n.mean_nonzero_reading, 100.0);
+        assert!(n.mean_reading_downwind > n.mean_reading);
     }
 }
