@@ -146,8 +146,9 @@ pub struct PlumeParams {
     pub shear_sigma: f32,
     /// Wavelength of the cross-wind shear mode across y (m).
     pub shear_wavelength: f32,
-    /// Std of the eddy velocity at each wind-grid node (m/s): a coloured-noise
-    /// field that stirs neighbouring filaments together (patches, strands).
+    /// Std of each component of the eddy velocity (m/s): a divergence-free
+    /// coloured-noise field (the curl of a stream function on the wind grid)
+    /// that stirs neighbouring filaments into patches and strands.
     pub eddy_sigma: f32,
     /// Correlation time of the eddy field (s).
     pub eddy_tau_s: f32,

@@ -16,15 +16,27 @@ use crate::rng::{self, purpose};
 /// Side of a raster tile in cells (a multiple of 4 so words do not straddle tiles).
 const TILE: u32 = 8;
 
-/// Twin of `plume_wind` for grid node `n`; `prev` is the node's previous
-/// `(u, v, eddy_u, eddy_v)`.
+/// Twin of `plume_wind` for grid node `n`; `grid` is the wind grid as the
+/// previous step left it, per node `(u, v, psi_even, psi_odd)`.
+///
+/// The eddy velocity is the curl of a stream function psi carried on the
+/// grid nodes (an OU process per node), so it is divergence-free on the
+/// grid's central-difference stencil: it stirs filaments without piling them
+/// up. psi is double-buffered by step parity: step s reads every node's psi
+/// from the component written at step s - 1 (z at odd s, w at even s; zero
+/// at step 0) and writes the node's new psi into the other one, so nodes
+/// never read a value written in the same step, on the GPU or here. psi is
+/// stored pre-divided by 2 wdx, so (u_e, v_e) = (psi[j+1] - psi[j-1],
+/// -(psi[i+1] - psi[i-1])), indices clamped at the grid's edge.
+/// Returns the node's new value: (u, v) and the new psi in this step's
+/// component; the other component is returned unchanged.
 #[inline]
 pub fn plume_wind(
     ps: &PlumeStatic,
     st: &PlumeStep,
     ou: &[[f32; 4]],
     shear_rows: &[f32],
-    prev: [f32; 4],
+    grid: &[[f32; 4]],
     n: u32,
 ) -> [f32; 4] {
     let ix = n % ps.wnx;
@@ -34,13 +46,22 @@ pub fn plume_wind(
     let i0 = (qf as u32).min(ps.ou_len - 2) as usize;
     let t = q - qf;
     let g: [f32; 3] = std::array::from_fn(|c| ou[i0][c] * (1.0 - t) + ou[i0 + 1][c] * t);
-    let ex =
-        ps.eddy_a * prev[2] + ps.eddy_b * rng::normal_approx(ps.key, n, st.step, purpose::EDDY_X);
-    let ey =
-        ps.eddy_a * prev[3] + ps.eddy_b * rng::normal_approx(ps.key, n, st.step, purpose::EDDY_Y);
+    // component written at this step (2 = z at even steps, 3 = w at odd) and the one read
+    let even = st.step % 2 == 0;
+    let (wc, rc) = if even { (2, 3) } else { (3, 2) };
+    let psi = |i: u32, j: u32| grid[(j * ps.wnx + i) as usize][rc];
+    let (xm, xp) = (ix.saturating_sub(1), (ix + 1).min(ps.wnx - 1));
+    let (ym, yp) = (iy.saturating_sub(1), (iy + 1).min(ps.wny - 1));
+    let ex = psi(ix, yp) - psi(ix, ym);
+    let ey = psi(xm, iy) - psi(xp, iy);
+    let own = grid[n as usize];
+    let psi_new =
+        ps.eddy_a * own[rc] + ps.eddy_b * rng::normal_approx(ps.key, n, st.step, purpose::EDDY_X);
     let u = ps.wind_mean + ps.gust_sigma * g[0] + ex;
     let v = ps.meander_sigma * g[1] + ps.shear_sigma * g[2] * shear_rows[iy as usize] + ey;
-    [u, v, ex, ey]
+    let mut out = [u, v, own[2], own[3]];
+    out[wc] = psi_new;
+    out
 }
 
 /// Twin of `filament_derive`.
@@ -197,7 +218,7 @@ pub fn plume_raster(ps: &PlumeStatic, fils: &[Filament], out: &mut [u8]) {
 pub struct CpuPlume<'m> {
     pub model: &'m PlumeModel,
     pub filaments: Vec<Filament>,
-    /// Per node `(u, v, eddy_u, eddy_v)`, as the GPU's `wind_cur`.
+    /// Per node `(u, v, psi_even, psi_odd)`, as the GPU's `wind_cur`.
     pub wind_cur: Vec<[f32; 4]>,
     pub step: u32,
 }
@@ -217,8 +238,10 @@ impl<'m> CpuPlume<'m> {
     pub fn advance(&mut self) -> PlumeStep {
         let m = self.model;
         let st = m.step_params(self.step);
-        for (n, w) in self.wind_cur.iter_mut().enumerate() {
-            *w = plume_wind(&m.stat, &st, &m.ou, &m.shear_rows, *w, n as u32);
+        // In place is exact: node n reads only the components no node writes this step.
+        for n in 0..self.wind_cur.len() {
+            self.wind_cur[n] =
+                plume_wind(&m.stat, &st, &m.ou, &m.shear_rows, &self.wind_cur, n as u32);
         }
         let wind = &self.wind_cur;
         for (i, f) in self.filaments.iter_mut().enumerate() {
@@ -260,5 +283,50 @@ pub fn generate(model: &PlumeModel, mut progress: impl FnMut(u32)) -> Scenario {
         info: model.info("cpu"),
         conc,
         wind,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Preset;
+
+    /// The eddy field is divergence-free on the grid's central-difference
+    /// stencil (interior nodes), while it is far from zero and varies.
+    #[test]
+    fn eddy_velocity_is_divergence_free() {
+        let mut p = Preset::builtin("high").unwrap().plume;
+        // eddies only: no mean wind, gusts, meander or shear
+        p.wind_mean = 0.0;
+        p.gust_sigma = 0.0;
+        p.meander_sigma = 0.0;
+        p.shear_sigma = 0.0;
+        p.frames = 10;
+        let m = PlumeModel::from_params("high", &p, 3);
+        let mut sim = CpuPlume::new(&m);
+        let (nx, ny) = (m.stat.wnx as usize, m.stat.wny as usize);
+        let (mut div2, mut grad2, mut vel2) = (0f64, 0f64, 0f64);
+        for _ in 0..200 {
+            sim.advance();
+            let w = &sim.wind_cur;
+            let at = |i: usize, j: usize| w[j * nx + i];
+            for j in 2..ny - 2 {
+                for i in 2..nx - 2 {
+                    let du = (at(i + 1, j)[0] - at(i - 1, j)[0]) as f64;
+                    let dv = (at(i, j + 1)[1] - at(i, j - 1)[1]) as f64;
+                    div2 += (du + dv) * (du + dv);
+                    grad2 += du * du + dv * dv;
+                    vel2 += (at(i, j)[0] as f64).powi(2);
+                }
+            }
+        }
+        let n = (200 * (nx - 4) * (ny - 4)) as f64;
+        let (div, grad, vel) = ((div2 / n).sqrt(), (grad2 / n).sqrt(), (vel2 / n).sqrt());
+        assert!(
+            (vel - p.eddy_sigma as f64).abs() < 0.15 * p.eddy_sigma as f64,
+            "eddy velocity std {vel}, want {}",
+            p.eddy_sigma
+        );
+        assert!(div < 1e-5 * grad, "divergence {div} vs gradients {grad}");
     }
 }

@@ -12,8 +12,16 @@
 //!   solution of linear advection of Farrell's coloured-noise boundary values.
 //!   Three channels: along-wind gust u', a uniform cross-wind meander v', and
 //!   a cross-wind shear mode v'' sin(2 pi y / lambda + phi). The noise series
-//!   and the sine rows are computed once on the host and uploaded; the kernel
-//!   `plume_wind` only interpolates, so CPU and GPU agree to rounding.
+//!   and the sine rows are computed once on the host and uploaded.
+//!   On top, a divergence-free **eddy** velocity: the curl of a stream
+//!   function psi carried per wind-grid node as an OU process (std of each
+//!   velocity component `eddy_sigma`, correlation time `eddy_tau_s`),
+//!   (u_e, v_e) = (d psi/dy, -d psi/dx) by central differences. It stirs
+//!   filaments into patches and strands without piling them up (a per-node
+//!   OU velocity, used before, has a divergence and gathers filaments in its
+//!   sinks). psi is double-buffered by step parity in the node's z/w
+//!   components, so the kernel `plume_wind` reads only values of the
+//!   previous step and CPU and GPU agree to rounding.
 //! * **Releases**: every `release_period_s` (6 s, the paper's 1/6 Hz) the
 //!   source emits `filaments_per_puff` filaments with a small jitter.
 //!   Filament slots form a ring of `n_puffs` puffs; a slot is recycled after
@@ -91,7 +99,9 @@ pub struct PlumeStatic {
     pub kill_y_lo: f32,
     pub kill_y_hi: f32,
     pub area: f32,
-    /// Eddy OU update: e <- eddy_a * e + eddy_b * xi.
+    /// Stream-function OU update: psi <- eddy_a * psi + eddy_b * xi (psi
+    /// stored pre-divided by 2 wdx, so each eddy velocity component has std
+    /// `eddy_sigma`).
     pub eddy_a: f32,
     pub eddy_b: f32,
 }
@@ -248,7 +258,10 @@ impl PlumeModel {
             kill_y_hi: p.area + p.border,
             area: p.area,
             eddy_a: (-p.dt / p.eddy_tau_s).exp(),
-            eddy_b: p.eddy_sigma * (1.0 - (-2.0 * p.dt / p.eddy_tau_s).exp()).sqrt(),
+            // u_e = psi[j+1] - psi[j-1] of two independent nodes: var 2 var(psi)
+            eddy_b: p.eddy_sigma
+                * std::f32::consts::FRAC_1_SQRT_2
+                * (1.0 - (-2.0 * p.dt / p.eddy_tau_s).exp()).sqrt(),
         };
         PlumeModel {
             preset: preset.to_string(),
