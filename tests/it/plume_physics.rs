@@ -1,6 +1,7 @@
 //! The plume has the properties paper section 2.1 asks for, and the presets
-//! hit their calibration targets (on shortened scenarios; the full figures
-//! are in the README).
+//! hit their calibration targets: the sensed fraction and the near-source
+//! reading on shortened scenarios, the paper's moth parameters on the full
+//! test scenarios (the full figures are in `configs/*.toml`).
 
 use gpuevo::plume::{self, stats, Scenario};
 
@@ -32,6 +33,72 @@ fn calibration_high_preset() {
         assert!(
             (0.01..=0.03).contains(&f),
             "high seed {seed}: {f} outside 1-3%"
+        );
+    }
+}
+
+/// Paper Table 1 implies a mean reading of about 40-60 where a robot stays
+/// within 6 m of the source (the low preset, C_thr 0): the downwind half of
+/// the 6 m disk. Measured over 2400 frames of the test scenario: 43.3 (whole
+/// disk 23.7, non-zero readings 65.9); before the recalibration 75 (40, 111).
+#[test]
+fn calibration_low_near_source() {
+    let s = scenario("low", 104, 600);
+    let n = stats::near(&s, 0, 6.0);
+    eprintln!("low seed 104, 600 frames, within 6 m: {n:?}");
+    assert!(
+        (35.0..=60.0).contains(&n.mean_reading_downwind),
+        "downwind mean reading within 6 m {}",
+        n.mean_reading_downwind
+    );
+    assert!(n.mean_nonzero_reading < 90.0, "{n:?}");
+}
+
+/// The paper's optimised moth parameters give the paper's results on our
+/// plumes, within 0.1 in P(d_T <= 6 m), from starts inside the plume on the
+/// full test scenario (paper: low 0.794, high 0.574). Measured with 1000
+/// runs (`gpuevo moth eval`): low 0.812, high 0.595.
+#[test]
+fn calibration_paper_moth() {
+    use gpuevo::config::Preset;
+    use gpuevo::eval::{EvalSetup, RunPlan, StartMode};
+    use gpuevo::strategies::moth::{Moth, MothParams};
+    use gpuevo::strategies::{run_plan, Controller};
+    for (preset, p, paper) in [
+        (
+            "low",
+            MothParams {
+                t_m: 5.01,
+                v: 0.07,
+                c_m: 8.66,
+                turn_deg_s: 10.94,
+            },
+            0.794,
+        ),
+        (
+            "high",
+            MothParams {
+                t_m: 0.07,
+                v: 0.83,
+                c_m: 20.0,
+                turn_deg_s: 47.4,
+            },
+            0.574,
+        ),
+    ] {
+        let pr = Preset::builtin(preset).unwrap();
+        let s = plume::cpu::generate(&plume::PlumeModel::new(&pr, pr.test_seed), |_| {});
+        let setup = EvalSetup::new(&pr, vec![s]).unwrap();
+        let key = gpuevo::rng::key_from_seed(2013);
+        let plan = RunPlan::round_robin(key, 0, 1, &[0], 500, StartMode::Plume, &setup.robot);
+        let r = run_plan(&setup, &plan, &|_| {
+            Box::new(Moth::new(p)) as Box<dyn Controller>
+        });
+        let pw = r.iter().filter(|x| x.ended).count() as f64 / r.len() as f64;
+        eprintln!("{preset}: paper moth P(d_T <= 6 m) = {pw:.3} (paper {paper})");
+        assert!(
+            (pw - paper).abs() <= 0.1,
+            "{preset}: P {pw} vs paper {paper}"
         );
     }
 }
