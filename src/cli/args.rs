@@ -255,6 +255,10 @@ pub struct FsmEvalArgs {
     /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in parameters.
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// FSM-high only: where it searches (default right: the paper's, toward
+    /// the bottom left for wind toward +x).
+    #[arg(long, value_enum)]
+    pub side: Option<crate::strategies::fsm::SearchSide>,
     #[command(flatten)]
     pub common: StrategyEvalArgs,
 }
@@ -264,6 +268,9 @@ pub struct MothOptimizeArgs {
     /// Turbulence preset: low or high.
     #[arg(long, default_value = "low")]
     pub preset: String,
+    /// Preset file (TOML) instead of a built-in preset.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Parameter file to write (default moth-<preset>.json or fsm-<preset>.json).
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 
 use super::args::{CompareArgs, MothOptimizeArgs};
-use super::common::{bar, check_writable, scenarios};
+use super::common::{bar, check_writable, load_preset, scenarios};
 use crate::config::Preset;
 use crate::ctrnn::Genome;
 use crate::error::Error;
@@ -67,7 +67,7 @@ fn print_moth(f: &MothFile) {
 }
 
 pub fn moth_optimize(a: MothOptimizeArgs) -> Result<()> {
-    let preset = Preset::builtin(&a.preset)?;
+    let preset = load_preset(&a.preset, a.config.as_deref())?;
     let out = a
         .out
         .clone()
@@ -88,7 +88,7 @@ pub fn moth_optimize(a: MothOptimizeArgs) -> Result<()> {
 }
 
 pub fn fsm_optimize(a: MothOptimizeArgs) -> Result<()> {
-    let preset = Preset::builtin(&a.preset)?;
+    let preset = load_preset(&a.preset, a.config.as_deref())?;
     let out = a
         .out
         .clone()

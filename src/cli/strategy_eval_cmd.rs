@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::gpu::Backend;
 use crate::protocol::compare::{fsm_for, Factory};
-use crate::strategies::fsm::FsmFile;
+use crate::strategies::fsm::{FsmFile, FsmHigh, FsmHighParams};
 use crate::strategies::moth::{Moth, MothFile, MothParams};
 use crate::strategies::{run_plan, Controller};
 
@@ -142,6 +142,21 @@ pub fn fsm_eval(a: FsmEvalArgs) -> Result<()> {
         }
         None => None,
     };
-    let (name, make) = fsm_for(&preset.name, genes.clone());
+    let (name, mut make) = fsm_for(&preset.name, genes.clone());
+    if let Some(side) = a.side {
+        if name != "fsm-high" {
+            return Err(
+                Error::Input("--side applies to FSM-high (preset high) only".into()).into(),
+            );
+        }
+        let p = FsmHighParams {
+            search_side: side,
+            ..genes
+                .as_deref()
+                .map(FsmHighParams::from_genes)
+                .unwrap_or_default()
+        };
+        make = Box::new(move || Box::new(FsmHigh::new(p)) as Box<dyn Controller>);
+    }
     evaluate(&preset, &a.common, StartMode::Random, name, genes, make)
 }

@@ -11,12 +11,17 @@
 //! `Search`. O4 = reading >= `source_c`.
 //!
 //! **FSM-high** (paper Fig. 22, cross-wind search with loops). `Search`:
-//! hold a cross-wind heading on the current side. A hit (a positive reading
-//! after a step without) switches to `Cross`: turn at `turn_max` until
-//! heading cross-wind the other way, then `Circle`: turn clockwise at
-//! `circle_rate` for `circles` full circles. A new hit while circling
-//! restarts the circles; when they end without one, back to `Search` (on the
-//! new side). O4 = reading >= `source_c`.
+//! hold a heading `search_deg` from upwind on the search side. A hit (a
+//! positive reading after a step without) switches to `Cross`: turn at
+//! `turn_max` until heading cross-wind the other way, then `Circle`: turn
+//! clockwise at `circle_rate` for `circles` full circles. A new hit while
+//! circling restarts the circles; when they end without one, back to
+//! `Search` on the search side. `search_side` (not a GA gene) picks it:
+//! `right` (the default, the paper's robot: upwind on its right, i.e. with
+//! the wind toward +x it heads obliquely cross-wind toward the bottom left;
+//! paper 4.2 measures a mean wind angle of -59 deg while searching), `left`,
+//! or `alternate` (the side the crossing turned to, the previous behaviour).
+//! O4 = reading >= `source_c`.
 //!
 //! Defaults: FSM-low's were tuned with the GA (`gpuevo fsm optimize --preset
 //! low`), FSM-high's by hand (small grid searches; its GA-tuned parameters
@@ -206,6 +211,19 @@ impl Controller for FsmLow {
     }
 }
 
+/// Where FSM-high searches (see the module docs).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SearchSide {
+    /// Upwind on the right (the paper's: toward the bottom left for wind toward +x).
+    #[default]
+    Right,
+    /// Upwind on the left.
+    Left,
+    /// The side the last crossing turned to.
+    Alternate,
+}
+
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct FsmHighParams {
@@ -215,6 +233,7 @@ pub struct FsmHighParams {
     pub circle_rate: f32,
     pub circles: f32,
     pub source_c: f32,
+    pub search_side: SearchSide,
 }
 
 impl Default for FsmHighParams {
@@ -226,6 +245,7 @@ impl Default for FsmHighParams {
             circle_rate: 0.3,
             circles: 2.0,
             source_c: 250.0,
+            search_side: SearchSide::Right,
         }
     }
 }
@@ -340,7 +360,9 @@ impl FsmHigh {
     pub fn new(p: FsmHighParams) -> Self {
         FsmHigh {
             p,
-            state: HighState::Search { left: true },
+            state: HighState::Search {
+                left: p.search_side != SearchSide::Right,
+            },
             prev_c: 0.0,
         }
     }
@@ -366,7 +388,13 @@ impl Controller for FsmHigh {
                 HighState::Circle { left, turned: 0.0 }
             }
             HighState::Circle { left, turned } if turned >= p.circles * std::f32::consts::TAU => {
-                HighState::Search { left }
+                HighState::Search {
+                    left: match p.search_side {
+                        SearchSide::Right => false,
+                        SearchSide::Left => true,
+                        SearchSide::Alternate => left,
+                    },
+                }
             }
             s => s,
         };
@@ -478,9 +506,41 @@ mod tests {
         assert!(f.step(&obs(40.0, 251.0, 1.0), 0.5).o4);
     }
 
+    /// The default searches on one side: upwind on the right, i.e. toward
+    /// the bottom left for wind toward +x (paper 4.2), and comes back to it
+    /// after the crossing and the circles.
+    #[test]
+    fn fsm_high_searches_on_one_side() {
+        let p = FsmHighParams::default();
+        assert_eq!(p.search_side, SearchSide::Right);
+        let mut f = FsmHigh::new(p);
+        // heading west (upwind): search steers left, toward the south-west
+        let a = f.step(&obs(0.0, 0.0, std::f32::consts::PI), 0.5);
+        assert_eq!(f.state, HighState::Search { left: false });
+        assert!(a.psi_dot > 0.0, "{a:?}");
+        // on the search heading: bottom left, upwind search_deg to the right
+        let psi = -std::f32::consts::PI + p.search_deg.to_radians();
+        let a = f.step(&obs(0.5, 0.0, psi), 0.5);
+        assert!(a.psi_dot.abs() < 1e-4 && psi.cos() < 0.0 && psi.sin() < 0.0);
+        // hit: cross to the other side, circle, then back to the same side
+        f.step(&obs(1.0, 30.0, psi), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: true });
+        let psi2 = std::f32::consts::PI - p.search_deg.to_radians();
+        f.step(&obs(1.5, 0.0, psi2), 0.5);
+        assert!(matches!(f.state, HighState::Circle { left: true, .. }));
+        for i in 0..400 {
+            f.step(&obs(2.0 + i as f32, 0.0, psi2), 0.5);
+        }
+        assert_eq!(f.state, HighState::Search { left: false });
+    }
+
     #[test]
     fn fsm_high_transitions() {
-        let p = FsmHighParams::default();
+        let p = FsmHighParams {
+            search_deg: 80.0,
+            search_side: SearchSide::Alternate,
+            ..FsmHighParams::default()
+        };
         let mut f = FsmHigh::new(p);
         let north = std::f32::consts::FRAC_PI_2;
         f.step(&obs(0.0, 0.0, north), 0.5);
