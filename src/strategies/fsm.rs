@@ -24,9 +24,9 @@
 //! O4 = reading >= `source_c`.
 //!
 //! Defaults: FSM-low's were tuned with the GA (`gpuevo fsm optimize --preset
-//! low`), FSM-high's by hand (small grid searches; its GA-tuned parameters
-//! did better on the training scenarios but worse on the test scenario);
-//! both on training scenarios only, never on the test scenario.
+//! low`), FSM-high's by a small grid search (its GA-tuned parameters had a
+//! lower mean d_T on the training scenarios but a lower P(d_T <= 6 m)); both
+//! on training scenarios only, never on the test scenario.
 
 use serde::{Deserialize, Serialize};
 
@@ -70,21 +70,24 @@ pub struct FsmLowParams {
 }
 
 impl Default for FsmLowParams {
-    /// Tuned with the GA on the low training scenarios (random starts, mean
-    /// d_T 4.17 m): `gpuevo fsm optimize --preset low` (400 generations, seed 1).
+    /// Tuned with the GA on the low training scenarios of the recalibrated
+    /// plume (random starts, post-evaluation mean d_T 3.21 m):
+    /// `gpuevo fsm optimize --preset low` (400 generations, 6 runs, seed 1),
+    /// rounded. `gpuevo fsm eval --preset low`, 1000 random starts:
+    /// P(d_T <= 6 m) 0.852 on the training scenarios, 0.702 on the test one.
     fn default() -> Self {
         FsmLowParams {
-            v: 0.336,
-            search_deg: 111.6,
-            turn_right: 0.454,
-            turn_left: 0.5,
+            v: 0.394,
+            search_deg: 115.2,
+            turn_right: 0.134,
+            turn_left: 0.483,
             turn_max: 0.5,
-            downwind_deg: 81.3,
-            upwind_deg: 6.8,
-            lost_s: 108.6,
+            downwind_deg: 134.1,
+            upwind_deg: 14.6,
+            lost_s: 59.2,
             source_c: 250.0,
-            cf_alpha: 0.741,
-            margin: 0.445,
+            cf_alpha: 0.575,
+            margin: 0.207,
         }
     }
 }
@@ -237,13 +240,20 @@ pub struct FsmHighParams {
 }
 
 impl Default for FsmHighParams {
+    /// The paper's search (one side, 59 deg from upwind toward the bottom
+    /// left); circle rate and count from a grid search on the high training
+    /// scenarios (search_deg 45-90, circle_rate 0.2-0.45 rad/s, 1-3 circles,
+    /// v 0.4; 600 random starts each): P(d_T <= 6 m) 0.157 there, 0.141 on
+    /// the test scenario. The GA (`gpuevo fsm optimize --preset high`) found
+    /// a lower mean d_T on the training scenarios but a lower P there and on
+    /// the test scenario (0.038).
     fn default() -> Self {
         FsmHighParams {
             v: 0.4,
-            search_deg: 80.0,
+            search_deg: 59.0,
             turn_max: 0.5,
             circle_rate: 0.3,
-            circles: 2.0,
+            circles: 1.0,
             source_c: 250.0,
             search_side: SearchSide::Right,
         }

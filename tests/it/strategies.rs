@@ -322,3 +322,73 @@ fn moth_optimize_and_compare_commands() {
         "unknown preset",
     );
 }
+
+#[test]
+fn moth_and_fsm_eval_commands() {
+    let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("scenario-cache");
+    let c = cache.to_str().unwrap();
+    let paper_low = [
+        "--t-m", "5.01", "--v", "0.07", "--c-m", "8.66", "--turn", "10.94",
+    ];
+    let mut args = vec!["moth", "eval", "--preset", "low", "--runs", "30", "--json"];
+    args.extend(paper_low);
+    args.extend(["--cache", c]);
+    let out = gpuevo(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in ["d_T_mean", "d_T_std", "p_within_6m", "runs"] {
+        assert!(j.get(k).is_some(), "moth eval lacks {k}: {j}");
+    }
+    assert_eq!(j["runs"], 30);
+    assert_eq!(j["start"], "plume");
+    assert_eq!(j["scenario"], "test");
+    let p = j["p_within_6m"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p));
+
+    let out = gpuevo(&[
+        "fsm", "eval", "--preset", "low", "--runs", "12", "--json", "--cache", c,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["strategy"], "fsm-low");
+    assert_eq!(j["start"], "random");
+    assert_eq!(j["runs"], 12);
+
+    // bad input: exit 2 with a clear message
+    assert_user_error(
+        &gpuevo(&[
+            "moth", "eval", "--t-m", "5", "--v", "1.5", "--c-m", "8", "--turn", "10",
+        ]),
+        "v = 1.5 is outside [0, 1]",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "moth", "eval", "--t-m", "11", "--v", "0.5", "--c-m", "8", "--turn", "10",
+        ]),
+        "t_m = 11 is outside [0, 10]",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "moth", "eval", "--t-m", "5", "--v", "0.5", "--c-m", "8", "--turn", "80",
+        ]),
+        "outside [0, 72]",
+    );
+    assert_user_error(&gpuevo(&["moth", "eval", "--t-m", "5"]), "required");
+    assert_user_error(&gpuevo(&["moth", "eval"]), "required");
+    assert_user_error(
+        &gpuevo(&["moth", "eval", "--params", "/nonexistent-moth.json"]),
+        "no such file",
+    );
+    assert_user_error(
+        &gpuevo(&["fsm", "eval", "--preset", "low", "--side", "right"]),
+        "fsm-high",
+    );
+}
