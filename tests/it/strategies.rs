@@ -100,11 +100,12 @@ fn hand_coded_strategies_follow_the_plume() {
             )
         };
         eprintln!("{preset}: mean d_T after 1200 s from plume starts: straight {straight:.1}, moth {moth:.1}, {name} {fsm:.1}");
-        // Measured when written: moth and FSM-low at about 0.55-0.7 of the
-        // straight-line distance, FSM-high at about 0.85 (it is the weakest
+        // Measured after the moth got its wind sensor and the plumes were
+        // recalibrated: the moth at about 0.12 of the straight-line distance
+        // (low and high), FSM-low 0.21, FSM-high 0.82 (it is the weakest
         // strategy in this plume model), hence its looser bound.
         for (n, d, bound) in [
-            ("moth", moth, 0.8),
+            ("moth", moth, 0.5),
             (name, fsm, if preset == "low" { 0.8 } else { 0.9 }),
         ] {
             assert!(d < straight * bound, "{preset}: {n} ({d:.1} m) not clearly better than driving straight ({straight:.1} m)");
