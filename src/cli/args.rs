@@ -103,6 +103,12 @@ pub struct StatsArgs {
     /// Sensing threshold C_thr: readings below it count as 0.
     #[arg(long, default_value_t = 0)]
     pub threshold: u8,
+    /// Also the sensed fraction (and mean reading) per 8 m band along x (JSON key `by_x`).
+    #[arg(long)]
+    pub by_x: bool,
+    /// Also the mean reading within R m of the source (JSON key `near`).
+    #[arg(long, value_name = "R")]
+    pub near: Option<f32>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -170,19 +176,86 @@ pub struct EvolveArgs {
 pub enum MothCmd {
     /// Optimise the moth's four parameters with the GA on the training scenarios (starts inside the plume).
     Optimize(OptimizeArgs),
+    /// Evaluate moth parameters (a file, or the four values) on a preset's scenarios.
+    Eval(MothEvalArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("moth_params").required(true).multiple(true).args(["params", "t_m", "v", "c_m", "turn"])))]
+pub struct MothEvalArgs {
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// Moth parameter file (from `gpuevo moth optimize`).
+    #[arg(long, conflicts_with_all = ["t_m", "v", "c_m", "turn"])]
+    pub params: Option<PathBuf>,
+    /// Surge time t_m (s), [0, 10]; with --v, --c-m and --turn.
+    #[arg(long = "t-m", requires_all = ["v", "c_m", "turn"])]
+    pub t_m: Option<f32>,
+    /// Speed (m/s), [0, 1].
+    #[arg(long, requires_all = ["t_m", "c_m", "turn"])]
+    pub v: Option<f32>,
+    /// Detection threshold C_m, [0, 100].
+    #[arg(long = "c-m", requires_all = ["t_m", "v", "turn"])]
+    pub c_m: Option<f32>,
+    /// Turn rate (deg/s), [0, 72].
+    #[arg(long, requires_all = ["t_m", "v", "c_m"])]
+    pub turn: Option<f32>,
+    #[command(flatten)]
+    pub common: StrategyEvalArgs,
+}
+
+/// What `moth eval` and `fsm eval` share.
+#[derive(Args, Debug)]
+pub struct StrategyEvalArgs {
+    /// Number of runs (spread evenly over the scenarios).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// Start positions: plume (x in [40, 60], y in [25, 55]) or random (x in [56, 80], y in [0, 80]).
+    #[arg(long, value_enum)]
+    pub start: Option<crate::eval::StartMode>,
+    /// Evaluate on the test scenario or the three training scenarios.
+    #[arg(long, value_enum, default_value_t = ScenarioSet::Test)]
+    pub scenario: ScenarioSet,
+    /// Seed of the start positions and toroid draws.
+    #[arg(long, default_value_t = 2013)]
+    pub seed: u64,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct FsmEvalArgs {
+    /// The preset (low: FSM-low, high: FSM-high) or a preset file.
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in parameters.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// FSM-high only: where it searches (default right: the paper's, toward
+    /// the bottom left for wind toward +x).
+    #[arg(long, value_enum)]
+    pub side: Option<crate::strategies::fsm::SearchSide>,
+    #[command(flatten)]
+    pub common: StrategyEvalArgs,
 }
 
 #[derive(Subcommand, Debug)]
 pub enum FsmCmd {
     /// Optimise the preset's FSM parameters with the GA on the training scenarios (random starts).
     Optimize(OptimizeArgs),
+    /// Evaluate the preset's FSM (built-in or a parameter file) on its scenarios (random starts by default).
+    Eval(FsmEvalArgs),
 }
 
 #[derive(Args, Debug)]
 pub struct OptimizeArgs {
     /// Turbulence preset: low or high.
-    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
-    pub preset: PresetKind,
+    #[command(flatten)]
+    pub preset: PresetArg,
     /// Parameter file to write (default moth-<preset>.json or fsm-<preset>.json).
     #[arg(long)]
     pub out: Option<PathBuf>,

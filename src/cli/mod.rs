@@ -33,6 +33,7 @@ pub mod eval_cmd;
 pub mod evolve_cmd;
 pub mod optimize_cmd;
 pub mod plume_cmd;
+pub mod strategy_eval_cmd;
 
 use anyhow::Result;
 
@@ -44,7 +45,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Evolve(a) => evolve_cmd::run(a),
         Command::Eval(a) => eval_cmd::run(a),
         Command::Moth(args::MothCmd::Optimize(a)) => optimize_cmd::moth(a),
+        Command::Moth(args::MothCmd::Eval(a)) => strategy_eval_cmd::moth_eval(a),
         Command::Fsm(args::FsmCmd::Optimize(a)) => optimize_cmd::fsm(a),
+        Command::Fsm(args::FsmCmd::Eval(a)) => strategy_eval_cmd::fsm_eval(a),
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Adapters => bench_cmd::adapters(),
         Command::Bench(b) => bench_cmd::bench(b),

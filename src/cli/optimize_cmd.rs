@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 
 use super::args::OptimizeArgs;
-use super::common::{bar, check_writable, scenarios};
+use super::common::{bar, check_writable, load_preset, scenarios};
 use crate::config::Preset;
 use crate::eval::EvalSetup;
 use crate::ga::GaParams;
@@ -98,7 +98,7 @@ pub fn print_moth(f: &MothFile) {
 }
 
 pub fn moth(a: OptimizeArgs) -> Result<()> {
-    let preset = Preset::builtin(a.preset)?;
+    let preset = load_preset(&a.preset)?;
     let out = a
         .out
         .clone()
@@ -112,7 +112,7 @@ pub fn moth(a: OptimizeArgs) -> Result<()> {
 }
 
 pub fn fsm(a: OptimizeArgs) -> Result<()> {
-    let preset = Preset::builtin(a.preset)?;
+    let preset = load_preset(&a.preset)?;
     let out = a
         .out
         .clone()

@@ -4,6 +4,7 @@ use anyhow::Result;
 
 use super::args::{GenerateArgs, PlumeCmd, RenderArgs, StatsArgs};
 use super::common::{check_writable, frames_bar, load_preset};
+use crate::error::Error;
 use crate::gpu::Backend;
 use crate::plume::{self, render, stats, PlumeModel, Scenario};
 
@@ -56,7 +57,18 @@ fn generate(a: GenerateArgs) -> Result<()> {
 
 fn stats_cmd(a: StatsArgs) -> Result<()> {
     let s = Scenario::load(&a.file)?;
-    let st = stats::compute(&s, a.threshold);
+    let mut st = stats::compute(&s, a.threshold);
+    if a.by_x {
+        st.by_x = Some(stats::by_x(&s, a.threshold, 8.0));
+    }
+    if let Some(r) = a.near {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(
+                Error::Input(format!("--near must be a positive radius in m, got {r}")).into(),
+            );
+        }
+        st.near = Some(stats::near(&s, a.threshold, r));
+    }
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&st)?);
     } else {

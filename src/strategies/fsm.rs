@@ -11,17 +11,22 @@
 //! `Search`. O4 = reading >= `source_c`.
 //!
 //! **FSM-high** (paper Fig. 22, cross-wind search with loops). `Search`:
-//! hold a cross-wind heading on the current side. A hit (a positive reading
-//! after a step without) switches to `Cross`: turn at `turn_max` until
-//! heading cross-wind the other way, then `Circle`: turn clockwise at
-//! `circle_rate` for `circles` full circles. A new hit while circling
-//! restarts the circles; when they end without one, back to `Search` (on the
-//! new side). O4 = reading >= `source_c`.
+//! hold a heading `search_deg` from upwind on the search side. A hit (a
+//! positive reading after a step without) switches to `Cross`: turn at
+//! `turn_max` until heading cross-wind the other way, then `Circle`: turn
+//! clockwise at `circle_rate` for `circles` full circles. A new hit while
+//! circling restarts the circles; when they end without one, back to
+//! `Search` on the search side. `search_side` (not a GA gene) picks it:
+//! `right` (the default, the paper's robot: upwind on its right, i.e. with
+//! the wind toward +x it heads obliquely cross-wind toward the bottom left;
+//! paper 4.2 measures a mean wind angle of -59 deg while searching), `left`,
+//! or `alternate` (the side the crossing turned to, the previous behaviour).
+//! O4 = reading >= `source_c`.
 //!
 //! Defaults: FSM-low's were tuned with the GA (`gpuevo fsm optimize --preset
-//! low`), FSM-high's by hand (small grid searches; its GA-tuned parameters
-//! did better on the training scenarios but worse on the test scenario);
-//! both on training scenarios only, never on the test scenario.
+//! low`), FSM-high's by a small grid search (its GA-tuned parameters had a
+//! lower mean d_T on the training scenarios but a lower P(d_T <= 6 m)); both
+//! on training scenarios only, never on the test scenario.
 
 use serde::{Deserialize, Serialize};
 
@@ -65,21 +70,24 @@ pub struct FsmLowParams {
 }
 
 impl Default for FsmLowParams {
-    /// Tuned with the GA on the low training scenarios (random starts, mean
-    /// d_T 4.17 m): `gpuevo fsm optimize --preset low` (400 generations, seed 1).
+    /// Tuned with the GA on the low training scenarios of the recalibrated
+    /// plume (random starts, post-evaluation mean d_T 3.21 m):
+    /// `gpuevo fsm optimize --preset low` (400 generations, 6 runs, seed 1),
+    /// rounded. `gpuevo fsm eval --preset low`, 1000 random starts:
+    /// P(d_T <= 6 m) 0.852 on the training scenarios, 0.702 on the test one.
     fn default() -> Self {
         FsmLowParams {
-            v: 0.336,
-            search_deg: 111.6,
-            turn_right: 0.454,
-            turn_left: 0.5,
+            v: 0.394,
+            search_deg: 115.2,
+            turn_right: 0.134,
+            turn_left: 0.483,
             turn_max: 0.5,
-            downwind_deg: 81.3,
-            upwind_deg: 6.8,
-            lost_s: 108.6,
+            downwind_deg: 134.1,
+            upwind_deg: 14.6,
+            lost_s: 59.2,
             source_c: 250.0,
-            cf_alpha: 0.741,
-            margin: 0.445,
+            cf_alpha: 0.575,
+            margin: 0.207,
         }
     }
 }
@@ -206,6 +214,19 @@ impl Controller for FsmLow {
     }
 }
 
+/// Where FSM-high searches (see the module docs).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SearchSide {
+    /// Upwind on the right (the paper's: toward the bottom left for wind toward +x).
+    #[default]
+    Right,
+    /// Upwind on the left.
+    Left,
+    /// The side the last crossing turned to.
+    Alternate,
+}
+
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct FsmHighParams {
@@ -215,17 +236,26 @@ pub struct FsmHighParams {
     pub circle_rate: f32,
     pub circles: f32,
     pub source_c: f32,
+    pub search_side: SearchSide,
 }
 
 impl Default for FsmHighParams {
+    /// The paper's search (one side, 59 deg from upwind toward the bottom
+    /// left); circle rate and count from a grid search on the high training
+    /// scenarios (search_deg 45-90, circle_rate 0.2-0.45 rad/s, 1-3 circles,
+    /// v 0.4; 600 random starts each): P(d_T <= 6 m) 0.157 there, 0.141 on
+    /// the test scenario. The GA (`gpuevo fsm optimize --preset high`) found
+    /// a lower mean d_T on the training scenarios but a lower P there and on
+    /// the test scenario (0.038).
     fn default() -> Self {
         FsmHighParams {
             v: 0.4,
-            search_deg: 80.0,
+            search_deg: 59.0,
             turn_max: 0.5,
             circle_rate: 0.3,
-            circles: 2.0,
+            circles: 1.0,
             source_c: 250.0,
+            search_side: SearchSide::Right,
         }
     }
 }
@@ -268,7 +298,9 @@ impl FsmHigh {
     pub fn new(p: FsmHighParams) -> Self {
         FsmHigh {
             p,
-            state: HighState::Search { left: true },
+            state: HighState::Search {
+                left: p.search_side != SearchSide::Right,
+            },
             prev_c: 0.0,
         }
     }
@@ -294,7 +326,13 @@ impl Controller for FsmHigh {
                 HighState::Circle { left, turned: 0.0 }
             }
             HighState::Circle { left, turned } if turned >= p.circles * std::f32::consts::TAU => {
-                HighState::Search { left }
+                HighState::Search {
+                    left: match p.search_side {
+                        SearchSide::Right => false,
+                        SearchSide::Left => true,
+                        SearchSide::Alternate => left,
+                    },
+                }
             }
             s => s,
         };
@@ -406,9 +444,41 @@ mod tests {
         assert!(f.step(&obs(40.0, 251.0, 1.0), 0.5).o4);
     }
 
+    /// The default searches on one side: upwind on the right, i.e. toward
+    /// the bottom left for wind toward +x (paper 4.2), and comes back to it
+    /// after the crossing and the circles.
+    #[test]
+    fn fsm_high_searches_on_one_side() {
+        let p = FsmHighParams::default();
+        assert_eq!(p.search_side, SearchSide::Right);
+        let mut f = FsmHigh::new(p);
+        // heading west (upwind): search steers left, toward the south-west
+        let a = f.step(&obs(0.0, 0.0, std::f32::consts::PI), 0.5);
+        assert_eq!(f.state, HighState::Search { left: false });
+        assert!(a.psi_dot > 0.0, "{a:?}");
+        // on the search heading: bottom left, upwind search_deg to the right
+        let psi = -std::f32::consts::PI + p.search_deg.to_radians();
+        let a = f.step(&obs(0.5, 0.0, psi), 0.5);
+        assert!(a.psi_dot.abs() < 1e-4 && psi.cos() < 0.0 && psi.sin() < 0.0);
+        // hit: cross to the other side, circle, then back to the same side
+        f.step(&obs(1.0, 30.0, psi), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: true });
+        let psi2 = std::f32::consts::PI - p.search_deg.to_radians();
+        f.step(&obs(1.5, 0.0, psi2), 0.5);
+        assert!(matches!(f.state, HighState::Circle { left: true, .. }));
+        for i in 0..400 {
+            f.step(&obs(2.0 + i as f32, 0.0, psi2), 0.5);
+        }
+        assert_eq!(f.state, HighState::Search { left: false });
+    }
+
     #[test]
     fn fsm_high_transitions() {
-        let p = FsmHighParams::default();
+        let p = FsmHighParams {
+            search_deg: 80.0,
+            search_side: SearchSide::Alternate,
+            ..FsmHighParams::default()
+        };
         let mut f = FsmHigh::new(p);
         let north = std::f32::consts::FRAC_PI_2;
         f.step(&obs(0.0, 0.0, north), 0.5);

@@ -104,11 +104,12 @@ fn hand_coded_strategies_follow_the_plume() {
             )
         };
         eprintln!("{preset}: mean d_T after 1200 s from plume starts: straight {straight:.1}, moth {moth:.1}, {name} {fsm:.1}");
-        // Measured when written: moth and FSM-low at about 0.55-0.7 of the
-        // straight-line distance, FSM-high at about 0.85 (it is the weakest
+        // Measured after the moth got its wind sensor and the plumes were
+        // recalibrated: the moth at about 0.12 of the straight-line distance
+        // (low and high), FSM-low 0.21, FSM-high 0.82 (it is the weakest
         // strategy in this plume model), hence its looser bound.
         for (n, d, bound) in [
-            ("moth", moth, 0.8),
+            ("moth", moth, 0.5),
             (name, fsm, if preset == "low" { 0.8 } else { 0.9 }),
         ] {
             assert!(d < straight * bound, "{preset}: {n} ({d:.1} m) not clearly better than driving straight ({straight:.1} m)");
@@ -324,5 +325,75 @@ fn moth_optimize_and_compare_commands() {
     assert_user_error(
         &gpuevo(&["moth", "optimize", "--preset", "x"]),
         "invalid value",
+    );
+}
+
+#[test]
+fn moth_and_fsm_eval_commands() {
+    let cache = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("scenario-cache");
+    let c = cache.to_str().unwrap();
+    let paper_low = [
+        "--t-m", "5.01", "--v", "0.07", "--c-m", "8.66", "--turn", "10.94",
+    ];
+    let mut args = vec!["moth", "eval", "--preset", "low", "--runs", "30", "--json"];
+    args.extend(paper_low);
+    args.extend(["--cache", c]);
+    let out = gpuevo(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in ["d_T_mean", "d_T_std", "p_within_6m", "runs"] {
+        assert!(j.get(k).is_some(), "moth eval lacks {k}: {j}");
+    }
+    assert_eq!(j["runs"], 30);
+    assert_eq!(j["start"], "plume");
+    assert_eq!(j["scenario"], "test");
+    let p = j["p_within_6m"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p));
+
+    let out = gpuevo(&[
+        "fsm", "eval", "--preset", "low", "--runs", "12", "--json", "--cache", c,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["strategy"], "fsm-low");
+    assert_eq!(j["start"], "random");
+    assert_eq!(j["runs"], 12);
+
+    // bad input: exit 2 with a clear message
+    assert_user_error(
+        &gpuevo(&[
+            "moth", "eval", "--t-m", "5", "--v", "1.5", "--c-m", "8", "--turn", "10",
+        ]),
+        "v = 1.5 is outside [0, 1]",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "moth", "eval", "--t-m", "11", "--v", "0.5", "--c-m", "8", "--turn", "10",
+        ]),
+        "t_m = 11 is outside [0, 10]",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "moth", "eval", "--t-m", "5", "--v", "0.5", "--c-m", "8", "--turn", "80",
+        ]),
+        "outside [0, 72]",
+    );
+    assert_user_error(&gpuevo(&["moth", "eval", "--t-m", "5"]), "required");
+    assert_user_error(&gpuevo(&["moth", "eval"]), "required");
+    assert_user_error(
+        &gpuevo(&["moth", "eval", "--params", "/nonexistent-moth.json"]),
+        "no such file",
+    );
+    assert_user_error(
+        &gpuevo(&["fsm", "eval", "--preset", "low", "--side", "right"]),
+        "fsm-high",
     );
 }
