@@ -117,7 +117,7 @@ impl EvalSetup {
                     r.psi0,
                     r.genome,
                     r.key,
-                    i as u32,
+                    r.stream.unwrap_or(i as u32),
                     self.robot.cf_init,
                 )
             })

@@ -26,6 +26,11 @@ pub struct RunSpec {
     pub x0: f32,
     pub y0: f32,
     pub psi0: f32,
+    /// Entity of this run's toroid draws `(key, stream, step, TOROID_*)`;
+    /// `None`: the run's position in the plan. Common-random-number plans
+    /// give run slot r of every genome the same stream.
+    #[serde(default)]
+    pub stream: Option<u32>,
 }
 
 /// Run `i`'s start under `key`: uniform in the mode's box, heading in [-pi, pi].
@@ -76,6 +81,7 @@ impl RunPlan {
                         x0,
                         y0,
                         psi0,
+                        stream: None,
                     });
                 }
             }
@@ -108,6 +114,40 @@ impl RunPlan {
                     x0,
                     y0,
                     psi0,
+                    stream: None,
+                });
+            }
+        }
+        RunPlan { runs: out }
+    }
+
+    /// Common random numbers: like [`RunPlan::round_robin`], but run slot r
+    /// of every genome has the same start `(key, r, 0, START_*)`, the same
+    /// scenario and the same toroid stream r, so genomes are compared on
+    /// identical conditions (identical genomes get identical results).
+    #[allow(clippy::too_many_arguments)]
+    pub fn common(
+        key: u32,
+        genome0: u32,
+        n_genomes: u32,
+        scenarios: &[u32],
+        runs: u32,
+        mode: StartMode,
+        robot: &RobotParams,
+    ) -> RunPlan {
+        let b = start_box(mode, robot);
+        let slots: Vec<(f32, f32, f32)> = (0..runs).map(|r| draw_start(key, r, b)).collect();
+        let mut out = Vec::with_capacity(n_genomes as usize * runs as usize);
+        for g in 0..n_genomes {
+            for (r, &(x0, y0, psi0)) in slots.iter().enumerate() {
+                out.push(RunSpec {
+                    key,
+                    genome: genome0 + g,
+                    scenario: scenarios[r % scenarios.len()],
+                    x0,
+                    y0,
+                    psi0,
+                    stream: Some(r as u32),
                 });
             }
         }
@@ -170,6 +210,15 @@ mod tests {
         }
         assert_eq!((p.runs[0].genome, p.runs[0].scenario), (0, 0));
         assert_eq!((p.runs[7].genome, p.runs[7].scenario), (1, 0));
+        let c = RunPlan::common(5, 10, 4, &[0, 1, 2], 6, StartMode::Random, &r);
+        for (i, s) in c.runs.iter().enumerate() {
+            let t = &c.runs[i % 6];
+            assert_eq!(s.genome, 10 + i as u32 / 6);
+            assert_eq!(
+                (s.x0, s.y0, s.psi0, s.scenario, s.stream),
+                (t.x0, t.y0, t.psi0, t.scenario, Some(i as u32 % 6))
+            );
+        }
         let q = RunPlan::build(5, 4, &[3], 250, StartMode::Plume, &r);
         for s in &q.runs {
             assert!((40.0..=60.0).contains(&s.x0) && (25.0..=55.0).contains(&s.y0));

@@ -37,6 +37,7 @@ fn one_run(x0: f32, y0: f32, psi0: f32) -> RunPlan {
             x0,
             y0,
             psi0,
+            stream: None,
         }],
     }
 }
