@@ -15,6 +15,20 @@
 //!    with probability P_m gets N(0, (width (ub - lb))^2) added and is clamped
 //!    to its bounds.
 //!
+//! That is the paper's text (`variant = "paper-text"`, the default). The
+//! option `variant = "pygmo"` follows PyGMO 1.x `sga` as its source does
+//! (esa/pagmo, `src/algorithm/sga.cpp`): selection fills all mu slots
+//! (roulette, or BEST20: the best mu/5 each copied 5 times); every selected
+//! chromosome gets exponential crossover with a random other selected one
+//! (in place, in slot order); Gaussian mutation of every child; the
+//! children are evaluated and compared with the best ever (`bestX`,
+//! strictly better replaces it); the best ever replaces the worst child.
+//! For a stochastic problem PyGMO then changes the seed and re-evaluates
+//! the whole population and the best ever on it, so the best ever only
+//! changes when a child beats it on the same seed. [`pygmo_offspring`] and
+//! [`pygmo_reinsert`] are those two halves; `protocol::evolve` evaluates
+//! between them.
+//!
 //! Every random draw is a pure function of `(key, generation, counter)`
 //! through the counter-based RNG, so a generation is reproducible from the
 //! population alone: resuming needs no RNG state.
@@ -22,6 +36,31 @@
 use serde::{Deserialize, Serialize};
 
 use crate::rng;
+
+/// Which GA: the paper's text or PyGMO 1.x `sga` as its source runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// Paper 2.4 as written: elite = generation best, roulette picks
+    /// `lambda` parents, offspring bred from them.
+    #[default]
+    PaperText,
+    /// PyGMO 1.x `sga`: selection of all mu slots, crossover of every
+    /// selected, best-ever elite in place of the worst child, population and
+    /// best ever re-evaluated on each generation's seed.
+    Pygmo,
+}
+
+/// Selection of the `pygmo` variant (PyGMO's `sga.selection`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Selection {
+    /// Roulette over all mu slots, P(i) proportional to (max C - C(i)).
+    #[default]
+    Roulette,
+    /// The best mu/5, each copied into 5 slots.
+    Best20,
+}
 
 /// GA parameters; defaults are the paper's.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -41,6 +80,11 @@ pub struct GaParams {
     pub mutation_width: f64,
     /// Generations.
     pub generations: usize,
+    /// The paper's text or PyGMO's `sga`.
+    pub variant: Variant,
+    /// Selection of the `pygmo` variant (`lambda` and `elite` are the
+    /// paper-text variant's; pygmo keeps exactly one best-ever elite).
+    pub selection: Selection,
 }
 
 impl Default for GaParams {
@@ -53,6 +97,8 @@ impl Default for GaParams {
             mutation_rate: 0.03,
             mutation_width: 0.1,
             generations: 400,
+            variant: Variant::PaperText,
+            selection: Selection::Roulette,
         }
     }
 }
@@ -93,6 +139,12 @@ impl GaParams {
         }
         if self.generations == 0 {
             return Err("generations must be at least 1".into());
+        }
+        if self.variant == Variant::Pygmo && self.selection == Selection::Best20 && self.pop < 5 {
+            return Err(format!(
+                "best20 selection needs a population of at least 5, got {}",
+                self.pop
+            ));
         }
         Ok(())
     }
@@ -246,6 +298,85 @@ pub fn next_generation(
         next.push(child);
     }
     next
+}
+
+/// PyGMO `sga` steps 1-3 (selection, crossover, mutation): `pop.len()`
+/// children of `pop` with measured `costs`. Draws keyed like
+/// [`next_generation`]'s.
+pub fn pygmo_offspring(
+    p: &GaParams,
+    pop: &[Vec<f32>],
+    costs: &[f64],
+    bounds: &[(f32, f32)],
+    key: u32,
+    generation: u32,
+) -> Vec<Vec<f32>> {
+    let mut d = Draws::new(key, generation);
+    let np = pop.len();
+    let selected: Vec<usize> = match p.selection {
+        Selection::Roulette => roulette(costs, np, &mut d),
+        Selection::Best20 => {
+            let mut order: Vec<usize> = (0..np).collect();
+            order.sort_by(|&a, &b| {
+                costs[a]
+                    .partial_cmp(&costs[b])
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            });
+            let k = (np / 5).max(1);
+            (0..np).map(|i| order[i % k]).collect()
+        }
+    };
+    let mut x: Vec<Vec<f32>> = selected.iter().map(|&i| pop[i].clone()).collect();
+    // every selected chromosome mates with a uniformly drawn other slot of
+    // the selected set, in place and in slot order, as PyGMO does
+    for i in 0..np {
+        let mut r = d.below(np - 1);
+        if r >= i {
+            r += 1;
+        }
+        let mate = x[r].clone();
+        exponential_crossover(&mut x[i], &mate, p.crossover_rate, &mut d);
+    }
+    for child in x.iter_mut() {
+        gaussian_mutation(child, bounds, p.mutation_rate, p.mutation_width, &mut d);
+    }
+    x
+}
+
+/// The best individual ever, with its cost measured on the current
+/// generation's seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BestEver {
+    pub genes: Vec<f32>,
+    pub cost: f64,
+}
+
+/// PyGMO `sga` steps 4-5: `costs` are the children's, measured on the same
+/// seed as `best.cost`. A child strictly better than the best ever replaces
+/// it (in slot order); then the best ever replaces the worst child (the
+/// first of equal worsts). Returns the next population and the child that
+/// became the best ever, if one did.
+pub fn pygmo_reinsert(
+    mut children: Vec<Vec<f32>>,
+    costs: &[f64],
+    best: &mut BestEver,
+) -> (Vec<Vec<f32>>, Option<usize>) {
+    let mut new_best = None;
+    for (i, &c) in costs.iter().enumerate() {
+        if c < best.cost {
+            best.cost = c;
+            best.genes = children[i].clone();
+            new_best = Some(i);
+        }
+    }
+    let mut worst = 0;
+    for (i, &c) in costs.iter().enumerate().skip(1) {
+        if costs[worst] < c {
+            worst = i;
+        }
+    }
+    children[worst] = best.genes.clone();
+    (children, new_best)
 }
 
 /// A random initial population within bounds.
