@@ -159,6 +159,19 @@ pub struct EvolveArgs {
     /// Checkpoint every K generations (default 10).
     #[arg(long)]
     pub checkpoint_every: Option<u32>,
+    /// GA: paper-text (paper 2.4 as written: generation-best elite, roulette
+    /// of lambda parents) or pygmo (PyGMO 1.x sga: selection of all mu slots,
+    /// best-ever elite, population and best ever re-evaluated each
+    /// generation). Default paper-text.
+    #[arg(long, value_enum, value_name = "VARIANT")]
+    pub ga_variant: Option<crate::ga::Variant>,
+    /// Selection of the pygmo variant: roulette (default) or best20.
+    #[arg(long, value_enum)]
+    pub selection: Option<crate::ga::Selection>,
+    /// Common random numbers: one set of starts, scenarios and toroid draws
+    /// per generation, shared by every individual (`--crn` = `--crn true`).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub crn: Option<bool>,
     /// Output folder (default runs/<preset>-seed<seed>-<time>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -169,7 +182,7 @@ pub struct EvolveArgs {
     #[arg(long, value_enum, env = "GPUEVO_BACKEND")]
     pub backend: Option<BackendChoice>,
     /// Continue the run in DIR from its last checkpoint.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "config", "preset", "generations", "pop", "lambda", "runs", "seed", "evolutions", "post_runs", "test_runs", "checkpoint_every"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "config", "preset", "generations", "pop", "lambda", "runs", "seed", "evolutions", "post_runs", "test_runs", "checkpoint_every", "ga_variant", "selection", "crn"])]
     pub resume: Option<PathBuf>,
     /// Overwrite a non-empty output folder.
     #[arg(long)]

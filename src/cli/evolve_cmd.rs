@@ -112,6 +112,9 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 pop: a.pop,
                 lambda: a.lambda,
                 generations: a.generations,
+                crn: a.crn,
+                variant: a.ga_variant,
+                selection: a.selection,
             };
             let cfg = RunConfig::resolve(file, &o)?;
             let dir = a.out.clone().unwrap_or_else(|| default_out(&cfg));

@@ -49,6 +49,11 @@ pub struct EvoState {
     pub population: Vec<Vec<f32>>,
     pub rows: Vec<GenRow>,
     pub bests: Vec<BestEntry>,
+    /// The `pygmo` variant's best ever (`bestX`), re-evaluated with the
+    /// population every generation; `None` before generation 0 and for the
+    /// paper-text variant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_ever: Option<Vec<f32>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

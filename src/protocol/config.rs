@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Preset;
 use crate::error::{Error, Result};
-use crate::ga::GaParams;
+use crate::ga::{GaParams, Selection, Variant};
 use crate::gpu::BackendChoice;
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -26,6 +26,12 @@ pub struct RunConfig {
     /// Checkpoint every this many generations.
     pub checkpoint_every: u32,
     pub backend: BackendChoice,
+    /// Common random numbers: every individual of a generation (and the
+    /// elite, and, in post-evaluation, every generation's best) runs on the
+    /// same starts, scenarios and toroid draws, drawn from one key per
+    /// generation. Off: every run has its own draws (as before).
+    #[serde(default)]
+    pub crn: bool,
     pub ga: GaParams,
     pub preset: Preset,
 }
@@ -41,6 +47,7 @@ pub struct RunConfigFile {
     pub test_runs: Option<u32>,
     pub checkpoint_every: Option<u32>,
     pub backend: Option<BackendChoice>,
+    pub crn: Option<bool>,
     pub ga: Option<GaParams>,
     pub preset: Option<Preset>,
 }
@@ -59,6 +66,9 @@ pub struct Overrides {
     pub pop: Option<usize>,
     pub lambda: Option<usize>,
     pub generations: Option<usize>,
+    pub crn: Option<bool>,
+    pub variant: Option<Variant>,
+    pub selection: Option<Selection>,
 }
 
 impl RunConfig {
@@ -82,6 +92,12 @@ impl RunConfig {
         if let Some(v) = o.generations {
             ga.generations = v;
         }
+        if let Some(v) = o.variant {
+            ga.variant = v;
+        }
+        if let Some(v) = o.selection {
+            ga.selection = v;
+        }
         let cfg = RunConfig {
             seed: o.seed.or(f.seed).unwrap_or(1),
             evolutions: o.evolutions.or(f.evolutions).unwrap_or(1),
@@ -90,6 +106,7 @@ impl RunConfig {
             test_runs: o.test_runs.or(f.test_runs).unwrap_or(1000),
             checkpoint_every: o.checkpoint_every.or(f.checkpoint_every).unwrap_or(10),
             backend: o.backend.or(f.backend).unwrap_or(BackendChoice::Auto),
+            crn: o.crn.or(f.crn).unwrap_or(false),
             ga,
             preset,
         };

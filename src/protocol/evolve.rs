@@ -14,6 +14,11 @@
 //!    the winner is tested on the test scenario with `test_runs` random
 //!    starts and `test_runs` starts inside the plume.
 //!
+//! With `crn = true` every plan above gives run slot r of every genome the
+//! same start, scenario and toroid stream (one key per generation, one for
+//! the post-evaluation). With `ga.variant = "pygmo"` step 1-2 are PyGMO's
+//! generation (see [`pygmo_generation`]): two evaluations per generation.
+//!
 //! Evolution e depends only on seed + e and the backend, not on K.
 
 use std::path::Path;
@@ -26,7 +31,7 @@ use crate::cost::RunResult;
 use crate::ctrnn::{self, Genome};
 use crate::error::Result;
 use crate::eval::{self, EvalSetup, Evaluator, RunPlan, StartMode, Summary};
-use crate::ga;
+use crate::ga::{self, Variant};
 use crate::gpu::Backend;
 use crate::plume::Scenario;
 use crate::rng;
@@ -37,6 +42,7 @@ const TAG_EVAL: u32 = 0x1000_0003;
 const TAG_POST: u32 = 0x1000_0004;
 const TAG_TEST_RANDOM: u32 = 0x1000_0005;
 const TAG_TEST_PLUME: u32 = 0x1000_0006;
+const TAG_CHILDREN: u32 = 0x1000_0007;
 
 /// Key of evolution e.
 pub fn evo_key(cfg: &RunConfig, e: u32) -> u32 {
@@ -55,6 +61,7 @@ pub fn initial_checkpoint(cfg: &RunConfig) -> Checkpoint {
             ),
             rows: Vec::new(),
             bests: Vec::new(),
+            best_ever: None,
         })
         .collect();
     Checkpoint {
@@ -94,6 +101,223 @@ fn genomes_of(pop: &[Vec<f32>]) -> Vec<Genome> {
     pop.iter().map(|g| Genome(g.clone())).collect()
 }
 
+/// The plan of `n` genomes (indices from `genome0`) under `key`: common
+/// random numbers when the run uses them, else every run its own draws.
+#[allow(clippy::too_many_arguments)]
+fn plan_for(
+    crn: bool,
+    key: u32,
+    genome0: u32,
+    n: u32,
+    scen: &[u32],
+    runs: u32,
+    mode: StartMode,
+    robot: &crate::config::RobotParams,
+) -> RunPlan {
+    if crn {
+        RunPlan::common(key, genome0, n, scen, runs, mode, robot)
+    } else {
+        RunPlan::round_robin(key, genome0, n, scen, runs, mode, robot)
+    }
+}
+
+/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`) in
+/// one batch; returns each set's per-genome components and the robot-steps.
+fn eval_sets(
+    ev: &mut dyn Evaluator,
+    cfg: &RunConfig,
+    sets: &[Vec<Vec<f32>>],
+    keys: &[u32],
+) -> Result<(Vec<Vec<[f64; 6]>>, u64)> {
+    let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
+    let mut genomes = Vec::new();
+    let mut plan = RunPlan { runs: Vec::new() };
+    let mut offsets = Vec::with_capacity(sets.len());
+    for (set, &key) in sets.iter().zip(keys) {
+        offsets.push(genomes.len());
+        plan.extend(plan_for(
+            cfg.crn,
+            key,
+            genomes.len() as u32,
+            set.len() as u32,
+            &scen,
+            cfg.runs,
+            StartMode::Random,
+            &ev.setup().robot,
+        ));
+        genomes.extend(genomes_of(set));
+    }
+    let results = ev.evaluate(&genomes, &plan)?;
+    let comp = per_genome(&results, &plan, genomes.len());
+    let steps = plan.len() as u64 * ev.setup().robot.steps as u64;
+    Ok((
+        sets.iter()
+            .zip(offsets)
+            .map(|(set, o)| comp[o..o + set.len()].to_vec())
+            .collect(),
+        steps,
+    ))
+}
+
+/// A generation's row: mean and worst over `costs`, the best's components.
+fn gen_row(e: usize, g: u32, costs: &[f64], best_cost: f64, b: &[f64; 6]) -> GenRow {
+    GenRow {
+        evolution: e as u32,
+        generation: g,
+        best_cost,
+        mean_cost: costs.iter().sum::<f64>() / costs.len() as f64,
+        worst_cost: costs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        best_d_t: b[1],
+        best_c_mean: b[2],
+        best_p_passed: b[3],
+        best_p_within_6m: b[4],
+        best_mi_norm: b[5],
+    }
+}
+
+fn pause_hook(pause_at: Option<u32>, g: u32, stop: &AtomicBool) {
+    if pause_at == Some(g) {
+        // Test hook (kill-and-resume tests): wait here until killed, or
+        // until Ctrl-C, which then finishes this generation normally.
+        eprintln!("gpuevo-test: paused at generation {g}");
+        while !stop.load(Ordering::SeqCst) {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    }
+}
+
+/// One generation of the paper-text GA: every individual (the elite too)
+/// evaluated, the generation best recorded and kept as the elite.
+fn paper_text_generation(
+    ck: &mut Checkpoint,
+    ev: &mut dyn Evaluator,
+    g: u32,
+    pause: &dyn Fn(),
+) -> Result<u64> {
+    let cfg = ck.config.clone();
+    let bounds = ctrnn::all_bounds();
+    let keys: Vec<u32> = (0..ck.evolutions.len() as u32)
+        .map(|e| rng::derive_key(rng::derive_key(evo_key(&cfg, e), TAG_EVAL), g))
+        .collect();
+    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions.iter().map(|s| s.population.clone()).collect();
+    let (comp, steps) = eval_sets(ev, &cfg, &sets, &keys)?;
+    pause();
+    for (e, st) in ck.evolutions.iter_mut().enumerate() {
+        let c = &comp[e];
+        let costs: Vec<f64> = c.iter().map(|v| v[0]).collect();
+        let b = ga::best_index(&costs);
+        st.rows.push(gen_row(e, g, &costs, costs[b], &c[b]));
+        st.bests.push(BestEntry {
+            evolution: e as u32,
+            generation: g,
+            cost: costs[b],
+            genes: st.population[b].clone(),
+        });
+        let key = rng::derive_key(evo_key(&cfg, e as u32), TAG_GA);
+        st.population = ga::next_generation(&cfg.ga, &st.population, &costs, &bounds, key, g);
+    }
+    Ok(steps)
+}
+
+/// One generation of PyGMO's `sga` on a stochastic problem, with this
+/// generation's seed s_g:
+/// 1. the population and the best ever are (re-)evaluated on s_g (at
+///    generation 0: the initial population, whose best becomes the best ever);
+/// 2. selection, crossover and mutation make mu children from those costs;
+/// 3. the children are evaluated on s_g (under CRN: the same starts, scenarios
+///    and toroid draws as step 1, so the comparison with the best ever is
+///    paired); a child strictly better than the best ever replaces it;
+/// 4. the best ever replaces the worst child; that is the next population.
+///
+/// The generation's row and recorded best are the best ever after step 3
+/// with its cost on s_g; mean and worst are the children's.
+fn pygmo_generation(
+    ck: &mut Checkpoint,
+    ev: &mut dyn Evaluator,
+    g: u32,
+    pause: &dyn Fn(),
+) -> Result<u64> {
+    let cfg = ck.config.clone();
+    let bounds = ctrnn::all_bounds();
+    let pop = cfg.ga.pop;
+    let keys: Vec<u32> = (0..ck.evolutions.len() as u32)
+        .map(|e| rng::derive_key(rng::derive_key(evo_key(&cfg, e), TAG_EVAL), g))
+        .collect();
+    let sets: Vec<Vec<Vec<f32>>> = ck
+        .evolutions
+        .iter()
+        .map(|s| {
+            let mut v = s.population.clone();
+            v.extend(s.best_ever.clone());
+            v
+        })
+        .collect();
+    let (comp, steps_a) = eval_sets(ev, &cfg, &sets, &keys)?;
+    pause();
+    let mut bests = Vec::new();
+    let mut children = Vec::new();
+    for (e, st) in ck.evolutions.iter().enumerate() {
+        let costs: Vec<f64> = comp[e][..pop].iter().map(|v| v[0]).collect();
+        let best = match &st.best_ever {
+            Some(genes) => (
+                ga::BestEver {
+                    genes: genes.clone(),
+                    cost: comp[e][pop][0],
+                },
+                comp[e][pop],
+            ),
+            None => {
+                let b = ga::best_index(&costs);
+                (
+                    ga::BestEver {
+                        genes: st.population[b].clone(),
+                        cost: costs[b],
+                    },
+                    comp[e][b],
+                )
+            }
+        };
+        bests.push(best);
+        let key = rng::derive_key(evo_key(&cfg, e as u32), TAG_GA);
+        children.push(ga::pygmo_offspring(
+            &cfg.ga,
+            &st.population,
+            &costs,
+            &bounds,
+            key,
+            g,
+        ));
+    }
+    // the children on the same seed; without CRN every run has its own draws
+    // anyway, from a key of their own
+    let keys_b: Vec<u32> = if cfg.crn {
+        keys
+    } else {
+        keys.iter()
+            .map(|&k| rng::derive_key(k, TAG_CHILDREN))
+            .collect()
+    };
+    let (comp_b, steps_b) = eval_sets(ev, &cfg, &children, &keys_b)?;
+    for (e, (st, ch)) in ck.evolutions.iter_mut().zip(children).enumerate() {
+        let costs: Vec<f64> = comp_b[e].iter().map(|v| v[0]).collect();
+        let (mut best, mut bcomp) = bests[e].clone();
+        let (next, new_best) = ga::pygmo_reinsert(ch, &costs, &mut best);
+        if let Some(i) = new_best {
+            bcomp = comp_b[e][i];
+        }
+        st.rows.push(gen_row(e, g, &costs, best.cost, &bcomp));
+        st.bests.push(BestEntry {
+            evolution: e as u32,
+            generation: g,
+            cost: best.cost,
+            genes: best.genes.clone(),
+        });
+        st.population = next;
+        st.best_ever = Some(best.genes);
+    }
+    Ok(steps_a + steps_b)
+}
+
 /// Runs generations `ck.next_generation..` in place. Writes a checkpoint
 /// through `save` every `checkpoint_every` generations and when `stop` is
 /// raised (then returns `Ok(false)`); `Ok(true)` when all generations are done.
@@ -105,68 +329,18 @@ pub fn run_generations(
     progress: Progress<'_>,
 ) -> Result<bool> {
     let cfg = ck.config.clone();
-    let bounds = ctrnn::all_bounds();
-    let pop = cfg.ga.pop;
-    let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let pause_at: Option<u32> = std::env::var("GPUEVO_TEST_PAUSE_AT_GENERATION")
         .ok()
         .and_then(|v| v.parse().ok());
     while (ck.next_generation as usize) < cfg.ga.generations {
         let g = ck.next_generation;
         let t0 = Instant::now();
-        let mut genomes = Vec::with_capacity(pop * ck.evolutions.len());
-        let mut plan = RunPlan { runs: Vec::new() };
-        for (e, st) in ck.evolutions.iter().enumerate() {
-            let key = rng::derive_key(rng::derive_key(evo_key(&cfg, e as u32), TAG_EVAL), g);
-            plan.extend(RunPlan::round_robin(
-                key,
-                (e * pop) as u32,
-                pop as u32,
-                &scen,
-                cfg.runs,
-                StartMode::Random,
-                &ev.setup().robot,
-            ));
-            genomes.extend(genomes_of(&st.population));
-        }
-        let results = ev.evaluate(&genomes, &plan)?;
-        let comp = per_genome(&results, &plan, genomes.len());
-        let steps = plan.len() as u64 * ev.setup().robot.steps as u64;
+        let pause = || pause_hook(pause_at, g, stop);
+        let steps = match cfg.ga.variant {
+            Variant::PaperText => paper_text_generation(ck, ev, g, &pause)?,
+            Variant::Pygmo => pygmo_generation(ck, ev, g, &pause)?,
+        };
         ck.robot_steps += steps;
-        if pause_at == Some(g) {
-            // Test hook (kill-and-resume tests): wait here until killed, or
-            // until Ctrl-C, which then finishes this generation normally.
-            eprintln!("gpuevo-test: paused at generation {g}");
-            while !stop.load(Ordering::SeqCst) {
-                std::thread::sleep(std::time::Duration::from_millis(20));
-            }
-        }
-        for (e, st) in ck.evolutions.iter_mut().enumerate() {
-            let c = &comp[e * pop..(e + 1) * pop];
-            let costs: Vec<f64> = c.iter().map(|v| v[0]).collect();
-            let b = ga::best_index(&costs);
-            let n = costs.len() as f64;
-            st.rows.push(GenRow {
-                evolution: e as u32,
-                generation: g,
-                best_cost: costs[b],
-                mean_cost: costs.iter().sum::<f64>() / n,
-                worst_cost: costs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                best_d_t: c[b][1],
-                best_c_mean: c[b][2],
-                best_p_passed: c[b][3],
-                best_p_within_6m: c[b][4],
-                best_mi_norm: c[b][5],
-            });
-            st.bests.push(BestEntry {
-                evolution: e as u32,
-                generation: g,
-                cost: costs[b],
-                genes: st.population[b].clone(),
-            });
-            let key = rng::derive_key(evo_key(&cfg, e as u32), TAG_GA);
-            st.population = ga::next_generation(&cfg.ga, &st.population, &costs, &bounds, key, g);
-        }
         ck.next_generation = g + 1;
         let r0 = &ck.evolutions[0].rows[g as usize];
         progress(
@@ -217,30 +391,44 @@ pub fn post_and_test(
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let mut genomes = Vec::new();
     let mut plan = RunPlan { runs: Vec::new() };
-    let mut offsets = Vec::new();
+    // slot[e][i]: where best i of evolution e sits in `genomes`. Under CRN
+    // identical genomes get identical results, so each distinct genome of an
+    // evolution is run once (the pygmo variant's best ever repeats a lot).
+    let mut slots: Vec<Vec<usize>> = Vec::new();
     for (e, st) in ck.evolutions.iter().enumerate() {
-        offsets.push(genomes.len());
         let key = rng::derive_key(evo_key(cfg, e as u32), TAG_POST);
-        let n = st.bests.len() as u32;
-        plan.extend(RunPlan::round_robin(
+        let g0 = genomes.len();
+        let mut slot = Vec::with_capacity(st.bests.len());
+        let mut seen: std::collections::HashMap<Vec<u32>, usize> = Default::default();
+        for b in &st.bests {
+            if cfg.crn {
+                let bits: Vec<u32> = b.genes.iter().map(|x| x.to_bits()).collect();
+                if let Some(&i) = seen.get(&bits) {
+                    slot.push(i);
+                    continue;
+                }
+                seen.insert(bits, genomes.len());
+            }
+            slot.push(genomes.len());
+            genomes.push(Genome(b.genes.clone()));
+        }
+        plan.extend(plan_for(
+            cfg.crn,
             key,
-            genomes.len() as u32,
-            n,
+            g0 as u32,
+            (genomes.len() - g0) as u32,
             &scen,
             cfg.post_runs,
             StartMode::Random,
             &ev.setup().robot,
         ));
-        genomes.extend(st.bests.iter().map(|b| Genome(b.genes.clone())));
+        slots.push(slot);
     }
     let res = ev.evaluate(&genomes, &plan)?;
     let comp = per_genome(&res, &plan, genomes.len());
     let mut champions = Vec::new();
-    for (e, st) in ck.evolutions.iter().enumerate() {
-        let costs: Vec<f64> = comp[offsets[e]..offsets[e] + st.bests.len()]
-            .iter()
-            .map(|c| c[0])
-            .collect();
+    for slot in &slots {
+        let costs: Vec<f64> = slot.iter().map(|&i| comp[i][0]).collect();
         let w = ga::best_index(&costs);
         champions.push((w, costs[w]));
     }
