@@ -1,0 +1,97 @@
+//! The I/H check of issue 8: along an evolved champion's own trajectories on
+//! the test scenario, how much identification would the best threshold rule
+//! "o4 < 0 when c_f >= T" reach, against what the champion's o4 reaches?
+//!
+//! cargo run --release --example ih_check -- RUN_DIR [CHAMPION_JSON] [RUNS]
+//!
+//! Prints one JSON line: the champion's I/H from the traces and from the
+//! evaluator (they must agree), and the best T with its I/H.
+
+use std::path::PathBuf;
+
+use gpuevo::cli::common::scenarios;
+use gpuevo::cost::mi_normalised;
+use gpuevo::ctrnn::Genome;
+use gpuevo::eval::{self, trace, EvalSetup, RunPlan, StartMode};
+use gpuevo::gpu::Backend;
+use gpuevo::protocol::config::{Overrides, RunConfig};
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = PathBuf::from(&args[1]);
+    let champ = args
+        .get(2)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| dir.join("champion.json"));
+    let runs: u32 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(200);
+    let file = RunConfig::from_file(&dir.join("config.toml"))?;
+    let cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
+    let p = &cfg.preset;
+    let test = scenarios(p, &[p.test_seed], None, &Backend::Cpu)?;
+    let setup = EvalSetup::new(p, test)?;
+    let g = Genome::load(&champ)?;
+    let genomes = vec![g];
+    let plan = RunPlan::round_robin(
+        0x1a2b_3c4d,
+        0,
+        1,
+        &[0],
+        runs,
+        StartMode::Random,
+        &setup.robot,
+    );
+    let mut ev = eval::cpu::CpuEvaluator::new(setup.clone());
+    let res = eval::Evaluator::evaluate(&mut ev, &genomes, &plan)?;
+    let ih_eval = res.iter().map(|r| r.mi_norm).sum::<f64>() / runs as f64;
+    let c_max = setup.robot.c_max;
+    let r2 = setup.robot.near_radius * setup.robot.near_radius;
+    let src = setup.scenarios[0].info.source;
+    // thresholds on c_f (0..=255 in steps of 2); counts per run per threshold
+    let ts: Vec<f32> = (0..128).map(|i| 2.0 * i as f32).collect();
+    let mut sum_rule = vec![0f64; ts.len()];
+    let mut sum_champ = 0f64;
+    let mut near_frac = 0f64;
+    let mut p_within = 0f64;
+    for i in 0..plan.len() {
+        let tr = trace::trace(&setup, &genomes, &plan, i);
+        let mut n = [0u32; 4];
+        let mut nr = vec![[0u32; 4]; ts.len()];
+        let mut near = 0u32;
+        for s in &tr {
+            let (dx, dy) = (s.x - src[0], s.y - src[1]);
+            let q = (dx * dx + dy * dy <= r2) as usize;
+            near += q as u32;
+            n[q * 2 + (s.o[3] >= 0.0) as usize] += 1;
+            let cf = (s.s[1] + 1.0) * c_max / 2.0;
+            for (k, &t) in ts.iter().enumerate() {
+                nr[k][q * 2 + (cf < t) as usize] += 1;
+            }
+        }
+        sum_champ += mi_normalised(n);
+        for (k, c) in nr.iter().enumerate() {
+            sum_rule[k] += mi_normalised(*c);
+        }
+        near_frac += near as f64 / tr.len() as f64;
+        p_within += res[i].ended as u8 as f64;
+    }
+    let nf = runs as f64;
+    let (kb, best) = sum_rule
+        .iter()
+        .enumerate()
+        .fold((0, f64::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
+    let at = |t: f32| sum_rule[ts.iter().position(|&x| x == t).unwrap()] / nf;
+    println!(
+        "{}",
+        serde_json::json!({
+            "run_dir": dir, "runs": runs,
+            "p_within_6m": p_within / nf,
+            "time_within_6m": near_frac / nf,
+            "champion_ih_trace": sum_champ / nf,
+            "champion_ih_eval": ih_eval,
+            "best_threshold": ts[kb],
+            "best_threshold_ih": best / nf,
+            "threshold_60_ih": at(60.0),
+        })
+    );
+    Ok(())
+}
