@@ -121,9 +121,19 @@ fn plan_for(
     }
 }
 
-/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`) in
-/// one batch; returns each set's per-genome components and the robot-steps.
-fn eval_sets(
+/// The evaluation keys of generation `g` of evolutions `0..n` (one key per
+/// evolution and generation: under CRN, the generation's common seed).
+pub fn generation_keys(cfg: &RunConfig, n: usize, g: u32) -> Vec<u32> {
+    (0..n as u32)
+        .map(|e| rng::derive_key(rng::derive_key(evo_key(cfg, e), TAG_EVAL), g))
+        .collect()
+}
+
+/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`,
+/// `cfg.runs` runs each, CRN as `cfg.crn` says) in one batch; returns each
+/// set's per-genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]` means
+/// and the robot-steps simulated.
+pub fn evaluate_sets(
     ev: &mut dyn Evaluator,
     cfg: &RunConfig,
     sets: &[Vec<Vec<f32>>],
@@ -196,11 +206,9 @@ fn paper_text_generation(
 ) -> Result<u64> {
     let cfg = ck.config.clone();
     let bounds = ctrnn::all_bounds();
-    let keys: Vec<u32> = (0..ck.evolutions.len() as u32)
-        .map(|e| rng::derive_key(rng::derive_key(evo_key(&cfg, e), TAG_EVAL), g))
-        .collect();
+    let keys = generation_keys(&cfg, ck.evolutions.len(), g);
     let sets: Vec<Vec<Vec<f32>>> = ck.evolutions.iter().map(|s| s.population.clone()).collect();
-    let (comp, steps) = eval_sets(ev, &cfg, &sets, &keys)?;
+    let (comp, steps) = evaluate_sets(ev, &cfg, &sets, &keys)?;
     pause();
     for (e, st) in ck.evolutions.iter_mut().enumerate() {
         let c = &comp[e];
@@ -240,9 +248,7 @@ fn pygmo_generation(
     let cfg = ck.config.clone();
     let bounds = ctrnn::all_bounds();
     let pop = cfg.ga.pop;
-    let keys: Vec<u32> = (0..ck.evolutions.len() as u32)
-        .map(|e| rng::derive_key(rng::derive_key(evo_key(&cfg, e), TAG_EVAL), g))
-        .collect();
+    let keys = generation_keys(&cfg, ck.evolutions.len(), g);
     let sets: Vec<Vec<Vec<f32>>> = ck
         .evolutions
         .iter()
@@ -252,7 +258,7 @@ fn pygmo_generation(
             v
         })
         .collect();
-    let (comp, steps_a) = eval_sets(ev, &cfg, &sets, &keys)?;
+    let (comp, steps_a) = evaluate_sets(ev, &cfg, &sets, &keys)?;
     pause();
     let mut bests = Vec::new();
     let mut children = Vec::new();
@@ -297,7 +303,7 @@ fn pygmo_generation(
             .map(|&k| rng::derive_key(k, TAG_CHILDREN))
             .collect()
     };
-    let (comp_b, steps_b) = eval_sets(ev, &cfg, &children, &keys_b)?;
+    let (comp_b, steps_b) = evaluate_sets(ev, &cfg, &children, &keys_b)?;
     for (e, (st, ch)) in ck.evolutions.iter_mut().zip(children).enumerate() {
         let costs: Vec<f64> = comp_b[e].iter().map(|v| v[0]).collect();
         let (mut best, mut bcomp) = bests[e].clone();
