@@ -5,7 +5,8 @@
 //! cargo run --release --example ih_check -- RUN_DIR [CHAMPION_JSON] [RUNS]
 //!
 //! Prints one JSON line: the champion's I/H from the traces and from the
-//! evaluator (they must agree), and the best T with its I/H.
+//! evaluator (they must agree), the best T (0, 2, .., 254) with its I/H, and
+//! the same for the rule on a 120-step running mean of the reading c.
 
 use std::path::PathBuf;
 
@@ -52,12 +53,23 @@ fn main() -> anyhow::Result<()> {
     let mut sum_champ = 0f64;
     let mut near_frac = 0f64;
     let mut p_within = 0f64;
-    for i in 0..plan.len() {
+    let mut sum_mean = vec![0f64; ts.len()];
+    for (i, r) in res.iter().enumerate() {
         let tr = trace::trace(&setup, &genomes, &plan, i);
         let mut n = [0u32; 4];
         let mut nr = vec![[0u32; 4]; ts.len()];
+        let mut nm = vec![[0u32; 4]; ts.len()];
         let mut near = 0u32;
+        let mut window = std::collections::VecDeque::new();
+        let mut wsum = 0f64;
         for s in &tr {
+            // running mean of the reading c over the last 120 steps (60 s)
+            window.push_back(s.c as f64);
+            wsum += s.c as f64;
+            if window.len() > 120 {
+                wsum -= window.pop_front().unwrap();
+            }
+            let m = wsum / window.len() as f64;
             let (dx, dy) = (s.x - src[0], s.y - src[1]);
             let q = (dx * dx + dy * dy <= r2) as usize;
             near += q as u32;
@@ -65,17 +77,23 @@ fn main() -> anyhow::Result<()> {
             let cf = (s.s[1] + 1.0) * c_max / 2.0;
             for (k, &t) in ts.iter().enumerate() {
                 nr[k][q * 2 + (cf < t) as usize] += 1;
+                nm[k][q * 2 + (m < t as f64) as usize] += 1;
             }
         }
         sum_champ += mi_normalised(n);
         for (k, c) in nr.iter().enumerate() {
             sum_rule[k] += mi_normalised(*c);
+            sum_mean[k] += mi_normalised(nm[k]);
         }
         near_frac += near as f64 / tr.len() as f64;
-        p_within += res[i].ended as u8 as f64;
+        p_within += r.ended as u8 as f64;
     }
     let nf = runs as f64;
     let (kb, best) = sum_rule
+        .iter()
+        .enumerate()
+        .fold((0, f64::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
+    let (km, best_m) = sum_mean
         .iter()
         .enumerate()
         .fold((0, f64::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
@@ -91,6 +109,8 @@ fn main() -> anyhow::Result<()> {
             "best_threshold": ts[kb],
             "best_threshold_ih": best / nf,
             "threshold_60_ih": at(60.0),
+            "best_mean120_threshold": ts[km],
+            "best_mean120_ih": best_m / nf,
         })
     );
     Ok(())
