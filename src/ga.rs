@@ -525,6 +525,71 @@ mod tests {
     }
 
     #[test]
+    fn pygmo_best_ever_is_kept_until_strictly_beaten() {
+        let genes = |v: f32| vec![v; 4];
+        let mut best = BestEver {
+            genes: genes(9.0),
+            cost: 5.0,
+        };
+        // no child strictly better (a tie does not count): kept, and it
+        // replaces the worst child (the first of equal worsts)
+        let ch = vec![genes(0.0), genes(1.0), genes(2.0), genes(3.0)];
+        let (next, nb) = pygmo_reinsert(ch, &[6.0, 8.0, 5.0, 8.0], &mut best);
+        assert_eq!(nb, None);
+        assert_eq!(best.genes, genes(9.0));
+        assert_eq!(next, vec![genes(0.0), genes(9.0), genes(2.0), genes(3.0)]);
+        // a strictly better child becomes the best ever (the first of equal bests)
+        let ch = vec![genes(0.0), genes(1.0), genes(2.0), genes(3.0)];
+        let (next, nb) = pygmo_reinsert(ch, &[4.0, 4.5, 4.0, 7.0], &mut best);
+        assert_eq!(nb, Some(0));
+        assert_eq!(
+            best,
+            BestEver {
+                genes: genes(0.0),
+                cost: 4.0
+            }
+        );
+        assert_eq!(next[3], genes(0.0), "the best ever replaces the worst");
+        assert_eq!(next[0], genes(0.0));
+    }
+
+    #[test]
+    fn pygmo_offspring_selection() {
+        let bounds = vec![(-2.0f32, 2.0f32); 6];
+        let pop: Vec<Vec<f32>> = (0..30).map(|i| vec![i as f32 / 20.0; 6]).collect();
+        let costs: Vec<f64> = (0..30).map(|i| i as f64).collect();
+        // without mutation, children are made of the selected genes only:
+        // under best20, those of the best 6
+        let p = GaParams {
+            variant: Variant::Pygmo,
+            selection: Selection::Best20,
+            mutation_rate: 0.0,
+            ..Default::default()
+        };
+        let ch = pygmo_offspring(&p, &pop, &costs, &bounds, 5, 0);
+        assert_eq!(ch.len(), 30);
+        for c in &ch {
+            for g in c {
+                assert!(*g <= 5.0 / 20.0 + 1e-6, "best20 keeps the best mu/5: {g}");
+            }
+        }
+        assert_eq!(ch, pygmo_offspring(&p, &pop, &costs, &bounds, 5, 0));
+        // roulette over all slots: the worst is never selected (nor a mate)
+        let p = GaParams {
+            variant: Variant::Pygmo,
+            mutation_rate: 0.0,
+            ..Default::default()
+        };
+        let ch = pygmo_offspring(&p, &pop, &costs, &bounds, 6, 3);
+        for c in &ch {
+            assert!(
+                c.iter().all(|g| *g < 29.0 / 20.0),
+                "the worst is never selected"
+            );
+        }
+    }
+
+    #[test]
     fn validation() {
         assert!(GaParams::default().validate().is_ok());
         assert!(GaParams {

@@ -21,7 +21,29 @@ fn small_config(dir: &Path, generations: usize, evolutions: u32) -> PathBuf {
 }
 
 fn config_with(dir: &Path, generations: usize, evolutions: u32, pop: usize, steps: u32) -> PathBuf {
+    config_ga(
+        dir,
+        generations,
+        evolutions,
+        pop,
+        steps,
+        Overrides::default(),
+    )
+}
+
+/// Like [`config_with`], with the GA variant, selection and CRN of `ga`.
+fn config_ga(
+    dir: &Path,
+    generations: usize,
+    evolutions: u32,
+    pop: usize,
+    steps: u32,
+    ga: Overrides,
+) -> PathBuf {
     let o = Overrides {
+        crn: ga.crn,
+        variant: ga.variant,
+        selection: ga.selection,
         preset: Some("low".into()),
         pop: Some(pop),
         lambda: Some(3),
@@ -38,7 +60,8 @@ fn config_with(dir: &Path, generations: usize, evolutions: u32, pop: usize, step
     cfg.preset.plume.frames = steps;
     cfg.preset.robot.steps = steps;
     let p = dir.join(format!(
-        "small-{generations}-{evolutions}-{pop}-{steps}.toml"
+        "small-{generations}-{evolutions}-{pop}-{steps}-{:?}-{:?}.toml",
+        ga.variant, ga.crn
     ));
     std::fs::write(&p, cfg.to_toml()).unwrap();
     p
@@ -247,6 +270,68 @@ fn batched_evolutions_equal_separate_runs() {
     assert_eq!(c1["genes"], c0["genes"]);
 }
 
+/// The pygmo variant under CRN (its best ever lives in the checkpoint):
+/// killed and resumed, it reproduces the uninterrupted run; batched
+/// evolutions equal separate ones.
+#[test]
+fn pygmo_crn_kill_resume_and_batching_are_identical() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let ga = Overrides {
+        variant: Some(gpuevo::ga::Variant::Pygmo),
+        crn: Some(true),
+        ..Default::default()
+    };
+    let cfg = config_ga(tmp.path(), 14, 2, 8, 120, ga);
+    let a = tmp.path().join("a");
+    ok(&evolve(&cfg, &a, &cache, &[]));
+    let conf = read(&a.join("config.toml"));
+    assert!(
+        conf.contains("variant = \"pygmo\"") && conf.contains("crn = true"),
+        "{conf}"
+    );
+    let csv = read(&a.join("generations.csv"));
+    assert_eq!(csv.lines().count(), 1 + 2 * 14);
+    for g in [7u32, 3] {
+        let b = tmp.path().join(format!("killed{g}"));
+        let mut child = start_paused(&cfg, &b, &cache, g);
+        child.kill().unwrap();
+        child.wait().unwrap();
+        ok(&resume(&b, &cache));
+        for f in [
+            "generations.csv",
+            "best_per_generation.jsonl",
+            "champion.json",
+            "champion_e1.json",
+        ] {
+            assert_eq!(
+                read(&b.join(f)),
+                read(&a.join(f)),
+                "{f} differs after kill at {g}"
+            );
+        }
+    }
+    let single = tmp.path().join("single");
+    ok(&evolve(
+        &cfg,
+        &single,
+        &cache,
+        &["--evolutions", "1", "--seed", "43"],
+    ));
+    let rows_b: Vec<String> = csv
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("1,"))
+        .map(|l| l[2..].to_string())
+        .collect();
+    let rows_s: Vec<String> = read(&single.join("generations.csv"))
+        .lines()
+        .skip(1)
+        .map(|l| l[2..].to_string())
+        .collect();
+    assert_eq!(rows_b, rows_s);
+}
+
 /// A short evolution (runs of 300 s, so robots can reach the source)
 /// lowers the population's mean cost.
 #[test]
@@ -317,6 +402,15 @@ fn bad_input_exits_2_and_overwrites_nothing() {
     check(&["--config", bad.to_str().unwrap()], "mutation_rate");
     std::fs::write(&bad, "[ga]\ncrossover_rate = 1.5\n").unwrap();
     check(&["--config", bad.to_str().unwrap()], "crossover_rate");
+    check(&["--ga-variant", "pygmo-2"], "invalid value 'pygmo-2'");
+    check(&["--selection", "best30"], "invalid value 'best30'");
+    std::fs::write(&bad, "[ga]\nvariant = \"sga\"\n").unwrap();
+    check(
+        &["--config", bad.to_str().unwrap()],
+        "unknown variant `sga`",
+    );
+    std::fs::write(&bad, "crn = \"yes\"\n").unwrap();
+    check(&["--config", bad.to_str().unwrap()], "crn");
     std::fs::write(&bad, "popsize = 3\n").unwrap();
     check(&["--config", bad.to_str().unwrap()], "unknown field");
     // an existing non-empty folder is not touched

@@ -6,6 +6,7 @@ mod cli;
 mod common;
 mod evolve;
 mod files;
+mod ga_fidelity;
 mod plume_parity;
 mod plume_physics;
 mod rng_parity;
