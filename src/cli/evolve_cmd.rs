@@ -81,7 +81,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 ))
                 .into());
             }
-            let file = RunConfig::from_file(&path)?;
+            let file = RunConfig::from_run_file(&path)?;
             let mut cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
             if let Some(b) = a.backend {
                 if b != cfg.backend {

@@ -50,6 +50,11 @@ pub struct EvoState {
     pub population: Vec<Vec<f32>>,
     pub rows: Vec<GenRow>,
     pub bests: Vec<BestEntry>,
+    /// The `pygmo` variant's best ever (`bestX`), re-evaluated with the
+    /// population every generation; `None` before generation 0 and for the
+    /// paper-text variant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_ever: Option<Vec<f32>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -124,8 +129,19 @@ impl Checkpoint {
                 body.len()
             )));
         }
-        let ck: Checkpoint =
+        let mut doc: serde_json::Value =
             serde_json::from_slice(body).map_err(|e| bad(&format!("corrupt body: {e}")))?;
+        // a checkpoint without the newer keys was made before them: fill
+        // them in with the behaviour it was made with
+        if let Some(c) = doc.get_mut("config").and_then(|c| c.as_object_mut()) {
+            c.entry("crn").or_insert(false.into());
+            if let Some(ga) = c.get_mut("ga").and_then(|g| g.as_object_mut()) {
+                ga.entry("variant").or_insert("paper-text".into());
+                ga.entry("selection").or_insert("roulette".into());
+            }
+        }
+        let ck: Checkpoint =
+            serde_json::from_value(doc).map_err(|e| bad(&format!("corrupt body: {e}")))?;
         ck.validate().map_err(|m| bad(&m))?;
         Ok(ck)
     }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{Preset, PresetKind};
 use crate::error::{Error, Result};
-use crate::ga::GaParams;
+use crate::ga::{GaParams, Selection, Variant};
 use crate::gpu::BackendChoice;
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -28,6 +28,13 @@ pub struct RunConfig {
     /// Checkpoint every this many generations.
     pub checkpoint_every: u32,
     pub backend: BackendChoice,
+    /// Common random numbers: every individual of a generation (and the
+    /// elite, and, in post-evaluation, every generation's best) runs on the
+    /// same starts, scenarios and toroid draws, drawn from one key per
+    /// generation (the default). Off: every run has its own draws. A run
+    /// file without the key predates it: off.
+    #[serde(default)]
+    pub crn: bool,
     pub ga: GaParams,
     pub preset: Preset,
 }
@@ -43,6 +50,7 @@ pub struct RunConfigFile {
     pub test_runs: Option<u32>,
     pub checkpoint_every: Option<u32>,
     pub backend: Option<BackendChoice>,
+    pub crn: Option<bool>,
     pub ga: Option<GaParams>,
     pub preset: Option<Preset>,
 }
@@ -77,6 +85,19 @@ pub struct Overrides {
     /// it may also be given with `--resume`).
     #[arg(skip)]
     pub backend: Option<BackendChoice>,
+    /// GA: pygmo (PyGMO 1.x sga as its source runs: selection of all mu
+    /// slots, crossover of every selected, best-ever elite, population and
+    /// best ever re-evaluated each generation; the default) or paper-text
+    /// (paper 2.4 as written: generation-best elite, roulette of lambda parents).
+    #[arg(long = "ga-variant", value_enum, value_name = "VARIANT")]
+    pub variant: Option<Variant>,
+    #[arg(long, value_enum, help = with_default("Selection of the pygmo variant: roulette over all mu slots, or best20 (the best mu/5, 5 copies each)", "best20"))]
+    pub selection: Option<Selection>,
+    /// Common random numbers: one set of starts, scenarios and toroid draws
+    /// per generation, shared by every individual and the best ever
+    /// (`--crn` = `--crn true`; default true).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub crn: Option<bool>,
 }
 
 /// Lays `over` onto `base`, table by table.
@@ -105,6 +126,7 @@ pub struct Defaults {
     pub test_runs: u32,
     pub checkpoint_every: u32,
     pub backend: BackendChoice,
+    pub crn: bool,
 }
 
 pub const DEFAULTS: Defaults = Defaults {
@@ -115,7 +137,21 @@ pub const DEFAULTS: Defaults = Defaults {
     test_runs: 1000,
     checkpoint_every: 10,
     backend: BackendChoice::Auto,
+    crn: true,
 };
+
+/// Keys added to a run's configuration after its first version, with the
+/// value that reproduces the behaviour of a run written without them: a run
+/// folder (config.toml, checkpoint) lacking one was made before it existed.
+pub fn fill_legacy_keys(doc: &mut toml::Table) {
+    doc.entry("crn").or_insert(toml::Value::Boolean(false));
+    if let Some(toml::Value::Table(ga)) = doc.get_mut("ga") {
+        ga.entry("variant")
+            .or_insert(toml::Value::String("paper-text".into()));
+        ga.entry("selection")
+            .or_insert(toml::Value::String("roulette".into()));
+    }
+}
 
 impl RunConfig {
     pub fn resolve(file: Option<RunConfigFile>, o: &Overrides) -> Result<RunConfig> {
@@ -138,6 +174,12 @@ impl RunConfig {
         if let Some(v) = o.generations {
             ga.generations = v;
         }
+        if let Some(v) = o.variant {
+            ga.variant = v;
+        }
+        if let Some(v) = o.selection {
+            ga.selection = v;
+        }
         let d = &DEFAULTS;
         let cfg = RunConfig {
             seed: o.seed.or(f.seed).unwrap_or(d.seed),
@@ -150,6 +192,7 @@ impl RunConfig {
                 .or(f.checkpoint_every)
                 .unwrap_or(d.checkpoint_every),
             backend: o.backend.or(f.backend).unwrap_or(d.backend),
+            crn: o.crn.or(f.crn).unwrap_or(d.crn),
             ga,
             preset,
         };
@@ -197,9 +240,23 @@ impl RunConfig {
     /// preset: it is laid over the built-in preset it names (`name`), or
     /// over `low`. Every error names the file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfigFile> {
+        Self::read_file(path, false)
+    }
+
+    /// Reads a run folder's own `config.toml` (for `--resume`): as
+    /// [`RunConfig::from_file`], with keys newer than the run filled in with
+    /// the behaviour it was made with ([`fill_legacy_keys`]).
+    pub fn from_run_file(path: &std::path::Path) -> Result<RunConfigFile> {
+        Self::read_file(path, true)
+    }
+
+    fn read_file(path: &std::path::Path, legacy: bool) -> Result<RunConfigFile> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let at = |e: &dyn std::fmt::Display| Error::Config(format!("{}: {e}", path.display()));
         let mut doc: toml::Table = toml::from_str(&text).map_err(|e| at(&e))?;
+        if legacy {
+            fill_legacy_keys(&mut doc);
+        }
         if let Some(toml::Value::Table(p)) = doc.get("preset") {
             let base_name = p.get("name").and_then(|n| n.as_str()).unwrap_or("low");
             let kind = PresetKind::from_name(base_name).unwrap_or(PresetKind::Low);

@@ -543,7 +543,7 @@ fn smaller_cases() {
     let o = evolve(&cfg, &tmp.path().join("big"), &cache, &[]);
     ok(&o);
     assert!(
-        err(&o).contains("generation 0: 8192 of 9000 runs"),
+        err(&o).contains("8192 of 9000 runs of this generation"),
         "{}",
         err(&o)
     );
