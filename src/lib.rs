@@ -20,6 +20,8 @@
 //!   the host stream [`rng::Draws`] (GA, bootstrap).
 //! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`.
 //! * [`io`] — atomic writes and CRC-32 checksums.
+//! * [`figures`] — plotters figures with an embedded font (line plots,
+//!   histograms, stacked panels, maps of the world with colour bars).
 //! * [`ctrnn`] — the genome layout (one table of offsets and bounds) and the
 //!   validated [`ctrnn::Genome`] with its file format.
 //! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
@@ -38,10 +40,15 @@
 //! * [`ga`] — the simple GA (genomes and costs only).
 //! * [`protocol`] — evolve with checkpoints, post-evaluation and test; the
 //!   strategies' optimisation; the comparison; reports and plots.
+//! * [`analysis`] — the paper's analyses of a controller (sections 3.2,
+//!   4.2): a probing runner with switchable world (odor off, puffs,
+//!   constant wind, infinite world, replaced inputs), traces, wind-angle and
+//!   gradient histograms, generalisation maps, input replacement.
 //! * [`bench`] — throughput measurements behind `gpuevo bench`.
 //! * [`cli`] — clap structs (parse only) and the commands.
 //! * [`error`] — typed errors and their exit codes.
 
+pub mod analysis;
 pub mod bench;
 pub mod cli;
 pub mod config;
@@ -50,6 +57,7 @@ pub mod ctrnn;
 pub mod error;
 pub mod eval;
 pub mod fastmath;
+pub mod figures;
 pub mod ga;
 pub mod gpu;
 pub mod io;

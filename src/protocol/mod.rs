@@ -8,5 +8,4 @@ pub mod compare;
 pub mod config;
 pub mod evolve;
 pub mod optimize;
-pub mod plot;
 pub mod report;

@@ -9,9 +9,9 @@ use serde::Serialize;
 
 use super::checkpoint::Checkpoint;
 use super::evolve::EvoResult;
-use super::plot::{line_plot, Series};
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
+use crate::figures::{line_plot, Series};
 use crate::io::write_atomic;
 
 pub const GEN_CSV_HEADER: &str =
@@ -74,13 +74,13 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         let c = palette[i % palette.len()];
         let light = [c[0] / 2 + 127, c[1] / 2 + 127, c[2] / 2 + 127];
         let tag = if ck.evolutions.len() > 1 {
-            format!(" E{i}")
+            format!(" (evolution {i})")
         } else {
             String::new()
         };
         series.push(Series {
             label: if i < 3 {
-                format!("MEAN{tag}")
+                format!("population mean{tag}")
             } else {
                 String::new()
             },
@@ -93,7 +93,7 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         });
         series.push(Series {
             label: if i < 3 {
-                format!("BEST{tag}")
+                format!("generation best{tag}")
             } else {
                 String::new()
             },
@@ -106,9 +106,9 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         });
     }
     line_plot(
-        "COST PER GENERATION",
-        "GENERATION",
-        "COST",
+        "Cost per generation (lower is better)",
+        "generation",
+        "cost C = d_T - 2 c_mean - 50 B1 - 50 B2 - 150 I/H",
         &series,
         &dir.join("fitness.png"),
     )

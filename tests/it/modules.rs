@@ -5,11 +5,12 @@
 use std::collections::BTreeSet;
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 16] = [
+const ORDER: [&str; 18] = [
     "error",
     "rng",
     "fastmath",
     "io",
+    "figures",
     "config",
     "ctrnn",
     "gpu",
@@ -20,6 +21,7 @@ const ORDER: [&str; 16] = [
     "strategies",
     "ga",
     "protocol",
+    "analysis",
     "bench",
     "cli",
 ];
