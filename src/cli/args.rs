@@ -48,6 +48,11 @@ pub enum Command {
     Adapters,
     /// Measure throughput (robot-steps/s; plume frames/s with --what plume) per backend.
     Bench(BenchArgs),
+    /// Record one run of a controller: trace.csv, trajectory.png, activations.png, trace.json.
+    Trace(TraceArgs),
+    /// The paper's analyses of a controller (sections 3.2, 4.2); PNG + CSV + JSON into --out.
+    #[command(subcommand)]
+    Analyze(AnalyzeCmd),
 }
 
 #[derive(Args, Debug, Clone, Copy)]
@@ -311,4 +316,170 @@ pub struct BenchArgs {
     /// Backends to measure.
     #[arg(long, value_enum, default_value_t = BenchBackends::All)]
     pub backends: BenchBackends,
+}
+
+/// Which FSM.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FsmChoice {
+    /// FSM-low (paper Fig. 11).
+    Low,
+    /// FSM-high (paper Fig. 22).
+    High,
+}
+
+/// The controller an analysis studies, its preset, scenarios and outputs.
+#[derive(Args, Debug, Clone)]
+pub struct SubjectArgs {
+    /// An `evolve` output folder: its champion (champion.json; champion_e<K>.json with --evolution K).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["genome", "moth", "fsm"])]
+    pub run: Option<PathBuf>,
+    /// With --run: the champion of evolution K instead of the best one.
+    #[arg(long, value_name = "K", requires = "run")]
+    pub evolution: Option<u32>,
+    /// A genome file (JSON) instead of a run folder.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["moth", "fsm"])]
+    pub genome: Option<PathBuf>,
+    /// A moth parameter file (from `gpuevo moth optimize`).
+    #[arg(long, value_name = "FILE", conflicts_with = "fsm")]
+    pub moth: Option<PathBuf>,
+    /// A built-in FSM with its default parameters.
+    #[arg(long, value_enum)]
+    pub fsm: Option<FsmChoice>,
+    /// Preset (default: the one recorded in the run folder or file; FSM-high: high; else low).
+    #[arg(long, value_enum)]
+    pub preset: Option<PresetKind>,
+    /// Run on the test scenario or the three training scenarios.
+    #[arg(long, value_enum, default_value_t = ScenarioSet::Test)]
+    pub scenario: ScenarioSet,
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Seed of the starts and toroid draws.
+    #[arg(long, default_value_t = 2013)]
+    pub seed: u64,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    #[command(flatten)]
+    pub backend: BackendArg,
+}
+
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Angles in radians (psi = 0 faces +x, downwind; 3.1416 faces upwind). \
+trace.csv columns: t,x,y,psi,c,c_f,s1..s4,h1..h10,o1..o4,v,psi_dot,d (h: hidden activations tanh(y + theta); \
+s, h and o empty for the moth and the FSMs)."
+)]
+pub struct TraceArgs {
+    #[command(flatten)]
+    pub subject: SubjectArgs,
+    /// Start pose x,y,psi (m, m, rad); must lie in the world [-border, area + border].
+    #[arg(
+        long,
+        value_name = "X,Y,PSI",
+        allow_hyphen_values = true,
+        conflicts_with = "start_seed"
+    )]
+    pub start: Option<String>,
+    /// Draw the start from this seed (in the --start-mode box) instead of --start.
+    #[arg(long, value_name = "N")]
+    pub start_seed: Option<u64>,
+    /// Box of drawn starts: random (x in [56, 80]) or plume (x in [40, 60], y in [25, 55]).
+    #[arg(long, value_enum, default_value_t = StartMode::Random)]
+    pub start_mode: StartMode,
+    /// Which scenario of the set (0-based; test has one, train three).
+    #[arg(long, default_value_t = 0)]
+    pub scenario_index: u32,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum AnalyzeCmd {
+    /// Plume search without odor: heading relative to the wind (paper Fig. 8; -51.9 deg low, -59.0 high).
+    WindAngle(WindAngleArgs),
+    /// Generalisation map: P(d_T <= 6 m) from every start cell, on the toroid or in an infinite world.
+    Grid(GridArgs),
+    /// Heading relative to the concentration gradient while in odor (paper Figs. 9, 19).
+    Gradient(GradientArgs),
+    /// Replace one CTRNN input on a shadow network by an independent run's value or a constant (paper 4.2.3).
+    Replace(ReplaceArgs),
+    /// Artificial puffs without a plume, c = 30 and c = 75 (paper Fig. 21).
+    Puffs(PuffsArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct WindAngleArgs {
+    #[command(flatten)]
+    pub subject: SubjectArgs,
+    /// Runs (paper: 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// Keep samples at t > this (s; paper 200).
+    #[arg(long, default_value_t = 200.0)]
+    pub t_min: f32,
+}
+
+#[derive(Args, Debug)]
+pub struct GridArgs {
+    #[command(flatten)]
+    pub subject: SubjectArgs,
+    /// Side of a start cell (m); must divide the 80 m area.
+    #[arg(long, default_value_t = 1.0)]
+    pub cell: f32,
+    /// Runs per cell (random headings).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// toroid: the evolution's random toroid; infinite: one plume, no wrap.
+    #[arg(long, value_enum, default_value_t = crate::analysis::World::Toroid)]
+    pub world: crate::analysis::World,
+}
+
+#[derive(Args, Debug)]
+pub struct GradientArgs {
+    #[command(flatten)]
+    pub subject: SubjectArgs,
+    /// Runs (paper: 30).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// Start positions.
+    #[arg(long, value_enum, default_value_t = StartMode::Random)]
+    pub start: StartMode,
+}
+
+/// A CTRNN input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum InputName {
+    S1,
+    S2,
+    S3,
+    S4,
+}
+
+#[derive(Args, Debug)]
+pub struct ReplaceArgs {
+    #[command(flatten)]
+    pub subject: SubjectArgs,
+    /// Inputs to replace in turn (comma-separated; default all four).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub input: Vec<InputName>,
+    /// Replace by this constant instead of an independent run's value.
+    #[arg(long, allow_hyphen_values = true)]
+    pub constant: Option<f32>,
+    /// Runs per row.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// Start positions.
+    #[arg(long, value_enum, default_value_t = StartMode::Random)]
+    pub start: StartMode,
+}
+
+#[derive(Args, Debug)]
+pub struct PuffsArgs {
+    #[command(flatten)]
+    pub subject: SubjectArgs,
+    /// Puff concentrations, one run each.
+    #[arg(long, value_delimiter = ',', default_value = "30,75")]
+    pub levels: Vec<f32>,
+    /// Time of the first puff (s).
+    #[arg(long, default_value_t = 200.0)]
+    pub t_first: f32,
 }

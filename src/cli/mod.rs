@@ -3,6 +3,7 @@
 //! overrides, backend) and executes. Library errors come back typed; `main`
 //! turns them into messages and exit codes.
 
+pub mod analyze_cmd;
 pub mod args;
 pub mod bench_cmd;
 pub mod common;
@@ -26,5 +27,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Adapters => bench_cmd::adapters(),
         Command::Bench(b) => bench_cmd::bench(b),
+        Command::Trace(a) => analyze_cmd::trace(a),
+        Command::Analyze(a) => analyze_cmd::analyze(a),
     }
 }

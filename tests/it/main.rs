@@ -2,6 +2,7 @@
 //! GPU tests run on whatever adapter wgpu finds (llvmpipe's GL backend on a
 //! machine without a GPU) and fail loudly when there is none.
 
+mod analysis;
 mod cli;
 mod common;
 mod evolve;

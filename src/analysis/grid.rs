@@ -1,0 +1,140 @@
+//! Generalisation maps: runs from the centre of every `cell` x `cell` m
+//! cell of the plume area (`runs_per_cell` runs each, random headings), on
+//! the random toroid or with the plume alone in an infinite world; the map
+//! of P(d_T <= 6 m) per start cell.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::sim::MakeAgent;
+use super::{simulate_all, write_json, Env, World};
+use crate::error::{Error, Result};
+use crate::eval::{EvalSetup, RunSpec};
+use crate::figures::{self, Colormap, Map, Raster};
+use crate::rng::{self, purpose};
+
+#[derive(Clone, Debug)]
+pub struct GridOpts {
+    pub cell: f32,
+    pub runs_per_cell: u32,
+    pub key: u32,
+    pub world: World,
+    /// Constant wind instead of the scenario's (tests).
+    pub wind: Option<[f32; 2]>,
+    pub scenario: u32,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct GridCell {
+    pub x: f32,
+    pub y: f32,
+    pub p_within_6m: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Grid {
+    pub world: World,
+    pub cell_m: f32,
+    pub runs_per_cell: u32,
+    pub n: usize,
+    /// Mean of P(d_T <= 6 m) over the cells.
+    pub p_mean: f64,
+    pub cells: Vec<GridCell>,
+}
+
+pub fn grid(setup: &EvalSetup, make: MakeAgent, o: &GridOpts) -> Result<Grid> {
+    let area = setup.scenarios[0].info.area;
+    let n = (area / o.cell).round() as usize;
+    if n == 0 || (n as f32 * o.cell - area).abs() > 1e-3 {
+        return Err(Error::Input(format!(
+            "--cell {} does not divide the {area} m area",
+            o.cell
+        )));
+    }
+    let mut specs = Vec::with_capacity(n * n * o.runs_per_cell as usize);
+    for j in 0..n {
+        for i in 0..n {
+            for _ in 0..o.runs_per_cell {
+                let idx = specs.len() as u32;
+                let u = rng::uniform(o.key, idx, 0, purpose::START_PSI) as f64;
+                specs.push(RunSpec {
+                    key: o.key,
+                    genome: 0,
+                    scenario: o.scenario,
+                    x0: (i as f32 + 0.5) * o.cell,
+                    y0: (j as f32 + 0.5) * o.cell,
+                    psi0: (-std::f64::consts::PI + std::f64::consts::TAU * u) as f32,
+                });
+            }
+        }
+    }
+    let env = Env {
+        world: o.world,
+        wind: o.wind,
+        ..Env::standard()
+    };
+    let res = simulate_all(setup, &specs, make, &env, false);
+    let r = o.runs_per_cell as usize;
+    let cells: Vec<GridCell> = res
+        .chunks(r)
+        .zip(specs.chunks(r))
+        .map(|(rs, sp)| GridCell {
+            x: sp[0].x0,
+            y: sp[0].y0,
+            p_within_6m: rs.iter().filter(|x| x.0.ended).count() as f64 / r as f64,
+            d_t_mean: rs.iter().map(|x| x.0.d_t).sum::<f64>() / r as f64,
+        })
+        .collect();
+    let p_mean = cells.iter().map(|c| c.p_within_6m).sum::<f64>() / cells.len() as f64;
+    Ok(Grid {
+        world: o.world,
+        cell_m: o.cell,
+        runs_per_cell: o.runs_per_cell,
+        n,
+        p_mean,
+        cells,
+    })
+}
+
+/// `grid.png`, `grid.csv`, `grid.json` in `dir`.
+pub fn write(dir: &Path, g: &Grid, setup: &EvalSetup, title: &str) -> Result<()> {
+    let mut csv = String::from("x,y,p_within_6m,d_T_mean\n");
+    for c in &g.cells {
+        csv.push_str(&format!(
+            "{},{},{},{}\n",
+            c.x, c.y, c.p_within_6m, c.d_t_mean
+        ));
+    }
+    crate::io::write_atomic(&dir.join("grid.csv"), csv.as_bytes())?;
+    write_json(&dir.join("grid.json"), g)?;
+    let info = &setup.scenarios[0].info;
+    let values: Vec<f64> = g.cells.iter().map(|c| c.p_within_6m).collect();
+    figures::map(
+        &Map {
+            title: format!("{title} (mean {:.3})", g.p_mean),
+            extent: [0.0, info.area as f64, 0.0, info.area as f64],
+            raster: Some(Raster {
+                nx: g.n,
+                ny: g.n,
+                x0: 0.0,
+                y0: 0.0,
+                cell: g.cell_m as f64,
+                values: &values,
+                vmin: 0.0,
+                vmax: 1.0,
+                label: "P(d_T <= 6 m) from this start cell".into(),
+                cmap: Colormap::Viridis,
+            }),
+            paths: vec![],
+            dots: vec![],
+            source: [info.source[0] as f64, info.source[1] as f64],
+            radius: setup.robot.near_radius as f64,
+            wind: [1.0, 0.0],
+            area: info.area as f64,
+        },
+        &dir.join("grid.png"),
+    )
+}

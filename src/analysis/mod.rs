@@ -1,0 +1,125 @@
+//! The paper's analyses of a controller (sections 3.2 and 4.2): what it
+//! does along one run and why it works. Each analysis is a pure function of
+//! a setup, a controller and its options and returns a serialisable report;
+//! `write` functions put its PNG, CSV and JSON into a folder.
+//!
+//! * [`sim`] — the probing runner (odor off, puffs, constant wind, infinite
+//!   world, a replaced input) and its per-step record.
+//! * [`trace`] — one run: `trace.csv`, `trajectory.png`, `activations.png`
+//!   (paper Figs. 6, 12, 17, 25, 26).
+//! * [`wind_angle`] — heading relative to the wind without odor (Fig. 8).
+//! * [`gradient`] — heading relative to the concentration gradient (Figs. 9, 19).
+//! * [`grid`] — generalisation map: P(d_T <= 6 m) per start cell.
+//! * [`replace`] — one sensory input replaced on a shadow network (4.2.3).
+//! * [`puffs`] — artificial puffs without a plume (Fig. 21).
+
+pub mod gradient;
+pub mod grid;
+pub mod puffs;
+pub mod replace;
+pub mod sim;
+pub mod trace;
+pub mod wind_angle;
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::ctrnn::Genome;
+use crate::error::Result;
+use crate::eval::EvalSetup;
+use crate::io::write_atomic;
+use crate::protocol::compare::fsm_factory;
+use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::StrategyKind;
+
+pub use sim::{simulate, simulate_all, Agent, Env, Odor, Replace, Step, World};
+
+/// The controller an analysis studies.
+#[derive(Clone, Debug)]
+pub enum Subject {
+    Ctrnn(Genome),
+    Moth(MothParams),
+    /// FSM-low or FSM-high with its parameters (None: built-in defaults).
+    Fsm(StrategyKind, Option<Vec<f32>>),
+}
+
+impl Subject {
+    pub fn kind(&self) -> StrategyKind {
+        match self {
+            Subject::Ctrnn(_) => StrategyKind::Ctrnn,
+            Subject::Moth(_) => StrategyKind::Moth,
+            Subject::Fsm(k, _) => *k,
+        }
+    }
+
+    /// A fresh agent for one run.
+    pub fn agent(&self, setup: &EvalSetup) -> Agent {
+        match self {
+            Subject::Ctrnn(g) => Agent::ctrnn(g, setup, None),
+            Subject::Moth(p) => Agent::Other(Box::new(Moth::new(*p))),
+            Subject::Fsm(k, genes) => Agent::Other(fsm_factory(*k, genes.clone())()),
+        }
+    }
+}
+
+/// Wraps an angle to (-pi, pi].
+pub fn wrap_pi(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let mut x = a.rem_euclid(t);
+    if x > std::f64::consts::PI {
+        x -= t;
+    }
+    x
+}
+
+/// Circular mean and circular standard deviation sqrt(-2 ln R) of angles
+/// (radians in, degrees out); (NaN, NaN) for no samples.
+pub fn circular_stats_deg(angles: &[f64]) -> (f64, f64) {
+    if angles.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let (s, c) = angles
+        .iter()
+        .fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
+    let n = angles.len() as f64;
+    let r = ((s / n).powi(2) + (c / n).powi(2)).sqrt().min(1.0);
+    (
+        s.atan2(c).to_degrees(),
+        (-2.0 * r.max(1e-300).ln()).sqrt().to_degrees(),
+    )
+}
+
+/// Counts of angles (radians) in `bins` equal bins over [-180, 180) degrees.
+pub fn angle_histogram(angles: &[f64], bins: usize) -> Vec<f64> {
+    let mut h = vec![0.0; bins];
+    let w = 360.0 / bins as f64;
+    for a in angles {
+        let d = wrap_pi(*a).to_degrees();
+        let i = (((d + 180.0) / w).floor() as isize).clamp(0, bins as isize - 1) as usize;
+        h[i] += 1.0;
+    }
+    h
+}
+
+/// `bin_lo_deg,bin_hi_deg,count` rows.
+pub fn histogram_csv(counts: &[f64]) -> String {
+    let w = 360.0 / counts.len() as f64;
+    let mut s = String::from("bin_lo_deg,bin_hi_deg,count\n");
+    for (i, c) in counts.iter().enumerate() {
+        let lo = -180.0 + w * i as f64;
+        s.push_str(&format!("{lo},{},{c}\n", lo + w));
+    }
+    s
+}
+
+/// Writes `v` as pretty JSON.
+pub fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(v).expect("serialises");
+    write_atomic(path, format!("{text}\n").as_bytes())
+}
+
+/// NaN as JSON null.
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}

@@ -1,0 +1,236 @@
+//! One recorded run (paper Figs. 6, 12, 17, 25, 26): `trace.csv` (every
+//! step), `trajectory.png` (positions over the plume frame at the end,
+//! white where o4 >= 0 and black where o4 < 0, the dashed 6 m circle, the
+//! source and the wind), `activations.png` (outputs with psi_dot, hidden
+//! neurons, inputs, concentration over time, stacked as Fig. 26) and
+//! `trace.json` (the run's start and cost components).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::{write_json, Step};
+use crate::cost::RunResult;
+use crate::ctrnn::N_HID;
+use crate::error::Result;
+use crate::eval::{EvalSetup, RunSpec};
+use crate::figures::{self, Colormap, Dots, Map, Panel, Raster, Series, PALETTE};
+use crate::strategies::StrategyKind;
+
+pub const CSV_HEADER: &str =
+    "t,x,y,psi,c,c_f,s1,s2,s3,s4,h1,h2,h3,h4,h5,h6,h7,h8,h9,h10,o1,o2,o3,o4,v,psi_dot,d";
+
+/// The CSV text of a trace (angles in rad, psi_dot in rad/s, distances in
+/// m; hidden and output columns empty for controllers without them).
+pub fn csv(steps: &[Step]) -> String {
+    let mut s = String::with_capacity(steps.len() * 200);
+    s.push_str(CSV_HEADER);
+    s.push('\n');
+    for st in steps {
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{}",
+            st.t, st.x, st.y, st.psi, st.c, st.c_f
+        );
+        let opt = |s: &mut String, v: Option<&[f32]>, n: usize| {
+            for i in 0..n {
+                match v {
+                    Some(v) => {
+                        let _ = write!(s, ",{}", v[i]);
+                    }
+                    None => s.push(','),
+                }
+            }
+        };
+        opt(&mut s, st.s.as_ref().map(|v| &v[..]), 4);
+        opt(&mut s, st.h.as_ref().map(|v| &v[..]), N_HID);
+        opt(&mut s, st.o.as_ref().map(|v| &v[..]), 4);
+        let _ = writeln!(s, ",{},{},{}", st.v, st.psi_dot, st.d);
+    }
+    s
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    strategy: StrategyKind,
+    preset: &'a str,
+    scenario_seed: u64,
+    start: [f32; 3],
+    steps: usize,
+    result: RunResult,
+}
+
+/// Writes the trace's files into `dir`; `label` names the controller in titles.
+pub fn write(
+    dir: &Path,
+    setup: &EvalSetup,
+    spec: &RunSpec,
+    kind: StrategyKind,
+    result: &RunResult,
+    steps: &[Step],
+    label: &str,
+) -> Result<()> {
+    let scen = &setup.scenarios[spec.scenario as usize];
+    let info = &scen.info;
+    crate::io::write_atomic(&dir.join("trace.csv"), csv(steps).as_bytes())?;
+    write_json(
+        &dir.join("trace.json"),
+        &Summary {
+            strategy: kind,
+            preset: &info.preset,
+            scenario_seed: info.seed,
+            start: [spec.x0, spec.y0, spec.psi0],
+            steps: steps.len(),
+            result: *result,
+        },
+    )?;
+    // trajectory over the last frame
+    let last = steps.len().saturating_sub(1) as u32;
+    let frame = scen.frame(last);
+    let values: Vec<f64> = frame.iter().map(|&v| v as f64).collect();
+    let vmax = values.iter().copied().fold(1.0, f64::max);
+    let (a, b) = (info.area as f64, info.border as f64);
+    let outside = steps
+        .iter()
+        .any(|s| s.x < 0.0 || s.y < 0.0 || s.x as f64 > a || s.y as f64 > a);
+    let extent = if outside {
+        [-b, a + b, -b, a + b]
+    } else {
+        [0.0, a, 0.0, a]
+    };
+    let pts = |on: bool| -> Vec<(f64, f64)> {
+        steps
+            .iter()
+            .filter(|s| s.o4 == on)
+            .map(|s| (s.x as f64, s.y as f64))
+            .collect()
+    };
+    let start = steps.first().map(|s| (s.x as f64, s.y as f64));
+    figures::map(
+        &Map {
+            title: format!(
+                "{label}: d_T = {:.1} m, I/H = {:.2} (t = 0-{:.0} s)",
+                result.d_t,
+                result.mi_norm,
+                steps.last().map_or(0.0, |s| s.t)
+            ),
+            extent,
+            raster: Some(Raster {
+                nx: info.nx as usize,
+                ny: info.ny as usize,
+                x0: 0.0,
+                y0: 0.0,
+                cell: info.cell as f64,
+                values: &values,
+                vmin: 0.0,
+                vmax,
+                label: format!("concentration at t = {:.0} s", last as f32 * info.dt),
+                cmap: Colormap::Plume,
+            }),
+            paths: vec![],
+            dots: vec![
+                Dots {
+                    points: pts(true),
+                    fill: [255, 255, 255],
+                    stroke: [255, 255, 255],
+                    size: 2,
+                    label: "o4 >= 0 (source here)".into(),
+                },
+                Dots {
+                    points: pts(false),
+                    fill: [0, 0, 0],
+                    stroke: [0, 0, 0],
+                    size: 2,
+                    label: "o4 < 0".into(),
+                },
+                Dots {
+                    points: start.into_iter().collect(),
+                    fill: [40, 90, 230],
+                    stroke: [255, 255, 255],
+                    size: 6,
+                    label: "start".into(),
+                },
+            ],
+            source: [info.source[0] as f64, info.source[1] as f64],
+            radius: setup.robot.near_radius as f64,
+            wind: [info.params.wind_mean as f64, 0.0],
+            area: a,
+        },
+        &dir.join("trajectory.png"),
+    )?;
+    // activations, stacked as Fig. 26
+    let line = |label: String, i: usize, f: &dyn Fn(&Step) -> f64| Series {
+        label,
+        color: PALETTE[i % PALETTE.len()],
+        points: steps.iter().map(|s| (s.t as f64, f(s))).collect(),
+    };
+    let pdm = setup.robot.psi_dot_max as f64;
+    let mut panels = Vec::new();
+    if steps.first().is_some_and(|s| s.o.is_some()) {
+        let mut outs: Vec<Series> = (0..4)
+            .map(|i| {
+                line(format!("o{}", i + 1), i, &|s| {
+                    s.o.map_or(f64::NAN, |o| o[i] as f64)
+                })
+            })
+            .collect();
+        outs.push(line("psi_dot / max".into(), 4, &|s| s.psi_dot as f64 / pdm));
+        panels.push(Panel {
+            ylabel: "outputs".into(),
+            series: outs,
+            y: Some((-1.05, 1.05)),
+        });
+        panels.push(Panel {
+            ylabel: "hidden activations".into(),
+            series: (0..N_HID)
+                .map(|j| {
+                    line(format!("h{}", j + 1), j, &|s| {
+                        s.h.map_or(f64::NAN, |h| h[j] as f64)
+                    })
+                })
+                .collect(),
+            y: Some((-1.05, 1.05)),
+        });
+        panels.push(Panel {
+            ylabel: "inputs (s1 clipped to [-1, 3])".into(),
+            series: (0..4)
+                .map(|i| {
+                    line(format!("s{}", i + 1), i, &|s| {
+                        s.s.map_or(f64::NAN, |v| (v[i] as f64).clamp(-1.0, 3.0))
+                    })
+                })
+                .collect(),
+            y: Some((-1.05, 3.05)),
+        });
+    } else {
+        panels.push(Panel {
+            ylabel: "turn rate (rad/s), o4".into(),
+            series: vec![
+                line("psi_dot".into(), 4, &|s| s.psi_dot as f64),
+                line("o4 >= 0".into(), 3, &|s| s.o4 as u8 as f64),
+            ],
+            y: None,
+        });
+        panels.push(Panel {
+            ylabel: "speed (m/s)".into(),
+            series: vec![line("v".into(), 2, &|s| s.v as f64)],
+            y: None,
+        });
+    }
+    panels.push(Panel {
+        ylabel: "odor, distance".into(),
+        series: vec![
+            line("c".into(), 0, &|s| s.c as f64),
+            line("c_f".into(), 1, &|s| s.c_f as f64),
+            line("d (m)".into(), 7, &|s| s.d as f64),
+        ],
+        y: None,
+    });
+    figures::stacked(
+        &format!("{label}: activity over time"),
+        "time t (s)",
+        &panels,
+        &dir.join("activations.png"),
+    )
+}

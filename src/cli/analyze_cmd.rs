@@ -1,0 +1,380 @@
+//! `gpuevo trace` and `gpuevo analyze ...`: resolve the controller (a run
+//! folder's champion, a genome, a moth file or a built-in FSM), its preset
+//! (recorded in the file, `--preset` wins) and scenarios, run the analysis
+//! and write its PNG + CSV + JSON into `--out`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use super::args::{
+    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, ScenarioSet,
+    SubjectArgs, TraceArgs, WindAngleArgs,
+};
+use super::common::scenarios;
+use crate::analysis::{
+    self, gradient, grid, puffs, replace, simulate, trace, wind_angle, Env, Subject,
+};
+use crate::config::{Preset, PresetKind};
+use crate::ctrnn::Genome;
+use crate::error::Error;
+use crate::eval::{EvalSetup, RunPlan, RunSpec};
+use crate::gpu::Backend;
+use crate::rng;
+use crate::strategies::params::MothFile;
+use crate::strategies::StrategyKind;
+
+/// A resolved subject: controller, setup and output folder.
+pub struct Resolved {
+    pub subject: Subject,
+    pub preset: Preset,
+    pub setup: EvalSetup,
+    pub out: PathBuf,
+    pub key: u32,
+    /// For titles: "ctrnn (low, evolution 2)".
+    pub label: String,
+}
+
+fn recorded_preset(path: &Path) -> Option<PresetKind> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    PresetKind::from_name(v.get("preset")?.as_str()?)
+}
+
+pub fn resolve(a: &SubjectArgs) -> Result<Resolved> {
+    resolve_checked(a, |_| Ok(()))
+}
+
+/// As [`resolve`], running `check` on the preset before any scenario is
+/// loaded or generated (cheap input errors first).
+pub fn resolve_checked(
+    a: &SubjectArgs,
+    check: impl FnOnce(&Preset) -> Result<()>,
+) -> Result<Resolved> {
+    let (subject, recorded, what) = if let Some(dir) = &a.run {
+        let name = match a.evolution {
+            Some(k) => format!("champion_e{k}.json"),
+            None => "champion.json".into(),
+        };
+        let path = dir.join(&name);
+        if !path.is_file() {
+            return Err(Error::Input(format!(
+                "{} has no {name}: pass the output folder of a finished `gpuevo evolve`{}",
+                dir.display(),
+                if a.evolution.is_some() {
+                    " and an evolution it ran"
+                } else {
+                    ""
+                }
+            ))
+            .into());
+        }
+        let what = match a.evolution {
+            Some(k) => format!("evolution {k}"),
+            None => "champion".into(),
+        };
+        (
+            Subject::Ctrnn(Genome::load(&path)?),
+            recorded_preset(&path),
+            what,
+        )
+    } else if let Some(p) = &a.genome {
+        (
+            Subject::Ctrnn(Genome::load(p)?),
+            recorded_preset(p),
+            p.file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        )
+    } else if let Some(p) = &a.moth {
+        let f = MothFile::load(p)?;
+        (
+            Subject::Moth(f.body.params),
+            PresetKind::from_name(&f.preset),
+            "moth".into(),
+        )
+    } else if let Some(f) = a.fsm {
+        let (k, p) = match f {
+            FsmChoice::Low => (StrategyKind::FsmLow, PresetKind::Low),
+            FsmChoice::High => (StrategyKind::FsmHigh, PresetKind::High),
+        };
+        (Subject::Fsm(k, None), Some(p), k.name().into())
+    } else {
+        return Err(Error::Input(
+            "name a controller: --run DIR (an evolve output folder), --genome FILE, --moth FILE or --fsm low|high"
+                .into(),
+        )
+        .into());
+    };
+    let kind = a.preset.or(recorded).unwrap_or(PresetKind::Low);
+    let preset = Preset::builtin(kind)?;
+    check(&preset)?;
+    let backend = Backend::resolve(a.backend.backend)?;
+    let seeds: Vec<u64> = match a.scenario {
+        ScenarioSet::Test => vec![preset.test_seed],
+        ScenarioSet::Train => preset.train_seeds.to_vec(),
+    };
+    let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
+    let setup = EvalSetup::new(&preset, scen)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
+    let label = format!("{} ({}, {what})", subject.kind(), preset.name);
+    Ok(Resolved {
+        subject,
+        preset,
+        setup,
+        out: a.out.clone(),
+        key: rng::key_from_seed(a.seed),
+        label,
+    })
+}
+
+fn scenario_ids(r: &Resolved) -> Vec<u32> {
+    (0..r.setup.scenarios.len() as u32).collect()
+}
+
+fn parse_start(s: &str) -> Result<[f32; 3]> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| Error::Input(format!("--start {s}: expected three numbers x,y,psi")))?;
+    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Input(format!("--start {s}: expected three numbers x,y,psi")).into());
+    }
+    Ok([v[0], v[1], v[2]])
+}
+
+pub fn trace(a: TraceArgs) -> Result<()> {
+    let start = a.start.as_deref().map(parse_start).transpose()?;
+    let r = resolve_checked(&a.subject, |p| {
+        if let Some([x, y, _]) = start {
+            let (lo, hi) = (-p.plume.border, p.plume.area + p.plume.border);
+            if !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y) {
+                return Err(Error::Input(format!(
+                    "--start: ({x}, {y}) lies outside the world [{lo}, {hi}] m x [{lo}, {hi}] m"
+                ))
+                .into());
+            }
+        }
+        Ok(())
+    })?;
+    let n = r.setup.scenarios.len() as u32;
+    if a.scenario_index >= n {
+        return Err(Error::Input(format!(
+            "--scenario-index {} but the set has {n} scenario(s)",
+            a.scenario_index
+        ))
+        .into());
+    }
+    let spec = match (start, a.start_seed) {
+        (Some([x, y, psi]), _) => RunSpec {
+            key: r.key,
+            genome: 0,
+            scenario: a.scenario_index,
+            x0: x,
+            y0: y,
+            psi0: psi,
+        },
+        (None, seed) => {
+            let key = rng::key_from_seed(seed.unwrap_or(1));
+            let plan = RunPlan::round_robin(
+                key,
+                0,
+                1,
+                &[a.scenario_index],
+                1,
+                a.start_mode,
+                &r.setup.robot,
+            );
+            plan.runs[0]
+        }
+    };
+    let mut agent = r.subject.agent(&r.setup);
+    let (res, steps) = simulate(&r.setup, &spec, 0, &mut agent, &Env::standard(), true);
+    trace::write(
+        &r.out,
+        &r.setup,
+        &spec,
+        r.subject.kind(),
+        &res,
+        &steps,
+        &r.label,
+    )?;
+    eprintln!(
+        "start ({:.2}, {:.2}, {:.3} rad): d_T = {:.2} m, ended within 6 m: {}, I/H = {:.3}, c_mean = {:.2}",
+        spec.x0, spec.y0, spec.psi0, res.d_t, res.ended, res.mi_norm, res.c_mean
+    );
+    eprintln!(
+        "wrote trace.csv, trace.json, trajectory.png, activations.png into {}",
+        r.out.display()
+    );
+    Ok(())
+}
+
+pub fn analyze(c: AnalyzeCmd) -> Result<()> {
+    match c {
+        AnalyzeCmd::WindAngle(a) => wind_angle_cmd(a),
+        AnalyzeCmd::Grid(a) => grid_cmd(a),
+        AnalyzeCmd::Gradient(a) => gradient_cmd(a),
+        AnalyzeCmd::Replace(a) => replace_cmd(a),
+        AnalyzeCmd::Puffs(a) => puffs_cmd(a),
+    }
+}
+
+fn print_json(v: &impl serde::Serialize) {
+    println!("{}", serde_json::to_string_pretty(v).expect("serialises"));
+}
+
+fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
+    let r = resolve(&a.subject)?;
+    let make = |_: usize| r.subject.agent(&r.setup);
+    let w = wind_angle::wind_angle(
+        &r.setup,
+        &make,
+        &wind_angle::WindAngleOpts {
+            runs: a.runs,
+            key: r.key,
+            t_min: a.t_min,
+            wind: r.preset.plume.wind_mean,
+            bins: 72,
+        },
+    );
+    let paper = match r.preset.kind() {
+        Some(PresetKind::Low) => Some(-51.9),
+        Some(PresetKind::High) => Some(-59.0),
+        None => None,
+    };
+    wind_angle::write(
+        &r.out,
+        &w,
+        &format!("{}: wind angle during plume search", r.label),
+        paper,
+    )?;
+    print_json(&serde_json::json!({
+        "mean_deg": w.mean_deg, "std_deg": w.std_deg, "samples": w.samples, "runs": w.runs,
+    }));
+    Ok(())
+}
+
+fn grid_cmd(a: GridArgs) -> Result<()> {
+    let r = resolve(&a.subject)?;
+    let make = |_: usize| r.subject.agent(&r.setup);
+    let g = grid::grid(
+        &r.setup,
+        &make,
+        &grid::GridOpts {
+            cell: a.cell,
+            runs_per_cell: a.runs,
+            key: r.key,
+            world: a.world,
+            wind: None,
+            scenario: 0,
+        },
+    )?;
+    let world = match a.world {
+        analysis::World::Toroid => "random toroid",
+        analysis::World::Infinite => "infinite world",
+    };
+    grid::write(
+        &r.out,
+        &g,
+        &r.setup,
+        &format!("{}: P(d_T <= 6 m) per start, {world}", r.label),
+    )?;
+    print_json(&serde_json::json!({
+        "p_mean": g.p_mean, "world": g.world, "cells": g.cells.len(), "runs_per_cell": g.runs_per_cell,
+    }));
+    Ok(())
+}
+
+fn gradient_cmd(a: GradientArgs) -> Result<()> {
+    let r = resolve(&a.subject)?;
+    let make = |_: usize| r.subject.agent(&r.setup);
+    let g = gradient::gradient(
+        &r.setup,
+        &make,
+        &gradient::GradientOpts {
+            runs: a.runs,
+            key: r.key,
+            start: a.start,
+            h: 1.0,
+            bins: 36,
+            scenarios: scenario_ids(&r),
+        },
+    );
+    gradient::write(
+        &r.out,
+        &g,
+        &format!("{}: heading relative to the gradient", r.label),
+    )?;
+    print_json(&serde_json::json!({
+        "mean_deg": g.mean_deg, "frac_within_45deg": g.frac_within_45deg,
+        "frac_perpendicular": g.frac_perpendicular, "samples": g.samples,
+    }));
+    Ok(())
+}
+
+fn replace_cmd(a: ReplaceArgs) -> Result<()> {
+    let r = resolve(&a.subject)?;
+    let Subject::Ctrnn(genome) = &r.subject else {
+        return Err(Error::Input(format!(
+            "analyze replace needs a CTRNN (--run or --genome); {} has no network inputs",
+            r.subject.kind()
+        ))
+        .into());
+    };
+    let inputs: Vec<usize> = if a.input.is_empty() {
+        (0..4).collect()
+    } else {
+        a.input.iter().map(|i| *i as usize).collect()
+    };
+    let rep = replace::replace(
+        &r.setup,
+        genome,
+        &replace::ReplaceOpts {
+            runs: a.runs,
+            key: r.key,
+            start: a.start,
+            scenarios: scenario_ids(&r),
+            inputs,
+            with: match a.constant {
+                Some(v) => replace::With::Constant(v),
+                None => replace::With::Independent,
+            },
+        },
+    );
+    replace::write(
+        &r.out,
+        &rep,
+        &format!("{}: one input replaced on a shadow network", r.label),
+    )?;
+    print_json(&rep);
+    Ok(())
+}
+
+fn puffs_cmd(a: PuffsArgs) -> Result<()> {
+    let r = resolve(&a.subject)?;
+    let make = |_: usize| r.subject.agent(&r.setup);
+    let plan = RunPlan::round_robin(
+        r.key,
+        0,
+        1,
+        &[0],
+        1,
+        crate::eval::StartMode::Random,
+        &r.setup.robot,
+    );
+    let rep = puffs::puffs(
+        &r.setup,
+        &make,
+        &puffs::PuffOpts {
+            levels: a.levels,
+            spec: plan.runs[0],
+            wind: r.preset.plume.wind_mean,
+            t_first: a.t_first,
+        },
+    );
+    puffs::write(&r.out, &rep, &r.label)?;
+    print_json(&rep);
+    Ok(())
+}

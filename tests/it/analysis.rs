@@ -1,0 +1,275 @@
+//! The analyses (`gpuevo::analysis`) on short configurations, checking
+//! numbers with scripted controllers whose answer is known.
+
+use gpuevo::analysis::{
+    self, gradient, grid, replace, simulate_all, trace, wind_angle, Agent, Env, World,
+};
+use gpuevo::config::{Preset, PresetKind};
+use gpuevo::ctrnn::{random_genomes, Genome, N_HID, W_IN};
+use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
+use gpuevo::plume::{self, PlumeModel};
+use gpuevo::strategies::{Act, Controller, Obs};
+
+use crate::common::{assert_user_error, gpuevo};
+
+/// One 200 s low scenario (400 frames), with `edit` applied to it.
+fn setup_with(edit: impl Fn(&mut plume::Scenario)) -> EvalSetup {
+    let mut p = Preset::builtin(PresetKind::Low).unwrap();
+    p.plume.frames = 400;
+    p.robot.steps = 400;
+    let mut s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
+    edit(&mut s);
+    EvalSetup::new(&p, vec![s]).unwrap()
+}
+
+fn wrap(a: f32) -> f32 {
+    analysis::wrap_pi(a as f64) as f32
+}
+
+/// Keeps the wind at `target` rad from the heading (upwind angle), at 0.5 m/s.
+struct HoldWindAngle(f32);
+impl Controller for HoldWindAngle {
+    fn step(&mut self, o: &Obs, dt: f32) -> Act {
+        Act {
+            v: 0.5,
+            psi_dot: -wrap(self.0 - o.upwind_angle()) / dt,
+            o4: false,
+        }
+    }
+}
+
+/// Turns in place to face `heading` (rad), then drives at `v`.
+struct DriveAt {
+    heading: Option<f32>,
+    v: f32,
+}
+impl Controller for DriveAt {
+    fn step(&mut self, o: &Obs, dt: f32) -> Act {
+        // None: face upwind
+        let err = match self.heading {
+            Some(h) => wrap(h - o.hy.atan2(o.hx)),
+            None => o.upwind_angle(),
+        };
+        Act {
+            v: if err.abs() > 0.01 { 0.0 } else { self.v },
+            psi_dot: err / dt,
+            o4: true,
+        }
+    }
+}
+
+#[test]
+fn probe_runner_equals_batch_backend() {
+    let setup = setup_with(|_| {});
+    let genomes = random_genomes(3, 11);
+    let plan = RunPlan::build(9, 3, &[0], 4, StartMode::Plume, &setup.robot);
+    let batch = CpuEvaluator::new(setup.clone())
+        .evaluate(&genomes, &plan)
+        .unwrap();
+    let make = |i: usize| Agent::ctrnn(&genomes[plan.runs[i].genome as usize], &setup, None);
+    let probe: Vec<_> = simulate_all(&setup, &plan.runs, &make, &Env::standard(), true)
+        .into_iter()
+        .map(|r| r.0)
+        .collect();
+    assert_eq!(batch, probe);
+    // the trace CSV has the documented columns, one row per step
+    let (_, steps) = &simulate_all(&setup, &plan.runs[..1], &make, &Env::standard(), true)[0];
+    let csv = trace::csv(steps);
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,x,y,psi,c,c_f,s1,s2,s3,s4,h1,h2,h3,h4,h5,h6,h7,h8,h9,h10,o1,o2,o3,o4,v,psi_dot,d"
+    );
+    assert_eq!(lines.clone().count(), 400);
+    assert!(lines.all(|l| l.split(',').count() == 27 && !l.contains(",,")));
+}
+
+#[test]
+fn wind_angle_histogram_peaks_at_the_held_angle() {
+    let setup = setup_with(|_| {});
+    for target_deg in [-50.0f32, 70.0] {
+        let make = |_: usize| Agent::Other(Box::new(HoldWindAngle(target_deg.to_radians())));
+        let r = wind_angle::wind_angle(
+            &setup,
+            &make,
+            &wind_angle::WindAngleOpts {
+                runs: 4,
+                key: 3,
+                t_min: 50.0,
+                wind: 1.0,
+                bins: 72,
+            },
+        );
+        let mean = r.mean_deg.unwrap();
+        assert!(
+            (mean - target_deg as f64).abs() < 1.0,
+            "mean {mean} for {target_deg}"
+        );
+        let peak = r
+            .counts
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap()
+            .0;
+        let lo = -180.0 + 5.0 * peak as f64;
+        assert!(
+            (lo..lo + 5.0).contains(&(target_deg as f64 - 0.01))
+                || (lo..lo + 5.0).contains(&(target_deg as f64 + 0.01))
+        );
+        assert_eq!(r.samples, 4 * 299);
+        assert!(r.std_deg.unwrap() < 2.0);
+    }
+}
+
+#[test]
+fn gradient_angle_of_a_ramp() {
+    // concentration falls along +x: up-gradient is -x everywhere
+    let setup = setup_with(|s| {
+        let (nx, cells) = (s.info.nx as usize, s.cells());
+        for (k, v) in s.conc.iter_mut().enumerate() {
+            *v = (255 - (k % cells) % nx) as u8;
+        }
+    });
+    for (heading, want) in [
+        (std::f32::consts::PI, 0.0),
+        (std::f32::consts::FRAC_PI_2, 90.0),
+    ] {
+        let make = |_: usize| {
+            Agent::Other(Box::new(DriveAt {
+                heading: Some(heading),
+                v: 0.05,
+            }))
+        };
+        let g = gradient::gradient(
+            &setup,
+            &make,
+            &gradient::GradientOpts {
+                runs: 3,
+                key: 2,
+                start: StartMode::Plume,
+                h: 1.0,
+                bins: 36,
+                scenarios: vec![0],
+            },
+        );
+        assert!(g.samples > 1000, "{} samples", g.samples);
+        assert!((g.mean_deg.unwrap() - want).abs() < 1.0, "{:?}", g.mean_deg);
+        let within = if want == 0.0 { 1.0 } else { 0.0 };
+        assert_eq!(g.frac_within_45deg, Some(within));
+    }
+}
+
+#[test]
+fn upwind_driver_succeeds_in_a_band_downwind_of_the_source() {
+    let setup = setup_with(|_| {});
+    let v = 0.1;
+    let make = |_: usize| Agent::Other(Box::new(DriveAt { heading: None, v }));
+    let g = grid::grid(
+        &setup,
+        &make,
+        &grid::GridOpts {
+            cell: 4.0,
+            runs_per_cell: 1,
+            key: 5,
+            world: World::Infinite,
+            wind: Some([1.0, 0.0]),
+            scenario: 0,
+        },
+    )
+    .unwrap();
+    assert_eq!(g.cells.len(), 400);
+    let src = setup.scenarios[0].info.source;
+    // one step turning, 399 driving upwind
+    let travel = v * setup.robot.dt * (setup.robot.steps - 1) as f32;
+    let mut successes = 0;
+    for c in &g.cells {
+        let d = ((c.x - travel - src[0]).powi(2) + (c.y - src[1]).powi(2)).sqrt();
+        if (d - 6.0).abs() < 0.5 {
+            continue;
+        }
+        assert_eq!(
+            c.p_within_6m == 1.0,
+            d < 6.0,
+            "cell ({}, {}) d {d}",
+            c.x,
+            c.y
+        );
+        if c.p_within_6m == 1.0 {
+            successes += 1;
+            assert!(c.x > src[0] + travel - 6.0 && (c.y - src[1]).abs() < 6.0);
+        }
+    }
+    let ok: Vec<_> = g
+        .cells
+        .iter()
+        .filter(|c| c.p_within_6m > 0.0)
+        .map(|c| (c.x, c.y, c.d_t_mean))
+        .collect();
+    assert!(
+        successes >= 4,
+        "{successes} successful cells: {ok:?} {:?}",
+        &g.cells[..3]
+    );
+    assert!((g.p_mean - successes as f64 / 400.0).abs() < 0.02);
+}
+
+#[test]
+fn replacing_an_ignored_input_changes_nothing() {
+    let setup = setup_with(|_| {});
+    let mut genes = random_genomes(1, 21)[0].genes().to_vec();
+    for i in 0..N_HID {
+        genes[W_IN + 2 * N_HID + i] = 0.0; // s3 -> every hidden neuron
+    }
+    let genome = Genome::new(genes).unwrap();
+    for with in [replace::With::Constant(0.7), replace::With::Independent] {
+        let r = replace::replace(
+            &setup,
+            &genome,
+            &replace::ReplaceOpts {
+                runs: 6,
+                key: 4,
+                start: StartMode::Plume,
+                scenarios: vec![0],
+                inputs: vec![2, 3],
+                with,
+            },
+        );
+        assert_eq!(r.rows.len(), 3);
+        assert_eq!(r.rows[1].input, "s3");
+        assert_eq!(r.d_t[1], r.d_t[0], "s3 has zero weights");
+        assert_eq!(r.rows[1].mi_norm_mean, r.rows[0].mi_norm_mean);
+        assert_ne!(r.d_t[2], r.d_t[0], "s4 is used: replacing it must show");
+    }
+}
+
+#[test]
+fn analysis_commands_reject_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = format!("{d}/out");
+    assert_user_error(
+        &gpuevo(&["trace", "--run", d, "--out", &out]),
+        "has no champion.json",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "trace", "--fsm", "low", "--start", "150,10,0", "--out", &out, "--cache", d,
+        ]),
+        "outside the world",
+    );
+    assert_user_error(
+        &gpuevo(&["trace", "--fsm", "low", "--start", "1,2", "--out", &out]),
+        "three numbers",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "analyze", "replace", "--fsm", "low", "--input", "s5", "--out", &out,
+        ]),
+        "invalid value 's5'",
+    );
+    assert_user_error(
+        &gpuevo(&["analyze", "grid", "--out", &out]),
+        "name a controller",
+    );
+}
