@@ -227,15 +227,17 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
                     b.1 + head * (ux * sn + uy * c),
                 )
             };
-            let k = BLACK.stroke_width(3);
+            let (halo, k) = (WHITE.stroke_width(7), BLACK.stroke_width(3));
             chart.draw_series(vec![
+                PathElement::new(vec![a, b], halo),
+                PathElement::new(vec![side(1.0), b, side(-1.0)], halo),
                 PathElement::new(vec![a, b], k),
                 PathElement::new(vec![side(1.0), b, side(-1.0)], k),
             ])?;
             chart.draw_series(std::iter::once(Text::new(
                 "wind",
-                (a.0, a.1 - 0.03 * (y1 - y0)),
-                (FAMILY, 16),
+                (a.0, a.1 - 0.02 * (y1 - y0)),
+                (FAMILY, 16).into_font().color(&BLACK),
             )))?;
         }
         chart

@@ -199,6 +199,7 @@ pub fn line_plot(
 
 /// A histogram of `counts` in bins of `width` from `lo`, with vertical
 /// marks at `marks` (value, legend label).
+#[allow(clippy::too_many_arguments)]
 pub fn histogram(
     title: &str,
     xlabel: &str,
