@@ -272,6 +272,9 @@ pub struct EvalArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Also write one CSV row per run: strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost.
+    #[arg(long, value_name = "FILE.csv")]
+    pub save_runs: Option<PathBuf>,
     #[command(flatten)]
     pub backend: BackendArg,
 }

@@ -38,7 +38,31 @@ pub fn run(a: EvalArgs) -> Result<()> {
         &setup.robot,
     );
     plan.runs.truncate(a.runs as usize);
+    if let Some(p) = &a.save_runs {
+        super::common::check_writable(p)?;
+    }
     let results = ev.evaluate(std::slice::from_ref(&genome), &plan)?;
+    if let Some(p) = &a.save_runs {
+        let mut csv = String::from(
+            "strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost\n",
+        );
+        for (r, s) in results.iter().zip(&plan.runs) {
+            csv.push_str(&format!(
+                "ctrnn,{},{},{},{},{},{},{},{},{},{}\n",
+                seeds[s.scenario as usize],
+                s.x0,
+                s.y0,
+                s.psi0,
+                r.d_t,
+                r.c_mean,
+                r.passed,
+                r.ended,
+                r.mi_norm,
+                r.cost
+            ));
+        }
+        crate::io::write_atomic(p, csv.as_bytes())?;
+    }
     let s = eval::summarize(&results);
     if a.json {
         let mut v = serde_json::to_value(&s)?;
