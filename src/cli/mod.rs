@@ -25,6 +25,7 @@ pub fn out(text: &str) {
     }
 }
 
+pub mod analyze_cmd;
 pub mod args;
 pub mod bench_cmd;
 pub mod common;
@@ -51,5 +52,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Adapters => bench_cmd::adapters(),
         Command::Bench(b) => bench_cmd::bench(b),
+        Command::Trace(a) => analyze_cmd::trace(a),
+        Command::Analyze(a) => analyze_cmd::analyze(a),
     }
 }

@@ -260,7 +260,14 @@ pub fn run_plan(
         .enumerate()
         .map(|(i, spec)| {
             let mut c = make(spec);
-            run_one(setup, spec, i as u32, c.as_mut(), false).0
+            run_one(
+                setup,
+                spec,
+                spec.stream.unwrap_or(i as u32),
+                c.as_mut(),
+                false,
+            )
+            .0
         })
         .collect()
 }

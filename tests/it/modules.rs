@@ -5,12 +5,13 @@
 use std::collections::BTreeSet;
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 18] = [
+const ORDER: [&str; 20] = [
     "error",
     "rng",
     "fastmath",
     "io",
     "provenance",
+    "figures",
     "config",
     "resources",
     "ctrnn",
@@ -22,6 +23,7 @@ const ORDER: [&str; 18] = [
     "strategies",
     "ga",
     "protocol",
+    "analysis",
     "bench",
     "cli",
 ];
