@@ -44,6 +44,10 @@ pub enum Command {
     Compare(CompareArgs),
     /// Evaluate one genome (JSON) on a preset's scenarios.
     Eval(EvalArgs),
+    /// The paper's whole protocol for each preset: evolutions, post-evaluation and
+    /// tests, the optimised moth, the comparison with moth and FSM, the analyses;
+    /// DIR/report.md and DIR/report.json beside the paper's numbers.
+    Reproduce(ReproduceArgs),
     /// List the GPU adapters wgpu can see and what --backend auto picks.
     Adapters,
     /// Measure throughput (robot-steps/s; plume frames/s with --what plume) per backend.
@@ -350,6 +354,33 @@ pub struct EvalArgs {
     pub save_runs: Option<PathBuf>,
     #[command(flatten)]
     pub backend: BackendArg,
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Presets to reproduce (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "low,high")]
+    pub presets: Vec<PresetKind>,
+    /// Evolutions per preset, stepped in one batch (the paper ran 6).
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub evolutions: u32,
+    /// Master seed (evolution e uses seed + e; also the test starts and the bootstrap).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Generations of the evolutions and of the moth's optimisation (default: the paper's 400).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100000))]
+    pub generations: Option<u64>,
+    /// Test runs per strategy and start kind (the paper: 1000).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+    pub test_runs: u32,
+    /// Output folder (continued where it stopped when it exists).
+    #[arg(long, default_value = "reproduction")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, env = "GPUEVO_BACKEND", default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
 }
 
 /// What `gpuevo bench` measures.

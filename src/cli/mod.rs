@@ -34,6 +34,7 @@ pub mod eval_cmd;
 pub mod evolve_cmd;
 pub mod optimize_cmd;
 pub mod plume_cmd;
+pub mod reproduce_cmd;
 pub mod strategy_eval_cmd;
 
 use anyhow::Result;
@@ -50,6 +51,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Fsm(args::FsmCmd::Optimize(a)) => optimize_cmd::fsm(a),
         Command::Fsm(args::FsmCmd::Eval(a)) => strategy_eval_cmd::fsm_eval(a),
         Command::Compare(a) => compare_cmd::compare(a),
+        Command::Reproduce(a) => reproduce_cmd::run(a),
         Command::Adapters => bench_cmd::adapters(),
         Command::Bench(b) => bench_cmd::bench(b),
         Command::Trace(a) => analyze_cmd::trace(a),

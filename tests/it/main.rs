@@ -12,6 +12,7 @@ mod modules;
 mod plume_parity;
 mod plume_physics;
 mod reliability;
+mod reproduce;
 mod rng_parity;
 mod robot_formulas;
 mod robot_parity;

@@ -1,0 +1,91 @@
+//! `gpuevo reproduce` on a tiny budget: every stage runs, report.json has
+//! the keys the issue names with numbers in range, and a second call skips
+//! the finished stages.
+
+use crate::evolve::{bin, ok};
+
+#[test]
+fn reproduce_writes_the_report_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rep");
+    let cache = tmp.path().join("cache");
+    let run = || {
+        bin()
+            .args([
+                "reproduce",
+                "--presets",
+                "low",
+                "--evolutions",
+                "2",
+                "--generations",
+                "2",
+            ])
+            .args(["--test-runs", "20", "--seed", "3"])
+            .args([
+                "--out",
+                out.to_str().unwrap(),
+                "--cache",
+                cache.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    ok(&run());
+    let report = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(name)).unwrap()).unwrap()
+    };
+    let r = report("report.json");
+    let low = &r["presets"]["low"];
+    for path in [
+        &low["best"]["p_within_6m"],
+        &low["best"]["mi_norm_mean"],
+        &low["best_plume"]["p_within_6m"],
+        &low["moth"]["p_within_6m"],
+        &low["moth_paper_params"]["p_within_6m"],
+        &low["fsm"]["p_within_6m"],
+        &low["p_value_ctrnn_vs_moth"],
+    ] {
+        let v = path
+            .as_f64()
+            .unwrap_or_else(|| panic!("missing number in {low}"));
+        assert!((0.0..=1.0).contains(&v), "{v}");
+    }
+    assert!(r["wall_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(low["evolutions"].as_array().unwrap().len(), 2);
+    assert_eq!(low["paper"]["p_within_6m"], 0.974);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("| P(d_T <= 6 m), random starts |"), "{md}");
+    for f in [
+        "low/evolve/results.json",
+        "low/moth.json",
+        "low/compare.json",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    for f in [
+        "trace/trajectory.png",
+        "wind-angle/wind_angle.json",
+        "grid/grid.json",
+    ] {
+        assert!(out.join("low/analyses").join(f).exists(), "{f}");
+    }
+    let before = std::fs::read(out.join("low/evolve/results.json")).unwrap();
+    ok(&run());
+    let again = report("report.json");
+    let skipped: Vec<bool> = again["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["skipped"].as_bool().unwrap())
+        .collect();
+    assert_eq!(
+        &skipped[..2],
+        &[true, true],
+        "evolve and moth are done: {again}"
+    );
+    assert_eq!(
+        std::fs::read(out.join("low/evolve/results.json")).unwrap(),
+        before
+    );
+    assert_eq!(again["presets"]["low"]["best"], low["best"], "same numbers");
+}
