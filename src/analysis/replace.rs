@@ -155,15 +155,4 @@ pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
     )
 }
 
-/// Empirical CDF as a step line.
-pub fn cdf(v: &[f64]) -> Vec<(f64, f64)> {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    s.sort_by(|a, b| a.total_cmp(b));
-    let n = s.len().max(1) as f64;
-    let mut out = vec![(0.0, 0.0)];
-    for (i, x) in s.iter().enumerate() {
-        out.push((*x, i as f64 / n));
-        out.push((*x, (i + 1) as f64 / n));
-    }
-    out
-}
+pub use crate::figures::cdf;

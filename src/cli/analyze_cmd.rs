@@ -3,7 +3,7 @@
 //! (recorded in the file, `--preset` wins) and scenarios, run the analysis
 //! and write its PNG + CSV + JSON into `--out`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
 
@@ -11,6 +11,7 @@ use super::args::{
     AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, ScenarioSet,
     SubjectArgs, TraceArgs, WindAngleArgs,
 };
+use super::common::recorded_preset;
 use super::common::scenarios;
 use crate::analysis::{
     self, gradient, grid, puffs, replace, simulate, trace, wind_angle, Env, Subject,
@@ -33,12 +34,6 @@ pub struct Resolved {
     pub key: u32,
     /// For titles: "ctrnn (low, evolution 2)".
     pub label: String,
-}
-
-fn recorded_preset(path: &Path) -> Option<PresetKind> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    PresetKind::from_name(v.get("preset")?.as_str()?)
 }
 
 pub fn resolve(a: &SubjectArgs) -> Result<Resolved> {
@@ -205,8 +200,20 @@ pub fn trace(a: TraceArgs) -> Result<()> {
         "start ({:.2}, {:.2}, {:.3} rad): d_T = {:.2} m, ended within 6 m: {}, I/H = {:.3}, c_mean = {:.2}",
         spec.x0, spec.y0, spec.psi0, res.d_t, res.ended, res.mi_norm, res.c_mean
     );
+    if a.gif {
+        let track: Vec<(f32, f32, bool)> = steps.iter().map(|s| (s.x, s.y, s.o4)).collect();
+        let scen = &r.setup.scenarios[spec.scenario as usize];
+        crate::plume::render::write_track_gif(
+            scen,
+            &track,
+            a.gif_every,
+            3,
+            &r.out.join("trajectory.gif"),
+        )?;
+    }
     eprintln!(
-        "wrote trace.csv, trace.json, trajectory.png, activations.png into {}",
+        "wrote trace.csv, trace.json, trajectory.png, activations.png{} into {}",
+        if a.gif { ", trajectory.gif" } else { "" },
         r.out.display()
     );
     Ok(())

@@ -70,9 +70,10 @@ pub struct BackendArg {
 /// A built-in preset, or a preset file instead.
 #[derive(Args, Debug, Clone)]
 pub struct PresetArg {
-    /// Turbulence preset: low (diffuse plume, C_thr 0) or high (filaments, C_thr 20).
-    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
-    pub preset: PresetKind,
+    /// Turbulence preset: low (diffuse plume, C_thr 0) or high (filaments,
+    /// C_thr 20). Default: the preset a genome file records, else low.
+    #[arg(long, value_enum)]
+    pub preset: Option<PresetKind>,
     /// Preset file (TOML, as configs/low.toml) to use instead of a built-in preset.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -287,9 +288,9 @@ pub struct OptimizeArgs {
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
-    /// Turbulence preset: low or high.
-    #[arg(long, value_enum, default_value_t = PresetKind::Low)]
-    pub preset: PresetKind,
+    /// Turbulence preset: low or high. Default: the preset the run was evolved on.
+    #[arg(long, value_enum)]
+    pub preset: Option<PresetKind>,
     /// An `evolve` output folder (its champion.json is compared).
     #[arg(long)]
     pub run: PathBuf,
@@ -305,6 +306,12 @@ pub struct CompareArgs {
     /// Seed of the test starts and the bootstrap.
     #[arg(long, default_value_t = 2013)]
     pub seed: u64,
+    /// Also write one CSV row per run: strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost.
+    #[arg(long, value_name = "FILE.csv")]
+    pub save_runs: Option<PathBuf>,
+    /// Also draw the empirical CDF of d_T per strategy and start kind (PNG).
+    #[arg(long, value_name = "FILE.png")]
+    pub cdf: Option<PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -497,6 +504,12 @@ pub struct TraceArgs {
     /// Which scenario of the set (0-based; test has one, train three).
     #[arg(long, default_value_t = 0)]
     pub scenario_index: u32,
+    /// Also write trajectory.gif: the robot's track over the moving plume.
+    #[arg(long)]
+    pub gif: bool,
+    /// With --gif: one animation frame every K steps (0.5 s each).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..))]
+    pub gif_every: u32,
 }
 
 #[derive(Subcommand, Debug)]

@@ -7,20 +7,48 @@ use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::PresetArg;
-use crate::config::Preset;
+use crate::config::{Preset, PresetKind};
 use crate::error::Error;
 use crate::gpu::Backend;
 use crate::plume::{cache, Scenario};
 
-/// Resolves `--preset` / `--config` into a validated preset.
+/// Resolves `--preset` / `--config` into a validated preset (default low).
 pub fn load_preset(a: &PresetArg) -> Result<Preset> {
+    load_preset_for(a, None)
+}
+
+/// As [`load_preset`], where `recorded` is the preset the subject (a genome,
+/// a run) was made on: it is the default, and an explicit other `--preset`
+/// gets a note.
+pub fn load_preset_for(a: &PresetArg, recorded: Option<PresetKind>) -> Result<Preset> {
     match &a.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
             Ok(Preset::from_toml(&text, &path.display().to_string())?)
         }
-        None => Ok(Preset::builtin(a.preset)?),
+        None => Ok(Preset::builtin(choose_preset(a.preset, recorded))?),
     }
+}
+
+/// The preset to use: `--preset` when given (with a note when it differs
+/// from the recorded one), else the recorded one, else low.
+pub fn choose_preset(given: Option<PresetKind>, recorded: Option<PresetKind>) -> PresetKind {
+    match (given, recorded) {
+        (Some(g), Some(r)) if g != r => {
+            eprintln!("note: this was made on preset {r}; using --preset {g} as asked");
+            g
+        }
+        (Some(g), _) => g,
+        (None, Some(r)) => r,
+        (None, None) => PresetKind::Low,
+    }
+}
+
+/// The preset a genome/champion file records (its `"preset"` field).
+pub fn recorded_preset(path: &Path) -> Option<PresetKind> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    PresetKind::from_name(v.get("preset")?.as_str()?)
 }
 
 pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {

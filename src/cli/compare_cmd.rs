@@ -18,8 +18,13 @@ use crate::strategies::params::{FsmFile, MothFile};
 use crate::strategies::StrategyKind;
 
 pub fn compare(a: CompareArgs) -> Result<()> {
-    let preset = Preset::builtin(a.preset)?;
+    // the run folder is the unit of work: its champion records the preset
+    let recorded = super::common::recorded_preset(&a.run.join("champion.json"));
+    let preset = Preset::builtin(super::common::choose_preset(a.preset, recorded))?;
     let fsm_kind = StrategyKind::fsm_for(preset.kind());
+    for p in [&a.save_runs, &a.cdf].into_iter().flatten() {
+        super::common::check_writable(p)?;
+    }
     // a finished run's files must be what its manifest recorded
     crate::protocol::report::verify_manifest(&a.run, &|_, _| false)?;
     let champ_path = a.run.join("champion.json");
@@ -95,6 +100,14 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         a.seed,
         fsm_genes,
     )?;
+    if let Some(p) = &a.save_runs {
+        crate::io::write_atomic(p, c.runs_csv(preset.test_seed).as_bytes())?;
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some(p) = &a.cdf {
+        c.write_cdf_png(p)?;
+        eprintln!("wrote {}", p.display());
+    }
     if a.json {
         let mut v = serde_json::to_value(&c)?;
         let prov = crate::provenance::Provenance::now(backend.name(), &ev.describe());

@@ -4,13 +4,14 @@
 use anyhow::Result;
 
 use super::args::{EvalArgs, ScenarioSet};
-use super::common::{load_preset, scenarios};
+use super::common::scenarios;
 use crate::ctrnn::Genome;
 use crate::eval::{self, EvalSetup, RunPlan};
 use crate::gpu::Backend;
 
 pub fn run(a: EvalArgs) -> Result<()> {
-    let preset = load_preset(&a.preset)?;
+    let preset =
+        super::common::load_preset_for(&a.preset, super::common::recorded_preset(&a.genome))?;
     // a genome inside a run folder must be what its manifest recorded
     if let Some(dir) = a.genome.parent() {
         let name = a
@@ -56,23 +57,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
     }
     let results = ev.evaluate(std::slice::from_ref(&genome), &plan)?;
     if let Some(p) = &a.save_runs {
-        let mut csv = String::from(
-            "strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost\n",
-        );
+        let mut csv = String::from(eval::RUNS_CSV_HEADER);
         for (r, s) in results.iter().zip(&plan.runs) {
-            csv.push_str(&format!(
-                "ctrnn,{},{},{},{},{},{},{},{},{},{}\n",
-                seeds[s.scenario as usize],
-                s.x0,
-                s.y0,
-                s.psi0,
-                r.d_t,
-                r.c_mean,
-                r.passed,
-                r.ended,
-                r.mi_norm,
-                r.cost
-            ));
+            csv += &eval::runs_csv_line("ctrnn", seeds[s.scenario as usize], s, r);
         }
         crate::io::write_atomic(p, csv.as_bytes())?;
     }

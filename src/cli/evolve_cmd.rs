@@ -211,14 +211,20 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         });
     }
     let total = cfg.ga.generations as u64;
-    let pb = bar(
-        total,
-        "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
-        "evolving",
-    );
+    // a bar on a terminal (fits 80 columns); off a terminal (nohup, a
+    // batch scheduler, `> log`) one plain line every few seconds
+    let pb = bar(total, "gen {pos}/{len} [{bar:20}] {msg} eta {eta}", "");
     pb.set_position(ck.next_generation as u64);
     let t1 = Instant::now();
     let k = cfg.evolutions;
+    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut last_line = Instant::now();
+    let mut best_so_far = ck
+        .evolutions
+        .iter()
+        .flat_map(|e| e.rows.iter().map(|r| r.best_cost))
+        .fold(f64::INFINITY, f64::min);
+    let g_start = ck.next_generation;
     // For the kill-and-resume tests: after generation N, before its
     // checkpoint, wait until killed or until Ctrl-C (which then checkpoints).
     let pause_at: Option<u32> = std::env::var("GPUEVO_TEST_PAUSE_AT_GENERATION")
@@ -232,12 +238,23 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 std::thread::sleep(std::time::Duration::from_millis(20));
             }
         }
+        best_so_far = best_so_far.min(best);
         pb.set_position(g as u64);
         pb.set_message(format!(
-            "best {best:8.1} mean {mean:8.1} | {:5.1} M robot-steps/s{}",
-            rate / 1e6,
-            if k > 1 { " | evolution 0 shown" } else { "" }
+            "best {best_so_far:.1} mean {mean:.1} {:.1}M/s",
+            rate / 1e6
         ));
+        if plain && (last_line.elapsed().as_secs_f64() >= 4.0 || g as usize == total as usize) {
+            last_line = Instant::now();
+            let per_gen = t1.elapsed().as_secs_f64() / (g - g_start).max(1) as f64;
+            eprintln!(
+                "generation {g}/{total}: best so far {best_so_far:.1}, mean {mean:.1} ({} evolution{}), {:.1} M robot-steps/s, eta {:.0} s",
+                k,
+                if k > 1 { "s" } else { "" },
+                rate / 1e6,
+                per_gen * (total as f64 - g as f64)
+            );
+        }
     };
     let mut save = |c: &Checkpoint| -> crate::error::Result<()> {
         c.save(&dir)?;

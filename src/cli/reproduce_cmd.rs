@@ -223,6 +223,11 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             Box::new(Moth::new(pm)) as Box<dyn Controller>
         }));
         crate::analysis::write_json(&pdir.join("compare.json"), &c)?;
+        crate::io::write_atomic(
+            &pdir.join("compare_runs.csv"),
+            c.runs_csv(preset.test_seed).as_bytes(),
+        )?;
+        c.write_cdf_png(&pdir.join("compare_cdf.png"))?;
         stages.push(Stage {
             name: format!("{name}: comparison"),
             seconds: t.elapsed().as_secs_f64(),
@@ -455,7 +460,7 @@ fn preset_markdown(name: &str, r: &Value) -> String {
     s += &format!(
         "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png), [activations]({name}/analyses/trace/activations.png), \
          [wind angle]({name}/analyses/wind-angle/wind_angle.png), [generalisation map]({name}/analyses/grid/grid.png), \
-         [fitness]({name}/evolve/fitness.png).\n"
+         [fitness]({name}/evolve/fitness.png), [d_T of every strategy]({name}/compare_cdf.png).\n"
     );
     s
 }

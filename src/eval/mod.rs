@@ -224,6 +224,19 @@ pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<
     })
 }
 
+/// Header of the per-run CSV files (`eval`/`compare --save-runs`).
+pub const RUNS_CSV_HEADER: &str =
+    "strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost\n";
+
+/// One line of a per-run CSV: the strategy, the scenario seed, the start
+/// (m, m, rad) and the run's cost components (d_T in m).
+pub fn runs_csv_line(strategy: &str, scenario_seed: u64, s: &RunSpec, r: &RunResult) -> String {
+    format!(
+        "{strategy},{scenario_seed},{},{},{},{},{},{},{},{},{}\n",
+        s.x0, s.y0, s.psi0, r.d_t, r.c_mean, r.passed, r.ended, r.mi_norm, r.cost
+    )
+}
+
 /// Means and standard deviations of the cost components over runs.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct Summary {

@@ -103,6 +103,19 @@ pub const PALETTE: [[u8; 3]; 10] = [
     [23, 190, 207],
 ];
 
+/// Empirical CDF as a step line.
+pub fn cdf(v: &[f64]) -> Vec<(f64, f64)> {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let n = s.len().max(1) as f64;
+    let mut out = vec![(0.0, 0.0)];
+    for (i, x) in s.iter().enumerate() {
+        out.push((*x, i as f64 / n));
+        out.push((*x, (i + 1) as f64 / n));
+    }
+    out
+}
+
 /// One line of a plot; an empty label keeps it out of the legend.
 #[derive(Clone, Debug)]
 pub struct Series {

@@ -147,3 +147,68 @@ pub fn write_gif(
     }
     crate::io::write_atomic(path, &buf)
 }
+
+/// A robot's track drawn over the moving plume as an animated GIF: frame
+/// `k * every` of `s` with the positions `track[..=k * every]` (orange where
+/// o4 >= 0, blue where o4 < 0, the current position red, the 6 m circle and
+/// the source as in [`frame_rgb`]); positions in the border are not shown.
+pub fn write_track_gif(
+    s: &Scenario,
+    track: &[(f32, f32, bool)],
+    every: u32,
+    scale: u32,
+    path: &Path,
+) -> Result<()> {
+    let every = every.max(1) as usize;
+    let (w, h, _) = frame_rgb(s, 0, 0, scale);
+    if w > u16::MAX as u32 || h > u16::MAX as u32 {
+        return Err(Error::Input("image too large for GIF".into()));
+    }
+    // palette: 0..=251 grey ramp, 252 red, 253 blue, 254 orange, 255 black
+    let mut palette = Vec::with_capacity(256 * 3);
+    for g in 0..252u32 {
+        let v = (g * 255 / 251) as u8;
+        palette.extend_from_slice(&[v, v, v]);
+    }
+    palette.extend_from_slice(&[220, 30, 30, 40, 90, 220, 255, 140, 0, 0, 0, 0]);
+    let ppm = scale as f32 / s.info.cell;
+    let pixel = |x: f32, y: f32| -> Option<usize> {
+        let px = (x * ppm) as i64;
+        let py = h as i64 - 1 - (y * ppm) as i64;
+        (px >= 0 && py >= 0 && px < w as i64 && py < h as i64)
+            .then(|| (py as u32 * w + px as u32) as usize)
+    };
+    let mut buf = Vec::new();
+    {
+        let gerr = |e: gif::EncodingError| Error::Input(format!("GIF: {e}"));
+        let mut enc = gif::Encoder::new(&mut buf, w as u16, h as u16, &palette).map_err(gerr)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gerr)?;
+        let last = track.len().min(s.info.frames as usize);
+        for k in (0..last).step_by(every) {
+            let (_, _, px) = frame_rgb(s, k as u32, 0, scale);
+            let mut idx: Vec<u8> = px
+                .chunks_exact(3)
+                .map(|p| match p {
+                    [220, 30, 30] => 252,
+                    [40, 90, 220] => 253,
+                    _ => (p[0] as u32 * 251 / 255) as u8,
+                })
+                .collect();
+            for &(x, y, o4) in &track[..=k] {
+                if let Some(i) = pixel(x, y) {
+                    idx[i] = if o4 { 254 } else { 253 };
+                }
+            }
+            let (x, y, _) = track[k];
+            for (dx, dy) in [(0.0, 0.0), (0.5, 0.0), (-0.5, 0.0), (0.0, 0.5), (0.0, -0.5)] {
+                if let Some(i) = pixel(x + dx, y + dy) {
+                    idx[i] = 252;
+                }
+            }
+            let mut frame = gif::Frame::from_indexed_pixels(w as u16, h as u16, idx, None);
+            frame.delay = 10;
+            enc.write_frame(&frame).map_err(gerr)?;
+        }
+    }
+    crate::io::write_atomic(path, &buf)
+}

@@ -86,6 +86,62 @@ pub struct Comparison {
     pub p_value_ctrnn_vs_moth: f64,
     pub moth: MothParams,
     pub bootstrap_resamples: usize,
+    /// Every run of every row (for `--save-runs` and the CDF plot).
+    #[serde(skip)]
+    pub runs: Vec<RunRecord>,
+}
+
+/// One run of the comparison.
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    pub strategy: StrategyKind,
+    pub start: StartMode,
+    pub spec: crate::eval::RunSpec,
+    pub result: RunResult,
+}
+
+impl Comparison {
+    /// The per-run CSV (`eval::RUNS_CSV_HEADER`; scenario = the test seed).
+    pub fn runs_csv(&self, test_seed: u64) -> String {
+        let mut s = String::from(crate::eval::RUNS_CSV_HEADER);
+        for r in &self.runs {
+            s += &crate::eval::runs_csv_line(r.strategy.name(), test_seed, &r.spec, &r.result);
+        }
+        s
+    }
+
+    /// The empirical CDF of d_T per strategy and start kind, as a figure.
+    pub fn write_cdf_png(&self, path: &std::path::Path) -> crate::error::Result<()> {
+        use crate::figures::{Series, PALETTE};
+        let series: Vec<Series> = self
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let d: Vec<f64> = self
+                    .runs
+                    .iter()
+                    .filter(|r| r.strategy == row.strategy && r.start == row.start)
+                    .map(|r| r.result.d_t)
+                    .collect();
+                Series {
+                    label: format!(
+                        "{} from {} starts: P(d_T <= 6 m) = {:.3}",
+                        row.strategy, row.start, row.p_within_6m
+                    ),
+                    color: PALETTE[i % PALETTE.len()],
+                    points: crate::figures::cdf(&d),
+                }
+            })
+            .collect();
+        crate::figures::line_plot(
+            &format!("{}: final distance on the test scenario", self.preset),
+            "final distance to the source d_T (m)",
+            "fraction of runs with d_T <= x",
+            &series,
+            path,
+        )
+    }
 }
 
 /// Runs the comparison on the test scenario (`test` evaluator for the
@@ -104,6 +160,7 @@ pub fn compare(
     let setup = test.setup().clone();
     let key = rng::key_from_seed(seed);
     let mut rows = Vec::new();
+    let mut records = Vec::new();
     let fsm = fsm_factory(fsm_kind, fsm_genes);
     let mut ctrnn_plume = Vec::new();
     let mut moth_plume = Vec::new();
@@ -123,16 +180,27 @@ pub fn compare(
         );
         let rc = test.evaluate(std::slice::from_ref(champion), &plan)?;
         rows.push(row(StrategyKind::Ctrnn, start, &rc));
+        let mut keep = |strategy: StrategyKind, res: &[RunResult]| {
+            records.extend(plan.runs.iter().zip(res).map(|(spec, result)| RunRecord {
+                strategy,
+                start,
+                spec: *spec,
+                result: *result,
+            }))
+        };
+        keep(StrategyKind::Ctrnn, &rc);
         if start == StartMode::Plume {
             let rm = run_plan(&setup, &plan, &|_| {
                 Box::new(Moth::new(moth)) as Box<dyn Controller>
             });
             rows.push(row(StrategyKind::Moth, start, &rm));
+            keep(StrategyKind::Moth, &rm);
             ctrnn_plume = rc.iter().map(|r| r.d_t).collect();
             moth_plume = rm.iter().map(|r| r.d_t).collect();
         }
         let rf = run_plan(&setup, &plan, &|_| fsm());
         rows.push(row(fsm_kind, start, &rf));
+        keep(fsm_kind, &rf);
     }
     let resamples = 10_000;
     let p = bootstrap_p(
@@ -143,6 +211,7 @@ pub fn compare(
     );
     Ok(Comparison {
         preset: preset.into(),
+        runs: records,
         rows,
         p_value_ctrnn_vs_moth: p,
         moth,

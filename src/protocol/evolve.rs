@@ -71,7 +71,8 @@ pub fn initial_checkpoint(cfg: &RunConfig) -> Checkpoint {
     }
 }
 
-/// Progress callback: (generation done, total, best cost of evolution 0, mean cost, robot-steps/s).
+/// Progress callback: (generations done, total, the generation's best cost
+/// over all evolutions, its mean cost averaged over them, robot-steps/s).
 pub type Progress<'a> = &'a mut dyn FnMut(u32, u32, f64, f64, f64);
 
 /// Per-genome mean of each component over its runs.
@@ -367,12 +368,17 @@ pub fn run_generations(
         };
         ck.robot_steps += steps;
         ck.next_generation = g + 1;
-        let r0 = &ck.evolutions[0].rows[g as usize];
+        let rows = ck.evolutions.iter().map(|e| &e.rows[g as usize]);
+        let best = rows
+            .clone()
+            .map(|r| r.best_cost)
+            .fold(f64::INFINITY, f64::min);
+        let mean = rows.map(|r| r.mean_cost).sum::<f64>() / ck.evolutions.len() as f64;
         progress(
             g + 1,
             cfg.ga.generations as u32,
-            r0.best_cost,
-            r0.mean_cost,
+            best,
+            mean,
             steps as f64 / t0.elapsed().as_secs_f64(),
         );
         let stopping = stop.load(Ordering::SeqCst);

@@ -273,3 +273,89 @@ fn analysis_commands_reject_bad_input() {
         "name a controller",
     );
 }
+
+/// Moves upwind only while it smells something (a puff lasts 5 s).
+struct UpwindWhileOdor;
+impl Controller for UpwindWhileOdor {
+    fn step(&mut self, o: &Obs, dt: f32) -> Act {
+        if o.c > 0.0 {
+            let err = o.upwind_angle();
+            Act {
+                v: if err.abs() > 0.01 { 0.0 } else { 0.4 },
+                psi_dot: err / dt,
+                o4: true,
+            }
+        } else {
+            Act::default()
+        }
+    }
+}
+
+#[test]
+fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
+    use gpuevo::analysis::puffs;
+    let setup = setup_with(|_| {});
+    let make = |_: usize| Agent::Other(Box::new(UpwindWhileOdor));
+    let spec = gpuevo::eval::RunSpec {
+        key: 1,
+        genome: 0,
+        scenario: 0,
+        x0: 40.0,
+        y0: 40.0,
+        psi0: 0.0,
+        stream: None,
+    };
+    let r = puffs::puffs(
+        &setup,
+        &make,
+        &puffs::PuffOpts {
+            levels: vec![30.0, 75.0],
+            spec,
+            wind: 1.0,
+            t_first: 20.0,
+        },
+    );
+    for run in &r.runs {
+        // placed 4.5 m upwind at the first puff; one 5 s puff at 0.4 m/s
+        // (after turning to face upwind) closes 1.5-2 m of it
+        let d = run.final_distance.unwrap();
+        assert!(run.puffs >= 1, "{run:?}");
+        assert!(
+            (2.3..=3.2).contains(&d),
+            "final distance {d} after {} puffs",
+            run.puffs
+        );
+        assert!(run.loops < 0.6, "it never circles: {}", run.loops);
+    }
+}
+
+/// `trace --gif`: one animation frame per `--gif-every` steps of the run.
+#[test]
+fn trace_gif_animates_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t");
+    let cache = dir.path().join("c");
+    let o = gpuevo(&[
+        "trace",
+        "--fsm",
+        "low",
+        "--start-seed",
+        "2",
+        "--gif",
+        "--gif-every",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let f = std::fs::File::open(out.join("trajectory.gif")).unwrap();
+    let mut dec = gif::DecodeOptions::new().read_info(f).unwrap();
+    let mut frames = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, 24, "2400 steps, a frame every 100");
+    assert_eq!((dec.width(), dec.height()), (480, 480));
+}

@@ -191,9 +191,37 @@ fn eval_prints_json_and_rejects_bad_genomes() {
     assert_eq!(v["runs"], 40);
     let d = v["d_T_mean"].as_f64().unwrap();
     assert!(d > 0.0 && d < 200.0, "{d}");
-    // the same command again reads the cached scenario and gives the same numbers
-    let again = gpuevo(&a);
-    assert_eq!(out.stdout, again.stdout);
+    // the same command again reads the cached scenario and gives the same
+    // numbers (all but the provenance's date); --save-runs writes every run
+    let runs_csv = dir.path().join("runs.csv");
+    let mut b = a.clone();
+    b.extend(["--save-runs", runs_csv.to_str().unwrap()]);
+    let again = gpuevo(&b);
+    let mut w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    let mut v0 = v.clone();
+    v0["date"] = "".into();
+    w["date"] = "".into();
+    assert_eq!(v0, w);
+    let csv = std::fs::read_to_string(&runs_csv).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost"
+    );
+    assert_eq!(lines.len(), 41, "a header and one line per run");
+    let d_mean: f64 = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(5).unwrap().parse::<f64>().unwrap())
+        .sum::<f64>()
+        / 40.0;
+    assert!(
+        (d_mean - d).abs() < 1e-9,
+        "the rows are the runs the summary averages"
+    );
+    for l in &lines[1..] {
+        let x: f64 = l.split(',').nth(2).unwrap().parse().unwrap();
+        assert!((40.0..=60.0).contains(&x), "plume starts: {l}");
+    }
 
     let bad = dir.path().join("bad.json");
     std::fs::write(

@@ -435,3 +435,24 @@ fn bad_input_exits_2_and_overwrites_nothing() {
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
 }
+
+/// Off a terminal (here: a pipe) evolve prints plain progress lines: at
+/// least every few seconds and after the last generation.
+#[test]
+fn off_a_terminal_progress_is_plain_lines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = small_config(tmp.path(), 6, 2);
+    let o = evolve(
+        &cfg,
+        &tmp.path().join("run"),
+        &tmp.path().join("cache"),
+        &[],
+    );
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("generation 6/6: best so far") && l.contains("(2 evolutions)")),
+        "{err}"
+    );
+}

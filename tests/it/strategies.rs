@@ -258,6 +258,27 @@ fn moth_optimize_and_compare_commands() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // per-run rows and the CDF figure
+    let runs_csv = tmp.path().join("cmp.csv");
+    let cdf = tmp.path().join("cdf.png");
+    let mut with_files = args.to_vec();
+    with_files.extend([
+        "--save-runs",
+        runs_csv.to_str().unwrap(),
+        "--cdf",
+        cdf.to_str().unwrap(),
+    ]);
+    let o = gpuevo(&with_files);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(&runs_csv).unwrap();
+    let n = |s: &str| {
+        csv.lines()
+            .filter(|l| l.starts_with(&format!("{s},")))
+            .count()
+    };
+    // plume: ctrnn, moth, fsm; random: ctrnn, fsm; 20 runs each
+    assert_eq!((n("ctrnn"), n("moth"), n("fsm-low")), (40, 20, 40), "{csv}");
+    assert_eq!(&std::fs::read(&cdf).unwrap()[1..4], b"PNG");
     let mut args_high = args.to_vec();
     args_high[2] = "high";
     assert_user_error(&gpuevo(&args_high), "uses fsm-high");
