@@ -446,7 +446,14 @@ fn preset_markdown(name: &str, r: &Value) -> String {
         "| generalisation map, toroid: mean P | {} | |\n",
         f(&r["grid_p_mean"])
     );
-    s += "\nEvery evolution (random starts; paper Table 1: low 0.889-0.985):\n\n| evolution | P(d_T <= 6 m) | I/H | C mean | P plume |\n|---|---|---|---|---|\n";
+    s += &format!(
+        "\nEvery evolution (random starts; {}):\n\n| evolution | P(d_T <= 6 m) | I/H | C mean | P plume |\n|---|---|---|---|---|\n",
+        if name == "low" {
+            "the paper's six: 0.889-0.985"
+        } else {
+            "the paper's best: 0.843"
+        }
+    );
     for e in r["evolutions"].as_array().into_iter().flatten() {
         s += &format!(
             "| {} | {} | {} | {} | {} |\n",
