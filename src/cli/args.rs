@@ -25,6 +25,15 @@ use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// No progress bars or progress lines (results and errors are still printed).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Also print the resolved configuration of a run and each stage's command.
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
+    /// Threads of the CPU backend and the CPU runners (default: all cores).
+    #[arg(long, global = true, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub threads: Option<u32>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -110,9 +119,10 @@ pub struct GenerateArgs {
 pub struct StatsArgs {
     /// Scenario file written by `gpuevo plume generate`.
     pub file: PathBuf,
-    /// Sensing threshold C_thr: readings below it count as 0.
-    #[arg(long, default_value_t = 0)]
-    pub threshold: u8,
+    /// Sensing threshold C_thr: readings below it count as 0 (default: the
+    /// C_thr of the preset the scenario was generated with, else 0).
+    #[arg(long)]
+    pub threshold: Option<u8>,
     /// Also the sensed fraction (and mean reading) per 8 m band along x (JSON key `by_x`).
     #[arg(long)]
     pub by_x: bool,
@@ -134,7 +144,7 @@ pub struct RenderArgs {
     /// Frame to render (the first frame of the animation with --gif).
     #[arg(long, default_value_t = 0)]
     pub frame: u32,
-    /// Write an animated GIF instead of a PNG.
+    /// Write an animated GIF instead of a PNG (implied by an --out ending in .gif).
     #[arg(long)]
     pub gif: bool,
     /// With --gif: use every K-th frame.
@@ -427,8 +437,8 @@ pub struct BenchArgs {
     /// Preset to generate.
     #[arg(long, value_enum, default_value_t = PresetKind::Low)]
     pub preset: PresetKind,
-    /// Backends to measure.
-    #[arg(long, value_enum, default_value_t = BenchBackends::All)]
+    /// Backends to measure (`--backends` is accepted too).
+    #[arg(long = "backend", alias = "backends", value_enum, default_value_t = BenchBackends::All)]
     pub backends: BenchBackends,
 }
 

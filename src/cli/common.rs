@@ -22,10 +22,8 @@ pub fn load_preset(a: &PresetArg) -> Result<Preset> {
 /// gets a note.
 pub fn load_preset_for(a: &PresetArg, recorded: Option<PresetKind>) -> Result<Preset> {
     match &a.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            Ok(Preset::from_toml(&text, &path.display().to_string())?)
-        }
+        // one schema: a preset file (configs/low.toml) or a run's config.toml
+        Some(path) => Ok(crate::protocol::config::preset_from_file(path)?),
         None => Ok(Preset::builtin(choose_preset(a.preset, recorded))?),
     }
 }
@@ -52,7 +50,11 @@ pub fn recorded_preset(path: &Path) -> Option<PresetKind> {
 }
 
 pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
+    let pb = if super::quiet() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(len)
+    };
     pb.set_style(
         ProgressStyle::with_template(template)
             .expect("valid template")

@@ -188,6 +188,9 @@ pub fn run(a: EvolveArgs) -> Result<()> {
             evolve::initial_checkpoint(&cfg)
         }
     };
+    if super::verbose() {
+        eprintln!("resolved configuration:\n{}", cfg.to_toml());
+    }
     let backend = Backend::resolve(cfg.backend)?;
     eprintln!("backend: {}", backend.describe());
     eprintln!("output:  {}", dir.display());
@@ -217,7 +220,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     pb.set_position(ck.next_generation as u64);
     let t1 = Instant::now();
     let k = cfg.evolutions;
-    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr()) && !super::quiet();
     let mut last_line = Instant::now();
     let mut best_so_far = ck
         .evolutions

@@ -41,7 +41,29 @@ use anyhow::Result;
 
 pub use args::{Cli, Command};
 
+/// `--quiet`: no progress bars or lines.
+pub static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// `--verbose`: resolved configurations and stage commands.
+pub static VERBOSE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+pub fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+pub fn verbose() -> bool {
+    VERBOSE.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 pub fn run(cli: Cli) -> Result<()> {
+    use std::sync::atomic::Ordering::Relaxed;
+    QUIET.store(cli.quiet, Relaxed);
+    VERBOSE.store(cli.verbose, Relaxed);
+    if let Some(n) = cli.threads {
+        // the first call sets the pool; a later one (reproduce's stages) keeps it
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n as usize)
+            .build_global();
+    }
     match cli.command {
         Command::Plume(p) => plume_cmd::run(p),
         Command::Evolve(a) => evolve_cmd::run(a),

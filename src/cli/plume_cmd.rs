@@ -57,9 +57,15 @@ fn generate(a: GenerateArgs) -> Result<()> {
 
 fn stats_cmd(a: StatsArgs) -> Result<()> {
     let s = Scenario::load(&a.file)?;
-    let mut st = stats::compute(&s, a.threshold);
+    // the threshold the scenario's preset senses with, unless given
+    let threshold = a.threshold.unwrap_or_else(|| {
+        crate::config::PresetKind::from_name(&s.info.preset)
+            .and_then(|k| crate::config::Preset::builtin(k).ok())
+            .map_or(0, |p| p.c_thr)
+    });
+    let mut st = stats::compute(&s, threshold);
     if a.by_x {
-        st.by_x = Some(stats::by_x(&s, a.threshold, 8.0));
+        st.by_x = Some(stats::by_x(&s, threshold, 8.0));
     }
     if let Some(r) = a.near {
         if !(r.is_finite() && r > 0.0) {
@@ -67,7 +73,7 @@ fn stats_cmd(a: StatsArgs) -> Result<()> {
                 Error::Input(format!("--near must be a positive radius in m, got {r}")).into(),
             );
         }
-        st.near = Some(stats::near(&s, a.threshold, r));
+        st.near = Some(stats::near(&s, threshold, r));
     }
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&st)?);
@@ -81,7 +87,11 @@ fn render_cmd(a: RenderArgs) -> Result<()> {
     let s = Scenario::load(&a.file)?;
     render::check_frame(&s, a.frame)?;
     check_writable(&a.out)?;
-    if a.gif {
+    let gif = a.gif
+        || a.out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    if gif {
         render::write_gif(
             &s,
             a.frame,

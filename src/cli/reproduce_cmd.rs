@@ -87,6 +87,12 @@ fn paper(k: PresetKind) -> Paper {
 fn gpuevo(args: &[String]) -> Result<()> {
     eprintln!("$ gpuevo {}", args.join(" "));
     let mut v = vec!["gpuevo".to_string()];
+    if super::quiet() {
+        v.push("--quiet".into());
+    }
+    if super::verbose() {
+        v.push("--verbose".into());
+    }
     v.extend_from_slice(args);
     let cli = Cli::try_parse_from(&v).context("building a stage's command line")?;
     super::run(cli)

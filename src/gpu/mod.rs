@@ -140,6 +140,21 @@ impl GpuContext {
             (rank(i.device_type), backend_rank(i.backend))
         });
         let adapter = adapters.into_iter().next().ok_or_else(|| {
+            if let Some(f) = &filter {
+                let seen: Vec<String> =
+                    pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()))
+                        .into_iter()
+                        .map(|a| {
+                            let i = a.get_info();
+                            format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+                        })
+                        .collect();
+                return Error::Gpu(format!(
+                    "no {}adapter's name contains GPUEVO_ADAPTER={f:?}; wgpu sees: {}. Unset GPUEVO_ADAPTER, change it, or use --backend cpu",
+                    if allow_software { "" } else { "hardware " },
+                    if seen.is_empty() { "none".to_string() } else { seen.join(", ") }
+                ));
+            }
             Error::Gpu(if allow_software {
                 "no GPU adapter found (not even a software one). Install Mesa (llvmpipe for GL, or \
                  `apt-get install -y mesa-vulkan-drivers libvulkan1` for lavapipe), or use --backend cpu"

@@ -100,6 +100,20 @@ pub struct Overrides {
     pub crn: Option<bool>,
 }
 
+/// The preset of a configuration file of either kind: a preset file
+/// (`configs/*.toml`, any subset laid over the built-in preset it names) or
+/// a run's `config.toml` (its `[preset]` table).
+pub fn preset_from_file(path: &std::path::Path) -> Result<Preset> {
+    let file = RunConfig::from_file(path)?;
+    match file.preset {
+        Some(p) => Ok(p),
+        None => Err(Error::Config(format!(
+            "{}: holds no preset: give a preset file (like configs/low.toml) or a run's config.toml",
+            path.display()
+        ))),
+    }
+}
+
 /// Lays `over` onto `base`, table by table.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
@@ -256,6 +270,11 @@ impl RunConfig {
         let mut doc: toml::Table = toml::from_str(&text).map_err(|e| at(&e))?;
         if legacy {
             fill_legacy_keys(&mut doc);
+        }
+        // a preset file (configs/high.toml: `name`, `c_thr`, `[plume]`, ...)
+        // is the `[preset]` table of a run configuration
+        if doc.contains_key("plume") && !doc.contains_key("preset") {
+            doc = toml::Table::from_iter([("preset".to_string(), toml::Value::Table(doc))]);
         }
         if let Some(toml::Value::Table(p)) = doc.get("preset") {
             let base_name = p.get("name").and_then(|n| n.as_str()).unwrap_or("low");

@@ -305,3 +305,101 @@ fn results_carry_provenance() {
     }
     assert_eq!(v["gpuevo_version"], env!("CARGO_PKG_VERSION"));
 }
+
+/// The run folder is the unit of work: `compare --run <a high run>` uses the
+/// high preset without `--preset`; an explicit other preset gets a note.
+#[test]
+fn compare_reads_the_preset_of_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    let g = gpuevo::ctrnn::Genome::random(5, 0);
+    std::fs::write(
+        run.join("champion.json"),
+        g.to_json(serde_json::json!({"preset": "high"})).to_string(),
+    )
+    .unwrap();
+    let moth = dir.path().join("moth.json");
+    std::fs::write(
+        &moth,
+        serde_json::json!({"format": "gpuevo-moth", "version": 1, "preset": "high",
+            "params": {"t_m": 1.0, "v": 0.5, "c_m": 10.0, "turn_deg_s": 20.0},
+            "train_d_t_mean": 0.0, "generations": 0, "seed": 0})
+        .to_string(),
+    )
+    .unwrap();
+    let cache = dir.path().join("cache");
+    let base = [
+        "compare",
+        "--run",
+        run.to_str().unwrap(),
+        "--moth",
+        moth.to_str().unwrap(),
+        "--runs",
+        "5",
+        "--json",
+        "--cache",
+        cache.to_str().unwrap(),
+    ];
+    let out = gpuevo(&base);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["preset"], "high");
+    assert!(v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|r| r["strategy"] == "fsm-high"));
+    let mut low = base.to_vec();
+    low.extend(["--preset", "low"]);
+    let out = gpuevo(&low);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("note: this was made on preset high"));
+}
+
+/// One config schema: a preset file works for `evolve --config`, and a
+/// run's config.toml works where a preset file is asked for.
+#[test]
+fn config_accepts_preset_files_and_run_configs() {
+    let dir = tempfile::tempdir().unwrap();
+    let preset_file = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/high.toml");
+    let f =
+        gpuevo::protocol::config::RunConfig::from_file(std::path::Path::new(preset_file)).unwrap();
+    let c = gpuevo::protocol::config::RunConfig::resolve(Some(f), &Default::default()).unwrap();
+    assert_eq!((c.preset.name.as_str(), c.preset.c_thr), ("high", 20));
+    // a run's config.toml as the preset of another command
+    let run_cfg = dir.path().join("config.toml");
+    std::fs::write(&run_cfg, c.to_toml()).unwrap();
+    let p = gpuevo::protocol::config::preset_from_file(&run_cfg).unwrap();
+    assert_eq!(p, c.preset);
+    let out = gpuevo(&[
+        "plume",
+        "generate",
+        "--config",
+        run_cfg.to_str().unwrap(),
+        "--frames",
+        "3",
+        "--out",
+        dir.path().join("s.scn").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let st = gpuevo(&[
+        "plume",
+        "stats",
+        dir.path().join("s.scn").to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+    assert_eq!(
+        v["threshold"], 20,
+        "stats default to the scenario preset's C_thr: {v}"
+    );
+}
