@@ -114,8 +114,18 @@ pub fn histogram_csv(counts: &[f64]) -> String {
 }
 
 /// Writes `v` as pretty JSON.
+/// Writes an analysis result as JSON, with the provenance of the run (the
+/// analyses run on the CPU runner) beside its own keys.
 pub fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).expect("serialises");
+    let mut doc = serde_json::to_value(v).expect("serialises");
+    if let Some(o) = doc.as_object_mut() {
+        let prov = crate::provenance::Provenance::now("cpu", "cpu runner (strategies::run_one)");
+        o.insert(
+            "provenance".into(),
+            serde_json::to_value(prov).expect("serialises"),
+        );
+    }
+    let text = serde_json::to_string_pretty(&doc).expect("serialises");
     write_atomic(path, format!("{text}\n").as_bytes())
 }
 

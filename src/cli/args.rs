@@ -236,8 +236,8 @@ pub struct StrategyEvalArgs {
     /// Evaluate on the test scenario or the three training scenarios.
     #[arg(long, value_enum, default_value_t = ScenarioSet::Test)]
     pub scenario: ScenarioSet,
-    /// Seed of the start positions and toroid draws.
-    #[arg(long, default_value_t = 2013)]
+    /// Seed of the start positions and toroid draws (every command's seed defaults to 1).
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
     #[arg(long)]
@@ -291,6 +291,10 @@ pub struct OptimizeArgs {
     /// Seed of the GA and the runs' starts.
     #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.seed)]
     pub seed: u64,
+    /// Where scenarios are generated when missing: auto, gpu or cpu (the
+    /// strategies themselves run on the CPU runner).
+    #[arg(long, value_enum, env = "GPUEVO_BACKEND", default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
     /// Scenario cache folder.
     #[arg(long)]
     pub cache: Option<PathBuf>,
@@ -313,8 +317,8 @@ pub struct CompareArgs {
     /// Test runs per strategy and start mode.
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
-    /// Seed of the test starts and the bootstrap.
-    #[arg(long, default_value_t = 2013)]
+    /// Seed of the test starts and the bootstrap (every command's seed defaults to 1).
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Also write one CSV row per run: strategy,scenario,start_x,start_y,start_psi,d_T,c_mean,passed,ended,mi_norm,cost.
     #[arg(long, value_name = "FILE.csv")]
@@ -357,8 +361,8 @@ pub struct EvalArgs {
     /// Start positions: random (x in [56, 80], y in [0, 80]) or plume (x in [40, 60], y in [25, 55]).
     #[arg(long, value_enum, default_value_t = StartMode::Random)]
     pub start: StartMode,
-    /// Seed of the start positions and toroid draws.
-    #[arg(long, default_value_t = 2013)]
+    /// Seed of the start positions and toroid draws (every command's seed defaults to 1).
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
     #[arg(long)]
@@ -478,8 +482,8 @@ pub struct SubjectArgs {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Seed of the starts and toroid draws.
-    #[arg(long, default_value_t = 2013)]
+    /// Seed of the starts and toroid draws (every command's seed defaults to 1).
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
     #[arg(long)]

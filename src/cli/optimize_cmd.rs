@@ -22,6 +22,8 @@ pub struct Optimize {
     pub runs: u32,
     pub post_runs: u32,
     pub seed: u64,
+    /// Where missing scenarios are generated.
+    pub backend: crate::gpu::BackendChoice,
 }
 
 impl From<&OptimizeArgs> for Optimize {
@@ -31,6 +33,7 @@ impl From<&OptimizeArgs> for Optimize {
             runs: a.runs,
             post_runs: a.post_runs,
             seed: a.seed,
+            backend: a.backend,
         }
     }
 }
@@ -42,6 +45,7 @@ impl From<&OptimizeDefaults> for Optimize {
             runs: d.runs,
             post_runs: d.post_runs,
             seed: d.seed,
+            backend: crate::gpu::BackendChoice::Auto,
         }
     }
 }
@@ -55,14 +59,19 @@ impl Optimize {
     }
 }
 
-fn training_setup(preset: &Preset, cache: Option<&Path>) -> Result<EvalSetup> {
-    let train = scenarios(preset, &preset.train_seeds, cache, &Backend::Cpu)?;
+fn training_setup(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Result<EvalSetup> {
+    let train = scenarios(
+        preset,
+        &preset.train_seeds,
+        cache,
+        &Backend::resolve(o.backend)?,
+    )?;
     Ok(EvalSetup::new(preset, train)?)
 }
 
 /// Optimises the moth on `preset`'s training scenarios.
 pub fn optimize_moth(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Result<MothFile> {
-    let setup = training_setup(preset, cache)?;
+    let setup = training_setup(preset, o, cache)?;
     let pb = bar(
         o.generations as u64,
         "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
@@ -119,7 +128,7 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("fsm-{}.json", preset.name)));
     check_writable(&out)?;
     let o = Optimize::from(&a);
-    let setup = training_setup(&preset, a.cache.as_deref())?;
+    let setup = training_setup(&preset, &o, a.cache.as_deref())?;
     let kind = StrategyKind::fsm_for(preset.kind());
     let pb = bar(
         o.generations as u64,

@@ -185,6 +185,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 generations: a
                     .generations
                     .map_or(OPTIMIZE_DEFAULTS.generations, |g| g as u32),
+                backend: a.backend,
                 ..Optimize::from(&OPTIMIZE_DEFAULTS)
             };
             optimize_moth(&preset, &o, Some(&cache))?.save(&moth_path)?;
