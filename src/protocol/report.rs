@@ -149,7 +149,7 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         });
         series.push(Series {
             label: if i < 3 {
-                format!("generation best{tag}")
+                format!("best of the generation (its runs){tag}")
             } else {
                 String::new()
             },
