@@ -67,7 +67,7 @@ pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {
 pub fn frames_bar(len: u64, msg: &str) -> ProgressBar {
     bar(
         len,
-        "{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})",
+        "{msg:.22} [{bar:20}] {pos}/{len} frames eta {eta}",
         msg,
     )
 }

@@ -281,8 +281,8 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     let t2 = Instant::now();
     let pb = bar(
         0,
-        "{msg} [{bar:30}] {pos}/{len} runs ({eta})",
-        "post-evaluation and test",
+        "post-evaluation [{bar:20}] {pos}/{len} runs eta {eta}",
+        "",
     );
     let res = evolve::post_and_test(&ck, ev.as_mut(), tev.as_mut(), &stop, &mut |done, total| {
         pb.set_length(total as u64);

@@ -74,8 +74,8 @@ pub fn optimize_moth(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Res
     let setup = training_setup(preset, o, cache)?;
     let pb = bar(
         o.generations as u64,
-        "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
-        "optimising the moth",
+        "moth gen {pos}/{len} [{bar:20}] {msg} eta {eta}",
+        "",
     );
     let (params, d) = optimize::optimize_moth(
         &setup,
@@ -85,7 +85,7 @@ pub fn optimize_moth(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Res
         o.seed,
         &mut |g, best| {
             pb.set_position(g as u64);
-            pb.set_message(format!("optimising the moth: best mean d_T {best:6.2} m"));
+            pb.set_message(format!("best d_T {best:.2} m"));
         },
     );
     pb.finish_and_clear();
@@ -132,8 +132,8 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
     let kind = StrategyKind::fsm_for(preset.kind());
     let pb = bar(
         o.generations as u64,
-        "{msg} [{bar:30}] gen {pos}/{len} ({eta})",
-        "optimising the FSM",
+        "FSM gen {pos}/{len} [{bar:20}] {msg} eta {eta}",
+        "",
     );
     let (genes, d) = optimize::optimize_fsm(
         &setup,
@@ -144,7 +144,7 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
         o.seed,
         &mut |g, best| {
             pb.set_position(g as u64);
-            pb.set_message(format!("optimising the FSM: best mean d_T {best:6.2} m"));
+            pb.set_message(format!("best d_T {best:.2} m"));
         },
     );
     pb.finish_and_clear();

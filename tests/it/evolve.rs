@@ -456,3 +456,50 @@ fn off_a_terminal_progress_is_plain_lines() {
         "{err}"
     );
 }
+
+/// Off a terminal a longer run prints a progress line at least every 5 s.
+#[test]
+fn off_a_terminal_a_line_at_least_every_five_seconds() {
+    use std::io::{BufRead, BufReader};
+    let tmp = tempfile::tempdir().unwrap();
+    // ~7 s of generations of runs of 600 steps
+    let cfg = config_with(tmp.path(), 100_000, 1, 30, 600);
+    let mut child = bin()
+        .args(["evolve", "--config", cfg.to_str().unwrap()])
+        .args(["--out", tmp.path().join("run").to_str().unwrap()])
+        .args(["--cache", tmp.path().join("cache").to_str().unwrap()])
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    // from the first line (the scenarios are ready) on, time the lines
+    loop {
+        let l = lines.next().unwrap().unwrap();
+        if l.starts_with("output:") {
+            break;
+        }
+    }
+    let t0 = std::time::Instant::now();
+    let mut last: Option<std::time::Instant> = None;
+    let mut gaps = Vec::new();
+    while t0.elapsed().as_secs_f64() < 14.0 {
+        let l = lines.next().unwrap().unwrap();
+        if l.starts_with("generation ") {
+            if let Some(t) = last {
+                gaps.push(t.elapsed().as_secs_f64());
+            }
+            last = Some(std::time::Instant::now());
+        }
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(
+        gaps.len() >= 2,
+        "progress lines in 14 s: {}",
+        gaps.len() + 1
+    );
+    for g in &gaps {
+        assert!(*g <= 5.0, "{g:.2} s between two progress lines: {gaps:?}");
+    }
+}
