@@ -69,26 +69,31 @@ fn training_setup(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Result
     Ok(EvalSetup::new(preset, train)?)
 }
 
+/// Runs `f` with a progress bar of the GA's generations (`what`: moth, FSM).
+fn with_ga_bar<T>(
+    what: &str,
+    generations: u32,
+    f: impl FnOnce(&mut dyn FnMut(usize, f64)) -> T,
+) -> T {
+    let pb = bar(
+        generations as u64,
+        &format!("{what} gen {{pos}}/{{len}} [{{bar:20}}] {{msg}} eta {{eta}}"),
+        "",
+    );
+    let out = f(&mut |g, best| {
+        pb.set_position(g as u64);
+        pb.set_message(format!("best d_T {best:.2} m"));
+    });
+    pb.finish_and_clear();
+    out
+}
+
 /// Optimises the moth on `preset`'s training scenarios.
 pub fn optimize_moth(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Result<MothFile> {
     let setup = training_setup(preset, o, cache)?;
-    let pb = bar(
-        o.generations as u64,
-        "moth gen {pos}/{len} [{bar:20}] {msg} eta {eta}",
-        "",
-    );
-    let (params, d) = optimize::optimize_moth(
-        &setup,
-        &o.ga(),
-        o.runs,
-        o.post_runs,
-        o.seed,
-        &mut |g, best| {
-            pb.set_position(g as u64);
-            pb.set_message(format!("best d_T {best:.2} m"));
-        },
-    );
-    pb.finish_and_clear();
+    let (params, d) = with_ga_bar("moth", o.generations, |progress| {
+        optimize::optimize_moth(&setup, &o.ga(), o.runs, o.post_runs, o.seed, progress)
+    });
     Ok(MothFile::new(
         &preset.name,
         MothBody { params },
@@ -130,24 +135,9 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
     let o = Optimize::from(&a);
     let setup = training_setup(&preset, &o, a.cache.as_deref())?;
     let kind = StrategyKind::fsm_for(preset.kind());
-    let pb = bar(
-        o.generations as u64,
-        "FSM gen {pos}/{len} [{bar:20}] {msg} eta {eta}",
-        "",
-    );
-    let (genes, d) = optimize::optimize_fsm(
-        &setup,
-        kind,
-        &o.ga(),
-        o.runs,
-        o.post_runs,
-        o.seed,
-        &mut |g, best| {
-            pb.set_position(g as u64);
-            pb.set_message(format!("best d_T {best:.2} m"));
-        },
-    );
-    pb.finish_and_clear();
+    let (genes, d) = with_ga_bar("FSM", o.generations, |progress| {
+        optimize::optimize_fsm(&setup, kind, &o.ga(), o.runs, o.post_runs, o.seed, progress)
+    });
     let f = FsmFile::new(
         &preset.name,
         FsmBody::new(kind, genes),

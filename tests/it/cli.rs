@@ -320,14 +320,7 @@ fn compare_reads_the_preset_of_the_run() {
     )
     .unwrap();
     let moth = dir.path().join("moth.json");
-    std::fs::write(
-        &moth,
-        serde_json::json!({"format": "gpuevo-moth", "version": 1, "preset": "high",
-            "params": {"t_m": 1.0, "v": 0.5, "c_m": 10.0, "turn_deg_s": 20.0},
-            "train_d_t_mean": 0.0, "generations": 0, "seed": 0})
-        .to_string(),
-    )
-    .unwrap();
+    crate::common::write_moth_file(&moth, "high");
     let cache = dir.path().join("cache");
     let base = [
         "compare",

@@ -72,3 +72,15 @@ pub fn assert_user_error(out: &std::process::Output, needle: &str) {
         "message lacks '{needle}': {err}"
     );
 }
+
+/// A hand-written moth parameter file (no checksum, as a user would write it).
+pub fn write_moth_file(path: &std::path::Path, preset: &str) {
+    std::fs::write(
+        path,
+        serde_json::json!({"format": "gpuevo-moth", "version": 1, "preset": preset,
+            "params": {"t_m": 1.0, "v": 0.5, "c_m": 10.0, "turn_deg_s": 20.0},
+            "train_d_t_mean": 0.0, "generations": 0, "seed": 0})
+        .to_string(),
+    )
+    .unwrap();
+}

@@ -415,14 +415,7 @@ fn finished_runs_are_verified_and_not_recomputed() {
     let o = resume(&out, &cache);
     assert_user_error(&o, "generations.csv: does not match manifest.json");
     let moth = tmp.path().join("moth.json");
-    std::fs::write(
-        &moth,
-        serde_json::json!({"format": "gpuevo-moth", "version": 1, "preset": "low",
-            "params": {"t_m": 1.0, "v": 0.5, "c_m": 10.0, "turn_deg_s": 20.0},
-            "train_d_t_mean": 0.0, "generations": 0, "seed": 0})
-        .to_string(),
-    )
-    .unwrap();
+    crate::common::write_moth_file(&moth, "low");
     let o = crate::common::gpuevo(&[
         "compare",
         "--run",
@@ -528,14 +521,7 @@ fn smaller_cases() {
     assert!(!gif.exists());
     // a moth file without a checksum (hand-written) loads, as genome files do
     let moth = tmp.path().join("moth.json");
-    std::fs::write(
-        &moth,
-        serde_json::json!({"format": "gpuevo-moth", "version": 1, "preset": "low",
-            "params": {"t_m": 1.0, "v": 0.5, "c_m": 10.0, "turn_deg_s": 20.0},
-            "train_d_t_mean": 0.0, "generations": 0, "seed": 0})
-        .to_string(),
-    )
-    .unwrap();
+    crate::common::write_moth_file(&moth, "low");
     gpuevo::strategies::params::MothFile::load(&moth).unwrap();
     // a huge generation shows progress inside the generation
     let cache = tmp.path().join("cache");
