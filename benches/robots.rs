@@ -27,6 +27,10 @@ fn bench(c: &mut Criterion) {
     let mut evals: Vec<(String, Box<dyn Evaluator>)> = vec![
         ("cpu".into(), Box::new(CpuEvaluator::new(setup.clone()))),
         (
+            "cpu-scalar".into(),
+            Box::new(gpuevo::eval::scalar::ScalarEvaluator::new(setup.clone())),
+        ),
+        (
             "gpu".into(),
             Box::new(GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap()),
         ),

@@ -5,6 +5,7 @@ use anyhow::{Context, Result};
 use super::args::{BenchArgs, BenchBackends, BenchWhat};
 use crate::bench;
 use crate::config::Preset;
+use crate::eval::Evaluator;
 use crate::gpu::{self, Backend, BackendChoice};
 
 pub fn adapters() -> Result<()> {
@@ -63,6 +64,31 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             &Backend::Cpu,
         )?;
         let setup = crate::eval::EvalSetup::new(&preset, scen)?;
+        // the scalar single-thread baseline, in the same run (batches up to
+        // 4096: it is slow by design)
+        if a.backends != BenchBackends::Gpu {
+            let mut ev = crate::eval::scalar::ScalarEvaluator::new(setup.clone());
+            for &batch in a.batches.iter().filter(|&&b| b <= 4096) {
+                let batch = batch as usize;
+                eprintln!(
+                    "measuring robot steps on {} at batch {batch} ...",
+                    ev.describe()
+                );
+                let row =
+                    bench::robot_throughput(&mut ev, "cpu-scalar", batch).context("robot bench")?;
+                if !a.json {
+                    outln!(
+                        "robots  {:<10} {:<51} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s)",
+                        row.backend,
+                        row.adapter,
+                        row.batch,
+                        row.robot_steps_per_s / 1e6,
+                        row.seconds
+                    );
+                }
+                rows.push(serde_json::to_value(row)?);
+            }
+        }
         for b in &backends {
             let mut ev = crate::eval::evaluator(b, setup.clone())?;
             for &batch in &a.batches {

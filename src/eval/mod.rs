@@ -8,6 +8,7 @@
 pub mod cpu;
 pub mod gpu;
 pub mod plan;
+pub mod scalar;
 pub mod trace;
 
 use std::sync::Arc;

@@ -55,6 +55,11 @@ fn ctrnn_controller_equals_batch_backend() {
     });
     assert_eq!(batch, generic);
     assert!(batch.iter().any(|r| r.c_mean > 0.0));
+    // and the scalar single-thread baseline computes the same, bit for bit
+    let scalar = gpuevo::eval::scalar::ScalarEvaluator::new(setup.clone())
+        .evaluate(&genomes, &plan)
+        .unwrap();
+    assert_eq!(batch, scalar);
 }
 
 /// The moth (briefly optimised, as the product optimises it) and the FSMs do
