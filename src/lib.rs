@@ -49,6 +49,15 @@
 //! * [`bench`] — throughput measurements behind `gpuevo bench`.
 //! * [`cli`] — clap structs (parse only) and the commands.
 //! * [`error`] — typed errors and their exit codes.
+//!
+//! Before the restructure that gave this order (for readers of older
+//! notes): the robot kernel was spread over `robot` (structs, its twin under
+//! another name `Lanes::step`), `eval::gpu` (driver, `RobotChunk`, kernel
+//! assembly) and `gpu::shaders` (which imported `eval::gpu`); WGSL constants
+//! came from `ctrnn`; `ga` owned the host RNG stream; `protocol::compare`
+//! also optimised the moth and FSMs; `bench` held `random_genomes`;
+//! `plume::scenario` held `write_atomic`; presets and strategies were
+//! strings. Now each of those lives once, in the module listed above.
 
 pub mod analysis;
 pub mod bench;

@@ -12,7 +12,7 @@ macro_rules! outln {
     };
 }
 
-/// Writes `text` to stdout (see [`outln!`]).
+/// Writes `text` to stdout (see the `outln!` macro above).
 pub fn out(text: &str) {
     use std::io::Write;
     let mut o = std::io::stdout().lock();

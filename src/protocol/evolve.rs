@@ -17,7 +17,7 @@
 //! With `crn = true` every plan above gives run slot r of every genome the
 //! same start, scenario and toroid stream (one key per generation, one for
 //! the post-evaluation). With `ga.variant = "pygmo"` step 1-2 are PyGMO's
-//! generation (see [`pygmo_generation`]): two evaluations per generation.
+//! generation (see `pygmo_generation`): two evaluations per generation.
 //!
 //! Evolution e depends only on seed + e and the backend, not on K.
 
