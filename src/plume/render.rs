@@ -97,6 +97,30 @@ pub fn write_png(s: &Scenario, k: u32, threshold: u8, scale: u32, path: &Path) -
     crate::io::write_atomic(path, &buf)
 }
 
+/// The GIF palette of the animations: 0..=251 a grey ramp, 252 red (the
+/// 6 m circle, the robot), 253 blue (the source; a track with o4 < 0), 254
+/// orange (a track with o4 >= 0), 255 black.
+fn gif_palette() -> Vec<u8> {
+    let mut palette = Vec::with_capacity(256 * 3);
+    for g in 0..252u32 {
+        let v = (g * 255 / 251) as u8;
+        palette.extend_from_slice(&[v, v, v]);
+    }
+    palette.extend_from_slice(&[220, 30, 30, 40, 90, 220, 255, 140, 0, 0, 0, 0]);
+    palette
+}
+
+/// [`frame_rgb`]'s pixels as indices into [`gif_palette`].
+fn indexed(px: &[u8]) -> Vec<u8> {
+    px.chunks_exact(3)
+        .map(|p| match p {
+            [220, 30, 30] => 252,
+            [40, 90, 220] => 253,
+            _ => (p[0] as u32 * 251 / 255) as u8,
+        })
+        .collect()
+}
+
 /// Writes an animation of frames `start, start+every, ...` (at most `max`) as a GIF
 /// playing at `fps`.
 pub fn write_gif(
@@ -114,13 +138,7 @@ pub fn write_gif(
     if w > u16::MAX as u32 || h > u16::MAX as u32 {
         return Err(Error::Input("image too large for GIF".into()));
     }
-    // palette: 0..=251 grey ramp, 252 red, 253 blue
-    let mut palette = Vec::with_capacity(256 * 3);
-    for g in 0..252u32 {
-        let v = (g * 255 / 251) as u8;
-        palette.extend_from_slice(&[v, v, v]);
-    }
-    palette.extend_from_slice(&[220, 30, 30, 40, 90, 220, 0, 0, 0, 0, 0, 0]);
+    let palette = gif_palette();
     let mut buf = Vec::new();
     {
         let gerr = |e: gif::EncodingError| Error::Input(format!("GIF: {e}"));
@@ -130,14 +148,7 @@ pub fn write_gif(
         let mut n = 0;
         while k < s.info.frames && n < max {
             let (_, _, px) = frame_rgb(s, k, threshold, scale);
-            let idx: Vec<u8> = px
-                .chunks_exact(3)
-                .map(|p| match p {
-                    [220, 30, 30] => 252,
-                    [40, 90, 220] => 253,
-                    _ => (p[0] as u32 * 251 / 255) as u8,
-                })
-                .collect();
+            let idx = indexed(&px);
             let mut frame = gif::Frame::from_indexed_pixels(w as u16, h as u16, idx, None);
             frame.delay = 10; // 1/100 s units: 10 fps
             enc.write_frame(&frame).map_err(gerr)?;
@@ -164,13 +175,7 @@ pub fn write_track_gif(
     if w > u16::MAX as u32 || h > u16::MAX as u32 {
         return Err(Error::Input("image too large for GIF".into()));
     }
-    // palette: 0..=251 grey ramp, 252 red, 253 blue, 254 orange, 255 black
-    let mut palette = Vec::with_capacity(256 * 3);
-    for g in 0..252u32 {
-        let v = (g * 255 / 251) as u8;
-        palette.extend_from_slice(&[v, v, v]);
-    }
-    palette.extend_from_slice(&[220, 30, 30, 40, 90, 220, 255, 140, 0, 0, 0, 0]);
+    let palette = gif_palette();
     let ppm = scale as f32 / s.info.cell;
     let pixel = |x: f32, y: f32| -> Option<usize> {
         let px = (x * ppm) as i64;
@@ -186,14 +191,7 @@ pub fn write_track_gif(
         let last = track.len().min(s.info.frames as usize);
         for k in (0..last).step_by(every) {
             let (_, _, px) = frame_rgb(s, k as u32, 0, scale);
-            let mut idx: Vec<u8> = px
-                .chunks_exact(3)
-                .map(|p| match p {
-                    [220, 30, 30] => 252,
-                    [40, 90, 220] => 253,
-                    _ => (p[0] as u32 * 251 / 255) as u8,
-                })
-                .collect();
+            let mut idx = indexed(&px);
             for &(x, y, o4) in &track[..=k] {
                 if let Some(i) = pixel(x, y) {
                     idx[i] = if o4 { 254 } else { 253 };

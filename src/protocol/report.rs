@@ -125,35 +125,43 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         [140, 86, 75],
         [23, 190, 207],
     ];
-    let mut series = Vec::new();
-    for (i, e) in ck.evolutions.iter().enumerate() {
-        let c = palette[i % palette.len()];
-        let light = [c[0] / 2 + 127, c[1] / 2 + 127, c[2] / 2 + 127];
-        let tag = if ck.evolutions.len() > 1 {
-            format!(" (evolution {i})")
-        } else {
-            String::new()
-        };
-        series.push(Series {
-            label: if i < 3 {
-                format!("population mean{tag}")
-            } else {
-                String::new()
-            },
-            color: light,
-            points: e
-                .rows
+    // one line per evolution for its best; the population mean is one line
+    // (averaged over the evolutions), so the legend names every line
+    let k = ck.evolutions.len();
+    let n = ck
+        .evolutions
+        .iter()
+        .map(|e| e.rows.len())
+        .min()
+        .unwrap_or(0);
+    let mean: Vec<(f64, f64)> = (0..n)
+        .map(|g| {
+            let m = ck
+                .evolutions
                 .iter()
-                .map(|r| (r.generation as f64, r.mean_cost))
-                .collect(),
-        });
+                .map(|e| e.rows[g].mean_cost)
+                .sum::<f64>()
+                / k as f64;
+            (ck.evolutions[0].rows[g].generation as f64, m)
+        })
+        .collect();
+    let mut series = vec![Series {
+        label: if k > 1 {
+            format!("population mean (average of {k} evolutions)")
+        } else {
+            "population mean".into()
+        },
+        color: [170, 170, 170],
+        points: mean,
+    }];
+    for (i, e) in ck.evolutions.iter().enumerate() {
         series.push(Series {
-            label: if i < 3 {
-                format!("best of the generation (its runs){tag}")
+            label: if k > 1 {
+                format!("best of the generation (its runs), evolution {i}")
             } else {
-                String::new()
+                "best of the generation (its runs)".into()
             },
-            color: c,
+            color: palette[i % palette.len()],
             points: e
                 .rows
                 .iter()
