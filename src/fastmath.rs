@@ -18,64 +18,138 @@ pub const PI: f32 = std::f32::consts::PI;
 pub const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
 pub const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
 
+/// The arithmetic the approximations need, so one definition serves the
+/// scalar code (`f32`, with Rust's own semantics) and the CPU fast path's
+/// 8-lane vectors (`eval::simd`), which must give the same bits.
+pub trait Real:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+{
+    /// Lane flags.
+    type M: Copy;
+    /// The constant `x` in every lane.
+    fn splat(x: f32) -> Self;
+    /// `-x` (sign flip).
+    fn neg(self) -> Self;
+    fn abs(self) -> Self;
+    fn max(self, o: Self) -> Self;
+    fn min(self, o: Self) -> Self;
+    /// `f32::clamp`.
+    fn clamp(self, lo: Self, hi: Self) -> Self;
+    fn gt(self, o: Self) -> Self::M;
+    fn lt(self, o: Self) -> Self::M;
+    /// `m ? a : b`.
+    fn select(m: Self::M, a: Self, b: Self) -> Self;
+}
+
+impl Real for f32 {
+    type M = bool;
+    #[inline(always)]
+    fn splat(x: f32) -> f32 {
+        x
+    }
+    #[inline(always)]
+    fn neg(self) -> f32 {
+        -self
+    }
+    #[inline(always)]
+    fn abs(self) -> f32 {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, o: f32) -> f32 {
+        f32::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: f32) -> f32 {
+        f32::min(self, o)
+    }
+    #[inline(always)]
+    fn clamp(self, lo: f32, hi: f32) -> f32 {
+        f32::clamp(self, lo, hi)
+    }
+    #[inline(always)]
+    fn gt(self, o: f32) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn lt(self, o: f32) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: f32, b: f32) -> f32 {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+}
+
 #[inline(always)]
-pub fn tanh_approx(x: f32) -> f32 {
-    let x = x.clamp(-7.905_311, 7.905_311);
+pub fn tanh_approx<R: Real>(x: R) -> R {
+    let c = R::splat;
+    let x = x.clamp(c(-7.905_311), c(7.905_311));
     let x2 = x * x;
-    let mut p = x2 * -2.760_768_5e-16 + 2.000_187_9e-13;
-    p = x2 * p + -8.604_671_5e-11;
-    p = x2 * p + 5.122_297e-8;
-    p = x2 * p + 1.485_722_4e-5;
-    p = x2 * p + 6.372_619_3e-4;
-    p = x2 * p + 4.893_524_6e-3;
-    p *= x;
-    let mut q = x2 * 1.198_258_4e-6 + 1.185_347e-4;
-    q = x2 * q + 2.268_434_6e-3;
-    q = x2 * q + 4.893_525e-3;
+    let mut p = x2 * c(-2.760_768_5e-16) + c(2.000_187_9e-13);
+    p = x2 * p + c(-8.604_671_5e-11);
+    p = x2 * p + c(5.122_297e-8);
+    p = x2 * p + c(1.485_722_4e-5);
+    p = x2 * p + c(6.372_619_3e-4);
+    p = x2 * p + c(4.893_524_6e-3);
+    p = p * x;
+    let mut q = x2 * c(1.198_258_4e-6) + c(1.185_347e-4);
+    q = x2 * q + c(2.268_434_6e-3);
+    q = x2 * q + c(4.893_525e-3);
     p / q
 }
 
-/// atan of t in [0, 1].
+/// atan of t in [0, 1] (both branches evaluated, then selected: the same
+/// value as the branchy form, and branch-free over lanes).
 #[inline(always)]
-fn atan_01(t: f32) -> f32 {
-    let mid = t > 0.414_213_57;
-    let xr = if mid { (t - 1.0) / (t + 1.0) } else { t };
-    let y0 = if mid { FRAC_PI_4 } else { 0.0 };
+fn atan_01<R: Real>(t: R) -> R {
+    let c = R::splat;
+    let mid = t.gt(c(0.414_213_57));
+    let one = c(1.0);
+    let xr = R::select(mid, (t - one) / (t + one), t);
+    let y0 = R::select(mid, c(FRAC_PI_4), c(0.0));
     let z = xr * xr;
-    let p =
-        (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * xr
-            + xr;
+    let p = (((c(8.053_744_5e-2) * z - c(1.387_768_6e-1)) * z + c(1.997_771_1e-1)) * z
+        - c(3.333_295e-1))
+        * z
+        * xr
+        + xr;
     y0 + p
 }
 
 /// atan2(y, x) in [-pi, pi]; atan2(0, 0) = 0.
 #[inline(always)]
-pub fn atan2_approx(y: f32, x: f32) -> f32 {
+pub fn atan2_approx<R: Real>(y: R, x: R) -> R {
+    let c = R::splat;
+    let zero = c(0.0);
     let ax = x.abs();
     let ay = y.abs();
     let mx = ax.max(ay);
     let mn = ax.min(ay);
-    let t = mn / mx.max(1e-30);
+    let t = mn / mx.max(c(1e-30));
     let mut a = atan_01(t);
-    if ay > ax {
-        a = FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = PI - a;
-    }
-    if y < 0.0 {
-        a = -a;
-    }
-    a
+    a = R::select(ay.gt(ax), c(FRAC_PI_2) - a, a);
+    a = R::select(x.lt(zero), c(PI) - a, a);
+    R::select(y.lt(zero), a.neg(), a)
 }
 
 /// (cos a, sin a) for small |a| (<= 0.5).
 #[inline(always)]
-pub fn sincos_small(a: f32) -> (f32, f32) {
+pub fn sincos_small<R: Real>(a: R) -> (R, R) {
+    let c = R::splat;
     let a2 = a * a;
-    let s = a * (1.0 + a2 * (-1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0))));
-    let c = 1.0 + a2 * (-0.5 + a2 * (1.0 / 24.0 + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40320.0))));
-    (c, s)
+    let s = a * (c(1.0) + a2 * (c(-1.0 / 6.0) + a2 * (c(1.0 / 120.0) + a2 * c(-1.0 / 5040.0))));
+    let co = c(1.0)
+        + a2 * (c(-0.5) + a2 * (c(1.0 / 24.0) + a2 * (c(-1.0 / 720.0) + a2 * c(1.0 / 40320.0))));
+    (co, s)
 }
 
 #[cfg(test)]

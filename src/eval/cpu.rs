@@ -10,13 +10,15 @@
 
 use rayon::prelude::*;
 
+use super::fast::{step_groups, FastLanes};
+use super::simd::{Portable, Simd};
 use super::{EvalSetup, Evaluator, RunPlan};
 use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::plume::Scenario;
-use crate::robot::{FrameView, Lanes, RobotChunk, RobotState, RobotStatic};
+use crate::robot::{RobotChunk, RobotState, RobotStatic};
 
-pub const LANES: usize = 8;
+pub const LANES: usize = super::simd::L;
 
 pub struct CpuEvaluator {
     setup: EvalSetup,
@@ -87,49 +89,55 @@ impl CpuEvaluator {
 /// Lane groups per cache block.
 const BLOCK_GROUPS: usize = 32;
 
-type Block<'a> = (&'a RobotStatic, &'a RobotChunk, &'a Scenario);
-
-fn run_block(
+/// Advances the robots `st` (lane groups of one scenario `s`; `gs` their
+/// genomes) by steps `ch.k0..ch.k1` on the fast path (`eval::fast`), with
+/// AVX2 when the CPU has it.
+pub fn run_block(
     rs: &RobotStatic,
     ch: &RobotChunk,
     s: &Scenario,
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
 ) {
-    let b: Block = (rs, ch, s);
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { run_block_avx2(b, st, gs) };
+            unsafe { run_block_avx2(rs, ch, s, st, gs) };
             return;
         }
     }
-    run_block_body(b, st, gs);
+    run_block_v::<Portable>(rs, ch, s, st, gs);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_block_avx2(b: Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>]) {
-    run_block_body(b, st, gs)
+unsafe fn run_block_avx2(
+    rs: &RobotStatic,
+    ch: &RobotChunk,
+    s: &Scenario,
+    st: &mut [Vec<RobotState>],
+    gs: &[Vec<&[f32]>],
+) {
+    run_block_v::<super::simd::Avx2>(rs, ch, s, st, gs)
 }
 
+/// `run_block` on lanes of type `V` (also used by the tests, with
+/// [`Portable`] on any CPU).
 #[inline(always)]
-fn run_block_body((rs, ch, s): Block, st: &mut [Vec<RobotState>], gs: &[Vec<&[f32]>]) {
-    let mut lanes: Vec<Lanes<LANES>> = st
+pub fn run_block_v<V: Simd>(
+    rs: &RobotStatic,
+    ch: &RobotChunk,
+    s: &Scenario,
+    st: &mut [Vec<RobotState>],
+    gs: &[Vec<&[f32]>],
+) {
+    let mut lanes: Vec<FastLanes<V>> = st
         .iter()
         .zip(gs)
-        .map(|(g, w)| Lanes::<LANES>::load(g, w))
+        .map(|(g, w)| FastLanes::load(g, w))
         .collect();
-    for k in ch.k0..ch.k1 {
-        let frame = FrameView {
-            conc: s.frame(k),
-            wind: s.wind_frame(k),
-        };
-        for l in lanes.iter_mut() {
-            l.robots_step(rs, ch, frame, k);
-        }
-    }
+    step_groups(rs, ch.source(), s, &mut lanes, ch.k0, ch.k1);
     for (l, g) in lanes.iter().zip(st.iter_mut()) {
         l.store(g);
     }

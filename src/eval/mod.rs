@@ -6,9 +6,11 @@
 //! knows about the GA.
 
 pub mod cpu;
+pub mod fast;
 pub mod gpu;
 pub mod plan;
 pub mod scalar;
+pub mod simd;
 pub mod trace;
 
 use std::sync::Arc;

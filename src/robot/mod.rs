@@ -134,6 +134,14 @@ pub fn act(rs: &RobotStatic, p: &mut Pose, v: f32, psi_dot: f32, key: u32, entit
     let f = (3.0 - (nhx * nhx + nhy * nhy)) * 0.5;
     p.hx = nhx * f;
     p.hy = nhy * f;
+    toroid(rs, p, key, entity, k);
+}
+
+/// The random toroid (step 5): a robot that left the world through the top
+/// or bottom wraps in y and draws a new x; through left/right wraps in x and
+/// draws a new y.
+#[inline(always)]
+pub fn toroid(rs: &RobotStatic, p: &mut Pose, key: u32, entity: u32, k: u32) {
     let lo = -rs.border;
     let hi = rs.area + rs.border;
     let span = hi - lo;

@@ -1,0 +1,405 @@
+//! The CPU backend's fast path: eight robots of one scenario stepped as one
+//! group in explicit 8-lane vectors ([`Simd`]: AVX2 intrinsics where the
+//! CPU has them, plain loops elsewhere). It computes exactly what the CPU
+//! twin of the kernel, `robot::Lanes::robots_step`, computes, operation for
+//! operation, so every result is bit-identical to the twin, to the scalar
+//! backend and (on the software adapter) to the WGSL kernel (tested).
+//!
+//! Why not the twin itself: LLVM does not vectorise the twin's loops over
+//! lanes reliably (its 100 hidden-to-hidden multiply-adds became scalar
+//! code with the accumulators in memory: ~108 of ~260 cycles per
+//! robot-step, see `benches/step_parts.rs`). Here every value of the step
+//! is one vector (`[V; N_HID]` of them stay in registers), the gathers of
+//! the concentration frame and the wind grid are the only per-lane work,
+//! branches become selects, and the rare random toroid falls back to the
+//! scalar helper for the lanes that left the world.
+
+// Index loops instead of iterator adaptors, `array::from_fn`, `map` or
+// `copy_from_slice`: those are not always inlined, and a call out of the
+// `#[target_feature]` caller turns every vector operation behind it into a
+// call too (a `z.map(tanh_approx)` made the whole step 4x slower).
+#![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
+
+use super::simd::{Simd, L};
+use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
+use crate::fastmath::{atan2_approx, sincos_small, tanh_approx, PI};
+use crate::robot::{toroid, Pose, RobotState, RobotStatic};
+
+/// Eight robots in vectors, their genomes transposed to `[gene][lane]`.
+pub struct FastLanes<V: Simd> {
+    x: V,
+    y: V,
+    hx: V,
+    hy: V,
+    cf: V,
+    h: [V; N_HID],
+    /// tanh(h + theta) of the current state (recomputed on load).
+    a: [V; N_HID],
+    c_sum: V::I,
+    passed: V::I,
+    n: [V::I; 4],
+    entity: [u32; L],
+    key: [u32; L],
+    w: Box<[V; N_GENES]>,
+}
+
+/// Per-batch constants as vectors.
+struct Consts<V: Simd> {
+    zero: V,
+    area: V,
+    cell: V,
+    nx1: V::I,
+    ny1: V::I,
+    nx: V::I,
+    thr: V::I,
+    wx0: V,
+    wy0: V,
+    wdx: V,
+    wgx_hi: V,
+    wgy_hi: V,
+    wnx2: V::I,
+    wny2: V::I,
+    wnx: V::I,
+    alpha: V,
+    one_m_alpha: V,
+    cf_floor: V,
+    c_max: V,
+    dt: V,
+    near_r2: V,
+    v_max: V,
+    psi_dot_max: V,
+    lo: V,
+    hi: V,
+}
+
+impl<V: Simd> Consts<V> {
+    #[inline(always)]
+    fn new(rs: &RobotStatic) -> Self {
+        let c = V::splat;
+        let i = V::isplat;
+        Consts {
+            zero: c(0.0),
+            area: c(rs.area),
+            cell: c(rs.cell),
+            nx1: i(rs.nx - 1),
+            ny1: i(rs.ny - 1),
+            nx: i(rs.nx),
+            thr: i(rs.thr),
+            wx0: c(rs.wx0),
+            wy0: c(rs.wy0),
+            wdx: c(rs.wdx),
+            wgx_hi: c((rs.wnx - 1) as f32),
+            wgy_hi: c((rs.wny - 1) as f32),
+            wnx2: i(rs.wnx - 2),
+            wny2: i(rs.wny - 2),
+            wnx: i(rs.wnx),
+            alpha: c(rs.cf_alpha),
+            one_m_alpha: c(1.0 - rs.cf_alpha),
+            cf_floor: c(rs.cf_floor),
+            c_max: c(rs.c_max),
+            dt: c(rs.dt),
+            near_r2: c(rs.near_r2),
+            v_max: c(rs.v_max),
+            psi_dot_max: c(rs.psi_dot_max),
+            lo: c(-rs.border),
+            hi: c(rs.area + rs.border),
+        }
+    }
+}
+
+/// WGSL's `mix(a, b, t) = a * (1 - t) + b * t` (as `plume::mix`).
+#[inline(always)]
+fn mix<V: Simd>(a: V, b: V, t: V) -> V {
+    a * (V::splat(1.0) - t) + b * t
+}
+
+#[inline(always)]
+fn f32s<F: Fn(usize) -> f32>(f: F) -> [f32; L] {
+    std::array::from_fn(f)
+}
+
+#[inline(always)]
+fn u32s<F: Fn(usize) -> u32>(f: F) -> [u32; L] {
+    std::array::from_fn(f)
+}
+
+impl<V: Simd> FastLanes<V> {
+    /// Loads robots `states` (1 to 8; missing lanes repeat the first, as the
+    /// twin does) with their genomes.
+    #[inline(always)]
+    pub fn load(states: &[RobotState], genomes: &[&[f32]]) -> Self {
+        assert!(!states.is_empty() && states.len() <= L && genomes.len() == states.len());
+        let last = states.len() - 1;
+        let st = |l: usize| &states[l.min(last)];
+        let g = |l: usize| genomes[l.min(last)];
+        let mut w: Box<[V; N_GENES]> = Box::new([V::splat(0.0); N_GENES]);
+        for i in 0..N_GENES {
+            w[i] = V::load(&f32s(|l| g(l)[i]));
+        }
+        let mut h = [V::splat(0.0); N_HID];
+        let mut a = [V::splat(0.0); N_HID];
+        for j in 0..N_HID {
+            h[j] = V::load(&f32s(|l| st(l).h[j]));
+            a[j] = tanh_approx(h[j] + w[THETA_H + j]);
+        }
+        let mut n = [V::isplat(0); 4];
+        for q in 0..4 {
+            n[q] = V::iload(&u32s(|l| st(l).n[q]));
+        }
+        FastLanes {
+            x: V::load(&f32s(|l| st(l).x)),
+            y: V::load(&f32s(|l| st(l).y)),
+            hx: V::load(&f32s(|l| st(l).hx)),
+            hy: V::load(&f32s(|l| st(l).hy)),
+            cf: V::load(&f32s(|l| st(l).cf)),
+            h,
+            a,
+            c_sum: V::iload(&u32s(|l| st(l).c_sum)),
+            passed: V::iload(&u32s(|l| st(l).passed)),
+            n,
+            entity: u32s(|l| st(l).entity),
+            key: u32s(|l| st(l).key),
+            w,
+        }
+    }
+
+    /// Writes the lanes back into `states` (only the first `states.len()`).
+    #[inline(always)]
+    pub fn store(&self, states: &mut [RobotState]) {
+        let f = |v: V| {
+            let mut a = [0f32; L];
+            v.store(&mut a);
+            a
+        };
+        let u = |v: V::I| {
+            let mut a = [0u32; L];
+            V::istore(v, &mut a);
+            a
+        };
+        let (x, y, hx, hy, cf) = (f(self.x), f(self.y), f(self.hx), f(self.hy), f(self.cf));
+        let (c_sum, passed) = (u(self.c_sum), u(self.passed));
+        let n = self.n.map(u);
+        let h = self.h.map(f);
+        for (l, s) in states.iter_mut().enumerate() {
+            s.x = x[l];
+            s.y = y[l];
+            s.hx = hx[l];
+            s.hy = hy[l];
+            s.cf = cf[l];
+            s.c_sum = c_sum[l];
+            s.passed = passed[l];
+            for q in 0..4 {
+                s.n[q] = n[q][l];
+            }
+            for j in 0..N_HID {
+                s.h[j] = h[j][l];
+            }
+        }
+    }
+
+    /// One step at step index `k` over frame (`conc`, `wind` as x, y pairs)
+    /// with the source at `src`: `robot::Lanes::robots_step` for 8 lanes.
+    #[inline(always)]
+    fn step(
+        &mut self,
+        rs: &RobotStatic,
+        c: &Consts<V>,
+        src: [f32; 2],
+        conc: &[u8],
+        wind: &[f32],
+        k: u32,
+    ) {
+        let (x, y) = (self.x, self.y);
+        // 1. sense: the reading (0 outside the area or below C_thr)
+        let inside = V::and(
+            V::and(V::ge(x, c.zero), V::ge(y, c.zero)),
+            V::and(x.lt(c.area), y.lt(c.area)),
+        );
+        let cx = V::imin(V::to_u32(x / c.cell), c.nx1);
+        let cy = V::imin(V::to_u32(y / c.cell), c.ny1);
+        let idx = V::iadd(V::imul(cy, c.nx), cx);
+        let raw = V::iselect(inside, V::gather_u8(conc, idx), V::isplat(0));
+        let rd = V::iselect(V::ige(raw, c.thr), raw, V::isplat(0));
+        self.c_sum = V::iadd(self.c_sum, rd);
+        let cr = V::from_u32(rd);
+        // the wind sensor: -u, bilinear in the wind grid
+        let gx = ((x - c.wx0) / c.wdx).clamp(c.zero, c.wgx_hi);
+        let gy = ((y - c.wy0) / c.wdx).clamp(c.zero, c.wgy_hi);
+        let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
+        let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
+        let fx = gx - V::from_u32(i0);
+        let fy = gy - V::from_u32(j0);
+        let n00 = V::iadd(V::imul(j0, c.wnx), i0);
+        let one = V::isplat(1);
+        let n10 = V::iadd(n00, one);
+        let n01 = V::iadd(n00, c.wnx);
+        let n11 = V::iadd(n01, one);
+        let mut up = [c.zero; 2];
+        for (comp, u) in up.iter_mut().enumerate() {
+            let at = |n: V::I| {
+                let i = V::iadd(V::iadd(n, n), V::isplat(comp as u32));
+                // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so every index is
+                // below 2 wnx wny <= wind.len() (checked in `step_groups`).
+                unsafe { V::gather_f32(wind, i) }
+            };
+            let a = mix(at(n00), at(n10), fx);
+            let b = mix(at(n01), at(n11), fx);
+            *u = mix(a, b, fy).neg();
+        }
+        // c_f and the inputs s1..s4
+        let f = (c.alpha * self.cf + c.one_m_alpha * cr).max(c.cf_floor);
+        self.cf = f;
+        let (hx, hy) = (self.hx, self.hy);
+        let dot = hx * up[0] + hy * up[1];
+        let crs = hx * up[1] - hy * up[0];
+        let two = V::splat(2.0);
+        let one_f = V::splat(1.0);
+        let pi = V::splat(PI);
+        let s: [V; N_IN] = [
+            (cr - f) / f,
+            two * f / c.c_max - one_f,
+            two * atan2_approx(crs.abs(), dot) / pi - one_f,
+            two * atan2_approx(dot.abs(), crs) / pi - one_f,
+        ];
+        // 2. CTRNN (the twin's order of additions)
+        let o = self.think(c, &s);
+        // 3. accumulate at the sensing position
+        let dx = x - V::splat(src[0]);
+        let dy = y - V::splat(src[1]);
+        let q = (dx * dx + dy * dy).le(c.near_r2);
+        let o4 = o[3].ge(c.zero);
+        let (nq, no4) = (V::not(q), V::not(o4));
+        self.n[0] = V::iinc(self.n[0], V::and(nq, no4));
+        self.n[1] = V::iinc(self.n[1], V::and(nq, o4));
+        self.n[2] = V::iinc(self.n[2], V::and(q, no4));
+        self.n[3] = V::iinc(self.n[3], V::and(q, o4));
+        self.passed = V::ior1(self.passed, q);
+        // 4. act
+        let half = V::splat(0.5);
+        let v = (o[2] + one_f) * half * c.v_max;
+        let wr = (o[1] - o[0]) * half * c.psi_dot_max;
+        let nx = x + v * hx * c.dt;
+        let ny = y + v * hy * c.dt;
+        let (ca, sa) = sincos_small(wr * c.dt);
+        let nhx = hx * ca - hy * sa;
+        let nhy = hx * sa + hy * ca;
+        let g = (V::splat(3.0) - (nhx * nhx + nhy * nhy)) * half;
+        self.hx = nhx * g;
+        self.hy = nhy * g;
+        self.x = nx;
+        self.y = ny;
+        // 5. random toroid, for the lanes that left the world (rare)
+        let out = V::or(
+            V::or(nx.gt(c.hi), nx.lt(c.lo)),
+            V::or(ny.gt(c.hi), ny.lt(c.lo)),
+        );
+        if V::any(out) {
+            self.toroid(rs, k);
+        }
+    }
+
+    /// The scalar toroid on every lane (a no-op for lanes inside the world).
+    #[cold]
+    #[inline(never)]
+    fn toroid(&mut self, rs: &RobotStatic, k: u32) {
+        let (mut x, mut y, mut hx, mut hy) = ([0f32; L], [0f32; L], [0f32; L], [0f32; L]);
+        self.x.store(&mut x);
+        self.y.store(&mut y);
+        self.hx.store(&mut hx);
+        self.hy.store(&mut hy);
+        for l in 0..L {
+            let mut p = Pose {
+                x: x[l],
+                y: y[l],
+                hx: hx[l],
+                hy: hy[l],
+            };
+            toroid(rs, &mut p, self.key[l], self.entity[l], k);
+            (x[l], y[l]) = (p.x, p.y);
+        }
+        self.x = V::load(&x);
+        self.y = V::load(&y);
+    }
+
+    /// The CTRNN step: the twin's `Lanes::think`, one vector per neuron.
+    #[inline(always)]
+    fn think(&mut self, c: &Consts<V>, s: &[V; N_IN]) -> [V; N_OUT] {
+        let w = &*self.w;
+        let mut acc = [self.h[0].neg(); N_HID];
+        for i in 1..N_HID {
+            acc[i] = self.h[i].neg();
+        }
+        for j in 0..N_HID {
+            let aj = self.a[j];
+            for i in 0..N_HID {
+                acc[i] = acc[i] + w[W_HH + j * N_HID + i] * aj;
+            }
+        }
+        for (kk, &sk) in s.iter().enumerate() {
+            for i in 0..N_HID {
+                acc[i] = acc[i] + w[W_IN + kk * N_HID + i] * sk;
+            }
+        }
+        for i in 0..N_HID {
+            self.h[i] = self.h[i] + (c.dt * w[INV_TAU + i]) * acc[i];
+            self.a[i] = tanh_approx(self.h[i] + w[THETA_H + i]);
+        }
+        let mut z = [w[THETA_O]; N_OUT];
+        for i in 1..N_OUT {
+            z[i] = w[THETA_O + i];
+        }
+        for j in 0..N_HID {
+            let aj = self.a[j];
+            for i in 0..N_OUT {
+                z[i] = z[i] + w[W_HO + j * N_OUT + i] * aj;
+            }
+        }
+        for v in z.iter_mut() {
+            *v = tanh_approx(*v);
+        }
+        z
+    }
+}
+
+/// A scenario's frames as the fast path reads them.
+pub trait Frames {
+    fn conc(&self, k: u32) -> &[u8];
+    /// Wind of frame k as x, y pairs.
+    fn wind(&self, k: u32) -> &[f32];
+}
+
+impl Frames for crate::plume::Scenario {
+    #[inline(always)]
+    fn conc(&self, k: u32) -> &[u8] {
+        self.frame(k)
+    }
+    #[inline(always)]
+    fn wind(&self, k: u32) -> &[f32] {
+        bytemuck::cast_slice(self.wind_frame(k))
+    }
+}
+
+/// Advances `groups` (robots of scenario `frames` with the source at `src`)
+/// by steps `k0..k1` in lockstep, step by step, so each frame is read by
+/// every group while it is in cache.
+#[inline(always)]
+pub fn step_groups<V: Simd, F: Frames>(
+    rs: &RobotStatic,
+    src: [f32; 2],
+    frames: &F,
+    groups: &mut [FastLanes<V>],
+    k0: u32,
+    k1: u32,
+) {
+    let c = Consts::<V>::new(rs);
+    for k in k0..k1 {
+        let (conc, wind) = (frames.conc(k), frames.wind(k));
+        // the wind gathers rely on this (see `FastLanes::step`)
+        assert!(
+            wind.len() >= 2 * (rs.wnx as usize) * (rs.wny as usize) && rs.wnx >= 2 && rs.wny >= 2
+        );
+        for g in groups.iter_mut() {
+            g.step(rs, &c, src, conc, wind, k);
+        }
+    }
+}

@@ -1,0 +1,438 @@
+//! Eight-lane vectors for the CPU fast path (`eval::fast`): the [`Simd`]
+//! trait (f32 lanes, u32 lanes, lane masks, gathers) with two
+//! implementations: [`Avx2`] (`std::arch` AVX2 intrinsics; x86-64 only,
+//! picked at run time) and [`Portable`] (plain `[f32; 8]` loops, for every
+//! other CPU and as a reference in tests).
+//!
+//! Every operation is the IEEE operation the scalar code performs (no FMA,
+//! no reassociation, no approximate reciprocal), and comparisons, selects,
+//! `clamp`, `min`/`max` follow Rust's scalar semantics for the non-NaN values
+//! the robot step produces, so the fast path gives the same bits as the
+//! CPU twin `robot::Lanes::robots_step` (tested).
+
+// Each method is a single instruction or a lane loop; they are inlined into
+// `#[target_feature]` callers, where the intrinsics become plain instructions.
+#![allow(clippy::missing_safety_doc)]
+
+use std::ops::{Add, Div, Mul, Sub};
+
+pub use crate::fastmath::Real;
+
+/// Lanes per vector.
+pub const L: usize = 8;
+
+/// An 8-lane f32 vector with its u32 and mask companions.
+pub trait Simd: Real {
+    /// 8 u32 lanes.
+    type I: Copy;
+
+    fn load(a: &[f32; L]) -> Self;
+    fn store(self, a: &mut [f32; L]);
+    fn floor(self) -> Self;
+    fn le(self, o: Self) -> Self::M;
+    fn ge(self, o: Self) -> Self::M;
+    fn and(a: Self::M, b: Self::M) -> Self::M;
+    fn or(a: Self::M, b: Self::M) -> Self::M;
+    fn not(a: Self::M) -> Self::M;
+    fn any(m: Self::M) -> bool;
+
+    fn isplat(x: u32) -> Self::I;
+    fn iload(a: &[u32; L]) -> Self::I;
+    fn istore(v: Self::I, a: &mut [u32; L]);
+    fn iadd(a: Self::I, b: Self::I) -> Self::I;
+    /// Low 32 bits of the product (`wrapping_mul`).
+    fn imul(a: Self::I, b: Self::I) -> Self::I;
+    /// Unsigned min.
+    fn imin(a: Self::I, b: Self::I) -> Self::I;
+    /// `a >= b` for values below 2^31.
+    fn ige(a: Self::I, b: Self::I) -> Self::M;
+    fn iselect(m: Self::M, a: Self::I, b: Self::I) -> Self::I;
+    /// `a + 1` where `m`, else `a`.
+    fn iinc(a: Self::I, m: Self::M) -> Self::I;
+    /// `a | 1` where `m`, else `a`.
+    fn ior1(a: Self::I, m: Self::M) -> Self::I;
+    /// `x as u32` for lanes in [0, 2^31) (truncation toward zero).
+    fn to_u32(self) -> Self::I;
+    /// `i as f32` for lanes below 2^31.
+    fn from_u32(i: Self::I) -> Self;
+    /// `base[idx[l]] as u32` per lane (indices in bounds: checked).
+    fn gather_u8(base: &[u8], idx: Self::I) -> Self::I;
+    /// `base[idx[l]]` per lane.
+    ///
+    /// # Safety
+    /// Every lane of `idx` must be below `base.len()` (not checked on AVX2).
+    unsafe fn gather_f32(base: &[f32], idx: Self::I) -> Self;
+}
+
+/// `[f32; 8]` lanes in plain loops: any CPU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Portable(pub [f32; L]);
+
+/// Lane flags of [`Portable`].
+#[derive(Clone, Copy, Debug)]
+pub struct PMask(pub [bool; L]);
+
+macro_rules! lanes {
+    (|$l:ident| $e:expr) => {
+        std::array::from_fn(|$l| $e)
+    };
+}
+
+macro_rules! portable_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for Portable {
+            type Output = Portable;
+            #[inline(always)]
+            fn $f(self, o: Portable) -> Portable {
+                Portable(lanes!(|l| self.0[l] $op o.0[l]))
+            }
+        }
+    };
+}
+portable_op!(Add, add, +);
+portable_op!(Sub, sub, -);
+portable_op!(Mul, mul, *);
+portable_op!(Div, div, /);
+
+impl Real for Portable {
+    type M = PMask;
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        Portable([x; L])
+    }
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Portable(lanes!(|l| -self.0[l]))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Portable(lanes!(|l| self.0[l].abs()))
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        Portable(lanes!(|l| if self.0[l] > o.0[l] {
+            self.0[l]
+        } else {
+            o.0[l]
+        }))
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        Portable(lanes!(|l| if self.0[l] < o.0[l] {
+            self.0[l]
+        } else {
+            o.0[l]
+        }))
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> PMask {
+        PMask(lanes!(|l| self.0[l] < o.0[l]))
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> PMask {
+        PMask(lanes!(|l| self.0[l] > o.0[l]))
+    }
+    #[inline(always)]
+    fn select(m: PMask, a: Self, b: Self) -> Self {
+        Portable(lanes!(|l| if m.0[l] { a.0[l] } else { b.0[l] }))
+    }
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        let x = Self::select(self.lt(lo), lo, self);
+        Self::select(x.gt(hi), hi, x)
+    }
+}
+
+impl Simd for Portable {
+    type I = [u32; L];
+
+    #[inline(always)]
+    fn load(a: &[f32; L]) -> Self {
+        Portable(*a)
+    }
+    #[inline(always)]
+    fn store(self, a: &mut [f32; L]) {
+        *a = self.0;
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        Portable(lanes!(|l| self.0[l].floor()))
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> PMask {
+        PMask(lanes!(|l| self.0[l] <= o.0[l]))
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> PMask {
+        PMask(lanes!(|l| self.0[l] >= o.0[l]))
+    }
+    #[inline(always)]
+    fn and(a: PMask, b: PMask) -> PMask {
+        PMask(lanes!(|l| a.0[l] & b.0[l]))
+    }
+    #[inline(always)]
+    fn or(a: PMask, b: PMask) -> PMask {
+        PMask(lanes!(|l| a.0[l] | b.0[l]))
+    }
+    #[inline(always)]
+    fn not(a: PMask) -> PMask {
+        PMask(lanes!(|l| !a.0[l]))
+    }
+    #[inline(always)]
+    fn any(m: PMask) -> bool {
+        m.0.iter().any(|&b| b)
+    }
+    #[inline(always)]
+    fn isplat(x: u32) -> [u32; L] {
+        [x; L]
+    }
+    #[inline(always)]
+    fn iload(a: &[u32; L]) -> [u32; L] {
+        *a
+    }
+    #[inline(always)]
+    fn istore(v: [u32; L], a: &mut [u32; L]) {
+        *a = v;
+    }
+    #[inline(always)]
+    fn iadd(a: [u32; L], b: [u32; L]) -> [u32; L] {
+        lanes!(|l| a[l].wrapping_add(b[l]))
+    }
+    #[inline(always)]
+    fn imul(a: [u32; L], b: [u32; L]) -> [u32; L] {
+        lanes!(|l| a[l].wrapping_mul(b[l]))
+    }
+    #[inline(always)]
+    fn imin(a: [u32; L], b: [u32; L]) -> [u32; L] {
+        lanes!(|l| a[l].min(b[l]))
+    }
+    #[inline(always)]
+    fn ige(a: [u32; L], b: [u32; L]) -> PMask {
+        PMask(lanes!(|l| a[l] >= b[l]))
+    }
+    #[inline(always)]
+    fn iselect(m: PMask, a: [u32; L], b: [u32; L]) -> [u32; L] {
+        lanes!(|l| if m.0[l] { a[l] } else { b[l] })
+    }
+    #[inline(always)]
+    fn iinc(a: [u32; L], m: PMask) -> [u32; L] {
+        lanes!(|l| a[l] + m.0[l] as u32)
+    }
+    #[inline(always)]
+    fn ior1(a: [u32; L], m: PMask) -> [u32; L] {
+        lanes!(|l| a[l] | m.0[l] as u32)
+    }
+    #[inline(always)]
+    fn to_u32(self) -> [u32; L] {
+        lanes!(|l| self.0[l] as u32)
+    }
+    #[inline(always)]
+    fn from_u32(i: [u32; L]) -> Self {
+        Portable(lanes!(|l| i[l] as f32))
+    }
+    #[inline(always)]
+    fn gather_u8(base: &[u8], idx: [u32; L]) -> [u32; L] {
+        lanes!(|l| base[idx[l] as usize] as u32)
+    }
+    #[inline(always)]
+    unsafe fn gather_f32(base: &[f32], idx: [u32; L]) -> Self {
+        Portable(lanes!(|l| base[idx[l] as usize]))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use avx2::Avx2;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! AVX2 lanes. Only call these from code compiled with
+    //! `#[target_feature(enable = "avx2")]` on a CPU that has it
+    //! (`eval::fast` checks `is_x86_feature_detected!("avx2")`).
+
+    use super::{Real, Simd, L};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Sub};
+
+    #[derive(Clone, Copy, Debug)]
+    pub struct Avx2(pub __m256);
+
+    macro_rules! avx_op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for Avx2 {
+                type Output = Avx2;
+                #[inline(always)]
+                fn $f(self, o: Avx2) -> Avx2 {
+                    // SAFETY: used only inside AVX2 code on an AVX2 CPU.
+                    Avx2(unsafe { $intr(self.0, o.0) })
+                }
+            }
+        };
+    }
+    avx_op!(Add, add, _mm256_add_ps);
+    avx_op!(Sub, sub, _mm256_sub_ps);
+    avx_op!(Mul, mul, _mm256_mul_ps);
+    avx_op!(Div, div, _mm256_div_ps);
+
+    // SAFETY (every `unsafe` block below): these methods run only inside
+    // `#[target_feature(enable = "avx2")]` code on a CPU with AVX2, and every
+    // pointer access stays inside the slice it comes from (gathers check
+    // their indices first).
+    impl Real for Avx2 {
+        type M = __m256;
+        #[inline(always)]
+        fn splat(x: f32) -> Self {
+            Avx2(unsafe { _mm256_set1_ps(x) })
+        }
+        #[inline(always)]
+        fn neg(self) -> Self {
+            Avx2(unsafe { _mm256_xor_ps(self.0, _mm256_set1_ps(-0.0)) })
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            Avx2(unsafe { _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // maxps(a, b) = a > b ? a : b
+            Avx2(unsafe { _mm256_max_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            Avx2(unsafe { _mm256_min_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> __m256 {
+            unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn gt(self, o: Self) -> __m256 {
+            unsafe { _mm256_cmp_ps::<_CMP_GT_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn select(m: __m256, a: Self, b: Self) -> Self {
+            Avx2(unsafe { _mm256_blendv_ps(b.0, a.0, m) })
+        }
+        #[inline(always)]
+        fn clamp(self, lo: Self, hi: Self) -> Self {
+            let x = Self::select(self.lt(lo), lo, self);
+            Self::select(x.gt(hi), hi, x)
+        }
+    }
+
+    impl Simd for Avx2 {
+        type I = __m256i;
+
+        #[inline(always)]
+        fn load(a: &[f32; L]) -> Self {
+            Avx2(unsafe { _mm256_loadu_ps(a.as_ptr()) })
+        }
+        #[inline(always)]
+        fn store(self, a: &mut [f32; L]) {
+            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn floor(self) -> Self {
+            Avx2(unsafe { _mm256_floor_ps(self.0) })
+        }
+        #[inline(always)]
+        fn le(self, o: Self) -> __m256 {
+            unsafe { _mm256_cmp_ps::<_CMP_LE_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn ge(self, o: Self) -> __m256 {
+            unsafe { _mm256_cmp_ps::<_CMP_GE_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
+        fn and(a: __m256, b: __m256) -> __m256 {
+            unsafe { _mm256_and_ps(a, b) }
+        }
+        #[inline(always)]
+        fn or(a: __m256, b: __m256) -> __m256 {
+            unsafe { _mm256_or_ps(a, b) }
+        }
+        #[inline(always)]
+        fn not(a: __m256) -> __m256 {
+            unsafe { _mm256_xor_ps(a, _mm256_castsi256_ps(_mm256_set1_epi32(-1))) }
+        }
+        #[inline(always)]
+        fn any(m: __m256) -> bool {
+            unsafe { _mm256_movemask_ps(m) != 0 }
+        }
+        #[inline(always)]
+        fn isplat(x: u32) -> __m256i {
+            unsafe { _mm256_set1_epi32(x as i32) }
+        }
+        #[inline(always)]
+        fn iload(a: &[u32; L]) -> __m256i {
+            unsafe { _mm256_loadu_si256(a.as_ptr() as *const __m256i) }
+        }
+        #[inline(always)]
+        fn istore(v: __m256i, a: &mut [u32; L]) {
+            unsafe { _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, v) }
+        }
+        #[inline(always)]
+        fn iadd(a: __m256i, b: __m256i) -> __m256i {
+            unsafe { _mm256_add_epi32(a, b) }
+        }
+        #[inline(always)]
+        fn imul(a: __m256i, b: __m256i) -> __m256i {
+            unsafe { _mm256_mullo_epi32(a, b) }
+        }
+        #[inline(always)]
+        fn imin(a: __m256i, b: __m256i) -> __m256i {
+            unsafe { _mm256_min_epu32(a, b) }
+        }
+        #[inline(always)]
+        fn ige(a: __m256i, b: __m256i) -> __m256 {
+            // a >= b  <=>  !(b > a), signed (values below 2^31)
+            unsafe {
+                let gt = _mm256_cmpgt_epi32(b, a);
+                _mm256_castsi256_ps(_mm256_xor_si256(gt, _mm256_set1_epi32(-1)))
+            }
+        }
+        #[inline(always)]
+        fn iselect(m: __m256, a: __m256i, b: __m256i) -> __m256i {
+            unsafe {
+                _mm256_castps_si256(_mm256_blendv_ps(
+                    _mm256_castsi256_ps(b),
+                    _mm256_castsi256_ps(a),
+                    m,
+                ))
+            }
+        }
+        #[inline(always)]
+        fn iinc(a: __m256i, m: __m256) -> __m256i {
+            // a - (-1) where m
+            unsafe { _mm256_sub_epi32(a, _mm256_castps_si256(m)) }
+        }
+        #[inline(always)]
+        fn ior1(a: __m256i, m: __m256) -> __m256i {
+            unsafe {
+                _mm256_or_si256(
+                    a,
+                    _mm256_and_si256(_mm256_castps_si256(m), _mm256_set1_epi32(1)),
+                )
+            }
+        }
+        #[inline(always)]
+        fn to_u32(self) -> __m256i {
+            unsafe { _mm256_cvttps_epi32(self.0) }
+        }
+        #[inline(always)]
+        fn from_u32(i: __m256i) -> Self {
+            Avx2(unsafe { _mm256_cvtepi32_ps(i) })
+        }
+        #[inline(always)]
+        fn gather_u8(base: &[u8], idx: __m256i) -> __m256i {
+            let mut ix = [0u32; L];
+            Self::istore(idx, &mut ix);
+            let v: [u32; L] = std::array::from_fn(|l| base[ix[l] as usize] as u32);
+            Self::iload(&v)
+        }
+        #[inline(always)]
+        unsafe fn gather_f32(base: &[f32], idx: __m256i) -> Self {
+            // SAFETY: the caller guarantees every index is inside `base`.
+            Avx2(unsafe { _mm256_i32gather_ps::<4>(base.as_ptr(), idx) })
+        }
+    }
+}
