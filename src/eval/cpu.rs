@@ -11,14 +11,16 @@
 use rayon::prelude::*;
 
 use super::fast::{step_groups, FastLanes};
-use super::simd::{Portable, Simd};
+use super::simd::{Pair, Portable, Simd};
 use super::{EvalSetup, Evaluator, RunPlan};
 use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::plume::Scenario;
 use crate::robot::{RobotChunk, RobotState, RobotStatic};
 
-pub const LANES: usize = super::simd::L;
+/// Robots per lane group: two 8-lane vectors ([`Pair`]), so two groups' steps
+/// overlap in the core.
+pub const LANES: usize = 2 * super::simd::L;
 
 pub struct CpuEvaluator {
     setup: EvalSetup,
@@ -107,7 +109,7 @@ pub fn run_block(
             return;
         }
     }
-    run_block_v::<Portable>(rs, ch, s, st, gs);
+    run_block_v::<Pair<Portable>>(rs, ch, s, st, gs);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -119,7 +121,7 @@ unsafe fn run_block_avx2(
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
 ) {
-    run_block_v::<super::simd::Avx2>(rs, ch, s, st, gs)
+    run_block_v::<Pair<super::simd::Avx2>>(rs, ch, s, st, gs)
 }
 
 /// `run_block` on lanes of type `V` (also used by the tests, with

@@ -20,7 +20,7 @@
 // call too (a `z.map(tanh_approx)` made the whole step 4x slower).
 #![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
 
-use super::simd::{Simd, L};
+use super::simd::{Simd, MAX_L};
 use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
 use crate::fastmath::{atan2_approx, sincos_small, tanh_approx, PI};
 use crate::robot::{toroid, Pose, RobotState, RobotStatic};
@@ -38,8 +38,8 @@ pub struct FastLanes<V: Simd> {
     c_sum: V::I,
     passed: V::I,
     n: [V::I; 4],
-    entity: [u32; L],
-    key: [u32; L],
+    entity: [u32; MAX_L],
+    key: [u32; MAX_L],
     w: Box<[V; N_GENES]>,
 }
 
@@ -114,12 +114,12 @@ fn mix<V: Simd>(a: V, b: V, t: V) -> V {
 }
 
 #[inline(always)]
-fn f32s<F: Fn(usize) -> f32>(f: F) -> [f32; L] {
+fn f32s<F: Fn(usize) -> f32>(f: F) -> [f32; MAX_L] {
     std::array::from_fn(f)
 }
 
 #[inline(always)]
-fn u32s<F: Fn(usize) -> u32>(f: F) -> [u32; L] {
+fn u32s<F: Fn(usize) -> u32>(f: F) -> [u32; MAX_L] {
     std::array::from_fn(f)
 }
 
@@ -128,7 +128,7 @@ impl<V: Simd> FastLanes<V> {
     /// twin does) with their genomes.
     #[inline(always)]
     pub fn load(states: &[RobotState], genomes: &[&[f32]]) -> Self {
-        assert!(!states.is_empty() && states.len() <= L && genomes.len() == states.len());
+        assert!(!states.is_empty() && states.len() <= V::L && genomes.len() == states.len());
         let last = states.len() - 1;
         let st = |l: usize| &states[l.min(last)];
         let g = |l: usize| genomes[l.min(last)];
@@ -167,12 +167,12 @@ impl<V: Simd> FastLanes<V> {
     #[inline(always)]
     pub fn store(&self, states: &mut [RobotState]) {
         let f = |v: V| {
-            let mut a = [0f32; L];
+            let mut a = [0f32; MAX_L];
             v.store(&mut a);
             a
         };
         let u = |v: V::I| {
-            let mut a = [0u32; L];
+            let mut a = [0u32; MAX_L];
             V::istore(v, &mut a);
             a
         };
@@ -199,6 +199,7 @@ impl<V: Simd> FastLanes<V> {
 
     /// One step at step index `k` over frame (`conc`, `wind` as x, y pairs)
     /// with the source at `src`: `robot::Lanes::robots_step` for 8 lanes.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn step(
         &mut self,
@@ -207,6 +208,7 @@ impl<V: Simd> FastLanes<V> {
         src: [f32; 2],
         conc: &[u8],
         wind: &[f32],
+        next: Option<(&[u8], &[f32])>,
         k: u32,
     ) {
         let (x, y) = (self.x, self.y);
@@ -219,6 +221,10 @@ impl<V: Simd> FastLanes<V> {
         let cy = V::imin(V::to_u32(y / c.cell), c.ny1);
         let idx = V::iadd(V::imul(cy, c.nx), cx);
         let raw = V::iselect(inside, V::gather_u8(conc, idx), V::isplat(0));
+        if let Some((nc, _)) = next {
+            // the robot reads the next frame within a cell or two of here
+            V::prefetch(nc, idx);
+        }
         let rd = V::iselect(V::ige(raw, c.thr), raw, V::isplat(0));
         self.c_sum = V::iadd(self.c_sum, rd);
         let cr = V::from_u32(rd);
@@ -234,6 +240,10 @@ impl<V: Simd> FastLanes<V> {
         let n10 = V::iadd(n00, one);
         let n01 = V::iadd(n00, c.wnx);
         let n11 = V::iadd(n01, one);
+        if let Some((_, nw)) = next {
+            V::prefetch(nw, V::iadd(n00, n00));
+            V::prefetch(nw, V::iadd(n01, n01));
+        }
         let mut up = [c.zero; 2];
         for (comp, u) in up.iter_mut().enumerate() {
             let at = |n: V::I| {
@@ -302,12 +312,13 @@ impl<V: Simd> FastLanes<V> {
     #[cold]
     #[inline(never)]
     fn toroid(&mut self, rs: &RobotStatic, k: u32) {
-        let (mut x, mut y, mut hx, mut hy) = ([0f32; L], [0f32; L], [0f32; L], [0f32; L]);
+        let (mut x, mut y, mut hx, mut hy) =
+            ([0f32; MAX_L], [0f32; MAX_L], [0f32; MAX_L], [0f32; MAX_L]);
         self.x.store(&mut x);
         self.y.store(&mut y);
         self.hx.store(&mut hx);
         self.hy.store(&mut hy);
-        for l in 0..L {
+        for l in 0..V::L {
             let mut p = Pose {
                 x: x[l],
                 y: y[l],
@@ -381,7 +392,11 @@ impl Frames for crate::plume::Scenario {
 
 /// Advances `groups` (robots of scenario `frames` with the source at `src`)
 /// by steps `k0..k1` in lockstep, step by step, so each frame is read by
-/// every group while it is in cache.
+/// every group while it is in cache. Each robot prefetches the cells of
+/// frame k + 1 around its position while it steps through frame k: a
+/// scenario is ~80 MB, its frames come from memory, and a read that misses
+/// stalls its group's whole step (the reads of the concentration frame were
+/// half of all samples of `evolve` without the prefetch).
 #[inline(always)]
 pub fn step_groups<V: Simd, F: Frames>(
     rs: &RobotStatic,
@@ -394,12 +409,13 @@ pub fn step_groups<V: Simd, F: Frames>(
     let c = Consts::<V>::new(rs);
     for k in k0..k1 {
         let (conc, wind) = (frames.conc(k), frames.wind(k));
+        let next = (k + 1 < k1).then(|| (frames.conc(k + 1), frames.wind(k + 1)));
         // the wind gathers rely on this (see `FastLanes::step`)
         assert!(
             wind.len() >= 2 * (rs.wnx as usize) * (rs.wny as usize) && rs.wnx >= 2 && rs.wny >= 2
         );
         for g in groups.iter_mut() {
-            g.step(rs, &c, src, conc, wind, k);
+            g.step(rs, &c, src, conc, wind, next, k);
         }
     }
 }

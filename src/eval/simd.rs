@@ -18,16 +18,21 @@ use std::ops::{Add, Div, Mul, Sub};
 
 pub use crate::fastmath::Real;
 
-/// Lanes per vector.
+/// Lanes of the 8-wide types ([`Portable`], `Avx2`); [`Pair`] doubles them.
 pub const L: usize = 8;
+/// The most lanes any type here has.
+pub const MAX_L: usize = 16;
 
-/// An 8-lane f32 vector with its u32 and mask companions.
+/// An `L`-lane f32 vector with its u32 and mask companions.
 pub trait Simd: Real {
-    /// 8 u32 lanes.
+    /// Lanes.
+    const L: usize;
+    /// `L` u32 lanes.
     type I: Copy;
 
-    fn load(a: &[f32; L]) -> Self;
-    fn store(self, a: &mut [f32; L]);
+    /// The first `L` values of `a`.
+    fn load(a: &[f32]) -> Self;
+    fn store(self, a: &mut [f32]);
     fn floor(self) -> Self;
     fn le(self, o: Self) -> Self::M;
     fn ge(self, o: Self) -> Self::M;
@@ -37,8 +42,8 @@ pub trait Simd: Real {
     fn any(m: Self::M) -> bool;
 
     fn isplat(x: u32) -> Self::I;
-    fn iload(a: &[u32; L]) -> Self::I;
-    fn istore(v: Self::I, a: &mut [u32; L]);
+    fn iload(a: &[u32]) -> Self::I;
+    fn istore(v: Self::I, a: &mut [u32]);
     fn iadd(a: Self::I, b: Self::I) -> Self::I;
     /// Low 32 bits of the product (`wrapping_mul`).
     fn imul(a: Self::I, b: Self::I) -> Self::I;
@@ -57,11 +62,31 @@ pub trait Simd: Real {
     fn from_u32(i: Self::I) -> Self;
     /// `base[idx[l]] as u32` per lane (indices in bounds: checked).
     fn gather_u8(base: &[u8], idx: Self::I) -> Self::I;
+    /// Hints the cache to fetch `base[idx[l]]` of every lane (no effect on
+    /// results; indices past the end are ignored).
+    fn prefetch<T>(base: &[T], idx: Self::I);
     /// `base[idx[l]]` per lane.
     ///
     /// # Safety
     /// Every lane of `idx` must be below `base.len()` (not checked on AVX2).
     unsafe fn gather_f32(base: &[f32], idx: Self::I) -> Self;
+}
+
+/// Hints the cache to fetch `base[i]` (x86-64 only; nothing elsewhere or
+/// when `i` is past the end).
+#[inline(always)]
+pub fn prefetch_t0<T>(base: &[T], i: u32) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(p) = base.get(i as usize) {
+        // SAFETY: a prefetch of a valid address (SSE is part of x86-64).
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                p as *const T as *const i8,
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (base, i);
 }
 
 /// `[f32; 8]` lanes in plain loops: any CPU.
@@ -144,15 +169,16 @@ impl Real for Portable {
 }
 
 impl Simd for Portable {
+    const L: usize = L;
     type I = [u32; L];
 
     #[inline(always)]
-    fn load(a: &[f32; L]) -> Self {
-        Portable(*a)
+    fn load(a: &[f32]) -> Self {
+        Portable(a[..L].try_into().unwrap())
     }
     #[inline(always)]
-    fn store(self, a: &mut [f32; L]) {
-        *a = self.0;
+    fn store(self, a: &mut [f32]) {
+        a[..L].copy_from_slice(&self.0);
     }
     #[inline(always)]
     fn floor(self) -> Self {
@@ -187,12 +213,12 @@ impl Simd for Portable {
         [x; L]
     }
     #[inline(always)]
-    fn iload(a: &[u32; L]) -> [u32; L] {
-        *a
+    fn iload(a: &[u32]) -> [u32; L] {
+        a[..L].try_into().unwrap()
     }
     #[inline(always)]
-    fn istore(v: [u32; L], a: &mut [u32; L]) {
-        *a = v;
+    fn istore(v: [u32; L], a: &mut [u32]) {
+        a[..L].copy_from_slice(&v);
     }
     #[inline(always)]
     fn iadd(a: [u32; L], b: [u32; L]) -> [u32; L] {
@@ -235,8 +261,184 @@ impl Simd for Portable {
         lanes!(|l| base[idx[l] as usize] as u32)
     }
     #[inline(always)]
+    fn prefetch<T>(base: &[T], idx: [u32; L]) {
+        for i in idx {
+            prefetch_t0(base, i);
+        }
+    }
+    #[inline(always)]
     unsafe fn gather_f32(base: &[f32], idx: [u32; L]) -> Self {
         Portable(lanes!(|l| base[idx[l] as usize]))
+    }
+}
+
+/// Two vectors as one of twice the lanes: every operation is two independent
+/// instructions, so the out-of-order core overlaps two lane groups (one
+/// robot step is a ~600-cycle dependency chain of ~800 instructions, more
+/// than the reorder window holds: a single group leaves the core idle).
+#[derive(Clone, Copy, Debug)]
+pub struct Pair<V>(pub V, pub V);
+
+macro_rules! pair_op {
+    ($tr:ident, $f:ident) => {
+        impl<V: Simd> $tr for Pair<V> {
+            type Output = Pair<V>;
+            #[inline(always)]
+            fn $f(self, o: Pair<V>) -> Pair<V> {
+                Pair(self.0.$f(o.0), self.1.$f(o.1))
+            }
+        }
+    };
+}
+pair_op!(Add, add);
+pair_op!(Sub, sub);
+pair_op!(Mul, mul);
+pair_op!(Div, div);
+
+impl<V: Simd> Real for Pair<V> {
+    type M = (V::M, V::M);
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        Pair(V::splat(x), V::splat(x))
+    }
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Pair(self.0.neg(), self.1.neg())
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Pair(self.0.abs(), self.1.abs())
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        Pair(self.0.max(o.0), self.1.max(o.1))
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        Pair(self.0.min(o.0), self.1.min(o.1))
+    }
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        Pair(self.0.clamp(lo.0, hi.0), self.1.clamp(lo.1, hi.1))
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> Self::M {
+        (self.0.gt(o.0), self.1.gt(o.1))
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> Self::M {
+        (self.0.lt(o.0), self.1.lt(o.1))
+    }
+    #[inline(always)]
+    fn select(m: Self::M, a: Self, b: Self) -> Self {
+        Pair(V::select(m.0, a.0, b.0), V::select(m.1, a.1, b.1))
+    }
+}
+
+impl<V: Simd> Simd for Pair<V> {
+    const L: usize = 2 * V::L;
+    type I = (V::I, V::I);
+    #[inline(always)]
+    fn load(a: &[f32]) -> Self {
+        Pair(V::load(&a[..V::L]), V::load(&a[V::L..2 * V::L]))
+    }
+    #[inline(always)]
+    fn store(self, a: &mut [f32]) {
+        let (lo, hi) = a[..2 * V::L].split_at_mut(V::L);
+        self.0.store(lo);
+        self.1.store(hi);
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        Pair(self.0.floor(), self.1.floor())
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> Self::M {
+        (self.0.le(o.0), self.1.le(o.1))
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> Self::M {
+        (self.0.ge(o.0), self.1.ge(o.1))
+    }
+    #[inline(always)]
+    fn and(a: Self::M, b: Self::M) -> Self::M {
+        (V::and(a.0, b.0), V::and(a.1, b.1))
+    }
+    #[inline(always)]
+    fn or(a: Self::M, b: Self::M) -> Self::M {
+        (V::or(a.0, b.0), V::or(a.1, b.1))
+    }
+    #[inline(always)]
+    fn not(a: Self::M) -> Self::M {
+        (V::not(a.0), V::not(a.1))
+    }
+    #[inline(always)]
+    fn any(m: Self::M) -> bool {
+        V::any(V::or(m.0, m.1))
+    }
+    #[inline(always)]
+    fn isplat(x: u32) -> Self::I {
+        (V::isplat(x), V::isplat(x))
+    }
+    #[inline(always)]
+    fn iload(a: &[u32]) -> Self::I {
+        (V::iload(&a[..V::L]), V::iload(&a[V::L..2 * V::L]))
+    }
+    #[inline(always)]
+    fn istore(v: Self::I, a: &mut [u32]) {
+        let (lo, hi) = a[..2 * V::L].split_at_mut(V::L);
+        V::istore(v.0, lo);
+        V::istore(v.1, hi);
+    }
+    #[inline(always)]
+    fn iadd(a: Self::I, b: Self::I) -> Self::I {
+        (V::iadd(a.0, b.0), V::iadd(a.1, b.1))
+    }
+    #[inline(always)]
+    fn imul(a: Self::I, b: Self::I) -> Self::I {
+        (V::imul(a.0, b.0), V::imul(a.1, b.1))
+    }
+    #[inline(always)]
+    fn imin(a: Self::I, b: Self::I) -> Self::I {
+        (V::imin(a.0, b.0), V::imin(a.1, b.1))
+    }
+    #[inline(always)]
+    fn ige(a: Self::I, b: Self::I) -> Self::M {
+        (V::ige(a.0, b.0), V::ige(a.1, b.1))
+    }
+    #[inline(always)]
+    fn iselect(m: Self::M, a: Self::I, b: Self::I) -> Self::I {
+        (V::iselect(m.0, a.0, b.0), V::iselect(m.1, a.1, b.1))
+    }
+    #[inline(always)]
+    fn iinc(a: Self::I, m: Self::M) -> Self::I {
+        (V::iinc(a.0, m.0), V::iinc(a.1, m.1))
+    }
+    #[inline(always)]
+    fn ior1(a: Self::I, m: Self::M) -> Self::I {
+        (V::ior1(a.0, m.0), V::ior1(a.1, m.1))
+    }
+    #[inline(always)]
+    fn to_u32(self) -> Self::I {
+        (self.0.to_u32(), self.1.to_u32())
+    }
+    #[inline(always)]
+    fn from_u32(i: Self::I) -> Self {
+        Pair(V::from_u32(i.0), V::from_u32(i.1))
+    }
+    #[inline(always)]
+    fn gather_u8(base: &[u8], idx: Self::I) -> Self::I {
+        (V::gather_u8(base, idx.0), V::gather_u8(base, idx.1))
+    }
+    #[inline(always)]
+    fn prefetch<T>(base: &[T], idx: Self::I) {
+        V::prefetch(base, idx.0);
+        V::prefetch(base, idx.1);
+    }
+    #[inline(always)]
+    unsafe fn gather_f32(base: &[f32], idx: Self::I) -> Self {
+        // SAFETY: the caller's guarantee covers both halves.
+        unsafe { Pair(V::gather_f32(base, idx.0), V::gather_f32(base, idx.1)) }
     }
 }
 
@@ -320,14 +522,17 @@ mod avx2 {
     }
 
     impl Simd for Avx2 {
+        const L: usize = L;
         type I = __m256i;
 
         #[inline(always)]
-        fn load(a: &[f32; L]) -> Self {
+        fn load(a: &[f32]) -> Self {
+            assert!(a.len() >= L);
             Avx2(unsafe { _mm256_loadu_ps(a.as_ptr()) })
         }
         #[inline(always)]
-        fn store(self, a: &mut [f32; L]) {
+        fn store(self, a: &mut [f32]) {
+            assert!(a.len() >= L);
             unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) }
         }
         #[inline(always)]
@@ -363,11 +568,13 @@ mod avx2 {
             unsafe { _mm256_set1_epi32(x as i32) }
         }
         #[inline(always)]
-        fn iload(a: &[u32; L]) -> __m256i {
+        fn iload(a: &[u32]) -> __m256i {
+            assert!(a.len() >= L);
             unsafe { _mm256_loadu_si256(a.as_ptr() as *const __m256i) }
         }
         #[inline(always)]
-        fn istore(v: __m256i, a: &mut [u32; L]) {
+        fn istore(v: __m256i, a: &mut [u32]) {
+            assert!(a.len() >= L);
             unsafe { _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, v) }
         }
         #[inline(always)]
@@ -428,6 +635,14 @@ mod avx2 {
             Self::istore(idx, &mut ix);
             let v: [u32; L] = std::array::from_fn(|l| base[ix[l] as usize] as u32);
             Self::iload(&v)
+        }
+        #[inline(always)]
+        fn prefetch<T>(base: &[T], idx: __m256i) {
+            let mut ix = [0u32; L];
+            Self::istore(idx, &mut ix);
+            for i in ix {
+                super::prefetch_t0(base, i);
+            }
         }
         #[inline(always)]
         unsafe fn gather_f32(base: &[f32], idx: __m256i) -> Self {

@@ -164,3 +164,114 @@ fn full_runs_agree_statistically() {
         );
     }
 }
+
+/// The CPU fast path (`eval::fast`) gives the CPU twin's bits with every
+/// vector type it can run on: 8-lane portable loops, AVX2, and both doubled
+/// (`Pair`, the evaluator's choice), for full groups and for a partial one
+/// (missing lanes repeat the first), over 600 steps from random starts in
+/// the world (so robots cross the toroid and leave and enter the plume).
+#[test]
+fn fast_path_equals_twin_for_every_vector_type() {
+    use gpuevo::eval::cpu::run_block_v;
+    use gpuevo::eval::simd::{Pair, Portable, Simd};
+    use gpuevo::robot::{FrameView, Lanes, RobotChunk, RobotState};
+    let setup = setup();
+    let rs = setup.robot_static();
+    let genomes = random_genomes(45, 17);
+    let plan = RunPlan::build(31, 45, &[1], 1, StartMode::Random, &setup.robot);
+    let states = setup.initial_states(&plan);
+    let scen = &setup.scenarios[1];
+    let ch = RobotChunk::new(0, 600, 0, 1, scen);
+    // the twin, one robot at a time
+    let twin: Vec<RobotState> = states
+        .iter()
+        .map(|s| {
+            let mut l = Lanes::<1>::load(&[*s], &[genomes[s.genome as usize].genes()]);
+            for k in 0..600 {
+                let f = FrameView {
+                    conc: scen.frame(k),
+                    wind: scen.wind_frame(k),
+                };
+                l.robots_step(&rs, &ch, f, k);
+            }
+            let mut out = [*s];
+            l.store(&mut out);
+            out[0]
+        })
+        .collect();
+    let wrapped = twin
+        .iter()
+        .zip(&states)
+        .filter(|(a, b)| (a.x - b.x).abs() > 30.0 || (a.y - b.y).abs() > 30.0)
+        .count();
+    assert!(
+        wrapped > 0,
+        "no robot moved far: the test would not see the toroid"
+    );
+    fn run<V: Simd>(
+        rs: &gpuevo::robot::RobotStatic,
+        ch: &RobotChunk,
+        scen: &Scenario,
+        states: &[RobotState],
+        genomes: &[gpuevo::ctrnn::Genome],
+    ) -> Vec<RobotState> {
+        let mut st: Vec<Vec<RobotState>> = states.chunks(V::L).map(|c| c.to_vec()).collect();
+        assert!(
+            st.last().unwrap().len() < V::L,
+            "the test needs a partial group"
+        );
+        let gs: Vec<Vec<&[f32]>> = st
+            .iter()
+            .map(|g| {
+                g.iter()
+                    .map(|s| genomes[s.genome as usize].genes())
+                    .collect()
+            })
+            .collect();
+        run_block_v::<V>(rs, ch, scen, &mut st, &gs);
+        st.concat()
+    }
+    let check = |name: &str, got: Vec<RobotState>| {
+        assert_eq!(got.len(), twin.len());
+        for (i, (g, t)) in got.iter().zip(&twin).enumerate() {
+            assert_eq!(
+                bytemuck::bytes_of(g),
+                bytemuck::bytes_of(t),
+                "{name}: robot {i} differs from the twin"
+            );
+        }
+    };
+    check(
+        "portable",
+        run::<Portable>(&rs, &ch, scen, &states, &genomes),
+    );
+    check(
+        "pair<portable>",
+        run::<Pair<Portable>>(&rs, &ch, scen, &states, &genomes),
+    );
+    #[cfg(target_arch = "x86_64")]
+    {
+        use gpuevo::eval::simd::Avx2;
+        assert!(
+            std::is_x86_feature_detected!("avx2"),
+            "this machine has no AVX2: the AVX2 fast path cannot be checked here"
+        );
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2<V: Simd>(
+            rs: &gpuevo::robot::RobotStatic,
+            ch: &RobotChunk,
+            scen: &Scenario,
+            states: &[RobotState],
+            genomes: &[gpuevo::ctrnn::Genome],
+        ) -> Vec<RobotState> {
+            run::<V>(rs, ch, scen, states, genomes)
+        }
+        // SAFETY: AVX2 is present (asserted above).
+        check("avx2", unsafe {
+            avx2::<Avx2>(&rs, &ch, scen, &states, &genomes)
+        });
+        check("pair<avx2>", unsafe {
+            avx2::<Pair<Avx2>>(&rs, &ch, scen, &states, &genomes)
+        });
+    }
+}
