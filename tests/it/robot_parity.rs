@@ -51,7 +51,7 @@ fn states_agree_for_100_steps() {
     let setup = setup();
     let ctx = gpu();
     let cpu = CpuEvaluator::new(setup.clone());
-    let gpu = GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap();
+    let mut gpu = GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap();
     let genomes = random_genomes(64, 3);
     // start inside the plume so sensors see odor from the first step
     let plan = RunPlan::build(21, 64, &[0, 1], 2, StartMode::Plume, &setup.robot);
@@ -273,5 +273,36 @@ fn fast_path_equals_twin_for_every_vector_type() {
         check("pair<avx2>", unsafe {
             avx2::<Pair<Avx2>>(&rs, &ch, scen, &states, &genomes)
         });
+    }
+}
+
+/// A batch larger than the device's storage binding is split into
+/// sub-batches (here forced by a 16-genome limit), with the same results
+/// as one batch, on the software adapter.
+#[test]
+fn gpu_batch_split_by_binding_limit_changes_nothing() {
+    let setup = setup();
+    let ctx = gpu();
+    let genomes = random_genomes(40, 5);
+    let plan = RunPlan::build(8, 40, &[0, 1], 4, StartMode::Random, &setup.robot);
+    let mut one = GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap();
+    let a = one.evaluate(&genomes, &plan).unwrap();
+    assert_eq!(one.last_batches(), 1);
+    let mut split = GpuEvaluator::new(ctx.clone(), setup.clone())
+        .unwrap()
+        .with_binding_limit(16 * 204 * 4);
+    let b = split.evaluate(&genomes, &plan).unwrap();
+    assert!(
+        split.last_batches() >= 10,
+        "{} sub-batches",
+        split.last_batches()
+    );
+    assert_eq!(a, b);
+    // and the CPU backend agrees with both (bit for bit on the software adapter)
+    let c = CpuEvaluator::new(setup.clone())
+        .evaluate(&genomes, &plan)
+        .unwrap();
+    if ctx.is_software() {
+        assert_eq!(a, c);
     }
 }
