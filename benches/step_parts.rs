@@ -9,12 +9,16 @@
 //! Parts: `conc` (the u8 frame gather and threshold), `wind` (bilinear wind
 //! sample), `inputs` (c_f filter, s1..s4 with two atan2), `ctrnn` (the CTRNN
 //! update and outputs: 180 multiply-adds, 14 tanh), `act` (accumulators,
-//! kinematics, toroid), `step` (the whole `robots_step`), `step_fast` (the
-//! evaluator's fast path, `eval::cpu::step_block`).
+//! kinematics, toroid), `step` (the whole step). `twin/*` times the CPU
+//! twin's helpers (`robot::Lanes<8>`, what the evaluator ran before issue
+//! 13), `fast/*` the phases of the evaluator's fast path
+//! (`eval::fast::FastLanes` on `Pair<Avx2>`, 16 lanes), on the same robots.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gpuevo::config::{Preset, PresetKind};
 use gpuevo::ctrnn::{random_genomes, N_IN};
+use gpuevo::eval::fast::{Consts, FastLanes, Frames};
+use gpuevo::eval::simd::{Avx2, Pair, Real, Simd};
 use gpuevo::eval::{cpu, EvalSetup, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel, Scenario};
 use gpuevo::robot::{
@@ -26,21 +30,24 @@ const L: usize = cpu::LANES;
 const GROUPS: usize = 32;
 const WARM: u32 = 200;
 const STEPS: u32 = 100;
+// (frames WARM..=WARM + STEPS are read: one more for the prefetch)
 
 struct Fixture {
     rs: RobotStatic,
     ch: RobotChunk,
     scen: Scenario,
     lanes: Vec<Lanes<L>>,
-    genomes: Vec<gpuevo::ctrnn::Genome>,
-    /// Genome of each robot, in lane order.
-    genome_of: Vec<u32>,
+    /// The same robots in the fast path's 16-lane groups.
+    fast: Vec<FastLanes<Fast>>,
 }
+
+/// The evaluator's vector type on this CPU kind.
+type Fast = Pair<Avx2>;
 
 fn fixture() -> Fixture {
     let mut p = Preset::builtin(PresetKind::Low).unwrap();
-    p.plume.frames = WARM + STEPS;
-    p.robot.steps = WARM + STEPS;
+    p.plume.frames = WARM + STEPS + 1;
+    p.robot.steps = WARM + STEPS + 1;
     let scen = plume::cpu::generate(&PlumeModel::new(&p, p.train_seeds[0]), |_| {});
     let setup = EvalSetup::new(&p, vec![scen.clone()]).unwrap();
     let n = GROUPS * L;
@@ -68,13 +75,38 @@ fn fixture() -> Fixture {
             l.robots_step(&rs, &ch, f, k);
         }
     }
+    assert!(
+        std::is_x86_feature_detected!("avx2"),
+        "the per-part bench measures the AVX2 fast path; this CPU has no AVX2"
+    );
+    let warm: Vec<RobotState> = lanes
+        .iter()
+        .flat_map(|lg| {
+            let mut s = vec![RobotState::default(); L];
+            lg.store(&mut s);
+            for (l, r) in s.iter_mut().enumerate() {
+                (r.entity, r.key) = (lg.entity[l], lg.key[l]);
+            }
+            s
+        })
+        .collect();
+    let fast = warm
+        .chunks(Fast::L)
+        .zip(states.chunks(Fast::L))
+        .map(|(w, s0)| {
+            let g: Vec<&[f32]> = s0
+                .iter()
+                .map(|s| genomes[s.genome as usize].genes())
+                .collect();
+            FastLanes::load(w, &g)
+        })
+        .collect();
     Fixture {
+        fast,
         rs,
         ch,
         scen,
         lanes,
-        genome_of: states.iter().map(|s| s.genome).collect(),
-        genomes,
     }
 }
 
@@ -203,51 +235,141 @@ part!(step, |fx, lanes| {
     lanes[0].x[0]
 });
 
-/// The evaluator's fast path (`eval::fast`, AVX2 when present) over the
-/// same robots, loads and stores included (once per 100 steps here; once
-/// per run in the evaluator).
-fn step_fast(fx: &Fixture, lanes: &mut [Lanes<L>]) -> f32 {
-    let ch = RobotChunk::new(WARM, WARM + STEPS, 0, L as u32, &fx.scen);
-    let mut st: Vec<Vec<RobotState>> = lanes
-        .iter()
-        .map(|lg| {
-            let mut s = vec![RobotState::default(); L];
-            lg.store(&mut s);
-            for (l, r) in s.iter_mut().enumerate() {
-                (r.entity, r.key) = (lg.entity[l], lg.key[l]);
+/// Like `part!`, over the fast path's groups.
+macro_rules! fast_part {
+    ($name:ident, |$fx:ident, $lanes:ident, $c:ident| $body:block) => {
+        fn $name(fx: &Fixture, lanes: &mut [FastLanes<Fast>]) -> f32 {
+            #[inline(always)]
+            fn body($fx: &Fixture, $lanes: &mut [FastLanes<Fast>]) -> f32 {
+                let $c = Consts::<Fast>::new(&$fx.rs);
+                $body
             }
-            s
-        })
-        .collect();
-    let gs: Vec<Vec<&[f32]>> = fx
-        .genome_of
-        .chunks(L)
-        .map(|c| c.iter().map(|&g| fx.genomes[g as usize].genes()).collect())
-        .collect();
-    cpu::run_block(&fx.rs, &ch, &fx.scen, &mut st, &gs);
-    st[0][0].x
+            #[target_feature(enable = "avx2")]
+            unsafe fn avx2(fx: &Fixture, lanes: &mut [FastLanes<Fast>]) -> f32 {
+                body(fx, lanes)
+            }
+            // SAFETY: the fixture asserted AVX2.
+            unsafe { avx2(fx, lanes) }
+        }
+    };
 }
 
-/// One measured part.
+fn first(v: Fast) -> f32 {
+    let mut a = [0f32; 16];
+    v.store(&mut a);
+    a[0]
+}
+
+fast_part!(fast_conc, |fx, lanes, c| {
+    let mut acc = Fast::splat(0.0);
+    for k in WARM..WARM + STEPS {
+        let (conc, next) = (fx.scen.frame(k), fx.scen.frame(k + 1));
+        for g in lanes.iter_mut() {
+            acc = acc + g.reading(&c, conc, Some(next));
+        }
+    }
+    first(acc)
+});
+
+fast_part!(fast_wind, |fx, lanes, c| {
+    let mut acc = Fast::splat(0.0);
+    for k in WARM..WARM + STEPS {
+        let wind = fx.scen.wind(k);
+        let next = fx.scen.wind(k + 1);
+        for g in lanes.iter() {
+            let u = g.upwind(&c, wind, Some(next));
+            acc = acc + u[0] + u[1];
+        }
+    }
+    first(acc)
+});
+
+fast_part!(fast_inputs, |fx, lanes, c| {
+    let mut acc = Fast::splat(0.0);
+    for k in WARM..WARM + STEPS {
+        let cr = Fast::splat((k % 7) as f32);
+        for g in lanes.iter_mut() {
+            let s = g.inputs(&c, cr, [Fast::splat(0.3), Fast::splat(-0.2)]);
+            acc = acc + s[0] + s[1] + s[2] + s[3];
+        }
+    }
+    first(acc)
+});
+
+fast_part!(fast_ctrnn, |fx, lanes, c| {
+    let mut acc = Fast::splat(0.0);
+    for k in WARM..WARM + STEPS {
+        let s = [Fast::splat((k % 5) as f32 * 0.1); N_IN];
+        for g in lanes.iter_mut() {
+            let o = g.think(&c, &s);
+            acc = acc + o[0] + o[3];
+        }
+    }
+    first(acc)
+});
+
+fast_part!(fast_act, |fx, lanes, c| {
+    let o = [
+        Fast::splat(0.3),
+        Fast::splat(-0.1),
+        Fast::splat(0.2),
+        Fast::splat(0.5),
+    ];
+    for k in WARM..WARM + STEPS {
+        for g in lanes.iter_mut() {
+            g.act(&fx.rs, &c, fx.ch.source(), &o, k);
+        }
+    }
+    0.0
+});
+
+fast_part!(fast_step, |fx, lanes, c| {
+    for k in WARM..WARM + STEPS {
+        let f = (fx.scen.frame(k), fx.scen.wind(k));
+        let next = Some((fx.scen.frame(k + 1), fx.scen.wind(k + 1)));
+        for g in lanes.iter_mut() {
+            g.step(&fx.rs, &c, fx.ch.source(), f.0, f.1, next, k);
+        }
+    }
+    0.0
+});
+
+/// One measured part of the twin.
 type Part = fn(&Fixture, &mut [Lanes<L>]) -> f32;
+
+/// One measured part of the fast path.
+type FastPart = fn(&Fixture, &mut [FastLanes<Fast>]) -> f32;
 
 fn bench(c: &mut Criterion) {
     let fx = fixture();
     let mut g = c.benchmark_group("step_parts");
     g.sample_size(20);
     g.throughput(Throughput::Elements((GROUPS * L) as u64 * STEPS as u64));
-    let parts: [(&str, Part); 7] = [
+    let parts: [(&str, Part); 6] = [
         ("conc", conc),
         ("wind", wind),
         ("inputs", inputs),
         ("ctrnn", ctrnn),
         ("act", act_part),
         ("step", step),
-        ("step_fast", step_fast),
     ];
     for (name, f) in parts {
         let mut lanes = fx.lanes.clone();
-        g.bench_function(name, |b| {
+        g.bench_function(format!("twin/{name}"), |b| {
+            b.iter(|| std::hint::black_box(f(&fx, &mut lanes)))
+        });
+    }
+    let fast: [(&str, FastPart); 6] = [
+        ("conc", fast_conc),
+        ("wind", fast_wind),
+        ("inputs", fast_inputs),
+        ("ctrnn", fast_ctrnn),
+        ("act", fast_act),
+        ("step", fast_step),
+    ];
+    for (name, f) in fast {
+        let mut lanes = fx.fast.clone();
+        g.bench_function(format!("fast/{name}"), |b| {
             b.iter(|| std::hint::black_box(f(&fx, &mut lanes)))
         });
     }

@@ -26,6 +26,7 @@ use crate::fastmath::{atan2_approx, sincos_small, tanh_approx, PI};
 use crate::robot::{toroid, Pose, RobotState, RobotStatic};
 
 /// Eight robots in vectors, their genomes transposed to `[gene][lane]`.
+#[derive(Clone)]
 pub struct FastLanes<V: Simd> {
     x: V,
     y: V,
@@ -44,7 +45,8 @@ pub struct FastLanes<V: Simd> {
 }
 
 /// Per-batch constants as vectors.
-struct Consts<V: Simd> {
+pub struct Consts<V: Simd> {
+    wnodes: usize,
     zero: V,
     area: V,
     cell: V,
@@ -73,11 +75,17 @@ struct Consts<V: Simd> {
 }
 
 impl<V: Simd> Consts<V> {
+    /// The constants of `rs` (needs a wind grid of at least 2 x 2 nodes).
     #[inline(always)]
-    fn new(rs: &RobotStatic) -> Self {
+    pub fn new(rs: &RobotStatic) -> Self {
+        assert!(
+            rs.wnx >= 2 && rs.wny >= 2,
+            "the wind grid needs 2 x 2 nodes"
+        );
         let c = V::splat;
         let i = V::isplat;
         Consts {
+            wnodes: (rs.wnx as usize) * (rs.wny as usize),
             zero: c(0.0),
             area: c(rs.area),
             cell: c(rs.cell),
@@ -198,10 +206,12 @@ impl<V: Simd> FastLanes<V> {
     }
 
     /// One step at step index `k` over frame (`conc`, `wind` as x, y pairs)
-    /// with the source at `src`: `robot::Lanes::robots_step` for 8 lanes.
+    /// with the source at `src`: `robot::Lanes::robots_step` for `V::L`
+    /// lanes, as its five phases (each public, so `benches/step_parts.rs` can
+    /// time them one by one). `next` is frame k + 1, to prefetch.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn step(
+    pub fn step(
         &mut self,
         rs: &RobotStatic,
         c: &Consts<V>,
@@ -211,8 +221,18 @@ impl<V: Simd> FastLanes<V> {
         next: Option<(&[u8], &[f32])>,
         k: u32,
     ) {
+        let cr = self.reading(c, conc, next.map(|n| n.0));
+        let up = self.upwind(c, wind, next.map(|n| n.1));
+        let s = self.inputs(c, cr, up);
+        let o = self.think(c, &s);
+        self.act(rs, c, src, &o, k);
+    }
+
+    /// Phase 1a: the chemical reading (0 outside the area or below C_thr),
+    /// added to c_sum; prefetches the same cells of the next frame.
+    #[inline(always)]
+    pub fn reading(&mut self, c: &Consts<V>, conc: &[u8], next: Option<&[u8]>) -> V {
         let (x, y) = (self.x, self.y);
-        // 1. sense: the reading (0 outside the area or below C_thr)
         let inside = V::and(
             V::and(V::ge(x, c.zero), V::ge(y, c.zero)),
             V::and(x.lt(c.area), y.lt(c.area)),
@@ -221,14 +241,20 @@ impl<V: Simd> FastLanes<V> {
         let cy = V::imin(V::to_u32(y / c.cell), c.ny1);
         let idx = V::iadd(V::imul(cy, c.nx), cx);
         let raw = V::iselect(inside, V::gather_u8(conc, idx), V::isplat(0));
-        if let Some((nc, _)) = next {
+        if let Some(nc) = next {
             // the robot reads the next frame within a cell or two of here
             V::prefetch(nc, idx);
         }
         let rd = V::iselect(V::ige(raw, c.thr), raw, V::isplat(0));
         self.c_sum = V::iadd(self.c_sum, rd);
-        let cr = V::from_u32(rd);
-        // the wind sensor: -u, bilinear in the wind grid
+        V::from_u32(rd)
+    }
+
+    /// Phase 1b: the wind sensor, -u bilinear in the wind grid (`wind` must
+    /// hold at least 2 wnx wny values: `step_groups` checks).
+    #[inline(always)]
+    pub fn upwind(&self, c: &Consts<V>, wind: &[f32], next: Option<&[f32]>) -> [V; 2] {
+        let (x, y) = (self.x, self.y);
         let gx = ((x - c.wx0) / c.wdx).clamp(c.zero, c.wgx_hi);
         let gy = ((y - c.wy0) / c.wdx).clamp(c.zero, c.wgy_hi);
         let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
@@ -240,23 +266,29 @@ impl<V: Simd> FastLanes<V> {
         let n10 = V::iadd(n00, one);
         let n01 = V::iadd(n00, c.wnx);
         let n11 = V::iadd(n01, one);
-        if let Some((_, nw)) = next {
+        if let Some(nw) = next {
             V::prefetch(nw, V::iadd(n00, n00));
             V::prefetch(nw, V::iadd(n01, n01));
         }
+        assert!(wind.len() >= 2 * c.wnodes);
         let mut up = [c.zero; 2];
         for (comp, u) in up.iter_mut().enumerate() {
             let at = |n: V::I| {
                 let i = V::iadd(V::iadd(n, n), V::isplat(comp as u32));
                 // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so every index is
-                // below 2 wnx wny <= wind.len() (checked in `step_groups`).
+                // below 2 wnx wny <= wind.len() (asserted above).
                 unsafe { V::gather_f32(wind, i) }
             };
             let a = mix(at(n00), at(n10), fx);
             let b = mix(at(n01), at(n11), fx);
             *u = mix(a, b, fy).neg();
         }
-        // c_f and the inputs s1..s4
+        up
+    }
+
+    /// Phase 1c: c_f from reading `cr`, then the CTRNN inputs s1..s4.
+    #[inline(always)]
+    pub fn inputs(&mut self, c: &Consts<V>, cr: V, up: [V; 2]) -> [V; N_IN] {
         let f = (c.alpha * self.cf + c.one_m_alpha * cr).max(c.cf_floor);
         self.cf = f;
         let (hx, hy) = (self.hx, self.hy);
@@ -265,15 +297,19 @@ impl<V: Simd> FastLanes<V> {
         let two = V::splat(2.0);
         let one_f = V::splat(1.0);
         let pi = V::splat(PI);
-        let s: [V; N_IN] = [
+        [
             (cr - f) / f,
             two * f / c.c_max - one_f,
             two * atan2_approx(crs.abs(), dot) / pi - one_f,
             two * atan2_approx(dot.abs(), crs) / pi - one_f,
-        ];
-        // 2. CTRNN (the twin's order of additions)
-        let o = self.think(c, &s);
-        // 3. accumulate at the sensing position
+        ]
+    }
+
+    /// Phases 3-5: the cost accumulators at the sensing position, the move
+    /// from outputs `o`, and the random toroid for lanes that left the world.
+    #[inline(always)]
+    pub fn act(&mut self, rs: &RobotStatic, c: &Consts<V>, src: [f32; 2], o: &[V; N_OUT], k: u32) {
+        let (x, y, hx, hy) = (self.x, self.y, self.hx, self.hy);
         let dx = x - V::splat(src[0]);
         let dy = y - V::splat(src[1]);
         let q = (dx * dx + dy * dy).le(c.near_r2);
@@ -284,8 +320,8 @@ impl<V: Simd> FastLanes<V> {
         self.n[2] = V::iinc(self.n[2], V::and(q, no4));
         self.n[3] = V::iinc(self.n[3], V::and(q, o4));
         self.passed = V::ior1(self.passed, q);
-        // 4. act
         let half = V::splat(0.5);
+        let one_f = V::splat(1.0);
         let v = (o[2] + one_f) * half * c.v_max;
         let wr = (o[1] - o[0]) * half * c.psi_dot_max;
         let nx = x + v * hx * c.dt;
@@ -298,7 +334,6 @@ impl<V: Simd> FastLanes<V> {
         self.hy = nhy * g;
         self.x = nx;
         self.y = ny;
-        // 5. random toroid, for the lanes that left the world (rare)
         let out = V::or(
             V::or(nx.gt(c.hi), nx.lt(c.lo)),
             V::or(ny.gt(c.hi), ny.lt(c.lo)),
@@ -334,7 +369,7 @@ impl<V: Simd> FastLanes<V> {
 
     /// The CTRNN step: the twin's `Lanes::think`, one vector per neuron.
     #[inline(always)]
-    fn think(&mut self, c: &Consts<V>, s: &[V; N_IN]) -> [V; N_OUT] {
+    pub fn think(&mut self, c: &Consts<V>, s: &[V; N_IN]) -> [V; N_OUT] {
         let w = &*self.w;
         let mut acc = [self.h[0].neg(); N_HID];
         for i in 1..N_HID {
