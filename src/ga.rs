@@ -337,14 +337,20 @@ pub fn pygmo_reinsert(
             new_best = Some(i);
         }
     }
+    children[worst_index(costs)] = best.genes.clone();
+    (children, new_best)
+}
+
+/// The slot [`pygmo_reinsert`] gives the best ever: the first of equal
+/// worst costs.
+pub fn worst_index(costs: &[f64]) -> usize {
     let mut worst = 0;
     for (i, &c) in costs.iter().enumerate().skip(1) {
         if costs[worst] < c {
             worst = i;
         }
     }
-    children[worst] = best.genes.clone();
-    (children, new_best)
+    worst
 }
 
 /// A random initial population within bounds.

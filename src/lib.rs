@@ -47,6 +47,8 @@
 //!   constant wind, infinite world, replaced inputs), traces, wind-angle and
 //!   gradient histograms, generalisation maps, input replacement.
 //! * [`bench`] — throughput measurements behind `gpuevo bench`.
+//! * `cluster` — (`--features mpi`) the MPI transport of the island model
+//!   (`protocol::islands`): rsmpi's world communicator.
 //! * [`cli`] — clap structs (parse only) and the commands.
 //! * [`error`] — typed errors and their exit codes.
 //!
@@ -62,6 +64,8 @@
 pub mod analysis;
 pub mod bench;
 pub mod cli;
+#[cfg(feature = "mpi")]
+pub mod cluster;
 pub mod config;
 pub mod cost;
 pub mod ctrnn;

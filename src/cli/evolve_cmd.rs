@@ -1,6 +1,14 @@
 //! `gpuevo evolve`: resolves the run configuration, prepares the output
 //! folder (or resumes one), loads scenarios, runs the protocol with a
 //! progress bar and checkpoints, and prints the paper's Table 1.
+//!
+//! Under an MPI launcher (`mpirun -np R`, a `--features mpi` build) rank 0
+//! does all of that with the folder (it alone reads and writes it) and
+//! sends the starting state to the others; every rank then steps its
+//! block of the islands (`protocol::islands`), post-evaluates and tests
+//! its champions, and rank 0 writes the results. An error that every rank
+//! meets ends them all with its exit code; one that a rank meets alone
+//! aborts the MPI job.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -15,6 +23,7 @@ use crate::error::Error;
 use crate::gpu::Backend;
 use crate::protocol::checkpoint::{self, Checkpoint};
 use crate::protocol::config::{Overrides, RunConfig};
+use crate::protocol::islands::{self, Solo, Transport};
 use crate::protocol::{evolve, report};
 
 /// Exit code after Ctrl-C (checkpoint written).
@@ -68,8 +77,180 @@ fn not_empty(dir: &Path) -> anyhow::Error {
     .into()
 }
 
+/// How a rank's part of the run ended.
+enum Outcome {
+    Done,
+    /// Stopped at a safe point (checkpoint written): exit 130.
+    Interrupted,
+    /// Rank 0 met an error before any work and reported it: exit quietly with its code.
+    Quiet(i32),
+}
+
+/// The processes an MPI launcher started, from its environment (OpenMPI's
+/// or PMI's size); `None` when there is no launcher.
+fn launcher_size() -> Option<usize> {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
+        .iter()
+        .find_map(|v| std::env::var(v).ok()?.parse().ok())
+}
+
 pub fn run(a: EvolveArgs) -> Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(world) = crate::cluster::Mpi::from_env()? {
+        let r = run_on(a, &world);
+        return match r {
+            Ok(o) => {
+                drop(world);
+                finish(o)
+            }
+            // every rank meets the same errors before the work starts
+            // (bad input: rank 0 reports, the others exit with its code);
+            // an error on one rank alone ends the job
+            Err(e) if world.size() > 1 => {
+                eprintln!("error (MPI rank {}): {e}", world.rank());
+                for cause in e.chain().skip(1) {
+                    eprintln!("  caused by: {cause}");
+                }
+                let code = e
+                    .chain()
+                    .find_map(|c| c.downcast_ref::<Error>())
+                    .map_or(1, |c| c.exit_code());
+                world.abort(code)
+            }
+            Err(e) => Err(e),
+        };
+    }
+    if launcher_size().is_some_and(|n| n > 1) {
+        return Err(Error::Input(
+            "started by an MPI launcher with several processes, but this gpuevo was built without MPI: build it with `cargo build --release --features mpi` (each process would otherwise run the whole job on its own)".into(),
+        )
+        .into());
+    }
+    finish(run_on(a, &Solo)?)
+}
+
+fn finish(o: Outcome) -> Result<()> {
+    match o {
+        Outcome::Done => Ok(()),
+        Outcome::Interrupted => std::process::exit(EXIT_INTERRUPTED),
+        Outcome::Quiet(code) => std::process::exit(code),
+    }
+}
+
+/// What rank 0 found before any work.
+enum Start {
+    /// Run (or resume) from this state, writing into `dir` (locked).
+    Run {
+        dir: PathBuf,
+        ck: Checkpoint,
+        _lock: crate::io::Lock,
+    },
+    /// A finished run: nothing to do.
+    Finished,
+}
+
+/// The first message of rank 0 to the others: the state to run from, or
+/// "finished", or the exit code of the error it met.
+fn start_message(s: &Result<Start>) -> Vec<u8> {
+    match s {
+        Ok(Start::Run { ck, .. }) => {
+            let mut m = b"R".to_vec();
+            m.extend(serde_json::to_vec(ck).expect("checkpoint serialises"));
+            m
+        }
+        Ok(Start::Finished) => b"F".to_vec(),
+        Err(e) => {
+            let code = e
+                .chain()
+                .find_map(|c| c.downcast_ref::<Error>())
+                .map_or(1, |c| c.exit_code());
+            vec![b'E', code as u8]
+        }
+    }
+}
+
+fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
     let t_start = Instant::now();
+    let root = t.rank() == 0;
+    if !root {
+        // one rank speaks for the job
+        super::QUIET.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+    let start = if root {
+        prepare(&a, t.size())
+    } else {
+        Ok(Start::Finished)
+    };
+    let (dir, mut ck, _lock) = if t.size() > 1 {
+        let msg = t.broadcast(if root {
+            start_message(&start)
+        } else {
+            Vec::new()
+        })?;
+        match (start, msg.first()) {
+            (Ok(Start::Run { dir, ck, _lock }), _) if root => (Some(dir), ck, Some(_lock)),
+            (s, _) if root => {
+                s?;
+                return Ok(Outcome::Done);
+            }
+            (_, Some(b'R')) => {
+                // serde_json parses f32 and f64 exactly (float_roundtrip):
+                // every rank starts from rank 0's bits
+                let ck: Checkpoint = serde_json::from_slice(&msg[1..]).map_err(|e| {
+                    Error::Input(format!("the run state from MPI rank 0 does not parse: {e}"))
+                })?;
+                (None, ck, None)
+            }
+            (_, Some(b'F')) => return Ok(Outcome::Done),
+            (_, Some(b'E')) => return Ok(Outcome::Quiet(msg.get(1).copied().unwrap_or(1) as i32)),
+            _ => {
+                return Err(Error::Input("an unknown first message from MPI rank 0".into()).into())
+            }
+        }
+    } else {
+        match start? {
+            Start::Run { dir, ck, _lock } => (Some(dir), ck, Some(_lock)),
+            Start::Finished => return Ok(Outcome::Done),
+        }
+    };
+    let cfg = ck.config.clone();
+    let cache_dir = a
+        .cache
+        .clone()
+        .unwrap_or_else(crate::plume::cache::default_dir);
+    if !root {
+        crate::io::check_dir_writable(&cache_dir)?;
+    }
+    let shown = dir.clone().unwrap_or_default();
+    let dir = dir.as_deref();
+    if super::verbose() && root {
+        eprintln!("resolved configuration:\n{}", cfg.to_toml());
+    }
+    let backend = Backend::resolve(cfg.backend)?;
+    let active = islands::share(ck.evolutions.len(), t.rank(), t.size());
+    if root {
+        eprintln!("backend: {}", backend.describe());
+        if t.size() > 1 {
+            eprintln!(
+                "MPI: {} ranks, {} island{} each (rank 0: {:?})",
+                t.size(),
+                ck.evolutions.len() / t.size(),
+                if ck.evolutions.len() / t.size() == 1 {
+                    ""
+                } else {
+                    "s"
+                },
+                active
+            );
+        }
+        eprintln!("output:  {}", shown.display());
+    }
+    run_steps(t, dir, &mut ck, cfg, cache_dir, backend, active, t_start)
+}
+
+/// Rank 0 before any work: the configuration, the checks, the folder
+/// (locked) and the state to start from.
+fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
     // 1. the configuration (nothing is written yet)
     let (dir, cfg) = match &a.resume {
         Some(dir) => {
@@ -107,6 +288,15 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     };
     // 2. refuse what cannot fit, and what cannot be written, before any work
     crate::resources::check("this run", cfg.memory_estimate())?;
+    if ranks > cfg.evolutions as usize {
+        return Err(Error::Input(format!(
+            "{ranks} MPI ranks for {} island{}: every rank needs at least one (use at most {} ranks, or more --islands)",
+            cfg.evolutions,
+            if cfg.evolutions == 1 { "" } else { "s" },
+            cfg.evolutions
+        ))
+        .into());
+    }
     if a.resume.is_none() && !a.force && has_files(&dir)? {
         return Err(not_empty(&dir));
     }
@@ -117,9 +307,9 @@ pub fn run(a: EvolveArgs) -> Result<()> {
     crate::io::check_dir_writable(&cache_dir)?;
     crate::io::check_dir_writable(&dir)?;
     // 3. the folder is this process's until it exits (a second writer is refused)
-    let _lock = crate::io::lock_dir(&dir)?;
+    let lock = crate::io::lock_dir(&dir)?;
     crate::io::remove_stale_temps(&dir, None);
-    let mut ck = match &a.resume {
+    let ck = match &a.resume {
         Some(_) => {
             let ck = if dir.join(checkpoint::FILE).exists() {
                 let mut ck = Checkpoint::load(&dir)?;
@@ -157,7 +347,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                     "{} is a finished run: nothing to do (its results are in results.json; add --force to post-evaluate and test again)",
                     dir.display()
                 );
-                return Ok(());
+                return Ok(Start::Finished);
             }
             // the configuration on disk names the backend the run continues on
             crate::io::write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
@@ -188,13 +378,27 @@ pub fn run(a: EvolveArgs) -> Result<()> {
             evolve::initial_checkpoint(&cfg)
         }
     };
-    if super::verbose() {
-        eprintln!("resolved configuration:\n{}", cfg.to_toml());
-    }
-    let backend = Backend::resolve(cfg.backend)?;
-    eprintln!("backend: {}", backend.describe());
-    eprintln!("output:  {}", dir.display());
+    Ok(Start::Run {
+        dir,
+        ck,
+        _lock: lock,
+    })
+}
 
+/// Every rank: scenarios, evolution of its islands, post-evaluation and
+/// test; rank 0 (the one with `dir`) writes the files and prints.
+#[allow(clippy::too_many_arguments)]
+fn run_steps(
+    t: &dyn Transport,
+    dir: Option<&Path>,
+    ck: &mut Checkpoint,
+    cfg: RunConfig,
+    cache_dir: PathBuf,
+    backend: Backend,
+    active: std::ops::Range<usize>,
+    t_start: Instant,
+) -> Result<Outcome> {
+    let root = dir.is_some();
     let t0 = Instant::now();
     let p = &cfg.preset;
     let train = scenarios(p, &p.train_seeds, Some(&cache_dir), &backend)?;
@@ -210,7 +414,9 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 eprintln!("\nsecond Ctrl-C: exiting without a checkpoint");
                 std::process::exit(EXIT_INTERRUPTED);
             }
-            eprintln!("\nCtrl-C: stopping at the next safe point (end of a generation or of a chunk of runs) ...");
+            if !super::quiet() {
+                eprintln!("\nCtrl-C: stopping at the next safe point (end of a generation or of a chunk of runs) ...");
+            }
         });
     }
     let total = cfg.ga.generations as u64;
@@ -235,6 +441,9 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         .and_then(|v| v.parse().ok());
     let stop_flag = stop.clone();
     let mut progress = |g: u32, _t: u32, best: f64, mean: f64, rate: f64| {
+        if !root {
+            return;
+        }
         if pause_at == Some(g - 1) {
             eprintln!("gpuevo-test: paused at generation {}", g - 1);
             while !stop_flag.load(Ordering::SeqCst) {
@@ -260,44 +469,76 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         }
     };
     let mut save = |c: &Checkpoint| -> crate::error::Result<()> {
-        c.save(&dir)?;
-        report::write_progress_files(&dir, c)
+        match dir {
+            Some(dir) => {
+                c.save(dir)?;
+                report::write_progress_files(dir, c)
+            }
+            None => Ok(()),
+        }
     };
     let steps_before = ck.robot_steps;
-    let done = evolve::run_generations(&mut ck, ev.as_mut(), &stop, &mut save, &mut progress)?;
+    let done = evolve::run_generations_on(ck, ev.as_mut(), &stop, &mut save, &mut progress, t)?;
     pb.finish_and_clear();
     let t_evo = t1.elapsed().as_secs_f64();
     if !done {
-        eprintln!(
-            "interrupted: checkpoint written at generation {} of {}; continue with: gpuevo evolve --resume {}",
-            ck.next_generation,
-            cfg.ga.generations,
-            dir.display()
-        );
-        std::process::exit(EXIT_INTERRUPTED);
+        if let Some(dir) = dir {
+            eprintln!(
+                "interrupted: checkpoint written at generation {} of {}; continue with: gpuevo evolve --resume {}",
+                ck.next_generation,
+                cfg.ga.generations,
+                dir.display()
+            );
+        }
+        return Ok(Outcome::Interrupted);
     }
-    report::write_fitness_png(&dir, &ck)?;
-    eprintln!("evolution done in {t_evo:.1} s; post-evaluating {} bests per evolution and testing the champions ...", cfg.ga.generations);
+    if let Some(dir) = dir {
+        report::write_fitness_png(dir, ck)?;
+        eprintln!("evolution done in {t_evo:.1} s; post-evaluating {} bests per evolution and testing the champions ...", cfg.ga.generations);
+    }
     let t2 = Instant::now();
     let pb = bar(
         0,
         "post-evaluation [{bar:20}] {pos}/{len} runs eta {eta}",
         "",
     );
-    let res = evolve::post_and_test(&ck, ev.as_mut(), tev.as_mut(), &stop, &mut |done, total| {
-        pb.set_length(total as u64);
-        pb.set_position(done as u64);
-    });
+    // ranks are not stopped inside the post-evaluation (they would wait
+    // for each other); one process is
+    let never = AtomicBool::new(false);
+    let post_stop = if t.size() > 1 { &never } else { &*stop };
+    let res = evolve::post_and_test_of(
+        ck,
+        active,
+        ev.as_mut(),
+        tev.as_mut(),
+        post_stop,
+        &mut |done, total| {
+            pb.set_length(total as u64);
+            pb.set_position(done as u64);
+        },
+    );
     pb.finish_and_clear();
     let res = match res {
         Err(crate::error::Error::Interrupted(m)) => {
             eprintln!(
                 "interrupted: {}",
-                m.replace("DIR", &dir.display().to_string())
+                m.replace(
+                    "DIR",
+                    &dir.unwrap_or(Path::new("DIR")).display().to_string()
+                )
             );
-            std::process::exit(EXIT_INTERRUPTED);
+            return Ok(Outcome::Interrupted);
         }
         r => r?,
+    };
+    // every rank's champions, in island order, with their genes
+    let mut res = islands::gather_json(t, res)?;
+    for r in res.iter_mut() {
+        let st = &ck.evolutions[r.evolution as usize];
+        r.genes = st.bests[r.champion_generation as usize].genes.clone();
+    }
+    let Some(dir) = dir else {
+        return Ok(Outcome::Done);
     };
     let t_post = t2.elapsed().as_secs_f64();
     let timing = report::Timing {
@@ -306,8 +547,8 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         post_and_test: t_post,
     };
     let prov = crate::provenance::Provenance::now(backend.name(), &backend.describe());
-    report::write_results(&dir, &ck, &res, &backend.describe(), prov, timing)?;
-    report::write_manifest(&dir)?;
+    report::write_results(dir, ck, &res, &backend.describe(), prov, timing)?;
+    report::write_manifest(dir)?;
     outln!("{}", report::table_text(&res));
     let b = report::best_evolution(&res);
     outln!(
@@ -322,5 +563,5 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         (ck.robot_steps - steps_before) as f64 / t_evo.max(1e-9) / 1e6,
         t_start.elapsed().as_secs_f64()
     );
-    Ok(())
+    Ok(Outcome::Done)
 }

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::islands::{Migration, Topology, DEFAULT_MIGRATION};
 use crate::config::{Preset, PresetKind};
 use crate::error::{Error, Result};
 use crate::ga::{GaParams, Selection, Variant};
@@ -17,7 +18,8 @@ use crate::gpu::BackendChoice;
 pub struct RunConfig {
     /// Master seed; evolution e uses seed + e.
     pub seed: u64,
-    /// Independent evolutionary runs stepped in one batch.
+    /// Evolutionary runs stepped in one batch (islands when `migration`
+    /// is set, else independent).
     pub evolutions: u32,
     /// Runs per individual per generation (spread over the training scenarios).
     pub runs: u32,
@@ -35,6 +37,11 @@ pub struct RunConfig {
     /// file without the key predates it: off.
     #[serde(default)]
     pub crn: bool,
+    /// The island model: the evolutions are islands that exchange migrants
+    /// on this schedule (`protocol::islands`). Absent (and in runs made
+    /// before islands): independent evolutions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub migration: Option<Migration>,
     pub ga: GaParams,
     pub preset: Preset,
 }
@@ -51,6 +58,7 @@ pub struct RunConfigFile {
     pub checkpoint_every: Option<u32>,
     pub backend: Option<BackendChoice>,
     pub crn: Option<bool>,
+    pub migration: Option<Migration>,
     pub ga: Option<GaParams>,
     pub preset: Option<Preset>,
 }
@@ -73,8 +81,20 @@ pub struct Overrides {
     pub runs: Option<u32>,
     #[arg(long, help = with_default("Master seed; evolution e uses seed + e", DEFAULTS.seed))]
     pub seed: Option<u64>,
-    #[arg(long, help = with_default("Independent evolutionary runs stepped in one batch (the paper ran 6)", DEFAULTS.evolutions))]
+    #[arg(long, conflicts_with = "islands", help = with_default("Independent evolutionary runs stepped in one batch (the paper ran 6)", DEFAULTS.evolutions))]
     pub evolutions: Option<u32>,
+    /// Island model (PaGMO's archipelago): N evolutions (seeds seed..seed+N-1),
+    /// stepped in one batch (or spread over MPI ranks under mpirun), that
+    /// send copies of their best individuals to their neighbours, where they
+    /// replace the worst. Needs the pygmo GA variant (the default).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub islands: Option<u32>,
+    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..), help = with_default("With --islands: migrate after every G generations", DEFAULT_MIGRATION.every))]
+    pub migrate_every: Option<u32>,
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(1..), help = with_default("With --islands: individuals (an island's M best) sent to each neighbour, where they replace the worst", DEFAULT_MIGRATION.migrants))]
+    pub migrants: Option<u32>,
+    #[arg(long, value_enum, help = with_default("With --islands: ring (PaGMO's: both neighbours), one-way-ring (island i to i+1) or fully-connected", DEFAULT_MIGRATION.topology))]
+    pub topology: Option<Topology>,
     #[arg(long, help = with_default("Post-evaluation runs of every generation's best", DEFAULTS.post_runs))]
     pub post_runs: Option<u32>,
     #[arg(long, help = with_default("Test runs of the champion, from random starts and from inside the plume, each", DEFAULTS.test_runs))]
@@ -195,9 +215,38 @@ impl RunConfig {
             ga.selection = v;
         }
         let d = &DEFAULTS;
+        // --islands N: N evolutions that migrate (the file's schedule, or
+        // the default one); the migration flags adjust a schedule
+        let tuned = o.migrate_every.is_some() || o.migrants.is_some() || o.topology.is_some();
+        let mut migration = match (o.islands, f.migration) {
+            (Some(_), m) => Some(m.unwrap_or(DEFAULT_MIGRATION)),
+            (None, Some(m)) if o.evolutions.is_none() => Some(m),
+            (None, _) if tuned => {
+                return Err(Error::Input(
+                    "--migrate-every, --migrants and --topology set the island model's migration: give --islands N too".into(),
+                ))
+            }
+            // --evolutions K: independent evolutions, whatever the file says
+            (None, _) => None,
+        };
+        if let Some(m) = migration.as_mut() {
+            if let Some(v) = o.migrate_every {
+                m.every = v;
+            }
+            if let Some(v) = o.migrants {
+                m.migrants = v;
+            }
+            if let Some(v) = o.topology {
+                m.topology = v;
+            }
+        }
         let cfg = RunConfig {
             seed: o.seed.or(f.seed).unwrap_or(d.seed),
-            evolutions: o.evolutions.or(f.evolutions).unwrap_or(d.evolutions),
+            evolutions: o
+                .islands
+                .or(o.evolutions)
+                .or(f.evolutions)
+                .unwrap_or(d.evolutions),
             runs: o.runs.or(f.runs).unwrap_or(d.runs),
             post_runs: o.post_runs.or(f.post_runs).unwrap_or(d.post_runs),
             test_runs: o.test_runs.or(f.test_runs).unwrap_or(d.test_runs),
@@ -207,6 +256,7 @@ impl RunConfig {
                 .unwrap_or(d.checkpoint_every),
             backend: o.backend.or(f.backend).unwrap_or(d.backend),
             crn: o.crn.or(f.crn).unwrap_or(d.crn),
+            migration,
             ga,
             preset,
         };
@@ -229,6 +279,15 @@ impl RunConfig {
         }
         if self.evolutions > 1024 {
             return Err(Error::Input("at most 1024 evolutions".into()));
+        }
+        if let Some(m) = &self.migration {
+            if self.ga.variant != crate::ga::Variant::Pygmo {
+                return Err(Error::Input(
+                    "islands (migration) need the pygmo GA variant (the default), not --ga-variant paper-text".into(),
+                ));
+            }
+            m.validate(self.evolutions, self.ga.pop)
+                .map_err(Error::Input)?;
         }
         self.preset.validate().map_err(Error::Config)?;
         Ok(())

@@ -19,13 +19,23 @@
 //! the post-evaluation). With `ga.variant = "pygmo"` step 1-2 are PyGMO's
 //! generation (see `pygmo_generation`): two evaluations per generation.
 //!
-//! Evolution e depends only on seed + e and the backend, not on K.
+//! Evolution e depends only on seed + e and the backend, not on K. With
+//! `migration` set the evolutions are islands (`super::islands`): the same
+//! generations, plus migration between them on its schedule.
+//!
+//! Every function here can step a block of the evolutions (`active`, an
+//! MPI rank's islands) with the results it gets in the whole batch: keys
+//! are per evolution, and runs without a fixed toroid stream (non-CRN
+//! plans, the test) get the stream they have in the whole batch
+//! ([`pin_streams`]).
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use super::checkpoint::{BestEntry, Checkpoint, EvoState, GenRow};
 use super::config::RunConfig;
+use super::islands::{self, Transport};
 use crate::cost::RunResult;
 use crate::ctrnn::{self, Genome};
 use crate::error::{Error, Result};
@@ -128,6 +138,17 @@ fn plan_for(
     }
 }
 
+/// Gives every run of `plan` without a toroid stream the one it has at
+/// position `offset + j` of a batch evaluated in chunks of
+/// `eval::CHUNK_RUNS` (the evaluator numbers a chunk's runs from 0): the
+/// same draws as before, now independent of what else is in the batch.
+pub fn pin_streams(plan: &mut RunPlan, offset: usize) {
+    for (j, r) in plan.runs.iter_mut().enumerate() {
+        r.stream
+            .get_or_insert(((offset + j) % eval::CHUNK_RUNS) as u32);
+    }
+}
+
 /// The evaluation keys of generation `g` of evolutions `0..n` (one key per
 /// evolution and generation: under CRN, the generation's common seed).
 pub fn generation_keys(cfg: &RunConfig, n: usize, g: u32) -> Vec<u32> {
@@ -146,11 +167,15 @@ pub type SetCosts = (Vec<Vec<[f64; 6]>>, u64);
 
 /// A huge batch runs in chunks (`eval::CHUNK_RUNS`) with progress lines,
 /// and stops between chunks when `stop` is raised: then `Ok(None)`.
+/// `sets` are evolutions `first..` of a batch whose sets all have the
+/// length of `sets[0]`; their runs get the toroid streams they have in the
+/// whole batch.
 pub fn evaluate_sets(
     ev: &mut dyn Evaluator,
     cfg: &RunConfig,
     sets: &[Vec<Vec<f32>>],
     keys: &[u32],
+    first: usize,
     stop: &AtomicBool,
 ) -> Result<Option<SetCosts>> {
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
@@ -171,6 +196,8 @@ pub fn evaluate_sets(
         ));
         genomes.extend(genomes_of(set)?);
     }
+    let per_set = sets.first().map_or(0, |s| s.len()) * cfg.runs as usize;
+    pin_streams(&mut plan, first * per_set);
     let big = plan.len() > eval::CHUNK_RUNS;
     let mut within = |done: usize, total: usize| {
         if big {
@@ -210,6 +237,11 @@ fn gen_row(e: usize, g: u32, costs: &[f64], best_cost: f64, b: &[f64; 6]) -> Gen
     }
 }
 
+/// What a generation of the active evolutions gives: robot-steps, and per
+/// evolution the costs of its next population when they are known (the
+/// pygmo variant; empty for the paper-text one).
+type Stepped = Option<(u64, Vec<Vec<f64>>)>;
+
 /// One generation of the paper-text GA: every individual (the elite too)
 /// evaluated, the generation best recorded and kept as the elite.
 fn paper_text_generation(
@@ -217,16 +249,22 @@ fn paper_text_generation(
     ev: &mut dyn Evaluator,
     g: u32,
     stop: &AtomicBool,
-) -> Result<Option<u64>> {
+    active: Range<usize>,
+) -> Result<Stepped> {
     let cfg = ck.config.clone();
     let bounds = ctrnn::all_bounds();
-    let keys = generation_keys(&cfg, ck.evolutions.len(), g);
-    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions.iter().map(|s| s.population.clone()).collect();
-    let Some((comp, steps)) = evaluate_sets(ev, &cfg, &sets, &keys, stop)? else {
+    let keys = generation_keys(&cfg, ck.evolutions.len(), g)[active.clone()].to_vec();
+    let a0 = active.start;
+    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions[active.clone()]
+        .iter()
+        .map(|s| s.population.clone())
+        .collect();
+    let Some((comp, steps)) = evaluate_sets(ev, &cfg, &sets, &keys, a0, stop)? else {
         return Ok(None);
     };
-    for (e, st) in ck.evolutions.iter_mut().enumerate() {
-        let c = &comp[e];
+    for (i, st) in ck.evolutions[active.clone()].iter_mut().enumerate() {
+        let e = a0 + i;
+        let c = &comp[i];
         let costs: Vec<f64> = c.iter().map(|v| v[0]).collect();
         let b = ga::best_index(&costs);
         st.rows.push(gen_row(e, g, &costs, costs[b], &c[b]));
@@ -239,7 +277,7 @@ fn paper_text_generation(
         let key = rng::derive_key(evo_key(&cfg, e as u32), TAG_GA);
         st.population = ga::next_generation(&cfg.ga, &st.population, &costs, &bounds, key, g);
     }
-    Ok(Some(steps))
+    Ok(Some((steps, vec![Vec::new(); active.len()])))
 }
 
 /// One generation of PyGMO's `sga` on a stochastic problem, with this
@@ -254,18 +292,24 @@ fn paper_text_generation(
 ///
 /// The generation's row and recorded best are the best ever after step 3
 /// with its cost on s_g; mean and worst are the children's.
+///
+/// Islands: on the first generation after a migration, step 1 re-chooses
+/// the best ever as the best of the population (migrants included) and
+/// the best ever on s_g (see `super::islands`).
 fn pygmo_generation(
     ck: &mut Checkpoint,
     ev: &mut dyn Evaluator,
     g: u32,
     stop: &AtomicBool,
-) -> Result<Option<u64>> {
+    active: Range<usize>,
+) -> Result<Stepped> {
     let cfg = ck.config.clone();
     let bounds = ctrnn::all_bounds();
     let pop = cfg.ga.pop;
-    let keys = generation_keys(&cfg, ck.evolutions.len(), g);
-    let sets: Vec<Vec<Vec<f32>>> = ck
-        .evolutions
+    let reselect = cfg.migration.is_some_and(|m| m.follows(g));
+    let keys = generation_keys(&cfg, ck.evolutions.len(), g)[active.clone()].to_vec();
+    let a0 = active.start;
+    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions[active.clone()]
         .iter()
         .map(|s| {
             let mut v = s.population.clone();
@@ -273,20 +317,21 @@ fn pygmo_generation(
             v
         })
         .collect();
-    let Some((comp, steps_a)) = evaluate_sets(ev, &cfg, &sets, &keys, stop)? else {
+    let Some((comp, steps_a)) = evaluate_sets(ev, &cfg, &sets, &keys, a0, stop)? else {
         return Ok(None);
     };
     let mut bests = Vec::new();
     let mut children = Vec::new();
-    for (e, st) in ck.evolutions.iter().enumerate() {
-        let costs: Vec<f64> = comp[e][..pop].iter().map(|v| v[0]).collect();
-        let best = match &st.best_ever {
+    for (i, st) in ck.evolutions[active.clone()].iter().enumerate() {
+        let e = a0 + i;
+        let costs: Vec<f64> = comp[i][..pop].iter().map(|v| v[0]).collect();
+        let mut best = match &st.best_ever {
             Some(genes) => (
                 ga::BestEver {
                     genes: genes.clone(),
-                    cost: comp[e][pop][0],
+                    cost: comp[i][pop][0],
                 },
-                comp[e][pop],
+                comp[i][pop],
             ),
             None => {
                 let b = ga::best_index(&costs);
@@ -295,10 +340,22 @@ fn pygmo_generation(
                         genes: st.population[b].clone(),
                         cost: costs[b],
                     },
-                    comp[e][b],
+                    comp[i][b],
                 )
             }
         };
+        if reselect {
+            let b = ga::best_index(&costs);
+            if costs[b] < best.0.cost {
+                best = (
+                    ga::BestEver {
+                        genes: st.population[b].clone(),
+                        cost: costs[b],
+                    },
+                    comp[i][b],
+                );
+            }
+        }
         bests.push(best);
         let key = rng::derive_key(evo_key(&cfg, e as u32), TAG_GA);
         children.push(ga::pygmo_offspring(
@@ -319,16 +376,26 @@ fn pygmo_generation(
             .map(|&k| rng::derive_key(k, TAG_CHILDREN))
             .collect()
     };
-    let Some((comp_b, steps_b)) = evaluate_sets(ev, &cfg, &children, &keys_b, stop)? else {
+    let Some((comp_b, steps_b)) = evaluate_sets(ev, &cfg, &children, &keys_b, a0, stop)? else {
         return Ok(None);
     };
-    for (e, (st, ch)) in ck.evolutions.iter_mut().zip(children).enumerate() {
-        let costs: Vec<f64> = comp_b[e].iter().map(|v| v[0]).collect();
-        let (mut best, mut bcomp) = bests[e].clone();
+    let mut next_costs = Vec::with_capacity(active.len());
+    for (i, (st, ch)) in ck.evolutions[active.clone()]
+        .iter_mut()
+        .zip(children)
+        .enumerate()
+    {
+        let e = a0 + i;
+        let costs: Vec<f64> = comp_b[i].iter().map(|v| v[0]).collect();
+        let (mut best, mut bcomp) = bests[i].clone();
         let (next, new_best) = ga::pygmo_reinsert(ch, &costs, &mut best);
-        if let Some(i) = new_best {
-            bcomp = comp_b[e][i];
+        if let Some(k) = new_best {
+            bcomp = comp_b[i][k];
         }
+        // the next population's costs on s_g (the best ever in the worst slot)
+        let mut nc = costs.clone();
+        nc[ga::worst_index(&costs)] = best.cost;
+        next_costs.push(nc);
         st.rows.push(gen_row(e, g, &costs, best.cost, &bcomp));
         st.bests.push(BestEntry {
             evolution: e as u32,
@@ -339,12 +406,13 @@ fn pygmo_generation(
         st.population = next;
         st.best_ever = Some(best.genes);
     }
-    Ok(Some(steps_a + steps_b))
+    Ok(Some((steps_a + steps_b, next_costs)))
 }
 
 /// Runs generations `ck.next_generation..` in place. Writes a checkpoint
 /// through `save` every `checkpoint_every` generations and when `stop` is
 /// raised (then returns `Ok(false)`); `Ok(true)` when all generations are done.
+/// Islands migrate on their schedule.
 pub fn run_generations(
     ck: &mut Checkpoint,
     ev: &mut dyn Evaluator,
@@ -352,20 +420,49 @@ pub fn run_generations(
     save: &mut dyn FnMut(&Checkpoint) -> Result<()>,
     progress: Progress<'_>,
 ) -> Result<bool> {
+    run_generations_on(ck, ev, stop, save, progress, &islands::Solo)
+}
+
+/// [`run_generations`] on one rank of `t`: it steps its block of the
+/// evolutions ([`islands::share`]), and after every generation every rank
+/// holds every evolution's state ([`islands::after_generation`]). Every
+/// rank calls `save` and `progress` alike (rank 0's write the files).
+/// Under several ranks a generation is never cut short: a stop asked of
+/// any rank ends every rank after the same generation.
+pub fn run_generations_on(
+    ck: &mut Checkpoint,
+    ev: &mut dyn Evaluator,
+    stop: &AtomicBool,
+    save: &mut dyn FnMut(&Checkpoint) -> Result<()>,
+    progress: Progress<'_>,
+    t: &dyn Transport,
+) -> Result<bool> {
     let cfg = ck.config.clone();
+    let active = islands::share(ck.evolutions.len(), t.rank(), t.size());
+    let never = AtomicBool::new(false);
+    let eval_stop = if t.size() > 1 { &never } else { stop };
     while (ck.next_generation as usize) < cfg.ga.generations {
         let g = ck.next_generation;
         let t0 = Instant::now();
         let done = match cfg.ga.variant {
-            Variant::PaperText => paper_text_generation(ck, ev, g, stop)?,
-            Variant::Pygmo => pygmo_generation(ck, ev, g, stop)?,
+            Variant::PaperText => paper_text_generation(ck, ev, g, eval_stop, active.clone())?,
+            Variant::Pygmo => pygmo_generation(ck, ev, g, eval_stop, active.clone())?,
         };
         // stopped inside a huge generation: it is dropped, the checkpoint
         // keeps the state before it
-        let Some(steps) = done else {
+        let Some((steps, costs)) = done else {
             save(ck)?;
             return Ok(false);
         };
+        let (steps, asked) = islands::after_generation(
+            t,
+            ck,
+            g,
+            active.clone(),
+            costs,
+            steps,
+            stop.load(Ordering::SeqCst),
+        )?;
         ck.robot_steps += steps;
         ck.next_generation = g + 1;
         let rows = ck.evolutions.iter().map(|e| &e.rows[g as usize]);
@@ -381,7 +478,13 @@ pub fn run_generations(
             mean,
             steps as f64 / t0.elapsed().as_secs_f64(),
         );
-        let stopping = stop.load(Ordering::SeqCst);
+        // one process also honours a Ctrl-C during `progress`; ranks keep
+        // to what they agreed on
+        let stopping = if t.size() > 1 {
+            asked
+        } else {
+            stop.load(Ordering::SeqCst)
+        };
         if stopping
             || ck.next_generation.is_multiple_of(cfg.checkpoint_every)
             || ck.next_generation as usize == cfg.ga.generations
@@ -422,6 +525,19 @@ pub fn post_and_test(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
+    post_and_test_of(ck, 0..ck.evolutions.len(), ev, test, stop, progress)
+}
+
+/// [`post_and_test`] of evolutions `active` only (an MPI rank's block),
+/// with the results they get in the whole batch.
+pub fn post_and_test_of(
+    ck: &Checkpoint,
+    active: Range<usize>,
+    ev: &mut dyn Evaluator,
+    test: &mut dyn Evaluator,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<EvoResult>> {
     let cfg = &ck.config;
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let mut genomes = Vec::new();
@@ -447,19 +563,25 @@ pub fn post_and_test(
             slot.push(genomes.len());
             genomes.extend(genomes_of([&b.genes])?);
         }
-        plan.extend(plan_for(
-            cfg.crn,
-            key,
-            g0 as u32,
-            (genomes.len() - g0) as u32,
-            &scen,
-            cfg.post_runs,
-            StartMode::Random,
-            &ev.setup().robot,
-        ));
+        // every evolution's genomes are counted (so later ones keep their
+        // places), only the active ones' runs are planned
+        if active.contains(&e) {
+            let mut p = plan_for(
+                cfg.crn,
+                key,
+                g0 as u32,
+                (genomes.len() - g0) as u32,
+                &scen,
+                cfg.post_runs,
+                StartMode::Random,
+                &ev.setup().robot,
+            );
+            pin_streams(&mut p, g0 * cfg.post_runs as usize);
+            plan.extend(p);
+        }
         slots.push(slot);
     }
-    let total_runs = plan.len() + 2 * ck.evolutions.len() * cfg.test_runs as usize;
+    let total_runs = plan.len() + 2 * active.len() * cfg.test_runs as usize;
     let interrupted = || {
         Error::Interrupted(
             "Ctrl-C during post-evaluation; the evolution itself is complete and checkpointed: \
@@ -476,39 +598,41 @@ pub fn post_and_test(
     let post_done = res.len();
     let comp = per_genome(&res, &plan, genomes.len());
     let mut champions = Vec::new();
-    for slot in &slots {
+    for slot in &slots[active.clone()] {
         let costs: Vec<f64> = slot.iter().map(|&i| comp[i][0]).collect();
         let w = ga::best_index(&costs);
         champions.push((w, costs[w]));
     }
     // test: every champion, random starts and inside the plume, one batch
     let champ_genomes = genomes_of(
-        ck.evolutions
+        ck.evolutions[active.clone()]
             .iter()
             .zip(&champions)
             .map(|(st, &(w, _))| &st.bests[w].genes),
     )?;
     let mut tplan = RunPlan { runs: Vec::new() };
-    for e in 0..ck.evolutions.len() as u32 {
-        let k = evo_key(cfg, e);
-        tplan.extend(RunPlan::round_robin(
-            rng::derive_key(k, TAG_TEST_RANDOM),
-            e,
-            1,
-            &[0],
-            cfg.test_runs,
-            StartMode::Random,
-            &test.setup().robot,
-        ));
-        tplan.extend(RunPlan::round_robin(
-            rng::derive_key(k, TAG_TEST_PLUME),
-            e,
-            1,
-            &[0],
-            cfg.test_runs,
-            StartMode::Plume,
-            &test.setup().robot,
-        ));
+    let per = cfg.test_runs as usize;
+    for (i, e) in active.clone().enumerate() {
+        let k = evo_key(cfg, e as u32);
+        for (j, (tag, mode)) in [
+            (TAG_TEST_RANDOM, StartMode::Random),
+            (TAG_TEST_PLUME, StartMode::Plume),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut p = RunPlan::round_robin(
+                rng::derive_key(k, tag),
+                i as u32,
+                1,
+                &[0],
+                cfg.test_runs,
+                mode,
+                &test.setup().robot,
+            );
+            pin_streams(&mut p, (2 * e + j) * per);
+            tplan.extend(p);
+        }
     }
     let mut between = |done: usize, _: usize| {
         progress(post_done + done, total_runs);
@@ -517,14 +641,13 @@ pub fn post_and_test(
     let tres =
         eval::evaluate_in_chunks(test, &champ_genomes, &tplan, eval::CHUNK_RUNS, &mut between)?
             .ok_or_else(interrupted)?;
-    let per = cfg.test_runs as usize;
-    Ok(ck
-        .evolutions
+    Ok(ck.evolutions[active.clone()]
         .iter()
         .enumerate()
-        .map(|(e, st)| {
-            let (w, c) = champions[e];
-            let base = e * 2 * per;
+        .map(|(i, st)| {
+            let e = active.start + i;
+            let (w, c) = champions[i];
+            let base = i * 2 * per;
             EvoResult {
                 evolution: e as u32,
                 seed: cfg.seed + e as u64,

@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 20] = [
+const ORDER: [&str; 21] = [
     "error",
     "rng",
     "fastmath",
@@ -25,6 +25,7 @@ const ORDER: [&str; 20] = [
     "protocol",
     "analysis",
     "bench",
+    "cluster",
     "cli",
 ];
 
