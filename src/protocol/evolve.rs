@@ -167,10 +167,20 @@ pub type SetCosts = (Vec<Vec<[f64; 6]>>, u64);
 
 /// A huge batch runs in chunks (`eval::CHUNK_RUNS`) with progress lines,
 /// and stops between chunks when `stop` is raised: then `Ok(None)`.
-/// `sets` are evolutions `first..` of a batch whose sets all have the
-/// length of `sets[0]`; their runs get the toroid streams they have in the
-/// whole batch.
 pub fn evaluate_sets(
+    ev: &mut dyn Evaluator,
+    cfg: &RunConfig,
+    sets: &[Vec<Vec<f32>>],
+    keys: &[u32],
+    stop: &AtomicBool,
+) -> Result<Option<SetCosts>> {
+    evaluate_sets_from(ev, cfg, sets, keys, 0, stop)
+}
+
+/// [`evaluate_sets`] of evolutions `first..` of a batch whose sets all
+/// have the length of `sets[0]`: their runs get the toroid streams they
+/// have in the whole batch.
+pub fn evaluate_sets_from(
     ev: &mut dyn Evaluator,
     cfg: &RunConfig,
     sets: &[Vec<Vec<f32>>],
@@ -259,7 +269,7 @@ fn paper_text_generation(
         .iter()
         .map(|s| s.population.clone())
         .collect();
-    let Some((comp, steps)) = evaluate_sets(ev, &cfg, &sets, &keys, a0, stop)? else {
+    let Some((comp, steps)) = evaluate_sets_from(ev, &cfg, &sets, &keys, a0, stop)? else {
         return Ok(None);
     };
     for (i, st) in ck.evolutions[active.clone()].iter_mut().enumerate() {
@@ -317,7 +327,7 @@ fn pygmo_generation(
             v
         })
         .collect();
-    let Some((comp, steps_a)) = evaluate_sets(ev, &cfg, &sets, &keys, a0, stop)? else {
+    let Some((comp, steps_a)) = evaluate_sets_from(ev, &cfg, &sets, &keys, a0, stop)? else {
         return Ok(None);
     };
     let mut bests = Vec::new();
@@ -376,7 +386,8 @@ fn pygmo_generation(
             .map(|&k| rng::derive_key(k, TAG_CHILDREN))
             .collect()
     };
-    let Some((comp_b, steps_b)) = evaluate_sets(ev, &cfg, &children, &keys_b, a0, stop)? else {
+    let Some((comp_b, steps_b)) = evaluate_sets_from(ev, &cfg, &children, &keys_b, a0, stop)?
+    else {
         return Ok(None);
     };
     let mut next_costs = Vec::with_capacity(active.len());

@@ -187,6 +187,9 @@ pub struct Results<'a> {
     pub generations: usize,
     pub pop: usize,
     pub runs: u32,
+    /// The island model's migration schedule (absent: independent evolutions).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub migration: Option<super::islands::Migration>,
     pub backend: String,
     #[serde(flatten)]
     pub provenance: Provenance,
@@ -261,6 +264,7 @@ pub fn write_results(
         generations: c.ga.generations,
         pop: c.ga.pop,
         runs: c.runs,
+        migration: c.migration,
         backend: backend.to_string(),
         provenance,
         best_evolution: b as u32,

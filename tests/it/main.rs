@@ -8,6 +8,7 @@ mod common;
 mod evolve;
 mod files;
 mod ga_fidelity;
+mod islands;
 mod modules;
 mod plume_parity;
 mod plume_physics;
