@@ -55,12 +55,14 @@ pub(crate) const RESULT_FILES: [&str; 7] = [
 ];
 
 /// `results.json` without what differs between two runs of the same
-/// computation (wall times, the date).
+/// computation: wall times, the date, and the host's cores as the process
+/// sees them (mpirun binds each rank to a core).
 pub(crate) fn results_doc(dir: &Path) -> serde_json::Value {
     let mut v: serde_json::Value = serde_json::from_str(&read(&dir.join("results.json"))).unwrap();
     let o = v.as_object_mut().unwrap();
-    o.remove("timing_s");
-    o.remove("date");
+    for k in ["timing_s", "date", "host_cpu"] {
+        assert!(o.remove(k).is_some(), "results.json has no {k}");
+    }
     v
 }
 

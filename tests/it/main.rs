@@ -10,6 +10,8 @@ mod files;
 mod ga_fidelity;
 mod islands;
 mod modules;
+#[cfg(feature = "mpi")]
+mod mpi;
 mod plume_parity;
 mod plume_physics;
 mod reliability;
