@@ -43,6 +43,9 @@ pub enum Command {
     Plume(PlumeCmd),
     /// Evolve CTRNN controllers with the paper's GA and protocol (the main job).
     Evolve(EvolveArgs),
+    /// Combine finished evolve runs (a sweep, islands beside independent
+    /// evolutions) into one summary table, one row per run and evolution.
+    Merge(MergeArgs),
     /// The silkworm moth benchmark strategy.
     #[command(subcommand)]
     Moth(MothCmd),
@@ -190,6 +193,20 @@ pub struct EvolveArgs {
     /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+#[command(
+    after_help = "Each RUN must be a finished `gpuevo evolve` folder whose files match its manifest.json. Prints a Markdown table (every evolution, then per run the best and mean P(d_T <= 6 m) and I/H); with --out DIR also writes merged.csv (for pandas), merged.md, merged.json (format gpuevo-merge, version 1) and manifest.json."
+)]
+pub struct MergeArgs {
+    /// Finished run folders (`gpuevo evolve --out DIR`).
+    #[arg(required = true, value_name = "RUN")]
+    pub runs: Vec<PathBuf>,
+    /// Folder for merged.csv, merged.md, merged.json and manifest.json
+    /// (created; it may hold only an earlier merge's files).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]

@@ -32,6 +32,7 @@ pub mod common;
 pub mod compare_cmd;
 pub mod eval_cmd;
 pub mod evolve_cmd;
+pub mod merge_cmd;
 pub mod optimize_cmd;
 pub mod plume_cmd;
 pub mod reproduce_cmd;
@@ -67,6 +68,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Plume(p) => plume_cmd::run(p),
         Command::Evolve(a) => evolve_cmd::run(a),
+        Command::Merge(a) => merge_cmd::run(a),
         Command::Eval(a) => eval_cmd::run(a),
         Command::Moth(args::MothCmd::Optimize(a)) => optimize_cmd::moth(a),
         Command::Moth(args::MothCmd::Eval(a)) => strategy_eval_cmd::moth_eval(a),

@@ -9,6 +9,7 @@ mod evolve;
 mod files;
 mod ga_fidelity;
 mod islands;
+mod merge;
 mod modules;
 #[cfg(feature = "mpi")]
 mod mpi;

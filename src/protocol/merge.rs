@@ -1,0 +1,358 @@
+//! `gpuevo merge`: finished `evolve` run folders (a sweep's job array, or
+//! islands beside independent evolutions) into one summary table, one row
+//! per run and evolution (island).
+//!
+//! A run folder is read only when it is finished and intact: its
+//! `manifest.json` lists `results.json`, and every file the manifest lists
+//! has the recorded size and CRC-32. The outputs (`--out DIR`):
+//! `merged.csv` (plain CSV for pandas), `merged.md` (the printed table),
+//! `merged.json` (format `gpuevo-merge`, version, the runs with their
+//! manifests' CRC-32, the rows) and `manifest.json` (sizes and CRC-32 of
+//! the three), each written atomically.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::config::{Overrides, RunConfig};
+use super::evolve::EvoResult;
+use super::islands::Migration;
+use super::report;
+use crate::error::{Error, Result};
+use crate::io::write_atomic;
+
+pub const FORMAT: &str = "gpuevo-merge";
+pub const VERSION: u32 = 1;
+pub const CSV: &str = "merged.csv";
+pub const MARKDOWN: &str = "merged.md";
+pub const JSON: &str = "merged.json";
+
+/// One evolution (island) of one run.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Row {
+    /// The run folder as given.
+    pub run: String,
+    pub preset: String,
+    /// This evolution's seed (the run's seed + its index).
+    pub seed: u64,
+    pub evolution: u32,
+    /// Evolutions (islands) in the run.
+    pub evolutions: u32,
+    /// The migration schedule; `None`: independent evolutions.
+    pub migration: Option<Migration>,
+    pub generations: usize,
+    pub pop: usize,
+    pub runs: u32,
+    pub crn: bool,
+    pub champion_generation: u32,
+    pub post_cost_mean: f64,
+    /// Test scenario, random starts.
+    pub test_runs: usize,
+    pub cost_mean: f64,
+    pub d_t_mean: f64,
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+    pub mi_norm_mean: f64,
+    /// Test scenario, starts inside the plume.
+    pub plume_d_t_mean: f64,
+    pub plume_p_within_6m: f64,
+}
+
+/// What `merge` reads of a run's `results.json`.
+#[derive(Deserialize)]
+struct ResultsIn {
+    format: String,
+    preset: String,
+    generations: usize,
+    pop: usize,
+    runs: u32,
+    evolutions: Vec<EvoResult>,
+}
+
+/// A finished, verified run folder.
+pub struct Run {
+    pub dir: PathBuf,
+    /// CRC-32 of its `manifest.json`.
+    pub manifest_crc32: String,
+    pub rows: Vec<Row>,
+}
+
+/// Reads and verifies one finished run folder.
+pub fn read_run(dir: &Path) -> Result<Run> {
+    let shown = dir.display();
+    if !dir.is_dir() {
+        return Err(Error::Input(format!("{shown}: not a folder")));
+    }
+    if !dir.join("config.toml").is_file() {
+        return Err(Error::Input(format!(
+            "{shown}: not a gpuevo evolve run folder (no config.toml)"
+        )));
+    }
+    let unfinished = || {
+        Error::Input(format!(
+            "{shown}: an unfinished run (no results yet): finish it with `gpuevo evolve --resume {shown}`"
+        ))
+    };
+    let mpath = dir.join(report::MANIFEST);
+    if !mpath.is_file() || !dir.join("results.json").is_file() {
+        return Err(unfinished());
+    }
+    let mbytes = std::fs::read(&mpath).map_err(|e| Error::io(&mpath, e))?;
+    let manifest: serde_json::Value = serde_json::from_slice(&mbytes)
+        .map_err(|e| Error::format(&mpath, format!("not a gpuevo manifest: {e}")))?;
+    if manifest
+        .get("files")
+        .and_then(|f| f.get("results.json"))
+        .is_none()
+    {
+        return Err(unfinished());
+    }
+    // every file the manifest lists, as recorded: nothing is accepted anyway
+    report::verify_manifest(dir, &|_, _| false)?;
+    let cfg = RunConfig::resolve(
+        Some(RunConfig::from_run_file(&dir.join("config.toml"))?),
+        &Overrides::default(),
+    )?;
+    let rpath = dir.join("results.json");
+    let text = std::fs::read(&rpath).map_err(|e| Error::io(&rpath, e))?;
+    let res: ResultsIn = serde_json::from_slice(&text)
+        .map_err(|e| Error::format(&rpath, format!("not gpuevo results: {e}")))?;
+    if res.format != "gpuevo-results" {
+        return Err(Error::format(&rpath, "not gpuevo results"));
+    }
+    if res.evolutions.len() != cfg.evolutions as usize {
+        return Err(Error::format(
+            &rpath,
+            format!(
+                "holds {} evolutions but config.toml has {}",
+                res.evolutions.len(),
+                cfg.evolutions
+            ),
+        ));
+    }
+    let rows = res
+        .evolutions
+        .iter()
+        .map(|e| Row {
+            run: shown.to_string(),
+            preset: res.preset.clone(),
+            seed: e.seed,
+            evolution: e.evolution,
+            evolutions: cfg.evolutions,
+            migration: cfg.migration,
+            generations: res.generations,
+            pop: res.pop,
+            runs: res.runs,
+            crn: cfg.crn,
+            champion_generation: e.champion_generation,
+            post_cost_mean: e.post_cost_mean,
+            test_runs: e.test_random.runs,
+            cost_mean: e.test_random.cost_mean,
+            d_t_mean: e.test_random.d_t_mean,
+            d_t_std: e.test_random.d_t_std,
+            p_within_6m: e.test_random.p_within_6m,
+            mi_norm_mean: e.test_random.mi_norm_mean,
+            plume_d_t_mean: e.test_plume.d_t_mean,
+            plume_p_within_6m: e.test_plume.p_within_6m,
+        })
+        .collect();
+    Ok(Run {
+        dir: dir.to_path_buf(),
+        manifest_crc32: crate::io::crc32_hex(&mbytes),
+        rows,
+    })
+}
+
+/// A CSV field: quoted when it holds a comma, quote or line break.
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn schedule(m: &Option<Migration>) -> (String, String, String) {
+    match m {
+        Some(m) => (
+            m.every.to_string(),
+            m.migrants.to_string(),
+            m.topology.to_string(),
+        ),
+        None => (String::new(), String::new(), String::new()),
+    }
+}
+
+pub const CSV_HEADER: &str = "run,preset,seed,evolution,evolutions,islands,migrate_every,migrants,topology,\
+generations,pop,runs,crn,champion_generation,post_cost_mean,test_runs,cost_mean,d_T_mean_m,d_T_std_m,\
+p_within_6m,mi_norm_mean,plume_d_T_mean_m,plume_p_within_6m";
+
+/// `merged.csv`: one row per run and evolution; the migration columns are
+/// empty for independent evolutions.
+pub fn csv(rows: &[Row]) -> String {
+    let mut s = format!("{CSV_HEADER}\n");
+    for r in rows {
+        let (every, migrants, topology) = schedule(&r.migration);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{every},{migrants},{topology},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            field(&r.run),
+            r.preset,
+            r.seed,
+            r.evolution,
+            r.evolutions,
+            r.migration.is_some(),
+            r.generations,
+            r.pop,
+            r.runs,
+            r.crn,
+            r.champion_generation,
+            r.post_cost_mean,
+            r.test_runs,
+            r.cost_mean,
+            r.d_t_mean,
+            r.d_t_std,
+            r.p_within_6m,
+            r.mi_norm_mean,
+            r.plume_d_t_mean,
+            r.plume_p_within_6m
+        );
+    }
+    s
+}
+
+/// The printed table: every row, then per run the best and the mean over
+/// its evolutions of P(d_T <= 6 m) and I/H (test scenario, random starts).
+pub fn markdown(runs: &[Run]) -> String {
+    let mut s = String::from(
+        "| run | preset | seed | evolution | islands | C mean | d_T | P(d_T <= 6 m) | I/H | P (plume start) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let kind = |r: &Row| match &r.migration {
+        Some(m) => format!(
+            "{} ({}, every {}, {} migrant{})",
+            r.evolutions,
+            m.topology,
+            m.every,
+            m.migrants,
+            if m.migrants == 1 { "" } else { "s" }
+        ),
+        None => "no".to_string(),
+    };
+    for run in runs {
+        for r in &run.rows {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {:.1} | {:.2} (+-{:.2}) | {:.3} | {:.3} | {:.3} |",
+                r.run,
+                r.preset,
+                r.seed,
+                r.evolution,
+                kind(r),
+                r.cost_mean,
+                r.d_t_mean,
+                r.d_t_std,
+                r.p_within_6m,
+                r.mi_norm_mean,
+                r.plume_p_within_6m
+            );
+        }
+    }
+    s.push_str(
+        "\n| run | preset | evolutions | islands | best P(d_T <= 6 m) | mean P | best I/H | mean I/H |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for run in runs {
+        let Some(first) = run.rows.first() else {
+            continue;
+        };
+        let n = run.rows.len() as f64;
+        let best = |f: fn(&Row) -> f64| run.rows.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        let mean = |f: fn(&Row) -> f64| run.rows.iter().map(f).sum::<f64>() / n;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            first.run,
+            first.preset,
+            run.rows.len(),
+            kind(first),
+            best(|r| r.p_within_6m),
+            mean(|r| r.p_within_6m),
+            best(|r| r.mi_norm_mean),
+            mean(|r| r.mi_norm_mean)
+        );
+    }
+    s
+}
+
+#[derive(Serialize)]
+struct MergedRun<'a> {
+    dir: String,
+    manifest_crc32: &'a str,
+    evolutions: usize,
+}
+
+#[derive(Serialize)]
+struct Merged<'a> {
+    format: &'static str,
+    version: u32,
+    runs: Vec<MergedRun<'a>>,
+    rows: Vec<&'a Row>,
+}
+
+/// The files `merge` writes into its folder.
+pub const FILES: [&str; 4] = [CSV, MARKDOWN, JSON, report::MANIFEST];
+
+/// Writes the merged table into `out` (created; it may hold only files
+/// an earlier merge wrote, which are replaced).
+pub fn write(out: &Path, runs: &[Run]) -> Result<()> {
+    crate::io::check_dir_writable(out)?;
+    for e in std::fs::read_dir(out)
+        .map_err(|e| Error::io(out, e))?
+        .flatten()
+    {
+        let name = e.file_name().to_string_lossy().to_string();
+        if !FILES.contains(&name.as_str()) && !name.starts_with('.') {
+            return Err(Error::Input(format!(
+                "{} holds {name}, which gpuevo merge did not write: choose an empty or new --out folder",
+                out.display()
+            )));
+        }
+    }
+    let rows: Vec<Row> = runs.iter().flat_map(|r| r.rows.iter().cloned()).collect();
+    write_atomic(&out.join(CSV), csv(&rows).as_bytes())?;
+    write_atomic(&out.join(MARKDOWN), markdown(runs).as_bytes())?;
+    let doc = Merged {
+        format: FORMAT,
+        version: VERSION,
+        runs: runs
+            .iter()
+            .map(|r| MergedRun {
+                dir: r.dir.display().to_string(),
+                manifest_crc32: &r.manifest_crc32,
+                evolutions: r.rows.len(),
+            })
+            .collect(),
+        rows: rows.iter().collect(),
+    };
+    write_atomic(
+        &out.join(JSON),
+        serde_json::to_string_pretty(&doc)
+            .expect("serialises")
+            .as_bytes(),
+    )?;
+    report::write_manifest(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_fields_with_commas_are_quoted() {
+        assert_eq!(field("runs/a"), "runs/a");
+        assert_eq!(field("a,b"), "\"a,b\"");
+        assert_eq!(field("a\"b"), "\"a\"\"b\"");
+    }
+}
