@@ -232,15 +232,11 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
         eprintln!("backend: {}", backend.describe());
         if t.size() > 1 {
             eprintln!(
-                "MPI: {} ranks, {} island{} each (rank 0: {:?})",
+                "MPI: {} ranks share {} islands in blocks (rank 0 steps islands {}..{})",
                 t.size(),
-                ck.evolutions.len() / t.size(),
-                if ck.evolutions.len() / t.size() == 1 {
-                    ""
-                } else {
-                    "s"
-                },
-                active
+                ck.evolutions.len(),
+                active.start,
+                active.end
             );
         }
         eprintln!("output:  {}", shown.display());
