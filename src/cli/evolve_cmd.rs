@@ -142,7 +142,7 @@ enum Start {
     /// Run (or resume) from this state, writing into `dir` (locked).
     Run {
         dir: PathBuf,
-        ck: Checkpoint,
+        ck: Box<Checkpoint>,
         _lock: crate::io::Lock,
     },
     /// A finished run: nothing to do.
@@ -188,7 +188,7 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
             Vec::new()
         })?;
         match (start, msg.first()) {
-            (Ok(Start::Run { dir, ck, _lock }), _) if root => (Some(dir), ck, Some(_lock)),
+            (Ok(Start::Run { dir, ck, _lock }), _) if root => (Some(dir), *ck, Some(_lock)),
             (s, _) if root => {
                 s?;
                 return Ok(Outcome::Done);
@@ -209,7 +209,7 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
         }
     } else {
         match start? {
-            Start::Run { dir, ck, _lock } => (Some(dir), ck, Some(_lock)),
+            Start::Run { dir, ck, _lock } => (Some(dir), *ck, Some(_lock)),
             Start::Finished => return Ok(Outcome::Done),
         }
     };
@@ -376,7 +376,7 @@ fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
     };
     Ok(Start::Run {
         dir,
-        ck,
+        ck: Box::new(ck),
         _lock: lock,
     })
 }
