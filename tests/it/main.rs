@@ -8,7 +8,11 @@ mod common;
 mod evolve;
 mod files;
 mod ga_fidelity;
+mod islands;
+mod merge;
 mod modules;
+#[cfg(feature = "mpi")]
+mod mpi;
 mod plume_parity;
 mod plume_physics;
 mod reliability;
