@@ -18,7 +18,8 @@
 //!   ([`config::PresetKind`]); validation.
 //! * [`rng`] — the counter-based RNG shared with WGSL, its purpose tags, and
 //!   the host stream [`rng::Draws`] (GA, bootstrap).
-//! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`.
+//! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`,
+//!   generic over [`fastmath::Real`] (f32 and the CPU fast path's vectors).
 //! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks.
 //! * [`resources`] — memory estimates checked before large allocations.
 //! * [`provenance`] — version, commit, date and host of every result.
@@ -36,7 +37,8 @@
 //!   ([`robot::robots_step`]: structs, CPU twin, bind layout, GPU driver).
 //! * [`cost`] — cost components and mutual information.
 //! * [`eval`] — run plans and the [`eval::Evaluator`] trait with its CPU and
-//!   GPU backends; traces.
+//!   GPU backends (the CPU fast path: [`eval::fast`] over the vectors of
+//!   [`eval::simd`]); traces.
 //! * [`strategies`] — the [`strategies::Controller`] trait, the moth and the
 //!   FSMs, [`strategies::StrategyKind`], their parameter files.
 //! * [`ga`] — the simple GA (genomes and costs only).

@@ -1,12 +1,12 @@
-//! CPU backend: robots grouped by scenario into lane groups of 8; blocks of
-//! up to 32 groups advance in lockstep, step by step (so the step's frame
-//! stays in L1 cache; the backend is otherwise bound by the random reads of
-//! concentration and wind), each group stepped with `robot::Lanes::<8>::robots_step`, the CPU twin of
-//! the `robots_step` kernel (genomes transposed
-//! to `[gene][lane]`, so LLVM vectorises every loop over lanes). Groups run in
-//! parallel on all cores (rayon). On x86-64 with AVX2 the same code is
-//! compiled a second time with AVX2 enabled and picked at run time; FMA is
-//! deliberately not enabled, so results are bit-identical on every x86 CPU.
+//! CPU backend: robots grouped by scenario into lane groups of 16; blocks of
+//! up to 32 groups advance in lockstep, step by step (so the step's frame is
+//! read by every group while it is in cache), each group stepped by the fast
+//! path (`eval::fast::FastLanes`: explicit vectors, two 8-lane halves per
+//! group, bit-identical to the kernel's CPU twin `robot::Lanes`). Blocks run
+//! in parallel on all cores (rayon). On x86-64 with AVX2 the loop is compiled
+//! with AVX2 intrinsics and picked at run time, elsewhere it runs the
+//! portable 8-lane loops; FMA is deliberately not used, so results are
+//! bit-identical on every CPU.
 
 use rayon::prelude::*;
 
