@@ -17,7 +17,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gpuevo::config::{Preset, PresetKind};
 use gpuevo::ctrnn::{random_genomes, N_IN};
-use gpuevo::eval::fast::{Consts, FastLanes, Frames};
+use gpuevo::eval::fast::{Consts, FastLanes};
 use gpuevo::eval::simd::{Avx2, Pair, Real, Simd};
 use gpuevo::eval::{cpu, EvalSetup, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel, Scenario};
@@ -274,8 +274,8 @@ fast_part!(fast_conc, |fx, lanes, c| {
 fast_part!(fast_wind, |fx, lanes, c| {
     let mut acc = Fast::splat(0.0);
     for k in WARM..WARM + STEPS {
-        let wind = fx.scen.wind(k);
-        let next = fx.scen.wind(k + 1);
+        let wind = fx.scen.wind_xy(k);
+        let next = fx.scen.wind_xy(k + 1);
         for g in lanes.iter() {
             let u = g.upwind(&c, wind, Some(next));
             acc = acc + u[0] + u[1];
@@ -325,8 +325,8 @@ fast_part!(fast_act, |fx, lanes, c| {
 
 fast_part!(fast_step, |fx, lanes, c| {
     for k in WARM..WARM + STEPS {
-        let f = (fx.scen.frame(k), fx.scen.wind(k));
-        let next = Some((fx.scen.frame(k + 1), fx.scen.wind(k + 1)));
+        let f = (fx.scen.frame(k), fx.scen.wind_xy(k));
+        let next = Some((fx.scen.frame(k + 1), fx.scen.wind_xy(k + 1)));
         for g in lanes.iter_mut() {
             g.step(&fx.rs, &c, fx.ch.source(), f.0, f.1, next, k);
         }

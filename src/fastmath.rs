@@ -37,8 +37,12 @@ pub trait Real:
     fn abs(self) -> Self;
     fn max(self, o: Self) -> Self;
     fn min(self, o: Self) -> Self;
-    /// `f32::clamp`.
-    fn clamp(self, lo: Self, hi: Self) -> Self;
+    /// `f32::clamp`: `lo` if below, `hi` if above, else the value.
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        let x = Self::select(self.lt(lo), lo, self);
+        Self::select(x.gt(hi), hi, x)
+    }
     fn gt(self, o: Self) -> Self::M;
     fn lt(self, o: Self) -> Self::M;
     /// `m ? a : b`.

@@ -23,6 +23,7 @@
 use super::simd::{Simd, MAX_L};
 use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
 use crate::fastmath::{atan2_approx, sincos_small, tanh_approx, PI};
+use crate::plume::Scenario;
 use crate::robot::{toroid, Pose, RobotState, RobotStatic};
 
 /// Eight robots in vectors, their genomes transposed to `[gene][lane]`.
@@ -407,25 +408,7 @@ impl<V: Simd> FastLanes<V> {
     }
 }
 
-/// A scenario's frames as the fast path reads them.
-pub trait Frames {
-    fn conc(&self, k: u32) -> &[u8];
-    /// Wind of frame k as x, y pairs.
-    fn wind(&self, k: u32) -> &[f32];
-}
-
-impl Frames for crate::plume::Scenario {
-    #[inline(always)]
-    fn conc(&self, k: u32) -> &[u8] {
-        self.frame(k)
-    }
-    #[inline(always)]
-    fn wind(&self, k: u32) -> &[f32] {
-        bytemuck::cast_slice(self.wind_frame(k))
-    }
-}
-
-/// Advances `groups` (robots of scenario `frames` with the source at `src`)
+/// Advances `groups` (robots of scenario `scen` with the source at `src`)
 /// by steps `k0..k1` in lockstep, step by step, so each frame is read by
 /// every group while it is in cache. Each robot prefetches the cells of
 /// frame k + 1 around its position while it steps through frame k: a
@@ -433,18 +416,18 @@ impl Frames for crate::plume::Scenario {
 /// stalls its group's whole step (the reads of the concentration frame were
 /// half of all samples of `evolve` without the prefetch).
 #[inline(always)]
-pub fn step_groups<V: Simd, F: Frames>(
+pub fn step_groups<V: Simd>(
     rs: &RobotStatic,
     src: [f32; 2],
-    frames: &F,
+    scen: &Scenario,
     groups: &mut [FastLanes<V>],
     k0: u32,
     k1: u32,
 ) {
     let c = Consts::<V>::new(rs);
     for k in k0..k1 {
-        let (conc, wind) = (frames.conc(k), frames.wind(k));
-        let next = (k + 1 < k1).then(|| (frames.conc(k + 1), frames.wind(k + 1)));
+        let (conc, wind) = (scen.frame(k), scen.wind_xy(k));
+        let next = (k + 1 < k1).then(|| (scen.frame(k + 1), scen.wind_xy(k + 1)));
         // the wind gathers rely on this (see `FastLanes::step`)
         assert!(
             wind.len() >= 2 * (rs.wnx as usize) * (rs.wny as usize) && rs.wnx >= 2 && rs.wny >= 2

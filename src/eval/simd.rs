@@ -161,11 +161,6 @@ impl Real for Portable {
     fn select(m: PMask, a: Self, b: Self) -> Self {
         Portable(lanes!(|l| if m.0[l] { a.0[l] } else { b.0[l] }))
     }
-    #[inline(always)]
-    fn clamp(self, lo: Self, hi: Self) -> Self {
-        let x = Self::select(self.lt(lo), lo, self);
-        Self::select(x.gt(hi), hi, x)
-    }
 }
 
 impl Simd for Portable {
@@ -513,11 +508,6 @@ mod avx2 {
         #[inline(always)]
         fn select(m: __m256, a: Self, b: Self) -> Self {
             Avx2(unsafe { _mm256_blendv_ps(b.0, a.0, m) })
-        }
-        #[inline(always)]
-        fn clamp(self, lo: Self, hi: Self) -> Self {
-            let x = Self::select(self.lt(lo), lo, self);
-            Self::select(x.gt(hi), hi, x)
         }
     }
 

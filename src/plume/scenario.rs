@@ -54,6 +54,12 @@ impl Scenario {
         &self.wind[k as usize * n..(k as usize + 1) * n]
     }
 
+    /// Frame k's wind as x, y pairs in one flat slice (the CPU fast path's
+    /// gathers index it).
+    pub fn wind_xy(&self, k: u32) -> &[f32] {
+        bytemuck::cast_slice(self.wind_frame(k))
+    }
+
     /// Raw concentration at world position (x, y) in frame k; 0 outside the
     /// plume area (the random toroid's border).
     pub fn conc_at(&self, k: u32, x: f32, y: f32) -> u8 {

@@ -112,16 +112,23 @@ pub(crate) fn ok(o: &Output) {
 
 /// Starts a run that pauses at generation `g` and returns once it has.
 pub(crate) fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
-    let mut child = bin()
-        .args([
-            "evolve",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--cache",
-            cache.to_str().unwrap(),
-        ])
+    let mut c = bin();
+    c.args([
+        "evolve",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+    ]);
+    spawn_paused(c, g)
+}
+
+/// Spawns `c` with the test pause hook at generation `g` and returns once
+/// its stderr says it paused (stderr is drained from then on).
+pub(crate) fn spawn_paused(mut c: std::process::Command, g: u32) -> Child {
+    let mut child = c
         .env("GPUEVO_TEST_PAUSE_AT_GENERATION", g.to_string())
         .stderr(Stdio::piped())
         .stdout(Stdio::null())

@@ -3,9 +3,8 @@
 //! refuse more ranks than islands. CI installs OpenMPI and runs these
 //! (`.ci/run`); they need `mpirun` on PATH.
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Output};
 
 use gpuevo::protocol::config::Overrides;
 
@@ -87,20 +86,7 @@ fn mpirun_np_2_equals_one_process_byte_for_byte() {
 
 /// Starts an MPI run that pauses (rank 0) after generation `g`.
 fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
-    let mut c = mpirun(2, &run_args(cfg, out, cache));
-    c.env("GPUEVO_TEST_PAUSE_AT_GENERATION", g.to_string())
-        .stderr(Stdio::piped())
-        .stdout(Stdio::null());
-    let mut child = c.spawn().unwrap();
-    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
-    loop {
-        let line = lines.next().expect("mpirun exited before pausing").unwrap();
-        if line.contains(&format!("paused at generation {g}")) {
-            break;
-        }
-    }
-    std::thread::spawn(move || for _ in lines {});
-    child
+    crate::evolve::spawn_paused(mpirun(2, &run_args(cfg, out, cache)), g)
 }
 
 /// Ends an MPI run as a scheduler does (SIGTERM to mpirun, which passes it
