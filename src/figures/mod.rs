@@ -78,7 +78,8 @@ pub fn encode_png(px: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
 /// Tick labels without trailing ".0".
 pub(crate) fn tick(v: &f64) -> String {
     if (v - v.round()).abs() < 1e-9 {
-        format!("{:.0}", v)
+        // + 0.0 turns -0 (a tick at -1e-17) into 0
+        format!("{:.0}", v.round() + 0.0)
     } else {
         let t = format!("{:.3}", v);
         t.trim_end_matches('0').to_string()
@@ -351,6 +352,15 @@ pub fn stacked(title: &str, xlabel: &str, panels: &[Panel], path: &Path) -> Resu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_have_no_negative_zero_or_trailing_zeros() {
+        assert_eq!(tick(&-1e-17), "0");
+        assert_eq!(tick(&-0.0), "0");
+        assert_eq!(tick(&-0.2), "-0.2");
+        assert_eq!(tick(&2.5), "2.5");
+        assert_eq!(tick(&100.0), "100");
+    }
 
     #[test]
     fn figures_are_deterministic_pngs() {
