@@ -28,17 +28,40 @@ pub struct GpuEvaluator {
 impl GpuEvaluator {
     pub fn new(ctx: Arc<GpuContext>, setup: EvalSetup) -> Result<Self> {
         let kernel = RobotsStepGpu::new(ctx.clone(), setup.scenarios.clone())?;
+        Ok(Self::with_kernel(ctx, setup, kernel))
+    }
+
+    /// An evaluator over scenarios generated on this device and still
+    /// resident there (`plume::gpu::generate`): the robot kernel binds their
+    /// frame buffers directly, so the frames never travel to the host and
+    /// back. Its `setup()` describes the scenarios but holds no frames (a CPU
+    /// evaluator needs `GpuScenario::download`).
+    pub fn from_resident(
+        ctx: Arc<GpuContext>,
+        preset: &crate::config::Preset,
+        resident: Vec<crate::plume::gpu::GpuScenario>,
+    ) -> Result<Self> {
+        let described = resident
+            .iter()
+            .map(|s| crate::plume::Scenario::described(s.info.clone()))
+            .collect();
+        let setup = EvalSetup::new(preset, described)?;
+        let kernel = RobotsStepGpu::from_resident(ctx.clone(), resident)?;
+        Ok(Self::with_kernel(ctx, setup, kernel))
+    }
+
+    fn with_kernel(ctx: Arc<GpuContext>, setup: EvalSetup, kernel: RobotsStepGpu) -> Self {
         let max_binding = ctx
             .limits
             .max_storage_buffer_binding_size
             .min(ctx.limits.max_buffer_size);
-        Ok(GpuEvaluator {
+        GpuEvaluator {
             ctx,
             setup,
             kernel,
             max_binding,
             last_batches: 0,
-        })
+        }
     }
 
     /// Caps the bytes of each storage binding (robot states, genomes) below

@@ -35,6 +35,16 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// A scenario's description without its frames (for an evaluator whose
+    /// frames live on the GPU: `eval::gpu::GpuEvaluator::from_resident`).
+    pub fn described(info: ScenarioInfo) -> Scenario {
+        Scenario {
+            info,
+            conc: Vec::new(),
+            wind: Vec::new(),
+        }
+    }
+
     pub fn cells(&self) -> usize {
         (self.info.nx * self.info.ny) as usize
     }

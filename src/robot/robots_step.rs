@@ -26,7 +26,8 @@ use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH,
 use crate::error::{Error, Result};
 use crate::fastmath::tanh_approx;
 use crate::gpu::{layout_entry, shaders, GpuContext};
-use crate::plume::Scenario;
+use crate::plume::gpu::GpuScenario;
+use crate::plume::{Scenario, ScenarioInfo};
 
 /// Steps per dispatch.
 pub const CHUNK_STEPS: u32 = 100;
@@ -76,7 +77,12 @@ pub struct RobotChunk {
 impl RobotChunk {
     /// A chunk over steps `k0..k1` of `count` robots of `scenario`.
     pub fn new(k0: u32, k1: u32, robot0: u32, count: u32, scenario: &Scenario) -> RobotChunk {
-        let [src_x, src_y] = scenario.info.source;
+        Self::of(k0, k1, robot0, count, &scenario.info)
+    }
+
+    /// The same from the scenario's description only.
+    pub fn of(k0: u32, k1: u32, robot0: u32, count: u32, info: &ScenarioInfo) -> RobotChunk {
+        let [src_x, src_y] = info.source;
         RobotChunk {
             k0,
             k1,
@@ -370,7 +376,7 @@ pub struct RobotsStepGpu {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
     scenarios: Vec<ScenarioBuffers>,
-    scenario_data: Arc<Vec<Scenario>>,
+    infos: Vec<ScenarioInfo>,
 }
 
 impl RobotsStepGpu {
@@ -416,7 +422,31 @@ impl RobotsStepGpu {
             layout,
             pipeline,
             scenarios: buffers,
-            scenario_data: scenarios,
+            infos: scenarios.iter().map(|s| s.info.clone()).collect(),
+        })
+    }
+
+    /// Adopts scenarios the plume kernels generated on this device: their
+    /// frame buffers (already u8 cells packed 4 per u32, and vec2 wind) are
+    /// bound as they are, with no copy to the host and back.
+    pub fn from_resident(ctx: Arc<GpuContext>, scenarios: Vec<GpuScenario>) -> Result<Self> {
+        let layout = bind_group_layout(&ctx);
+        let k = shaders::robots_step();
+        let pipeline = ctx.pipeline(k.entry, &k.source, k.entry, &layout)?;
+        let infos = scenarios.iter().map(|s| s.info.clone()).collect();
+        let buffers = scenarios
+            .into_iter()
+            .map(|s| ScenarioBuffers {
+                conc: s.conc,
+                wind: s.wind,
+            })
+            .collect();
+        Ok(RobotsStepGpu {
+            ctx,
+            layout,
+            pipeline,
+            scenarios: buffers,
+            infos,
         })
     }
 
@@ -450,7 +480,7 @@ impl RobotsStepGpu {
         let mut slot_bytes = vec![0u8; slots * align as usize];
         for (ci, &(a, b)) in chunks.iter().enumerate() {
             for (ri, &(sc, r0, cnt)) in ranges.iter().enumerate() {
-                let c = RobotChunk::new(a, b, r0, cnt, &self.scenario_data[sc]);
+                let c = RobotChunk::of(a, b, r0, cnt, &self.infos[sc]);
                 let o = (ci * ranges.len() + ri) * align as usize;
                 slot_bytes[o..o + std::mem::size_of::<RobotChunk>()]
                     .copy_from_slice(bytemuck::bytes_of(&c));

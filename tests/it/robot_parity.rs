@@ -306,3 +306,36 @@ fn gpu_batch_split_by_binding_limit_changes_nothing() {
         assert_eq!(a, c);
     }
 }
+
+/// Scenarios generated on the GPU and adopted where they are
+/// (`GpuEvaluator::from_resident`, no host round trip) give the results of
+/// the same scenarios downloaded and uploaded again, and of the CPU backend
+/// on the downloaded copies (bit for bit on the software adapter).
+#[test]
+fn gpu_resident_scenarios_equal_the_round_trip() {
+    let ctx = gpu();
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
+    p.plume.frames = 240;
+    p.robot.steps = 240;
+    let resident: Vec<_> = [21u64, 22]
+        .iter()
+        .map(|&seed| plume::gpu::generate(&ctx, &PlumeModel::new(&p, seed), |_| {}).unwrap())
+        .collect();
+    let host: Vec<Scenario> = resident.iter().map(|s| s.download(&ctx).unwrap()).collect();
+    assert!(host.iter().all(|s| s.conc.iter().any(|&c| c > 0)));
+    let setup = EvalSetup::new(&p, host).unwrap();
+    let genomes = random_genomes(24, 9);
+    let plan = RunPlan::build(3, 24, &[0, 1], 2, StartMode::Plume, &setup.robot);
+    let mut adopted = GpuEvaluator::from_resident(ctx.clone(), &p, resident).unwrap();
+    let a = adopted.evaluate(&genomes, &plan).unwrap();
+    let b = GpuEvaluator::new(ctx.clone(), setup.clone())
+        .unwrap()
+        .evaluate(&genomes, &plan)
+        .unwrap();
+    assert_eq!(a, b);
+    assert!(a.iter().any(|r| r.c_mean > 0.0), "no robot sensed odor");
+    if ctx.is_software() {
+        let c = CpuEvaluator::new(setup).evaluate(&genomes, &plan).unwrap();
+        assert_eq!(a, c);
+    }
+}
