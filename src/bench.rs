@@ -69,6 +69,10 @@ pub struct RobotBenchRow {
     pub steps: u32,
     pub seconds: f64,
     pub robot_steps_per_s: f64,
+    /// Device seconds inside the `robots_step` passes (GPU timestamp
+    /// queries; null where the backend has none), and the rate they give.
+    pub kernel_seconds: Option<f64>,
+    pub kernel_robot_steps_per_s: Option<f64>,
 }
 
 /// Robot-steps per second of `eval` on a batch of `batch` full-length runs:
@@ -101,5 +105,10 @@ pub fn robot_throughput(
         steps,
         seconds: secs,
         robot_steps_per_s: batch as f64 * steps as f64 / secs,
+        kernel_seconds: eval.kernel_seconds(),
+        kernel_robot_steps_per_s: eval
+            .kernel_seconds()
+            .filter(|&k| k > 0.0)
+            .map(|k| batch as f64 * steps as f64 / k),
     })
 }

@@ -100,8 +100,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 let row =
                     bench::robot_throughput(ev.as_mut(), b.name(), batch).context("robot bench")?;
                 if !a.json {
+                    let kernel = match (row.kernel_seconds, row.kernel_robot_steps_per_s) {
+                        (Some(k), Some(r)) => {
+                            format!("; robots_step kernel {k:.3} s, {:.2} M/s", r / 1e6)
+                        }
+                        _ => String::new(),
+                    };
                     outln!(
-                        "robots  {:<6} {:<55} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s)",
+                        "robots  {:<6} {:<55} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s{kernel})",
                         row.backend,
                         row.adapter,
                         row.batch,

@@ -23,6 +23,8 @@ pub struct GpuEvaluator {
     max_binding: u64,
     /// Sub-batches the last `advance` needed.
     last_batches: usize,
+    /// Kernel seconds of the last `advance` (all sub-batches).
+    last_kernel: Option<f64>,
 }
 
 impl GpuEvaluator {
@@ -61,6 +63,7 @@ impl GpuEvaluator {
             kernel,
             max_binding,
             last_batches: 0,
+            last_kernel: None,
         }
     }
 
@@ -113,6 +116,7 @@ impl GpuEvaluator {
             }
         }
         self.last_batches = batches.len();
+        let mut kernel = Some(0.0);
         for pieces in batches.iter().filter(|b| !b.is_empty()) {
             // this batch's robots, their genomes renumbered compactly
             let mut local: Vec<RobotState> = Vec::new();
@@ -136,6 +140,7 @@ impl GpuEvaluator {
             }
             self.kernel
                 .advance(&rs, &genes, &mut local, &ranges, k0, k1)?;
+            kernel = kernel.zip(self.kernel.kernel_seconds()).map(|(a, b)| a + b);
             let mut pos = 0;
             for &(_, start, n) in pieces {
                 for &i in &order[start..start + n] {
@@ -145,6 +150,7 @@ impl GpuEvaluator {
                 }
             }
         }
+        self.last_kernel = kernel;
         Ok(())
     }
 }
@@ -156,6 +162,10 @@ impl Evaluator for GpuEvaluator {
 
     fn setup(&self) -> &EvalSetup {
         &self.setup
+    }
+
+    fn kernel_seconds(&self) -> Option<f64> {
+        self.last_kernel
     }
 
     fn run_states(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RobotState>> {

@@ -173,6 +173,12 @@ pub trait Evaluator {
     fn run_states(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RobotState>>;
     fn setup(&self) -> &EvalSetup;
 
+    /// Device seconds the last evaluation spent in the robot kernel, where
+    /// the backend measures it (GPU timestamp queries); `None` elsewhere.
+    fn kernel_seconds(&self) -> Option<f64> {
+        None
+    }
+
     /// Per-run cost components, in plan order.
     fn evaluate(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RunResult>> {
         let states = self.run_states(genomes, plan)?;

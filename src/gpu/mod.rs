@@ -74,6 +74,9 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
+    /// Whether the device records timestamps of compute passes
+    /// (`wgpu::Features::TIMESTAMP_QUERY`, requested when the adapter has it).
+    pub timestamps: bool,
 }
 
 fn instance() -> wgpu::Instance {
@@ -165,9 +168,10 @@ impl GpuContext {
         })?;
         let info = adapter.get_info();
         let limits = adapter.limits();
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let desc = wgpu::DeviceDescriptor {
             label: Some("gpuevo"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: limits.clone(),
             ..Default::default()
         };
@@ -179,6 +183,7 @@ impl GpuContext {
             queue,
             info,
             limits,
+            timestamps: !features.is_empty(),
         })
     }
 
@@ -277,6 +282,60 @@ impl GpuContext {
         drop(view);
         staging.unmap();
         Ok(out)
+    }
+}
+
+/// GPU time of up to `n` compute passes, from timestamp queries: give each
+/// pass `writes(i)`, then `seconds` resolves all of them with one download
+/// after the work (never inside a step loop). `PassTimer::new` is `None`
+/// where the device has no timestamp queries.
+pub struct PassTimer {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    n: u32,
+}
+
+impl PassTimer {
+    pub fn new(ctx: &GpuContext, n: u32) -> Option<PassTimer> {
+        // wgpu caps a query set at 4096 queries
+        if !ctx.timestamps || n == 0 || 2 * n > 4096 {
+            return None;
+        }
+        let set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("pass timestamps"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 2 * n,
+        });
+        let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps"),
+            size: 16 * n as u64,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        Some(PassTimer { set, resolve, n })
+    }
+
+    /// The timestamp writes of pass `i` (begin and end).
+    pub fn writes(&self, i: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: Some(2 * i),
+            end_of_pass_write_index: Some(2 * i + 1),
+        }
+    }
+
+    /// Total GPU seconds of the `n` passes (after they were submitted).
+    pub fn seconds(&self, ctx: &GpuContext) -> Result<f64> {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        enc.resolve_query_set(&self.set, 0..2 * self.n, &self.resolve, 0);
+        ctx.queue.submit([enc.finish()]);
+        let raw = ctx.download(&self.resolve, 16 * self.n as u64)?;
+        let ticks: &[u64] = bytemuck::cast_slice(&raw);
+        let period = ctx.queue.get_timestamp_period() as f64;
+        Ok(ticks
+            .chunks(2)
+            .map(|p| p[1].saturating_sub(p[0]) as f64 * period * 1e-9)
+            .sum())
     }
 }
 

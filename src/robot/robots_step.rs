@@ -25,7 +25,7 @@ use super::{accumulate, act, ctrnn_inputs, sense_reading, sense_upwind, Pose};
 use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
 use crate::error::{Error, Result};
 use crate::fastmath::tanh_approx;
-use crate::gpu::{layout_entry, shaders, GpuContext};
+use crate::gpu::{layout_entry, shaders, GpuContext, PassTimer};
 use crate::plume::gpu::GpuScenario;
 use crate::plume::{Scenario, ScenarioInfo};
 
@@ -377,6 +377,9 @@ pub struct RobotsStepGpu {
     pipeline: wgpu::ComputePipeline,
     scenarios: Vec<ScenarioBuffers>,
     infos: Vec<ScenarioInfo>,
+    /// GPU time of the last `advance`'s passes (timestamp queries; `None`
+    /// where the device has none).
+    kernel_seconds: std::sync::Mutex<Option<f64>>,
 }
 
 impl RobotsStepGpu {
@@ -423,7 +426,14 @@ impl RobotsStepGpu {
             pipeline,
             scenarios: buffers,
             infos: scenarios.iter().map(|s| s.info.clone()).collect(),
+            kernel_seconds: Default::default(),
         })
+    }
+
+    /// GPU seconds the last `advance` spent in `robots_step` passes, where
+    /// the device has timestamp queries.
+    pub fn kernel_seconds(&self) -> Option<f64> {
+        *self.kernel_seconds.lock().unwrap()
     }
 
     /// Adopts scenarios the plume kernels generated on this device: their
@@ -447,6 +457,7 @@ impl RobotsStepGpu {
             pipeline,
             scenarios: buffers,
             infos,
+            kernel_seconds: Default::default(),
         })
     }
 
@@ -547,6 +558,7 @@ impl RobotsStepGpu {
                 .collect();
             (robot_buf, binds)
         })?;
+        let timer = PassTimer::new(ctx, chunks.len() as u32);
         for ci in 0..chunks.len() {
             ctx.scoped("running robots_step", || {
                 let mut enc = ctx
@@ -557,7 +569,7 @@ impl RobotsStepGpu {
                 {
                     let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                         label: Some("robots_step"),
-                        timestamp_writes: None,
+                        timestamp_writes: timer.as_ref().map(|t| t.writes(ci as u32)),
                     });
                     pass.set_pipeline(&self.pipeline);
                     for (ri, &(sc, _, cnt)) in ranges.iter().enumerate() {
@@ -571,6 +583,11 @@ impl RobotsStepGpu {
         }
         let bytes = ctx.download(&robot_buf, state_bytes)?;
         robots.copy_from_slice(bytemuck::cast_slice(&bytes));
+        let kernel = match &timer {
+            Some(t) => Some(t.seconds(ctx)?),
+            None => None,
+        };
+        *self.kernel_seconds.lock().unwrap() = kernel;
         Ok(())
     }
 }
