@@ -21,6 +21,9 @@ pub struct BenchRow {
     pub seconds: f64,
     pub frames_per_s: f64,
     pub cell_updates_per_s: f64,
+    /// Device seconds in the plume kernels' passes (GPU timestamp queries;
+    /// null on the CPU or without timestamps).
+    pub kernel_seconds: Option<f64>,
 }
 
 /// Generates `frames` frames (after the preset's spin-up) of `preset` on
@@ -35,17 +38,19 @@ pub fn plume_generation(
     p.frames = frames;
     let model = PlumeModel::from_params(&preset.name, &p, seed);
     let t0 = Instant::now();
-    match backend {
+    let kernel_seconds = match backend {
         Backend::Cpu => {
             let s = plume::cpu::generate(&model, |_| {});
             std::hint::black_box(&s.conc);
+            None
         }
         Backend::Gpu(ctx) => {
             let g = plume::gpu::generate(ctx, &model, |_| {})?;
             ctx.wait()?;
             std::hint::black_box(&g.conc);
+            g.kernel_seconds
         }
-    }
+    };
     let secs = t0.elapsed().as_secs_f64();
     Ok(BenchRow {
         bench: "plume_generate".into(),
@@ -56,6 +61,7 @@ pub fn plume_generation(
         seconds: secs,
         frames_per_s: frames as f64 / secs,
         cell_updates_per_s: frames as f64 * model.cells_per_frame() as f64 / secs,
+        kernel_seconds,
     })
 }
 

@@ -22,6 +22,9 @@ pub struct GpuScenario {
     /// `frames * wnx * wny` vec2<f32>.
     pub wind: wgpu::Buffer,
     pub info: super::ScenarioInfo,
+    /// Device seconds of the plume passes (timestamp queries; `None` where
+    /// the device has none).
+    pub kernel_seconds: Option<f64>,
 }
 
 impl GpuScenario {
@@ -216,6 +219,8 @@ pub fn generate(
     let total = model.total_steps();
     let mut step = 0;
     let mut slot_bytes = vec![0u8; (align * CHUNK as u64) as usize];
+    let timer = crate::gpu::PassTimer::new(ctx, total.div_ceil(CHUNK));
+    let mut chunk = 0u32;
     while step < total {
         let n = CHUNK.min(total - step);
         for k in 0..n {
@@ -235,7 +240,7 @@ pub fn generate(
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("plume"),
-                    timestamp_writes: None,
+                    timestamp_writes: timer.as_ref().map(|t| t.writes(chunk)),
                 });
                 for k in 0..n {
                     let off = [(k as u64 * align) as u32];
@@ -257,13 +262,19 @@ pub fn generate(
         // which also rewrites the step-parameter slots.
         ctx.wait()?;
         step += n;
+        chunk += 1;
         if last.record == 1 {
             progress(last.frame + 1);
         }
     }
+    let kernel_seconds = match &timer {
+        Some(t) => Some(t.seconds(ctx)?),
+        None => None,
+    };
     Ok(GpuScenario {
         conc,
         wind,
         info: model.info(&ctx.describe()),
+        kernel_seconds,
     })
 }

@@ -15,6 +15,10 @@ use crate::common::{gpu, short_model};
 fn run_gpu(model: &PlumeModel) -> Scenario {
     let ctx = gpu();
     let g = plume::gpu::generate(&ctx, model, |_| {}).expect("GPU plume generation");
+    // the plume passes' device time is reported exactly when the device
+    // has timestamp queries
+    assert_eq!(g.kernel_seconds.is_some(), ctx.timestamps);
+    assert!(g.kernel_seconds.is_none_or(|k| k > 0.0));
     g.download(&ctx).expect("download")
 }
 
