@@ -18,6 +18,6 @@ cargo test --release --test it -- robot_parity plume_parity rng_parity shaders 2
 # robot throughput on every backend, up to a million robots
 ./target/release/gpuevo bench --json --backend all --batches 4096,65536,1048576 \
   --cache "$OUT/cache" > "$OUT/bench_robots.json" 2> "$OUT/bench_robots.err" || cat "$OUT/bench_robots.err"
-./target/release/gpuevo bench --json --what plume --backend all --frames 600 \
+./target/release/gpuevo bench --json --what plume --backend all --frames 600 --raster-cull \
   > "$OUT/bench_plume.json" 2> "$OUT/bench_plume.err" || cat "$OUT/bench_plume.err"
 cat "$OUT/bench_robots.json" "$OUT/bench_plume.json"

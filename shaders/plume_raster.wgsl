@@ -40,3 +40,103 @@ fn plume_raster(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     conc_frames[st.frame * words + w] = packed;
 }
+
+// plume_raster_tiled: the same words, one workgroup per tile of TILE_W words
+// x (WORKGROUP_SIZE / TILE_W) rows. The workgroup first culls the filament
+// slots against the tile (a conservative test with a margin: a filament is
+// dropped only when no cell centre of the tile can lie within its cutoff),
+// compacting the survivors in slot order with a prefix sum; each invocation
+// then runs plume_raster's loop over the survivors only. Same terms, same
+// order, same expressions: the same bits as plume_raster (tested). Behind a
+// switch (plume::gpu::Raster::TileCull).
+
+const TILE_W: u32 = 4u;
+
+var<workgroup> scan: array<u32, WORKGROUP_SIZE>;
+var<workgroup> survivors: array<u32, WORKGROUP_SIZE>;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn plume_raster_tiled(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let wpr = ps.nx / 4u;
+    let tile_h = WORKGROUP_SIZE / TILE_W;
+    let tiles_x = (wpr + TILE_W - 1u) / TILE_W;
+    let tx = wg.x % tiles_x;
+    let ty = wg.x / tiles_x;
+    let wc = tx * TILE_W + li % TILE_W;
+    let row = ty * tile_h + li / TILE_W;
+    let valid = wc < wpr && row < ps.ny && st.record != 0u;
+    // the tile's extreme cell centres, by the per-cell expressions below
+    let col_lo = tx * TILE_W * 4u;
+    let col_hi = min((tx + 1u) * TILE_W, wpr) * 4u - 1u;
+    let row_lo = ty * tile_h;
+    let row_hi = min((ty + 1u) * tile_h, ps.ny) - 1u;
+    let x_lo = (f32(col_lo) + 0.5) * ps.cell;
+    let x_hi = (f32(col_hi) + 0.5) * ps.cell;
+    let y_lo = (f32(row_lo) + 0.5) * ps.cell;
+    let y_hi = (f32(row_hi) + 0.5) * ps.cell;
+    let col = wc * 4u;
+    let cy = (f32(row) + 0.5) * ps.cell;
+    var c = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    let cx = (vec4<f32>(f32(col), f32(col + 1u), f32(col + 2u), f32(col + 3u)) + 0.5) * ps.cell;
+    for (var base = 0u; base < ps.n_slots; base = base + WORKGROUP_SIZE) {
+        let k = base + li;
+        var keep = 0u;
+        if (k < ps.n_slots) {
+            let f = filaments[k];
+            if (f.rc2 > 0.0) {
+                let ddx = max(max(x_lo - f.x, f.x - x_hi), 0.0);
+                let ddy = max(max(y_lo - f.y, f.y - y_hi), 0.0);
+                if (ddx * ddx + ddy * ddy <= f.rc2 * 1.001 + 1e-6) {
+                    keep = 1u;
+                }
+            }
+        }
+        scan[li] = keep;
+        workgroupBarrier();
+        // inclusive prefix sum (Hillis-Steele)
+        for (var off = 1u; off < WORKGROUP_SIZE; off = off * 2u) {
+            var v = 0u;
+            if (li >= off) {
+                v = scan[li - off];
+            }
+            workgroupBarrier();
+            scan[li] = scan[li] + v;
+            workgroupBarrier();
+        }
+        if (keep == 1u) {
+            survivors[scan[li] - 1u] = k;
+        }
+        let n = scan[WORKGROUP_SIZE - 1u];
+        workgroupBarrier();
+        if (valid) {
+            for (var i = 0u; i < n; i = i + 1u) {
+                let f = filaments[survivors[i]];
+                let dy = cy - f.y;
+                let dy2 = dy * dy;
+                if (dy2 > f.rc2) {
+                    continue;
+                }
+                for (var j = 0u; j < 4u; j = j + 1u) {
+                    let dx = cx[j] - f.x;
+                    let d2 = dx * dx + dy2;
+                    if (d2 <= f.rc2) {
+                        c[j] = c[j] + f.amp * exp(d2 * f.neg_inv_r2);
+                    }
+                }
+            }
+        }
+        workgroupBarrier();
+    }
+    if (!valid) {
+        return;
+    }
+    var packed = 0u;
+    for (var j = 0u; j < 4u; j = j + 1u) {
+        let q = u32(min(floor(c[j] + 0.5), 255.0));
+        packed = packed | (q << (8u * j));
+    }
+    conc_frames[st.frame * (wpr * ps.ny) + row * wpr + wc] = packed;
+}

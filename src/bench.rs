@@ -24,6 +24,9 @@ pub struct BenchRow {
     /// Device seconds in the plume kernels' passes (GPU timestamp queries;
     /// null on the CPU or without timestamps).
     pub kernel_seconds: Option<f64>,
+    /// The GPU raster kernel: "all" (every slot per word) or "tile-cull";
+    /// null on the CPU (whose raster always bins filaments by tile).
+    pub raster: Option<String>,
 }
 
 /// Generates `frames` frames (after the preset's spin-up) of `preset` on
@@ -33,6 +36,7 @@ pub fn plume_generation(
     preset: &Preset,
     frames: u32,
     seed: u64,
+    raster: plume::gpu::Raster,
 ) -> Result<BenchRow> {
     let mut p = preset.plume.clone();
     p.frames = frames;
@@ -45,7 +49,7 @@ pub fn plume_generation(
             None
         }
         Backend::Gpu(ctx) => {
-            let g = plume::gpu::generate(ctx, &model, |_| {})?;
+            let g = plume::gpu::generate_with(ctx, &model, raster, |_| {})?;
             ctx.wait()?;
             std::hint::black_box(&g.conc);
             g.kernel_seconds
@@ -62,6 +66,16 @@ pub fn plume_generation(
         frames_per_s: frames as f64 / secs,
         cell_updates_per_s: frames as f64 * model.cells_per_frame() as f64 / secs,
         kernel_seconds,
+        raster: match backend {
+            Backend::Cpu => None,
+            Backend::Gpu(_) => Some(
+                match raster {
+                    plume::gpu::Raster::All => "all",
+                    plume::gpu::Raster::TileCull => "tile-cull",
+                }
+                .into(),
+            ),
+        },
     })
 }
 

@@ -461,6 +461,11 @@ pub struct BenchArgs {
     /// Backends to measure (`--backends` is accepted too).
     #[arg(long = "backend", alias = "backends", value_enum, default_value_t = BenchBackends::All)]
     pub backends: BenchBackends,
+    /// With --what plume|all: also measure the GPU raster kernel that culls
+    /// filaments per tile first (same frames, bit for bit; an extra gpu row
+    /// with "raster": "tile-cull").
+    #[arg(long)]
+    pub raster_cull: bool,
 }
 
 /// Which FSM.

@@ -96,12 +96,14 @@ fn kernel(entry: &'static str, parts: &[&str]) -> Kernel {
     Kernel { entry, source }
 }
 
-/// The three plume kernels, in dispatch order: wind, filaments, raster.
-pub fn plume_kernels() -> [Kernel; 3] {
+/// The plume kernels, in dispatch order: wind, filaments, raster; then the
+/// raster's tile-culling variant (`plume::gpu::Raster::TileCull`).
+pub fn plume_kernels() -> [Kernel; 4] {
     [
         ("plume_wind", PLUME_WIND),
         ("plume_filaments", PLUME_FILAMENTS),
         ("plume_raster", PLUME_RASTER),
+        ("plume_raster_tiled", PLUME_RASTER),
     ]
     .map(|(entry, body)| kernel(entry, &[RNG, WIND, PLUME_TYPES, body]))
 }

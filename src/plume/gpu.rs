@@ -66,7 +66,22 @@ pub struct PlumePipelines {
     pub wind: wgpu::ComputePipeline,
     pub filaments: wgpu::ComputePipeline,
     pub raster: wgpu::ComputePipeline,
+    pub raster_tiled: wgpu::ComputePipeline,
 }
+
+/// How the raster kernel finds the filaments of a word.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Raster {
+    /// Every word visits every filament slot (`plume_raster`).
+    #[default]
+    All,
+    /// A workgroup per tile culls the slots first (`plume_raster_tiled`);
+    /// the same bits, fewer visits where filaments are sparse.
+    TileCull,
+}
+
+/// Words per tile row of `plume_raster_tiled` (WGSL `TILE_W`).
+pub const TILE_W: u32 = 4;
 
 impl PlumePipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self> {
@@ -92,6 +107,7 @@ impl PlumePipelines {
             wind: p(0)?,
             filaments: p(1)?,
             raster: p(2)?,
+            raster_tiled: p(3)?,
             layout,
         })
     }
@@ -102,6 +118,16 @@ impl PlumePipelines {
 pub fn generate(
     ctx: &GpuContext,
     model: &PlumeModel,
+    progress: impl FnMut(u32),
+) -> Result<GpuScenario> {
+    generate_with(ctx, model, Raster::All, progress)
+}
+
+/// [`generate`] with a choice of raster kernel.
+pub fn generate_with(
+    ctx: &GpuContext,
+    model: &PlumeModel,
+    raster: Raster,
     mut progress: impl FnMut(u32),
 ) -> Result<GpuScenario> {
     let pipes = PlumePipelines::new(ctx)?;
@@ -215,7 +241,14 @@ pub fn generate(
     let groups = |n: u32| n.div_ceil(shaders::WORKGROUP_SIZE);
     let g_wind = groups(model.wind_nodes() as u32);
     let g_fil = groups(s.n_slots);
-    let g_raster = groups(s.nx / 4 * s.ny);
+    let (raster_pipe, g_raster) = match raster {
+        Raster::All => (&pipes.raster, groups(s.nx / 4 * s.ny)),
+        Raster::TileCull => {
+            let tile_h = shaders::WORKGROUP_SIZE / TILE_W;
+            let tiles = (s.nx / 4).div_ceil(TILE_W) * s.ny.div_ceil(tile_h);
+            (&pipes.raster_tiled, tiles)
+        }
+    };
     let total = model.total_steps();
     let mut step = 0;
     let mut slot_bytes = vec![0u8; (align * CHUNK as u64) as usize];
@@ -251,7 +284,7 @@ pub fn generate(
                     pass.set_pipeline(&pipes.filaments);
                     pass.dispatch_workgroups(g_fil, 1, 1);
                     if sp.record == 1 {
-                        pass.set_pipeline(&pipes.raster);
+                        pass.set_pipeline(raster_pipe);
                         pass.dispatch_workgroups(g_raster, 1, 1);
                     }
                 }

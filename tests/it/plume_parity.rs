@@ -85,3 +85,37 @@ fn gpu_is_deterministic() {
     let b = run_gpu(&m).to_bytes();
     assert!(a == b, "two GPU runs with the same seed differ");
 }
+
+/// The tile-culling raster (`Raster::TileCull`) writes exactly the frames of
+/// the plain raster on the same device, for both presets (the cull only
+/// skips filaments that cannot reach any cell of a tile, and the survivors
+/// are summed in slot order).
+#[test]
+fn tile_cull_raster_equals_plain_raster() {
+    use gpuevo::plume::gpu::{generate_with, Raster};
+    let ctx = gpu();
+    for (preset, seed) in [("low", 5u64), ("high", 6)] {
+        let model = short_model(preset, seed, 40);
+        let all = generate_with(&ctx, &model, Raster::All, |_| {})
+            .unwrap()
+            .download(&ctx)
+            .unwrap();
+        let cull = generate_with(&ctx, &model, Raster::TileCull, |_| {})
+            .unwrap()
+            .download(&ctx)
+            .unwrap();
+        assert!(
+            all.conc.iter().filter(|&&c| c > 0).count() > 100,
+            "{preset}: no plume"
+        );
+        assert_eq!(all.conc.len(), cull.conc.len());
+        let diff = all
+            .conc
+            .iter()
+            .zip(&cull.conc)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert_eq!(diff, 0, "{preset}: {diff} cells differ");
+        assert_eq!(all.wind, cull.wind);
+    }
+}
