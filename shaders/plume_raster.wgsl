@@ -2,6 +2,34 @@
 // one invocation per word. Sums live filaments in slot order, rounds to u8.
 // Twin: plume::cpu::plume_raster.
 
+// Adds filament f's contribution to the 4 cells at x = cx, y = cy.
+fn add_filament(c0: vec4<f32>, f: Filament, cx: vec4<f32>, cy: f32) -> vec4<f32> {
+    var c = c0;
+    let dy = cy - f.y;
+    let dy2 = dy * dy;
+    if (dy2 > f.rc2) {
+        return c;
+    }
+    for (var j = 0u; j < 4u; j = j + 1u) {
+        let dx = cx[j] - f.x;
+        let d2 = dx * dx + dy2;
+        if (d2 <= f.rc2) {
+            c[j] = c[j] + f.amp * exp(d2 * f.neg_inv_r2);
+        }
+    }
+    return c;
+}
+
+// Rounds 4 cells to u8 and packs them into one word (cell j in byte j).
+fn pack_cells(c: vec4<f32>) -> u32 {
+    var packed = 0u;
+    for (var j = 0u; j < 4u; j = j + 1u) {
+        let q = u32(min(floor(c[j] + 0.5), 255.0));
+        packed = packed | (q << (8u * j));
+    }
+    return packed;
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn plume_raster(@builtin(global_invocation_id) gid: vec3<u32>) {
     let w = gid.x;
@@ -20,25 +48,9 @@ fn plume_raster(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (f.rc2 <= 0.0) {
             continue;
         }
-        let dy = cy - f.y;
-        let dy2 = dy * dy;
-        if (dy2 > f.rc2) {
-            continue;
-        }
-        for (var j = 0u; j < 4u; j = j + 1u) {
-            let dx = cx[j] - f.x;
-            let d2 = dx * dx + dy2;
-            if (d2 <= f.rc2) {
-                c[j] = c[j] + f.amp * exp(d2 * f.neg_inv_r2);
-            }
-        }
+        c = add_filament(c, f, cx, cy);
     }
-    var packed = 0u;
-    for (var j = 0u; j < 4u; j = j + 1u) {
-        let q = u32(min(floor(c[j] + 0.5), 255.0));
-        packed = packed | (q << (8u * j));
-    }
-    conc_frames[st.frame * words + w] = packed;
+    conc_frames[st.frame * words + w] = pack_cells(c);
 }
 
 // plume_raster_tiled: the same words, one workgroup per tile of TILE_W words
@@ -113,19 +125,7 @@ fn plume_raster_tiled(
         workgroupBarrier();
         if (valid) {
             for (var i = 0u; i < n; i = i + 1u) {
-                let f = filaments[survivors[i]];
-                let dy = cy - f.y;
-                let dy2 = dy * dy;
-                if (dy2 > f.rc2) {
-                    continue;
-                }
-                for (var j = 0u; j < 4u; j = j + 1u) {
-                    let dx = cx[j] - f.x;
-                    let d2 = dx * dx + dy2;
-                    if (d2 <= f.rc2) {
-                        c[j] = c[j] + f.amp * exp(d2 * f.neg_inv_r2);
-                    }
-                }
+                c = add_filament(c, filaments[survivors[i]], cx, cy);
             }
         }
         workgroupBarrier();
@@ -133,10 +133,5 @@ fn plume_raster_tiled(
     if (!valid) {
         return;
     }
-    var packed = 0u;
-    for (var j = 0u; j < 4u; j = j + 1u) {
-        let q = u32(min(floor(c[j] + 0.5), 255.0));
-        packed = packed | (q << (8u * j));
-    }
-    conc_frames[st.frame * (wpr * ps.ny) + row * wpr + wc] = packed;
+    conc_frames[st.frame * (wpr * ps.ny) + row * wpr + wc] = pack_cells(c);
 }

@@ -73,7 +73,8 @@ pub(crate) fn config_ga(
     p
 }
 
-pub(crate) fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Output {
+/// `gpuevo evolve --config CFG --out OUT --cache CACHE`, not yet run.
+pub(crate) fn evolve_command(cfg: &Path, out: &Path, cache: &Path) -> std::process::Command {
     let mut c = bin();
     c.args([
         "evolve",
@@ -84,6 +85,11 @@ pub(crate) fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Ou
         "--cache",
         cache.to_str().unwrap(),
     ]);
+    c
+}
+
+pub(crate) fn evolve(cfg: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Output {
+    let mut c = evolve_command(cfg, out, cache);
     c.args(extra);
     c.output().unwrap()
 }
@@ -112,17 +118,7 @@ pub(crate) fn ok(o: &Output) {
 
 /// Starts a run that pauses at generation `g` and returns once it has.
 pub(crate) fn start_paused(cfg: &Path, out: &Path, cache: &Path, g: u32) -> Child {
-    let mut c = bin();
-    c.args([
-        "evolve",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--cache",
-        cache.to_str().unwrap(),
-    ]);
-    spawn_paused(c, g)
+    spawn_paused(evolve_command(cfg, out, cache), g)
 }
 
 /// Spawns `c` with the test pause hook at generation `g` and returns once
@@ -480,15 +476,17 @@ fn off_a_terminal_a_line_at_least_every_five_seconds() {
         .spawn()
         .unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
-    // from the first line (the scenarios are ready) on, time the lines
+    // time the lines from the first progress line on: the scenarios are
+    // generated after the "output:" line, and how long that takes depends
+    // on the machine's load, not on the progress reporting
     loop {
         let l = lines.next().unwrap().unwrap();
-        if l.starts_with("output:") {
+        if l.starts_with("generation ") {
             break;
         }
     }
     let t0 = std::time::Instant::now();
-    let mut last: Option<std::time::Instant> = None;
+    let mut last: Option<std::time::Instant> = Some(t0);
     let mut gaps = Vec::new();
     while t0.elapsed().as_secs_f64() < 14.0 {
         let l = lines.next().unwrap().unwrap();
