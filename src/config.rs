@@ -193,21 +193,199 @@ pub struct PlumeParams {
     /// Interval between instantaneous releases (s). Paper: 6 (1/6 Hz).
     pub release_period_s: f32,
     /// Filaments emitted by one release.
+    #[serde(default = "fil::filaments_per_puff")]
     pub filaments_per_puff: u32,
     /// Filament slots are recycled after this long (s).
+    #[serde(default = "fil::puff_lifetime_s")]
     pub puff_lifetime_s: f32,
     /// Peak concentration of a filament at release (u8 units).
+    #[serde(default = "fil::peak0")]
     pub peak0: f32,
     /// Filament radius at release (m).
+    #[serde(default = "fil::r0")]
     pub r0: f32,
     /// Filament growth: R^2 = r0^2 + growth * age (m^2/s).
+    #[serde(default = "fil::growth")]
     pub growth: f32,
     /// Turbulent diffusivity of each filament's centre-relative random walk (m^2/s).
+    #[serde(default = "fil::eddy_diffusivity")]
     pub eddy_diffusivity: f32,
     /// Std of the filaments' position jitter at release (m).
+    #[serde(default = "fil::init_spread")]
     pub init_spread: f32,
     /// Contributions below this concentration are dropped (u8 units).
+    #[serde(default = "fil::cutoff")]
     pub cutoff: f32,
+
+    /// Which model makes the concentration: `filaments` (Lagrangian
+    /// filaments rasterised per frame; the fields above from
+    /// `filaments_per_puff` on) or `field` (advection-diffusion of a
+    /// concentration field on the cell grid; the `[plume.field]` table).
+    /// Absent means `filaments`, the model of every file written before the
+    /// field model existed.
+    #[serde(default, skip_serializing_if = "PlumeModelKind::is_filaments")]
+    pub model: PlumeModelKind,
+    /// Parameters of the field model (`model = "field"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldParams>,
+}
+
+/// The plume model (`[plume] model`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PlumeModelKind {
+    /// Lagrangian filaments (Farrell et al. 2002), rasterised per frame.
+    #[default]
+    Filaments,
+    /// A concentration field advected by the wind and diffused on the cell
+    /// grid (the paper's kind of model).
+    Field,
+}
+
+impl PlumeModelKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PlumeModelKind::Filaments => "filaments",
+            PlumeModelKind::Field => "field",
+        }
+    }
+    pub fn is_filaments(&self) -> bool {
+        *self == PlumeModelKind::Filaments
+    }
+}
+
+impl std::fmt::Display for PlumeModelKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// Where the field meets the edge of the world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldBoundary {
+    /// Odor leaves with the wind and by diffusion; clean air flows in.
+    #[default]
+    Outflow,
+    /// No flux through the edge (mass is conserved without decay; tests).
+    Closed,
+}
+
+/// The field model (`[plume.field]`): a concentration c (u8 units before
+/// quantisation) on the cell grid over the whole world (plume area and
+/// border), advanced every `dt` in `substeps` sub-steps of donor-cell
+/// upwind advection by the wind, explicit diffusion and first-order decay;
+/// an instantaneous Gaussian release at the source every
+/// `release_period_s`. See `src/plume/field.rs`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FieldParams {
+    /// Diffusivity along the mean wind, x (m^2/s): molecular plus turbulent.
+    pub diffusivity_along: f32,
+    /// Diffusivity across the mean wind, y (m^2/s).
+    pub diffusivity_cross: f32,
+    /// First-order decay rate of the "reactions" (1/s).
+    pub decay_per_s: f32,
+    /// Mass of one release (u8 units x m^2: the integral of c over the area).
+    pub release_mass: f32,
+    /// Standard deviation of the released Gaussian (m).
+    pub release_sigma: f32,
+    /// Sub-steps per step dt (stability: see `speed_cap`).
+    pub substeps: u32,
+    /// Cap on |u| + |v| of the velocity that carries the odor (m/s); the
+    /// wind sensor reads the uncapped wind. The scheme stays positive (and
+    /// so stable) when speed_cap h / cell + 2 (D_along + D_cross) h / cell^2
+    /// <= 1 with h = dt / substeps; parameters that break it are refused.
+    pub speed_cap: f32,
+    #[serde(default)]
+    pub boundary: FieldBoundary,
+}
+
+impl FieldParams {
+    /// The stability number speed_cap h / cell + 2 (D_x + D_y) h / cell^2
+    /// (at most 1 for a positive scheme).
+    pub fn stability_number(&self, dt: f32, cell: f32) -> f64 {
+        let h = dt as f64 / self.substeps.max(1) as f64;
+        let c = cell as f64;
+        self.speed_cap as f64 * h / c
+            + 2.0 * (self.diffusivity_along as f64 + self.diffusivity_cross as f64) * h / (c * c)
+    }
+
+    /// The fewest sub-steps that keep the scheme stable.
+    pub fn min_substeps(&self, dt: f32, cell: f32) -> u32 {
+        let one = FieldParams {
+            substeps: 1,
+            ..self.clone()
+        };
+        one.stability_number(dt, cell).ceil().max(1.0) as u32
+    }
+
+    pub fn validate(&self, dt: f32, cell: f32) -> std::result::Result<(), String> {
+        let nonneg = |name: &str, v: f32| -> std::result::Result<(), String> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("plume.field.{name} must be a number >= 0, got {v}"))
+            }
+        };
+        let pos = |name: &str, v: f32| -> std::result::Result<(), String> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("plume.field.{name} must be a positive number, got {v}"))
+            }
+        };
+        nonneg("diffusivity_along", self.diffusivity_along)?;
+        nonneg("diffusivity_cross", self.diffusivity_cross)?;
+        nonneg("decay_per_s", self.decay_per_s)?;
+        pos("release_mass", self.release_mass)?;
+        pos("release_sigma", self.release_sigma)?;
+        pos("speed_cap", self.speed_cap)?;
+        if !(1..=256).contains(&self.substeps) {
+            return Err(format!(
+                "plume.field.substeps must be in 1..=256, got {}",
+                self.substeps
+            ));
+        }
+        let s = self.stability_number(dt, cell);
+        if s > 1.0 {
+            return Err(format!(
+                "plume.field breaks the stability limit: speed_cap h / cell + 2 (diffusivity_along + diffusivity_cross) h / cell^2 = {s:.3} > 1 (h = dt / substeps = {:.4} s); use substeps >= {}, or a lower speed_cap or diffusivity",
+                dt / self.substeps as f32,
+                self.min_substeps(dt, cell)
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Defaults of the filament-only parameters, so that a field preset may
+/// leave them out (they are the low filament preset's values).
+mod fil {
+    pub fn filaments_per_puff() -> u32 {
+        30
+    }
+    pub fn puff_lifetime_s() -> f32 {
+        150.0
+    }
+    pub fn peak0() -> f32 {
+        150.0
+    }
+    pub fn r0() -> f32 {
+        0.6
+    }
+    pub fn growth() -> f32 {
+        0.2
+    }
+    pub fn eddy_diffusivity() -> f32 {
+        0.1
+    }
+    pub fn init_spread() -> f32 {
+        0.4
+    }
+    pub fn cutoff() -> f32 {
+        0.05
+    }
 }
 
 impl Preset {
@@ -343,6 +521,27 @@ impl PlumeParams {
         pos("cutoff", self.cutoff)?;
         if self.frames == 0 {
             return Err("plume.frames must be at least 1".into());
+        }
+        match (self.model, &self.field) {
+            (PlumeModelKind::Field, None) => {
+                return Err("plume.model = \"field\" needs a [plume.field] table".into())
+            }
+            (PlumeModelKind::Field, Some(f)) => {
+                f.validate(self.dt, self.cell)?;
+                let b = (self.border / self.cell).round();
+                if (b * self.cell - self.border).abs() > 1e-3 {
+                    return Err(format!(
+                        "plume.border / plume.cell must be a whole number of cells for the field model, got {}",
+                        self.border / self.cell
+                    ));
+                }
+            }
+            (PlumeModelKind::Filaments, Some(_)) => {
+                return Err(
+                    "plume.field is set but plume.model is \"filaments\": set model = \"field\" or remove the table".into(),
+                )
+            }
+            _ => {}
         }
         if self.filaments_per_puff == 0 || self.filaments_per_puff > 4096 {
             return Err("plume.filaments_per_puff must be in 1..=4096".into());

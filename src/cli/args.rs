@@ -99,6 +99,12 @@ pub enum PlumeCmd {
     Stats(StatsArgs),
     /// Render a frame to PNG, or an animation to GIF.
     Render(RenderArgs),
+    /// The calibration table of a preset over several scenario seeds: the
+    /// sensed fraction (plume area and world), the readings near and beside
+    /// the source, the cross-wind profile, the moth with the paper's
+    /// parameters from plume starts and the preset's FSM from random starts;
+    /// per seed, then mean and std over seeds.
+    Calibrate(CalibrateArgs),
 }
 
 #[derive(Args, Debug)]
@@ -132,6 +138,40 @@ pub struct StatsArgs {
     /// Also the mean reading within R m of the source (JSON key `near`).
     #[arg(long, value_name = "R")]
     pub near: Option<f32>,
+    /// Also, downwind of the source, per 4 m cross-wind band the fraction of
+    /// time c >= C_thr, the mean reading and the temporal coefficient of
+    /// variation, with the centre's and the border's CV (JSON key `edge`),
+    /// and the sensed fraction just upwind and just downwind of the source
+    /// (JSON key `source_sides`).
+    #[arg(long)]
+    pub edge: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    #[command(flatten)]
+    pub preset: PresetArg,
+    /// Scenario seeds, a list and/or ranges (`301-308,104`); default: the
+    /// preset's test seed.
+    #[arg(long, value_name = "SEEDS")]
+    pub seeds: Option<String>,
+    /// Runs per seed for the moth and the FSM.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// Seed of the start positions and toroid draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in parameters.
+    #[arg(long, value_name = "FILE")]
+    pub fsm_params: Option<PathBuf>,
+    /// Scenario cache folder (default: $GPUEVO_CACHE, else ~/.cache/gpuevo).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    #[command(flatten)]
+    pub backend: BackendArg,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

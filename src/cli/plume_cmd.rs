@@ -1,9 +1,9 @@
-//! `gpuevo plume generate | stats | render`.
+//! `gpuevo plume generate | stats | render | calibrate`.
 
 use anyhow::Result;
 
-use super::args::{GenerateArgs, PlumeCmd, RenderArgs, StatsArgs};
-use super::common::{check_writable, frames_bar, load_preset};
+use super::args::{CalibrateArgs, GenerateArgs, PlumeCmd, RenderArgs, StatsArgs};
+use super::common::{check_writable, frames_bar, load_preset, scenarios};
 use crate::error::Error;
 use crate::gpu::Backend;
 use crate::plume::{self, render, stats, PlumeModel, Scenario};
@@ -13,6 +13,7 @@ pub fn run(cmd: PlumeCmd) -> Result<()> {
         PlumeCmd::Generate(a) => generate(a),
         PlumeCmd::Stats(a) => stats_cmd(a),
         PlumeCmd::Render(a) => render_cmd(a),
+        PlumeCmd::Calibrate(a) => calibrate(a),
     }
 }
 
@@ -75,6 +76,10 @@ fn stats_cmd(a: StatsArgs) -> Result<()> {
         }
         st.near = Some(stats::near(&s, threshold, r));
     }
+    if a.edge {
+        st.edge = Some(stats::edge(&s, threshold, 4.0));
+        st.source_sides = Some(stats::source_sides(&s, threshold));
+    }
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&st)?);
     } else {
@@ -105,5 +110,75 @@ fn render_cmd(a: RenderArgs) -> Result<()> {
         render::write_png(&s, a.frame, a.threshold, a.scale, &a.out)?;
     }
     eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// `301-308,104` -> [301, ..., 308, 104].
+pub fn parse_seeds(text: &str) -> std::result::Result<Vec<u64>, String> {
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let bad = || format!("--seeds: cannot read '{part}' (give seeds and ranges like 301-308,104)");
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+                if b < a || b - a > 10_000 {
+                    return Err(bad());
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(part.parse().map_err(|_| bad())?),
+        }
+    }
+    if out.is_empty() {
+        return Err("--seeds: no seed given".into());
+    }
+    Ok(out)
+}
+
+fn calibrate(a: CalibrateArgs) -> Result<()> {
+    use crate::protocol::calibrate::{seed_row, Calibration};
+    let preset = load_preset(&a.preset)?;
+    let seeds = match &a.seeds {
+        Some(t) => parse_seeds(t).map_err(Error::Input)?,
+        None => vec![preset.test_seed],
+    };
+    let fsm_genes = match &a.fsm_params {
+        Some(p) => {
+            let f = crate::strategies::params::FsmFile::load(p)?;
+            let want = crate::strategies::StrategyKind::fsm_for(preset.kind());
+            if f.body.strategy != want {
+                return Err(Error::Input(format!(
+                    "{} holds {} parameters but preset {} uses {want}",
+                    p.display(),
+                    f.body.strategy,
+                    preset.name
+                ))
+                .into());
+            }
+            Some(f.body.genes)
+        }
+        None => None,
+    };
+    let backend = Backend::resolve(a.backend.backend)?;
+    let mut rows = Vec::new();
+    for &seed in &seeds {
+        let s = scenarios(&preset, &[seed], a.cache.as_deref(), &backend)?
+            .pop()
+            .expect("one scenario");
+        let row = seed_row(&preset, s, a.runs, a.seed, fsm_genes.as_deref())?;
+        if !super::quiet() {
+            eprintln!(
+                "seed {seed}: moth P {:.3} d_T {:.2} +- {:.2} m, FSM P {:.3}, sensed {:.4} / {:.4}",
+                row.moth_p, row.moth_d_t_mean, row.moth_d_t_std, row.fsm_p, row.sensed_fraction_area, row.sensed_fraction_world
+            );
+        }
+        rows.push(row);
+    }
+    let cal = Calibration::new(&preset, a.runs, rows);
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&cal)?);
+    } else {
+        super::out(&cal.to_markdown());
+    }
     Ok(())
 }

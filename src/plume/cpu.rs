@@ -238,11 +238,7 @@ impl<'m> CpuPlume<'m> {
     pub fn advance(&mut self) -> PlumeStep {
         let m = self.model;
         let st = m.step_params(self.step);
-        // In place is exact: node n reads only the components no node writes this step.
-        for n in 0..self.wind_cur.len() {
-            self.wind_cur[n] =
-                plume_wind(&m.stat, &st, &m.ou, &m.shear_rows, &self.wind_cur, n as u32);
-        }
+        advance_wind(m, &st, &mut self.wind_cur);
         let wind = &self.wind_cur;
         for (i, f) in self.filaments.iter_mut().enumerate() {
             *f = plume_filaments(&m.stat, &st, wind, f, i as u32);
@@ -252,9 +248,27 @@ impl<'m> CpuPlume<'m> {
     }
 }
 
-/// Generates the whole scenario on the CPU. `progress(frames_done)` is
-/// called after each recorded frame.
-pub fn generate(model: &PlumeModel, mut progress: impl FnMut(u32)) -> Scenario {
+/// Runs `plume_wind` for every node of the wind grid at step `st`. In
+/// place is exact: node n reads only the components no node writes this step.
+pub fn advance_wind(m: &PlumeModel, st: &PlumeStep, wind_cur: &mut [[f32; 4]]) {
+    for n in 0..wind_cur.len() {
+        wind_cur[n] = plume_wind(&m.stat, st, &m.ou, &m.shear_rows, wind_cur, n as u32);
+    }
+}
+
+/// Generates the whole scenario on the CPU with the model's kind
+/// (filaments, or the field model of `plume::field`). `progress(frames_done)`
+/// is called after each recorded frame.
+pub fn generate(model: &PlumeModel, progress: impl FnMut(u32)) -> Scenario {
+    if model.field.is_some() {
+        super::field::generate(model, progress)
+    } else {
+        generate_filaments(model, progress)
+    }
+}
+
+/// The filament model's CPU generator.
+pub fn generate_filaments(model: &PlumeModel, mut progress: impl FnMut(u32)) -> Scenario {
     let cells = model.cells_per_frame();
     let nodes = model.wind_nodes();
     let frames = model.frames() as usize;

@@ -130,6 +130,9 @@ pub fn generate_with(
     raster: Raster,
     mut progress: impl FnMut(u32),
 ) -> Result<GpuScenario> {
+    if model.field.is_some() {
+        return Err(Error::Gpu("field model on the GPU: not yet".into()));
+    }
     let pipes = PlumePipelines::new(ctx)?;
     let s = &model.stat;
     let frames = model.frames() as u64;

@@ -48,6 +48,7 @@
 
 pub mod cache;
 pub mod cpu;
+pub mod field;
 pub mod gpu;
 pub mod render;
 pub mod scenario;
@@ -153,6 +154,9 @@ pub struct PlumeModel {
     pub spinup_steps: u32,
     pub release_steps: u32,
     pub n_puffs: u32,
+    /// The field model's grid, constants and release stamp (`model =
+    /// "field"`); `None` for the filament model.
+    pub field: Option<field::FieldModel>,
 }
 
 /// Geometry and provenance of a scenario (the file header).
@@ -270,6 +274,12 @@ impl PlumeModel {
             spinup_steps,
             release_steps,
             n_puffs,
+            field: match (p.model, &p.field) {
+                (crate::config::PlumeModelKind::Field, Some(f)) => {
+                    Some(field::FieldModel::new(p, f))
+                }
+                _ => None,
+            },
         }
     }
 

@@ -20,6 +20,10 @@ pub struct PlumeStats {
     pub sensed_fraction: f64,
     /// Standard deviation over frames of that fraction.
     pub sensed_fraction_std: f64,
+    /// The same sensed area over the whole world, plume area plus border
+    /// ((area + 2 border)^2; the border never holds odor): the paper's
+    /// "total area including the border".
+    pub sensed_fraction_world: f64,
     /// Mean concentration over cells with a non-zero reading.
     pub mean_sensed_conc: f64,
     pub max_conc: u8,
@@ -37,6 +41,59 @@ pub struct PlumeStats {
     /// Readings near the source (`plume stats --near R`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub near: Option<Near>,
+    /// Cross-wind profile of presence and temporal variability downwind of
+    /// the source (`plume stats --edge`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edge: Option<Edge>,
+    /// Presence just upwind and just downwind of the source (`plume stats
+    /// --edge`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source_sides: Option<SourceSides>,
+}
+
+/// One cross-wind band of the `--edge` profile.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct YBand {
+    pub y_lo: f32,
+    pub y_hi: f32,
+    /// Mean over the band's cells (downwind range) of the fraction of frames
+    /// with a non-zero reading (c >= C_thr).
+    pub sensed_fraction: f64,
+    /// Mean reading over the band's cells and frames (zeros included).
+    pub mean_reading: f64,
+    /// Mean over the band's cells with a mean reading >= 0.5 of the
+    /// temporal coefficient of variation (std / mean over frames) of the
+    /// reading; null when no cell qualifies.
+    pub cv: Option<f64>,
+}
+
+/// The cross-wind profile (`--edge`): bands of `band_m` in y over the
+/// downwind range x in [`x_lo`, area) (from 8 m downwind of the source).
+/// The centre band is the one with the highest mean reading; the border
+/// bands are those whose mean reading lies between 5% and 25% of the
+/// centre's (the plume's flanks, beyond its core).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Edge {
+    pub x_lo: f32,
+    pub band_m: f32,
+    pub bands: Vec<YBand>,
+    pub centre_y: f32,
+    pub centre_cv: Option<f64>,
+    /// Mean CV of the border bands (null when there are none).
+    pub border_cv: Option<f64>,
+    /// Mean sensed fraction of the border bands.
+    pub border_sensed_fraction: Option<f64>,
+}
+
+/// Fraction of cell-frames with a non-zero reading (c >= C_thr) in two
+/// boxes beside the source: `upwind` x in [sx - 6, sx - 1) and `downwind`
+/// x in [sx + 1, sx + 6), both |y - sy| < 3 m (paper 4.2: "the probability
+/// of sensing a puff is practically zero up-wind of the source, while
+/// considerable just downwind").
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SourceSides {
+    pub upwind: f64,
+    pub downwind: f64,
 }
 
 /// One band of the along-x profile.
@@ -147,6 +204,123 @@ pub fn near(s: &Scenario, threshold: u8, radius_m: f32) -> Near {
     }
 }
 
+/// The cross-wind profile of [`Edge`] with bands of `band_m`.
+pub fn edge(s: &Scenario, threshold: u8, band_m: f32) -> Edge {
+    let i = &s.info;
+    let (nx, ny) = (i.nx as usize, i.ny as usize);
+    let x_lo = (i.source[0] + 8.0).min(i.area);
+    let c_lo = ((x_lo / i.cell).floor() as usize).min(nx);
+    let frames = i.frames.max(1) as usize;
+    // per cell of the downwind range: sum and sum of squares over frames
+    let w = nx - c_lo;
+    let mut sum = vec![0f64; w * ny];
+    let mut sq = vec![0f64; w * ny];
+    let mut hits = vec![0u32; w * ny];
+    for k in 0..i.frames {
+        let f = s.frame(k);
+        for y in 0..ny {
+            let row = &f[y * nx + c_lo..(y + 1) * nx];
+            for (x, &c) in row.iter().enumerate() {
+                let r = reading(c, threshold) as f64;
+                let n = y * w + x;
+                sum[n] += r;
+                sq[n] += r * r;
+                hits[n] += (r > 0.0) as u32;
+            }
+        }
+    }
+    let nb = (i.area / band_m).ceil().max(1.0) as usize;
+    let mut bands = Vec::with_capacity(nb);
+    for b in 0..nb {
+        let (y_lo, y_hi) = (b as f32 * band_m, ((b + 1) as f32 * band_m).min(i.area));
+        let rows = (0..ny).filter(|&y| {
+            let yc = (y as f32 + 0.5) * i.cell;
+            yc >= y_lo && yc < y_hi
+        });
+        let (mut sf, mut mr, mut cvs, mut n, mut ncv) = (0f64, 0f64, 0f64, 0usize, 0usize);
+        for y in rows {
+            for x in 0..w {
+                let c = y * w + x;
+                let m = sum[c] / frames as f64;
+                sf += hits[c] as f64 / frames as f64;
+                mr += m;
+                n += 1;
+                if m >= 0.5 {
+                    let var = (sq[c] / frames as f64 - m * m).max(0.0);
+                    cvs += var.sqrt() / m;
+                    ncv += 1;
+                }
+            }
+        }
+        let n = n.max(1) as f64;
+        bands.push(YBand {
+            y_lo,
+            y_hi,
+            sensed_fraction: sf / n,
+            mean_reading: mr / n,
+            cv: (ncv > 0).then(|| cvs / ncv as f64),
+        });
+    }
+    let centre = bands
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.mean_reading.total_cmp(&b.1.mean_reading))
+        .map(|(k, _)| k)
+        .unwrap_or(0);
+    let top = bands[centre].mean_reading;
+    let border: Vec<&YBand> = bands
+        .iter()
+        .filter(|b| b.mean_reading >= 0.05 * top && b.mean_reading <= 0.25 * top && b.cv.is_some())
+        .collect();
+    let mean = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    Edge {
+        x_lo,
+        band_m,
+        centre_y: 0.5 * (bands[centre].y_lo + bands[centre].y_hi),
+        centre_cv: bands[centre].cv,
+        border_cv: mean(border.iter().filter_map(|b| b.cv).collect()),
+        border_sensed_fraction: mean(border.iter().map(|b| b.sensed_fraction).collect()),
+        bands,
+    }
+}
+
+/// Presence upwind and downwind of the source ([`SourceSides`]).
+pub fn source_sides(s: &Scenario, threshold: u8) -> SourceSides {
+    let i = &s.info;
+    let nx = i.nx as usize;
+    let (sx, sy) = (i.source[0], i.source[1]);
+    let box_cells = |x0: f32, x1: f32| -> Vec<usize> {
+        let mut v = Vec::new();
+        for y in 0..i.ny as usize {
+            let yc = (y as f32 + 0.5) * i.cell;
+            if (yc - sy).abs() >= 3.0 {
+                continue;
+            }
+            for x in 0..nx {
+                let xc = (x as f32 + 0.5) * i.cell;
+                if xc >= x0 && xc < x1 {
+                    v.push(y * nx + x);
+                }
+            }
+        }
+        v
+    };
+    let up = box_cells(sx - 6.0, sx - 1.0);
+    let down = box_cells(sx + 1.0, sx + 6.0);
+    let frac = |cells: &[usize]| -> f64 {
+        let mut hit = 0u64;
+        for k in 0..i.frames {
+            let f = s.frame(k);
+            hit += cells.iter().filter(|&&c| reading(f[c], threshold) > 0).count() as u64;
+        }
+        hit as f64 / (cells.len().max(1) as f64 * i.frames.max(1) as f64)
+    };
+    SourceSides {
+        upwind: frac(&up),
+        downwind: frac(&down),
+    }
+}
+
 /// A reading with the threshold applied: c if c >= threshold, else 0.
 #[inline]
 pub fn reading(c: u8, threshold: u8) -> u8 {
@@ -219,6 +393,8 @@ pub fn compute(s: &Scenario, threshold: u8) -> PlumeStats {
         threshold,
         sensed_fraction: mean,
         sensed_fraction_std: var.sqrt(),
+        sensed_fraction_world: mean * (i.area as f64).powi(2)
+            / ((i.area + 2.0 * i.border) as f64).powi(2),
         mean_sensed_conc: if n_c > 0 { sum_c / n_c as f64 } else { 0.0 },
         max_conc: max_c,
         mean_wind: [wx / nw.max(1) as f64, wy / nw.max(1) as f64],
@@ -228,6 +404,8 @@ pub fn compute(s: &Scenario, threshold: u8) -> PlumeStats {
         backend: i.backend.clone(),
         by_x: None,
         near: None,
+        edge: None,
+        source_sides: None,
     }
 }
 
@@ -235,7 +413,7 @@ impl PlumeStats {
     /// Human-readable summary.
     pub fn to_text(&self) -> String {
         let mut out = format!(
-            "preset            {}\nseed              {}\nframes            {} ({} s at 2 Hz)\ngrid              {} x {} cells of {} m ({} m x {} m)\nthreshold         {}\nsensed_fraction   {:.4} (+- {:.4} over frames)\nmean sensed conc  {:.1}\nmax conc          {}\nmean wind         ({:.3}, {:.3}) m/s, speed {:.3} m/s\nwind dir std      {:.1} deg at the source\nsource            ({}, {}) m\nbackend           {}\n",
+            "preset            {}\nseed              {}\nframes            {} ({} s at 2 Hz)\ngrid              {} x {} cells of {} m ({} m x {} m)\nthreshold         {}\nsensed_fraction   {:.4} (+- {:.4} over frames) of the plume area, {:.4} of the world with its border\nmean sensed conc  {:.1}\nmax conc          {}\nmean wind         ({:.3}, {:.3}) m/s, speed {:.3} m/s\nwind dir std      {:.1} deg at the source\nsource            ({}, {}) m\nbackend           {}\n",
             self.preset,
             self.seed,
             self.frames,
@@ -248,6 +426,7 @@ impl PlumeStats {
             self.threshold,
             self.sensed_fraction,
             self.sensed_fraction_std,
+            self.sensed_fraction_world,
             self.mean_sensed_conc,
             self.max_conc,
             self.mean_wind[0],
@@ -266,6 +445,36 @@ impl PlumeStats {
                     band.x_lo, band.x_hi, band.sensed_fraction, band.mean_reading
                 ));
             }
+        }
+        if let Some(e) = &self.edge {
+            let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+            out.push_str(&format!(
+                "edge (x >= {:.0} m) y band (m), sensed fraction, mean reading, temporal CV\n",
+                e.x_lo
+            ));
+            for b in &e.bands {
+                out.push_str(&format!(
+                    "  {:>4.0}-{:<4.0}        {:.4}  {:7.2}  {}\n",
+                    b.y_lo,
+                    b.y_hi,
+                    b.sensed_fraction,
+                    b.mean_reading,
+                    f(b.cv)
+                ));
+            }
+            out.push_str(&format!(
+                "edge CV           centre (y {:.0} m) {}, border {} (border sensed fraction {})\n",
+                e.centre_y,
+                f(e.centre_cv),
+                f(e.border_cv),
+                f(e.border_sensed_fraction)
+            ));
+        }
+        if let Some(d) = &self.source_sides {
+            out.push_str(&format!(
+                "beside the source sensed fraction upwind {:.4}, downwind {:.4}\n",
+                d.upwind, d.downwind
+            ));
         }
         if let Some(n) = &self.near {
             out.push_str(&format!(

@@ -5,6 +5,7 @@
 //! strategies, the comparison with them, the reports (CSV, JSON lines,
 //! JSON, Markdown, PNG) and the merge of finished runs into one table.
 
+pub mod calibrate;
 pub mod checkpoint;
 pub mod compare;
 pub mod config;

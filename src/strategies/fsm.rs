@@ -1,32 +1,41 @@
 //! Finite state machines re-implementing the evolved behaviours.
 //!
 //! **FSM-low** (paper Fig. 11, isoline following). `Search`: hold a
-//! cross-wind heading (upwind at `search_deg` to the left). Odor (a positive
-//! reading) switches to `Plume`: if the reading is above its low-pass filtered
-//! value (concentration rising, as the CTRNN's s1 sees it) steer right at
-//! `turn_right`, if below steer left at the larger `turn_left`, else go
-//! straight; while the heading is more than `downwind_deg` from
-//! upwind, turn left at `turn_max` until within `upwind_deg` (the "turn left
-//! when heading downwind" rule). After `lost_s` without odor, back to
-//! `Search`. O4 = reading >= `source_c`.
+//! cross-wind heading with upwind at the signed angle `search_deg` (positive:
+//! upwind to the left). The paper's robot searches with the wind at about
+//! -52 deg (upwind to its right): with the wind toward +x it heads
+//! obliquely toward the bottom left and meets the plume from the top, which
+//! is what makes the rules below follow the plume's top isoline. Odor (a
+//! positive reading) switches to `Plume`: if the reading is above its
+//! low-pass filtered value (concentration rising, as the CTRNN's s1 sees it)
+//! steer right at `turn_right`, if below steer left at the larger
+//! `turn_left`, else go straight; while the heading is more than
+//! `downwind_deg` from upwind, turn left at `turn_max` until within
+//! `upwind_deg` (the "turn left when heading downwind" rule). After `lost_s`
+//! without odor, back to `Search`. O4 = reading >= `source_c`.
 //!
 //! **FSM-high** (paper Fig. 22, cross-wind search with loops). `Search`:
 //! hold a heading `search_deg` from upwind on the search side. A hit (a
 //! positive reading after a step without) switches to `Cross`: turn at
-//! `turn_max` until heading cross-wind the other way, then `Circle`: turn
-//! clockwise at `circle_rate` for `circles` full circles. A new hit while
-//! circling restarts the circles; when they end without one, back to
-//! `Search` on the search side. `search_side` (not a GA gene) picks it:
+//! `turn_max` (the short way) until heading cross-wind the other way, then
+//! `Circle`: `circles` (two, the paper's) clockwise circles. The circles
+//! drift up-wind (paper 4.2: "two loops that move up-wind and end closely
+//! downwind of the position of the odor detection"): the turn rate is
+//! `circle_rate (1 - drift cos a)`, a the angle between heading and upwind,
+//! so the robot turns more slowly while it heads upwind and each loop ends
+//! upwind of where it began. Any hit during the crossing turn or the
+//! circles restarts the circles there ("If during this time the plume is
+//! detected again the circular motion is restarted"); when they end without
+//! one, back to `Search`. `search_side` (not a GA gene) picks the side:
 //! `right` (the default, the paper's robot: upwind on its right, i.e. with
 //! the wind toward +x it heads obliquely cross-wind toward the bottom left;
 //! paper 4.2 measures a mean wind angle of -59 deg while searching), `left`,
-//! or `alternate` (the side the crossing turned to, the previous behaviour).
-//! O4 = reading >= `source_c`.
+//! or `alternate` (the side the crossing turned to). O4 = reading >=
+//! `source_c`.
 //!
-//! Defaults: FSM-low's were tuned with the GA (`gpuevo fsm optimize --preset
-//! low`), FSM-high's by a small grid search (its GA-tuned parameters had a
-//! lower mean d_T on the training scenarios but a lower P(d_T <= 6 m)); both
-//! on training scenarios only, never on the test scenario.
+//! Both are tuned with the GA on the preset's training scenarios (`gpuevo
+//! fsm optimize`, objective: the paper's cost from random starts), never on
+//! the test scenario; the defaults below say what they measured.
 
 use serde::{Deserialize, Serialize};
 
@@ -109,7 +118,7 @@ impl FsmLowParams {
     ];
     pub const BOUNDS: [(f32, f32); 9] = [
         (0.1, 0.4),
-        (30.0, 150.0),
+        (-150.0, 150.0),
         (0.0, 0.5),
         (0.0, 0.5),
         (60.0, 180.0),
@@ -233,27 +242,28 @@ pub struct FsmHighParams {
     pub v: f32,
     pub search_deg: f32,
     pub turn_max: f32,
+    /// Mean turn rate of the circles (rad/s).
     pub circle_rate: f32,
+    /// Full circles after each hit (the paper's: two).
     pub circles: f32,
+    /// Up-wind drift of the circles: turn rate circle_rate (1 - drift cos a).
+    pub drift: f32,
     pub source_c: f32,
     pub search_side: SearchSide,
 }
 
 impl Default for FsmHighParams {
     /// The paper's search (one side, 59 deg from upwind toward the bottom
-    /// left); circle rate and count from a grid search on the high training
-    /// scenarios (search_deg 45-90, circle_rate 0.2-0.45 rad/s, 1-3 circles,
-    /// v 0.4; 600 random starts each): P(d_T <= 6 m) 0.157 there, 0.141 on
-    /// the test scenario. The GA (`gpuevo fsm optimize --preset high`) found
-    /// a lower mean d_T on the training scenarios but a lower P there and on
-    /// the test scenario (0.038).
+    /// left) and its two circles; `circle_rate` and `drift` tuned (see
+    /// `configs/` and docs/REPRODUCTION.md for what they measure).
     fn default() -> Self {
         FsmHighParams {
             v: 0.4,
             search_deg: 59.0,
             turn_max: 0.5,
             circle_rate: 0.3,
-            circles: 1.0,
+            circles: 2.0,
+            drift: 0.3,
             source_c: 250.0,
             search_side: SearchSide::Right,
         }
@@ -261,20 +271,21 @@ impl Default for FsmHighParams {
 }
 
 impl FsmHighParams {
-    /// Gene order for the GA: v, search_deg, circle_rate, circles.
-    pub const NAMES: [&'static str; 4] = ["v", "search_deg", "circle_rate", "circles"];
-    pub const BOUNDS: [(f32, f32); 4] = [(0.1, 0.4), (30.0, 150.0), (0.05, 0.5), (0.5, 4.0)];
+    /// Gene order for the GA: v, search_deg, circle_rate, drift (the two
+    /// circles, turn_max and source_c stay fixed).
+    pub const NAMES: [&'static str; 4] = ["v", "search_deg", "circle_rate", "drift"];
+    pub const BOUNDS: [(f32, f32); 4] = [(0.1, 0.4), (30.0, 150.0), (0.05, 0.5), (0.0, 0.9)];
     pub fn from_genes(g: &[f32]) -> Self {
         FsmHighParams {
             v: g[0],
             search_deg: g[1],
             circle_rate: g[2],
-            circles: g[3],
+            drift: g[3],
             ..Default::default()
         }
     }
     pub fn genes(&self) -> Vec<f32> {
-        vec![self.v, self.search_deg, self.circle_rate, self.circles]
+        vec![self.v, self.search_deg, self.circle_rate, self.drift]
     }
 }
 
@@ -321,7 +332,10 @@ impl Controller for FsmHigh {
         };
         self.state = match self.state {
             HighState::Search { left } if hit => HighState::Cross { left: !left },
-            HighState::Circle { left, .. } if hit => HighState::Circle { left, turned: 0.0 },
+            // a hit during the crossing turn or the circles restarts the circles
+            HighState::Cross { left } | HighState::Circle { left, .. } if hit => {
+                HighState::Circle { left, turned: 0.0 }
+            }
             HighState::Cross { left } if wrap(target(left) - a).abs() < 10f32.to_radians() => {
                 HighState::Circle { left, turned: 0.0 }
             }
@@ -347,8 +361,9 @@ impl Controller for FsmHigh {
                 }
             }
             HighState::Circle { turned, .. } => {
-                *turned += p.circle_rate * dt;
-                -p.circle_rate
+                let rate = (p.circle_rate * (1.0 - p.drift * a.cos())).min(p.turn_max);
+                *turned += rate * dt;
+                -rate
             }
         };
         Act {
@@ -477,6 +492,7 @@ mod tests {
         let p = FsmHighParams {
             search_deg: 80.0,
             search_side: SearchSide::Alternate,
+            drift: 0.0,
             ..FsmHighParams::default()
         };
         let mut f = FsmHigh::new(p);
@@ -510,5 +526,70 @@ mod tests {
             f.step(&obs(501.0 + i as f32, 0.0, psi), 0.5);
         }
         assert_eq!(f.state, HighState::Search { left: false });
+    }
+
+    /// A hit during the crossing turn restarts the circles at once (the
+    /// paper: "If during this time the plume is detected again the circular
+    /// motion is restarted"), and so does one during the circles.
+    #[test]
+    fn fsm_high_restarts_circles_on_a_hit_during_the_turn() {
+        let p = FsmHighParams::default();
+        let mut f = FsmHigh::new(p);
+        let psi = -std::f32::consts::PI + p.search_deg.to_radians();
+        f.step(&obs(0.0, 0.0, psi), 0.5);
+        f.step(&obs(0.5, 30.0, psi), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: true });
+        // still turning (heading unchanged in this scripted test), odor gone
+        f.step(&obs(1.0, 0.0, psi), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: true });
+        // a new hit during the turn: circles from here
+        let a = f.step(&obs(1.5, 25.0, psi), 0.5);
+        assert!(matches!(f.state, HighState::Circle { left: true, turned } if turned < 0.5), "{:?}", f.state);
+        assert!(a.psi_dot < 0.0, "circles are clockwise: {a:?}");
+        for i in 0..20 {
+            f.step(&obs(2.0 + i as f32 * 0.5, 0.0, psi), 0.5);
+        }
+        let HighState::Circle { turned: before, .. } = f.state else {
+            panic!("still circling expected: {:?}", f.state)
+        };
+        assert!(before > 1.0);
+        f.step(&obs(20.0, 40.0, psi), 0.5);
+        assert!(matches!(f.state, HighState::Circle { turned, .. } if turned < 0.5));
+    }
+
+    /// With drift, the two circles after a hit move up-wind: run the FSM in
+    /// a uniform wind toward +x with one hit and no odor after it, and the
+    /// robot ends the circles up-wind (smaller x) of where it began them;
+    /// without drift it comes back to the same place.
+    #[test]
+    fn fsm_high_circles_drift_upwind() {
+        let run = |drift: f32| -> (f32, f32) {
+            let p = FsmHighParams {
+                drift,
+                ..FsmHighParams::default()
+            };
+            let mut f = FsmHigh::new(p);
+            let (mut x, mut y, mut psi) = (0f32, 0f32, -2.0f32);
+            let mut start = None;
+            for k in 0..600 {
+                let c = if k == 10 { 30.0 } else { 0.0 };
+                let a = f.step(&obs(k as f32 * 0.5, c, psi), 0.5);
+                if start.is_none() && matches!(f.state, HighState::Circle { .. }) {
+                    start = Some(x);
+                }
+                if start.is_some() && matches!(f.state, HighState::Search { .. }) {
+                    return (start.unwrap(), x);
+                }
+                x += a.v * 0.5 * psi.cos();
+                y += a.v * 0.5 * psi.sin();
+                psi += a.psi_dot * 0.5;
+            }
+            let _ = y;
+            panic!("the circles never ended")
+        };
+        let (x0, x1) = run(0.6);
+        assert!(x1 < x0 - 2.0, "drifting circles end up-wind: {x0} -> {x1}");
+        let (x0, x1) = run(0.0);
+        assert!((x1 - x0).abs() < 1.0, "plain circles close: {x0} -> {x1}");
     }
 }

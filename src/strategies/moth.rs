@@ -54,6 +54,26 @@ pub struct MothParams {
 pub const BOUNDS: [(f32, f32); 4] = [(0.0, 10.0), (0.0, 1.0), (0.0, 100.0), (0.0, 72.0)];
 
 impl MothParams {
+    /// The paper's optimised parameters for a preset (sections 3.1, 4.1):
+    /// low v 0.07 m/s, t_m 5.01 s, C_m 8.66, 10.94 deg/s; high v 0.83 m/s,
+    /// t_m 0.07 s, C_m 20.0, 47.4 deg/s.
+    pub fn paper(preset: crate::config::PresetKind) -> MothParams {
+        match preset {
+            crate::config::PresetKind::Low => MothParams {
+                t_m: 5.01,
+                v: 0.07,
+                c_m: 8.66,
+                turn_deg_s: 10.94,
+            },
+            crate::config::PresetKind::High => MothParams {
+                t_m: 0.07,
+                v: 0.83,
+                c_m: 20.0,
+                turn_deg_s: 47.4,
+            },
+        }
+    }
+
     pub fn from_genes(g: &[f32]) -> MothParams {
         MothParams {
             t_m: g[0],

@@ -174,6 +174,13 @@ impl ParamBody for FsmBody {
                 self.strategy
             )
         })?;
+        let names = fsm_names(self.strategy);
+        if self.names.len() != names.len() || self.names.iter().zip(names).any(|(a, b)| a != b) {
+            return Err(format!(
+                "{} parameters are {names:?} in this gpuevo, but the file names {:?} (written by an older version?); optimise them again with `gpuevo fsm optimize`",
+                self.strategy, self.names
+            ));
+        }
         if self.genes.len() != bounds.len()
             || self
                 .genes

@@ -1,0 +1,407 @@
+//! The field plume model (`[plume] model = "field"`): a concentration field
+//! on the cell grid over the whole world (plume area and border), advected
+//! by the scenario's wind, diffused, decaying, fed by instantaneous Gaussian
+//! releases at the source. The kernels are in `shaders/plume_field.wgsl`;
+//! this file holds their CPU twins (same names, same per-invocation
+//! functions, the same expressions in the same order) and the CPU generator.
+//!
+//! # Scheme
+//! Every step dt (after the wind kernel `plume_wind` has made the step's
+//! wind grid):
+//! 1. `field_velocity`: the wind at each cell centre (bilinear, the sensor's
+//!    sampler), scaled down where |u| + |v| exceeds `speed_cap`.
+//! 2. `field_release` (release steps only): adds the release stamp, a
+//!    Gaussian of mass `release_mass` and std `release_sigma` around the
+//!    source, normalised on the host so its cells sum to the mass exactly
+//!    (up to f32 rounding).
+//! 3. `substeps` times `field_step` with h = dt / substeps: donor-cell
+//!    upwind advection (each cell sends c |u| h / cell to its downwind x
+//!    neighbour and c |v| h / cell to its downwind y neighbour, with its own
+//!    velocity), explicit diffusion (D_along along x, D_cross along y; the
+//!    5-point Laplacian) and first-order decay (factor exp(-k h)):
+//!    `c' = (c + h/cell (inflows - (|u| + |v|) c) + kx (cw + ce - 2c) +
+//!    ky (cs + cn - 2c)) * decay` with kx = D_along h / cell^2.
+//!    Every flux leaves one cell and enters another, so mass is conserved
+//!    (closed boundaries, no decay) up to rounding; every coefficient is
+//!    non-negative when `speed_cap h / cell + 2 (kx + ky) <= 1` (validated),
+//!    so c never goes negative and the scheme is stable. Donor-cell upwind
+//!    adds numerical diffusion of about |u| cell / 2 (1 - |u| h / cell)
+//!    along each axis on top of D; a blob in a constant wind moves its
+//!    centroid at exactly the wind speed, and with no wind its variance
+//!    grows by exactly 2 D h per sub-step.
+//! 4. `field_record` (recorded steps): the plume-area cells rounded to u8
+//!    (saturating at 255) into the frame; the border always reads 0 for the
+//!    robots (the random toroid), whatever the field holds there.
+//!
+//! Boundaries (`boundary`): `outflow` treats the cells outside the world as
+//! clean air (c = 0: odor leaves with the wind and diffuses out, nothing
+//! comes in); `closed` blocks every flux through the edge.
+
+use bytemuck::{Pod, Zeroable};
+use rayon::prelude::*;
+
+use super::{wind_sample, PlumeModel, PlumeStatic, PlumeStep, Scenario};
+use crate::config::{FieldBoundary, FieldParams, PlumeParams};
+
+/// Parameters every field kernel reads (uniform, group 1 binding 0).
+/// Layout checked against the WGSL struct `FieldStatic` by naga reflection.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct FieldStatic {
+    /// Field cells per side (plume area plus both borders).
+    pub fnx: u32,
+    pub fny: u32,
+    /// Field index of plume cell 0 (border / cell).
+    pub off: u32,
+    /// Entries of the release stamp.
+    pub n_stamp: u32,
+    /// 1 when the boundary is closed.
+    pub closed: u32,
+    pub substeps: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    /// Cell size (m) and the world position of the field's corner.
+    pub cell: f32,
+    pub fx0: f32,
+    pub fy0: f32,
+    /// h / cell, h = dt / substeps.
+    pub hoc: f32,
+    /// D_along h / cell^2 and D_cross h / cell^2.
+    pub kx: f32,
+    pub ky: f32,
+    /// exp(-decay_per_s h).
+    pub decay: f32,
+    pub speed_cap: f32,
+}
+
+/// One cell of the release stamp (storage, group 1 binding 1).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
+pub struct StampEntry {
+    pub idx: u32,
+    pub amount: f32,
+}
+
+/// The field model's share of a [`PlumeModel`].
+#[derive(Clone, Debug)]
+pub struct FieldModel {
+    pub stat: FieldStatic,
+    pub stamp: Vec<StampEntry>,
+}
+
+impl FieldModel {
+    pub fn new(p: &PlumeParams, f: &FieldParams) -> FieldModel {
+        let span = p.area + 2.0 * p.border;
+        let fnx = (span / p.cell).round() as u32;
+        let off = (p.border / p.cell).round() as u32;
+        let h = p.dt / f.substeps as f32;
+        let fx0 = -p.border;
+        let fy0 = -p.border;
+        // the release stamp: a Gaussian around the source out to 4 sigma,
+        // normalised in f64 so that its cells hold release_mass
+        let sig = f.release_sigma as f64;
+        let reach = 4.0 * sig + p.cell as f64;
+        let (sx, sy) = (p.source[0] as f64, p.source[1] as f64);
+        let cell = p.cell as f64;
+        let lo = |s: f64| (((s - reach - fx0 as f64) / cell).floor().max(0.0)) as u32;
+        let hi = |s: f64| (((s + reach - fx0 as f64) / cell).ceil() as u32).min(fnx - 1);
+        let mut w = Vec::new();
+        for j in lo(sy)..=hi(sy) {
+            for i in lo(sx)..=hi(sx) {
+                let x = fx0 as f64 + (i as f64 + 0.5) * cell;
+                let y = fy0 as f64 + (j as f64 + 0.5) * cell;
+                let d2 = (x - sx).powi(2) + (y - sy).powi(2);
+                if d2 <= reach * reach {
+                    w.push((j * fnx + i, (-d2 / (2.0 * sig * sig)).exp()));
+                }
+            }
+        }
+        let total: f64 = w.iter().map(|e| e.1).sum::<f64>() * cell * cell;
+        let stamp: Vec<StampEntry> = w
+            .into_iter()
+            .map(|(idx, v)| StampEntry {
+                idx,
+                amount: (f.release_mass as f64 * v / total) as f32,
+            })
+            .collect();
+        let stat = FieldStatic {
+            fnx,
+            fny: fnx,
+            off,
+            n_stamp: stamp.len() as u32,
+            closed: (f.boundary == FieldBoundary::Closed) as u32,
+            substeps: f.substeps,
+            _pad0: 0,
+            _pad1: 0,
+            cell: p.cell,
+            fx0,
+            fy0,
+            hoc: h / p.cell,
+            kx: f.diffusivity_along * h / (p.cell * p.cell),
+            ky: f.diffusivity_cross * h / (p.cell * p.cell),
+            decay: (-(f.decay_per_s as f64) * h as f64).exp() as f32,
+            speed_cap: f.speed_cap,
+        };
+        FieldModel { stat, stamp }
+    }
+
+    pub fn cells(&self) -> usize {
+        (self.stat.fnx * self.stat.fny) as usize
+    }
+}
+
+/// Twin of `field_velocity` for cell `n`: the wind at the cell centre from
+/// this step's grid, scaled so that |u| + |v| <= speed_cap.
+#[inline]
+pub fn field_velocity(ps: &PlumeStatic, fs: &FieldStatic, wind_cur: &[[f32; 4]], n: u32) -> [f32; 2] {
+    let i = n % fs.fnx;
+    let j = n / fs.fnx;
+    let x = fs.fx0 + (i as f32 + 0.5) * fs.cell;
+    let y = fs.fy0 + (j as f32 + 0.5) * fs.cell;
+    let w = wind_sample(wind_cur, ps.wnx, ps.wny, ps.wx0, ps.wy0, ps.wdx, x, y);
+    let s = w[0].abs() + w[1].abs();
+    if s > fs.speed_cap {
+        let k = fs.speed_cap / s;
+        [w[0] * k, w[1] * k]
+    } else {
+        w
+    }
+}
+
+/// The per-cell update of `field_step` from the cell's value `c0`, the
+/// four neighbours' values as diffusion sees them (`cw, ce, cs, cn`: ghost
+/// values at the edge), the inflow speeds from each neighbour (`inw =
+/// max(u_west, 0)`, `ine = max(-u_east, 0)`, ...; 0 at the edge) and the
+/// cell's own outflow speed `out` (|u| + |v|, without components blocked by
+/// a closed edge). The WGSL function `field_update` is the same expression.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn field_update(
+    fs: &FieldStatic,
+    c0: f32,
+    cw: f32,
+    ce: f32,
+    cs: f32,
+    cn: f32,
+    inw: f32,
+    ine: f32,
+    ins: f32,
+    inn: f32,
+    out: f32,
+) -> f32 {
+    let adv = (inw * cw + ine * ce) + (ins * cs + inn * cn) - out * c0;
+    let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
+    (c0 + fs.hoc * adv + dif) * fs.decay
+}
+
+/// Twin of `field_step` for cell `n` (any cell, edges included).
+#[inline]
+pub fn field_step(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], n: u32) -> f32 {
+    let (nx, ny) = (fs.fnx, fs.fny);
+    let i = n % nx;
+    let j = n / nx;
+    let n = n as usize;
+    let c0 = c[n];
+    let v0 = vel[n];
+    let closed = fs.closed == 1;
+    let ghost = if closed { c0 } else { 0.0 };
+    let (cw, inw) = if i > 0 {
+        (c[n - 1], vel[n - 1][0].max(0.0))
+    } else {
+        (ghost, 0.0)
+    };
+    let (ce, ine) = if i + 1 < nx {
+        (c[n + 1], (-vel[n + 1][0]).max(0.0))
+    } else {
+        (ghost, 0.0)
+    };
+    let (cs, ins) = if j > 0 {
+        (c[n - nx as usize], vel[n - nx as usize][1].max(0.0))
+    } else {
+        (ghost, 0.0)
+    };
+    let (cn, inn) = if j + 1 < ny {
+        (c[n + nx as usize], (-vel[n + nx as usize][1]).max(0.0))
+    } else {
+        (ghost, 0.0)
+    };
+    let mut ox = v0[0].abs();
+    let mut oy = v0[1].abs();
+    if closed {
+        if (i == 0 && v0[0] < 0.0) || (i + 1 == nx && v0[0] > 0.0) {
+            ox = 0.0;
+        }
+        if (j == 0 && v0[1] < 0.0) || (j + 1 == ny && v0[1] > 0.0) {
+            oy = 0.0;
+        }
+    }
+    field_update(fs, c0, cw, ce, cs, cn, inw, ine, ins, inn, ox + oy)
+}
+
+/// Twin of `field_record` for word `w` of the frame (4 plume-area cells).
+#[inline]
+pub fn field_record_word(ps: &PlumeStatic, fs: &FieldStatic, c: &[f32], w: u32) -> u32 {
+    let wpr = ps.nx / 4;
+    let row = w / wpr;
+    let col = (w % wpr) * 4;
+    let base = ((row + fs.off) * fs.fnx + col + fs.off) as usize;
+    let mut packed = 0u32;
+    for k in 0..4 {
+        let q = (c[base + k].max(0.0) + 0.5).floor().min(255.0) as u32;
+        packed |= q << (8 * k);
+    }
+    packed
+}
+
+/// The CPU field generator's state between steps.
+pub struct CpuField<'m> {
+    pub model: &'m PlumeModel,
+    pub field: &'m FieldModel,
+    /// The concentration, `fnx * fny` cells, row-major in y.
+    pub c: Vec<f32>,
+    next: Vec<f32>,
+    pub vel: Vec<[f32; 2]>,
+    /// Per wind node `(u, v, psi_even, psi_odd)`, as the GPU's `wind_cur`.
+    pub wind_cur: Vec<[f32; 4]>,
+    pub step: u32,
+}
+
+impl<'m> CpuField<'m> {
+    pub fn new(model: &'m PlumeModel) -> Self {
+        let field = model
+            .field
+            .as_ref()
+            .expect("CpuField needs a field-model PlumeModel");
+        let n = field.cells();
+        CpuField {
+            model,
+            field,
+            c: vec![0.0; n],
+            next: vec![0.0; n],
+            vel: vec![[0.0; 2]; n],
+            wind_cur: vec![[0.0; 4]; model.wind_nodes()],
+            step: 0,
+        }
+    }
+
+    /// Advances one step (the GPU's dispatch order): wind, velocities,
+    /// release, sub-steps. Returns the step's parameters (the caller records
+    /// the frame if `record`).
+    pub fn advance(&mut self) -> PlumeStep {
+        let m = self.model;
+        let st = m.step_params(self.step);
+        super::cpu::advance_wind(m, &st, &mut self.wind_cur);
+        let fs = self.field.stat;
+        let (ps, wind) = (&m.stat, &self.wind_cur);
+        self.vel
+            .par_chunks_mut(fs.fnx as usize)
+            .enumerate()
+            .for_each(|(j, row)| {
+                for (i, v) in row.iter_mut().enumerate() {
+                    *v = field_velocity(ps, &fs, wind, j as u32 * fs.fnx + i as u32);
+                }
+            });
+        if st.release == 1 {
+            for e in &self.field.stamp {
+                self.c[e.idx as usize] += e.amount;
+            }
+        }
+        for _ in 0..fs.substeps {
+            substep(&fs, &self.c, &self.vel, &mut self.next);
+            std::mem::swap(&mut self.c, &mut self.next);
+        }
+        self.step += 1;
+        st
+    }
+
+    /// Writes the plume-area frame of the current field into `out`.
+    pub fn record(&self, out: &mut [u8]) {
+        let ps = &self.model.stat;
+        let fs = &self.field.stat;
+        let wpr = (ps.nx / 4) as usize;
+        out.par_chunks_mut(ps.nx as usize)
+            .enumerate()
+            .for_each(|(row, bytes)| {
+                for wc in 0..wpr {
+                    let w = (row * wpr + wc) as u32;
+                    let packed = field_record_word(ps, fs, &self.c, w);
+                    bytes[wc * 4..wc * 4 + 4].copy_from_slice(&packed.to_le_bytes());
+                }
+            });
+    }
+
+    /// Total mass in the world (u8 units x m^2), in f64.
+    pub fn mass(&self) -> f64 {
+        let a = (self.field.stat.cell as f64).powi(2);
+        self.c.iter().map(|&v| v as f64).sum::<f64>() * a
+    }
+}
+
+/// One sub-step over the whole field: rows in parallel; interior cells take
+/// a branch-free path that computes exactly what [`field_step`] does.
+pub fn substep(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]) {
+    let nx = fs.fnx as usize;
+    let ny = fs.fny as usize;
+    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        if j == 0 || j + 1 == ny || nx < 3 {
+            for (i, o) in row.iter_mut().enumerate() {
+                *o = field_step(fs, c, vel, (j * nx + i) as u32);
+            }
+            return;
+        }
+        let (rs, r0, rn) = (&c[(j - 1) * nx..j * nx], &c[j * nx..(j + 1) * nx], &c[(j + 1) * nx..(j + 2) * nx]);
+        let (vs, v0, vn) = (
+            &vel[(j - 1) * nx..j * nx],
+            &vel[j * nx..(j + 1) * nx],
+            &vel[(j + 1) * nx..(j + 2) * nx],
+        );
+        row[0] = field_step(fs, c, vel, (j * nx) as u32);
+        row[nx - 1] = field_step(fs, c, vel, (j * nx + nx - 1) as u32);
+        for i in 1..nx - 1 {
+            let u = v0[i];
+            row[i] = field_update(
+                fs,
+                r0[i],
+                r0[i - 1],
+                r0[i + 1],
+                rs[i],
+                rn[i],
+                v0[i - 1][0].max(0.0),
+                (-v0[i + 1][0]).max(0.0),
+                vs[i][1].max(0.0),
+                (-vn[i][1]).max(0.0),
+                u[0].abs() + u[1].abs(),
+            );
+        }
+    });
+}
+
+/// Generates a whole field-model scenario on the CPU. `progress(frames)`
+/// is called after each recorded frame.
+pub fn generate(model: &PlumeModel, mut progress: impl FnMut(u32)) -> Scenario {
+    let cells = model.cells_per_frame();
+    let nodes = model.wind_nodes();
+    let frames = model.frames() as usize;
+    let mut conc = vec![0u8; cells * frames];
+    let mut wind = vec![[0f32; 2]; nodes * frames];
+    let mut sim = CpuField::new(model);
+    for _ in 0..model.total_steps() {
+        let st = sim.advance();
+        if st.record == 1 {
+            let f = st.frame as usize;
+            for (dst, src) in wind[f * nodes..(f + 1) * nodes]
+                .iter_mut()
+                .zip(&sim.wind_cur)
+            {
+                *dst = [src[0], src[1]];
+            }
+            sim.record(&mut conc[f * cells..(f + 1) * cells]);
+            progress(st.frame + 1);
+        }
+    }
+    Scenario {
+        info: model.info("cpu"),
+        conc,
+        wind,
+    }
+}

@@ -1,0 +1,213 @@
+//! Strategy-level calibration of a preset over several scenario seeds
+//! (`gpuevo plume calibrate`): per seed the plume's statistics that the
+//! paper's conclusions rest on (sensed fraction over the plume area and over
+//! the world with its border, the mean reading near the source, the
+//! cross-wind profile's centre and border variability, presence upwind and
+//! downwind of the source) and the paper's own strategies on that scenario
+//! alone (the moth with the paper's parameters from plume starts, the
+//! preset's FSM from random starts); then mean and std over the seeds.
+
+use serde::Serialize;
+
+use crate::config::{Preset, PresetKind};
+use crate::eval::{self, EvalSetup, RunPlan, StartMode};
+use crate::plume::{stats, Scenario};
+use crate::rng;
+use crate::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
+use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::{run_plan, Controller, StrategyKind};
+
+/// One seed's row of the calibration table.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeedRow {
+    pub seed: u64,
+    /// Sensed fraction (c >= C_thr) of the 80 x 80 m plume area, mean over frames.
+    pub sensed_fraction_area: f64,
+    /// The same area over the world with its border (120 x 120 m).
+    pub sensed_fraction_world: f64,
+    /// Mean reading within 6 m of the source (zeros included).
+    pub near_mean_reading: f64,
+    /// Its downwind half.
+    pub near_mean_reading_downwind: f64,
+    pub centre_cv: Option<f64>,
+    pub border_cv: Option<f64>,
+    /// Sensed fraction just upwind / just downwind of the source.
+    pub upwind_sensed: f64,
+    pub downwind_sensed: f64,
+    /// The moth with the paper's parameters, plume starts.
+    pub moth_p: f64,
+    #[serde(rename = "moth_d_T_mean")]
+    pub moth_d_t_mean: f64,
+    #[serde(rename = "moth_d_T_std")]
+    pub moth_d_t_std: f64,
+    /// The preset's FSM, random starts.
+    pub fsm_p: f64,
+    #[serde(rename = "fsm_d_T_mean")]
+    pub fsm_d_t_mean: f64,
+}
+
+/// Mean and std over seeds of each column.
+#[derive(Clone, Debug, Serialize)]
+pub struct Spread {
+    pub mean: f64,
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Calibration {
+    pub preset: String,
+    pub model: String,
+    pub c_thr: u8,
+    pub runs: u32,
+    pub moth: MothParams,
+    pub fsm: StrategyKind,
+    pub rows: Vec<SeedRow>,
+    /// Column name -> spread over seeds.
+    pub summary: Vec<(String, Spread)>,
+}
+
+/// The FSM the calibration runs for a preset (built-in or the given genes).
+pub fn fsm_controller(kind: StrategyKind, genes: Option<&[f32]>) -> Box<dyn Controller> {
+    if kind == StrategyKind::FsmHigh {
+        Box::new(FsmHigh::new(genes.map(FsmHighParams::from_genes).unwrap_or_default()))
+    } else {
+        Box::new(FsmLow::new(genes.map(FsmLowParams::from_genes).unwrap_or_default()))
+    }
+}
+
+/// One seed's row: `scenario` must be scenario `seed` of `preset`.
+pub fn seed_row(
+    preset: &Preset,
+    scenario: Scenario,
+    runs: u32,
+    key_seed: u64,
+    fsm_genes: Option<&[f32]>,
+) -> crate::error::Result<SeedRow> {
+    let thr = preset.c_thr;
+    let seed = scenario.info.seed;
+    let st = stats::compute(&scenario, thr);
+    let near = stats::near(&scenario, thr, preset.robot.near_radius);
+    let edge = stats::edge(&scenario, thr, 4.0);
+    let sides = stats::source_sides(&scenario, thr);
+    let setup = EvalSetup::new(preset, vec![scenario])?;
+    let key = rng::key_from_seed(key_seed);
+    let moth = MothParams::paper(preset.kind().unwrap_or(PresetKind::Low));
+    let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Plume, &setup.robot);
+    let m = eval::summarize(&run_plan(&setup, &plan, &|_| {
+        Box::new(Moth::new(moth)) as Box<dyn Controller>
+    }));
+    let fsm = StrategyKind::fsm_for(preset.kind());
+    let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Random, &setup.robot);
+    let f = eval::summarize(&run_plan(&setup, &plan, &|_| fsm_controller(fsm, fsm_genes)));
+    Ok(SeedRow {
+        seed,
+        sensed_fraction_area: st.sensed_fraction,
+        sensed_fraction_world: st.sensed_fraction_world,
+        near_mean_reading: near.mean_reading,
+        near_mean_reading_downwind: near.mean_reading_downwind,
+        centre_cv: edge.centre_cv,
+        border_cv: edge.border_cv,
+        upwind_sensed: sides.upwind,
+        downwind_sensed: sides.downwind,
+        moth_p: m.p_within_6m,
+        moth_d_t_mean: m.d_t_mean,
+        moth_d_t_std: m.d_t_std,
+        fsm_p: f.p_within_6m,
+        fsm_d_t_mean: f.d_t_mean,
+    })
+}
+
+/// The table's columns, in print order, with how to read them from a row.
+#[allow(clippy::type_complexity)]
+pub const COLUMNS: [(&str, fn(&SeedRow) -> Option<f64>); 13] = [
+    ("sensed_area", |r| Some(r.sensed_fraction_area)),
+    ("sensed_world", |r| Some(r.sensed_fraction_world)),
+    ("near6", |r| Some(r.near_mean_reading)),
+    ("near6_down", |r| Some(r.near_mean_reading_downwind)),
+    ("cv_centre", |r| r.centre_cv),
+    ("cv_border", |r| r.border_cv),
+    ("upwind", |r| Some(r.upwind_sensed)),
+    ("downwind", |r| Some(r.downwind_sensed)),
+    ("moth_P", |r| Some(r.moth_p)),
+    ("moth_dT", |r| Some(r.moth_d_t_mean)),
+    ("moth_dT_std", |r| Some(r.moth_d_t_std)),
+    ("fsm_P", |r| Some(r.fsm_p)),
+    ("fsm_dT", |r| Some(r.fsm_d_t_mean)),
+];
+
+/// Mean, std (population), min and max of the values.
+pub fn spread(v: &[f64]) -> Spread {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    Spread {
+        mean,
+        std: var.sqrt(),
+        min: v.iter().copied().fold(f64::INFINITY, f64::min),
+        max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    }
+}
+
+impl Calibration {
+    pub fn new(preset: &Preset, runs: u32, rows: Vec<SeedRow>) -> Calibration {
+        let summary = COLUMNS
+            .iter()
+            .map(|(name, get)| {
+                let v: Vec<f64> = rows.iter().filter_map(get).collect();
+                (name.to_string(), spread(&v))
+            })
+            .collect();
+        Calibration {
+            preset: preset.name.clone(),
+            model: preset.plume.model.to_string(),
+            c_thr: preset.c_thr,
+            runs,
+            moth: MothParams::paper(preset.kind().unwrap_or(PresetKind::Low)),
+            fsm: StrategyKind::fsm_for(preset.kind()),
+            rows,
+            summary,
+        }
+    }
+
+    /// A Markdown table: one row per seed, then mean +- std and min-max.
+    pub fn to_markdown(&self) -> String {
+        let mut out = format!(
+            "preset {} ({} model, C_thr {}), {} runs per strategy and seed; moth with the paper's parameters from plume starts, {} from random starts\n\n| seed |",
+            self.preset, self.model, self.c_thr, self.runs, self.fsm
+        );
+        for (n, _) in COLUMNS {
+            out.push_str(&format!(" {n} |"));
+        }
+        out.push_str("\n|---|");
+        for _ in COLUMNS {
+            out.push_str("---|");
+        }
+        out.push('\n');
+        let fmt = |v: f64| {
+            if v.abs() >= 10.0 {
+                format!("{v:.1}")
+            } else {
+                format!("{v:.3}")
+            }
+        };
+        for r in &self.rows {
+            out.push_str(&format!("| {} |", r.seed));
+            for (_, get) in COLUMNS {
+                out.push_str(&format!(" {} |", get(r).map_or("-".into(), fmt)));
+            }
+            out.push('\n');
+        }
+        out.push_str("| mean +- std |");
+        for (_, s) in &self.summary {
+            out.push_str(&format!(" {} +- {} |", fmt(s.mean), fmt(s.std)));
+        }
+        out.push_str("\n| min - max |");
+        for (_, s) in &self.summary {
+            out.push_str(&format!(" {} - {} |", fmt(s.min), fmt(s.max)));
+        }
+        out.push('\n');
+        out
+    }
+}
