@@ -294,20 +294,51 @@ pub struct FieldParams {
     pub substeps: u32,
     /// Cap on |u| + |v| of the velocity that carries the odor (m/s); the
     /// wind sensor reads the uncapped wind. The scheme stays positive (and
-    /// so stable) when speed_cap h / cell + 2 (D_along + D_cross) h / cell^2
-    /// <= 1 with h = dt / substeps; parameters that break it are refused.
+    /// so stable) when f speed_cap h / cell + 2 (D_along + D_cross) h /
+    /// cell^2 <= 1 with h = dt / substeps (f = 1 for upwind advection, 2 for
+    /// MC); parameters that break it are refused.
     pub speed_cap: f32,
     #[serde(default)]
     pub boundary: FieldBoundary,
+    /// The advection scheme: `upwind` (first-order donor cell, diffusive)
+    /// or `mc` (second order, monotonized-central limited slopes: sharper
+    /// puffs, twice the sub-steps).
+    #[serde(default, skip_serializing_if = "FieldAdvection::is_upwind")]
+    pub advection: FieldAdvection,
+}
+
+/// How the field model advects (`[plume.field] advection`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldAdvection {
+    /// First-order donor-cell upwind.
+    #[default]
+    Upwind,
+    /// Second-order upwind with monotonized-central (MC) limited slopes.
+    Mc,
+}
+
+impl FieldAdvection {
+    pub fn is_upwind(&self) -> bool {
+        *self == FieldAdvection::Upwind
+    }
+    /// Largest outflow per unit Courant number: 1 for donor cell, 2 for MC
+    /// (a limited face value is at most twice the cell's value).
+    pub fn outflow_factor(self) -> f64 {
+        match self {
+            FieldAdvection::Upwind => 1.0,
+            FieldAdvection::Mc => 2.0,
+        }
+    }
 }
 
 impl FieldParams {
-    /// The stability number speed_cap h / cell + 2 (D_x + D_y) h / cell^2
-    /// (at most 1 for a positive scheme).
+    /// The stability number f speed_cap h / cell + 2 (D_x + D_y) h / cell^2
+    /// (at most 1 for a positive scheme; f = 1 for upwind, 2 for MC).
     pub fn stability_number(&self, dt: f32, cell: f32) -> f64 {
         let h = dt as f64 / self.substeps.max(1) as f64;
         let c = cell as f64;
-        self.speed_cap as f64 * h / c
+        self.advection.outflow_factor() * self.speed_cap as f64 * h / c
             + 2.0 * (self.diffusivity_along as f64 + self.diffusivity_cross as f64) * h / (c * c)
     }
 
@@ -350,7 +381,7 @@ impl FieldParams {
         let s = self.stability_number(dt, cell);
         if s > 1.0 {
             return Err(format!(
-                "plume.field breaks the stability limit: speed_cap h / cell + 2 (diffusivity_along + diffusivity_cross) h / cell^2 = {s:.3} > 1 (h = dt / substeps = {:.4} s); use substeps >= {}, or a lower speed_cap or diffusivity",
+                "plume.field breaks the stability limit: f speed_cap h / cell + 2 (diffusivity_along + diffusivity_cross) h / cell^2 = {s:.3} > 1 (f = 1 upwind, 2 mc) (h = dt / substeps = {:.4} s); use substeps >= {}, or a lower speed_cap or diffusivity",
                 dt / self.substeps as f32,
                 self.min_substeps(dt, cell)
             ));

@@ -221,6 +221,19 @@ impl GpuContext {
         entry: &str,
         layout: &wgpu::BindGroupLayout,
     ) -> Result<wgpu::ComputePipeline> {
+        self.pipeline_groups(label, source, entry, &[layout])
+    }
+
+    /// [`GpuContext::pipeline`] with one bind group layout per group.
+    pub fn pipeline_groups(
+        &self,
+        label: &str,
+        source: &str,
+        entry: &str,
+        layouts: &[&wgpu::BindGroupLayout],
+    ) -> Result<wgpu::ComputePipeline> {
+        let layouts: Vec<Option<&wgpu::BindGroupLayout>> =
+            layouts.iter().map(|l| Some(*l)).collect();
         self.scoped(&format!("compiling kernel {label}"), || {
             let module = self
                 .device
@@ -232,7 +245,7 @@ impl GpuContext {
                 .device
                 .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                     label: Some(label),
-                    bind_group_layouts: &[Some(layout)],
+                    bind_group_layouts: &layouts,
                     immediate_size: 0,
                 });
             self.device

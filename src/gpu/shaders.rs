@@ -13,6 +13,7 @@
 //! | kernel | parts | CPU twin |
 //! |---|---|---|
 //! | `plume_wind`, `plume_filaments`, `plume_raster` | rng, wind, plume_types | `plume::cpu::<same name>` |
+//! | `field_velocity`, `field_release`, `field_step`, `field_record` | rng, wind, plume_types | `plume::field::<same name>` |
 //! | `robots_step` | rng, math, wind, robot_types | `robot::Lanes::robots_step` |
 //! | `rng_test` | rng | `rng::rand_u32` and friends |
 
@@ -29,11 +30,12 @@ pub const ROBOT_TYPES: &str = include_str!("../../shaders/common/robot_types.wgs
 pub const PLUME_WIND: &str = include_str!("../../shaders/plume_wind.wgsl");
 pub const PLUME_FILAMENTS: &str = include_str!("../../shaders/plume_filaments.wgsl");
 pub const PLUME_RASTER: &str = include_str!("../../shaders/plume_raster.wgsl");
+pub const PLUME_FIELD: &str = include_str!("../../shaders/plume_field.wgsl");
 pub const ROBOTS_STEP: &str = include_str!("../../shaders/robots_step.wgsl");
 pub const RNG_TEST: &str = include_str!("../../shaders/rng_test.wgsl");
 
 /// Every `.wgsl` file, by its path under `shaders/` (for source checks).
-pub const FILES: [(&str, &str); 10] = [
+pub const FILES: [(&str, &str); 11] = [
     ("common/rng.wgsl", RNG),
     ("common/math.wgsl", MATH),
     ("common/wind.wgsl", WIND),
@@ -42,6 +44,7 @@ pub const FILES: [(&str, &str); 10] = [
     ("plume_wind.wgsl", PLUME_WIND),
     ("plume_filaments.wgsl", PLUME_FILAMENTS),
     ("plume_raster.wgsl", PLUME_RASTER),
+    ("plume_field.wgsl", PLUME_FIELD),
     ("robots_step.wgsl", ROBOTS_STEP),
     ("rng_test.wgsl", RNG_TEST),
 ];
@@ -108,6 +111,13 @@ pub fn plume_kernels() -> [Kernel; 4] {
     .map(|(entry, body)| kernel(entry, &[RNG, WIND, PLUME_TYPES, body]))
 }
 
+/// The field model's kernels, in dispatch order within a step: velocity,
+/// release, step (sub-steps), record.
+pub fn field_kernels() -> [Kernel; 4] {
+    ["field_velocity", "field_release", "field_step", "field_record"]
+        .map(|entry| kernel(entry, &[RNG, WIND, PLUME_TYPES, PLUME_FIELD]))
+}
+
 /// The robot kernel.
 pub fn robots_step() -> Kernel {
     kernel("robots_step", &[RNG, MATH, WIND, ROBOT_TYPES, ROBOTS_STEP])
@@ -121,6 +131,7 @@ pub fn rng_test() -> Kernel {
 /// Every kernel the project dispatches.
 pub fn all() -> Vec<Kernel> {
     let mut v: Vec<Kernel> = plume_kernels().into();
+    v.extend(field_kernels());
     v.push(robots_step());
     v.push(rng_test());
     v

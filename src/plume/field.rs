@@ -41,7 +41,7 @@ use bytemuck::{Pod, Zeroable};
 use rayon::prelude::*;
 
 use super::{wind_sample, PlumeModel, PlumeStatic, PlumeStep, Scenario};
-use crate::config::{FieldBoundary, FieldParams, PlumeParams};
+use crate::config::{FieldAdvection, FieldBoundary, FieldParams, PlumeParams};
 
 /// Parameters every field kernel reads (uniform, group 1 binding 0).
 /// Layout checked against the WGSL struct `FieldStatic` by naga reflection.
@@ -58,7 +58,8 @@ pub struct FieldStatic {
     /// 1 when the boundary is closed.
     pub closed: u32,
     pub substeps: u32,
-    pub _pad0: u32,
+    /// 0: donor-cell upwind advection, 1: MC-limited second order.
+    pub scheme: u32,
     pub _pad1: u32,
     /// Cell size (m) and the world position of the field's corner.
     pub cell: f32,
@@ -131,7 +132,7 @@ impl FieldModel {
             n_stamp: stamp.len() as u32,
             closed: (f.boundary == FieldBoundary::Closed) as u32,
             substeps: f.substeps,
-            _pad0: 0,
+            scheme: (f.advection == FieldAdvection::Mc) as u32,
             _pad1: 0,
             cell: p.cell,
             fx0,
@@ -191,7 +192,9 @@ pub fn field_update(
 ) -> f32 {
     let adv = (inw * cw + ine * ce) + (ins * cs + inn * cn) - out * c0;
     let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
-    (c0 + fs.hoc * adv + dif) * fs.decay
+    // the coefficients are non-negative (the stability limit); the max only
+    // removes rounding below zero where terms cancel
+    (c0 + fs.hoc * adv + dif).max(0.0) * fs.decay
 }
 
 /// Twin of `field_step` for cell `n` (any cell, edges included).
@@ -238,6 +241,297 @@ pub fn field_step(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], n: u32) -> f32 
     field_update(fs, c0, cw, ce, cs, cn, inw, ine, ins, inn, ox + oy)
 }
 
+/// Monotonized-central limited slope of the middle of three values
+/// (0 at an extremum). Twin of WGSL `mc_slope`.
+#[inline(always)]
+pub fn mc_slope(cm: f32, c0: f32, cp: f32) -> f32 {
+    let a = c0 - cm;
+    let b = cp - c0;
+    let s = (2.0 * a.abs()).min(0.5 * (cp - cm).abs()).min(2.0 * b.abs());
+    let s = if a * b > 0.0 { s } else { 0.0 };
+    if a > 0.0 {
+        s
+    } else {
+        -s
+    }
+}
+
+/// The MC scheme's flux (u8 units, already times h / cell) through a face
+/// from the two cells on each side of it along the line (`cll, cl | cr,
+/// crr`) and the velocity components along the line of the two adjacent
+/// cells (`ul`, `ur`): each cell sends its own velocity's share from its
+/// limited face value, the left one if `ul > 0`, the right one if `ur < 0`.
+/// Twin of WGSL `mc_flux`.
+#[inline(always)]
+pub fn mc_flux(hoc: f32, cll: f32, cl: f32, cr: f32, crr: f32, ul: f32, ur: f32) -> f32 {
+    let sl = mc_slope(cll, cl, cr);
+    let sr = mc_slope(cl, cr, crr);
+    let a = ul * (cl + 0.5 * (1.0 - hoc * ul) * sl);
+    let b = ur * (cr - 0.5 * (1.0 + hoc * ur) * sr);
+    let ta = if ul > 0.0 { a } else { 0.0 };
+    let tb = if ur < 0.0 { b } else { 0.0 };
+    (ta + tb) * hoc
+}
+
+/// A cell's value and velocity as the MC scheme sees them: inside the world
+/// the field; outside it a ghost cell with no velocity, holding 0 (outflow:
+/// clean air) or the nearest edge cell's value (closed).
+#[inline(always)]
+fn mc_cell(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], i: i64, j: i64) -> (f32, [f32; 2]) {
+    let (nx, ny) = (fs.fnx as i64, fs.fny as i64);
+    if i >= 0 && j >= 0 && i < nx && j < ny {
+        let m = (j * nx + i) as usize;
+        return (c[m], vel[m]);
+    }
+    if fs.closed == 1 {
+        let m = (j.clamp(0, ny - 1) * nx + i.clamp(0, nx - 1)) as usize;
+        (c[m], [0.0, 0.0])
+    } else {
+        (0.0, [0.0, 0.0])
+    }
+}
+
+/// The x-face flux at face `f` (between cells f - 1 and f) of row `j`.
+#[inline(always)]
+fn mc_face_x(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], f: i64, j: i64) -> f32 {
+    if fs.closed == 1 && (f == 0 || f == fs.fnx as i64) {
+        return 0.0;
+    }
+    let (cll, _) = mc_cell(fs, c, vel, f - 2, j);
+    let (cl, vl) = mc_cell(fs, c, vel, f - 1, j);
+    let (cr, vr) = mc_cell(fs, c, vel, f, j);
+    let (crr, _) = mc_cell(fs, c, vel, f + 1, j);
+    mc_flux(fs.hoc, cll, cl, cr, crr, vl[0], vr[0])
+}
+
+/// The y-face flux at face `f` (between rows f - 1 and f) of column `i`.
+#[inline(always)]
+fn mc_face_y(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], i: i64, f: i64) -> f32 {
+    if fs.closed == 1 && (f == 0 || f == fs.fny as i64) {
+        return 0.0;
+    }
+    let (cll, _) = mc_cell(fs, c, vel, i, f - 2);
+    let (cl, vl) = mc_cell(fs, c, vel, i, f - 1);
+    let (cr, vr) = mc_cell(fs, c, vel, i, f);
+    let (crr, _) = mc_cell(fs, c, vel, i, f + 1);
+    mc_flux(fs.hoc, cll, cl, cr, crr, vl[1], vr[1])
+}
+
+/// The update of a cell from its value, its four face fluxes and its four
+/// neighbours as diffusion sees them (ghosts at the edge). Twin of WGSL
+/// `mc_update`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn mc_update(
+    fs: &FieldStatic,
+    c0: f32,
+    fw: f32,
+    fe: f32,
+    fsouth: f32,
+    fnorth: f32,
+    cw: f32,
+    ce: f32,
+    cs: f32,
+    cn: f32,
+) -> f32 {
+    let adv = (fw - fe) + (fsouth - fnorth);
+    let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
+    (c0 + adv + dif).max(0.0) * fs.decay
+}
+
+/// Twin of `field_step` with `scheme = 1` (MC advection) for cell `n`:
+/// the cell's value plus the net flux through its four faces, plus the same
+/// diffusion as the upwind scheme, times the decay factor.
+#[inline]
+pub fn field_step_mc(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], n: u32) -> f32 {
+    let i = (n % fs.fnx) as i64;
+    let j = (n / fs.fnx) as i64;
+    let c0 = c[n as usize];
+    let g = if fs.closed == 1 { c0 } else { 0.0 };
+    let d = |di: i64, dj: i64| {
+        let (ii, jj) = (i + di, j + dj);
+        if ii >= 0 && jj >= 0 && ii < fs.fnx as i64 && jj < fs.fny as i64 {
+            c[(jj * fs.fnx as i64 + ii) as usize]
+        } else {
+            g
+        }
+    };
+    mc_update(
+        fs,
+        c0,
+        mc_face_x(fs, c, vel, i, j),
+        mc_face_x(fs, c, vel, i + 1, j),
+        mc_face_y(fs, c, vel, i, j),
+        mc_face_y(fs, c, vel, i, j + 1),
+        d(-1, 0),
+        d(1, 0),
+        d(0, -1),
+        d(0, 1),
+    )
+}
+
+/// Defines `$name` (calling an AVX2 build of the same body where the CPU
+/// has AVX2, else the baseline build) around an `#[inline(always)]` body.
+/// Both builds evaluate the same IEEE operations in the same order (no FMA
+/// contraction), so they give the same bits; AVX2 only widens the vectors.
+macro_rules! simd_dispatch {
+    ($(#[$m:meta])* fn $name:ident($($a:ident: $t:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments)]
+        fn $name($($a: $t),*) {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($a: $t),*) $body
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            #[allow(clippy::too_many_arguments)]
+            unsafe fn avx2($($a: $t),*) {
+                body($($a),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { avx2($($a),*) };
+            }
+            body($($a),*)
+        }
+    };
+}
+
+simd_dispatch! {
+    /// Interior x-face fluxes of a row: `out[k]` is face k + 2.
+    fn mc_fx_inner(hoc: f32, cr: &[f32], ur: &[f32], out: &mut [f32]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = mc_flux(hoc, cr[k], cr[k + 1], cr[k + 2], cr[k + 3], ur[k + 1], ur[k + 2]);
+        }
+    }
+}
+
+simd_dispatch! {
+    /// The y-face fluxes between rows 1 and 2 of four consecutive rows.
+    fn mc_fy_inner(hoc: f32, r0: &[f32], r1: &[f32], r2: &[f32], r3: &[f32], v1: &[f32], v2: &[f32], out: &mut [f32]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = mc_flux(hoc, r0[i], r1[i], r2[i], r3[i], v1[i], v2[i]);
+        }
+    }
+}
+
+simd_dispatch! {
+    /// Interior cells 1..nx - 1 of an interior row of the MC scheme.
+    fn mc_cells_inner(fs: &FieldStatic, r: &[f32], rs: &[f32], rn: &[f32], fxr: &[f32], fys: &[f32], fyn: &[f32], row: &mut [f32]) {
+        let nx = row.len();
+        for i in 1..nx - 1 {
+            row[i] = mc_update(fs, r[i], fxr[i], fxr[i + 1], fys[i], fyn[i], r[i - 1], r[i + 1], rs[i], rn[i]);
+        }
+    }
+}
+
+simd_dispatch! {
+    /// Interior cells 1..nx - 1 of an interior row of the upwind scheme.
+    fn upwind_cells_inner(fs: &FieldStatic, rs: &[f32], r0: &[f32], rn: &[f32], vs: &[[f32; 2]], v0: &[[f32; 2]], vn: &[[f32; 2]], row: &mut [f32]) {
+        let nx = row.len();
+        for i in 1..nx - 1 {
+            let u = v0[i];
+            row[i] = field_update(
+                fs,
+                r0[i],
+                r0[i - 1],
+                r0[i + 1],
+                rs[i],
+                rn[i],
+                v0[i - 1][0].max(0.0),
+                (-v0[i + 1][0]).max(0.0),
+                vs[i][1].max(0.0),
+                (-vn[i][1]).max(0.0),
+                u[0].abs() + u[1].abs(),
+            );
+        }
+    }
+}
+
+/// The MC sub-step over the whole field, each face's flux computed once
+/// (rows in parallel, interior faces and cells in branch-free loops over
+/// the velocity components `u`, `v` of `vel`): the same values, in the same
+/// expressions, as [`field_step_mc`] for every cell.
+#[allow(clippy::too_many_arguments)]
+fn substep_mc(
+    fs: &FieldStatic,
+    c: &[f32],
+    vel: &[[f32; 2]],
+    u: &[f32],
+    v: &[f32],
+    out: &mut [f32],
+    fx: &mut Vec<f32>,
+    fy: &mut Vec<f32>,
+) {
+    let (nx, ny) = (fs.fnx as usize, fs.fny as usize);
+    let hoc = fs.hoc;
+    fx.resize((nx + 1) * ny, 0.0);
+    fy.resize(nx * (ny + 1), 0.0);
+    fx.par_chunks_mut(nx + 1).enumerate().for_each(|(j, row)| {
+        let cr = &c[j * nx..(j + 1) * nx];
+        let ur = &u[j * nx..(j + 1) * nx];
+        for f in [0, 1, nx - 1, nx] {
+            row[f] = mc_face_x(fs, c, vel, f as i64, j as i64);
+        }
+        mc_fx_inner(hoc, cr, ur, &mut row[2..nx - 1]);
+    });
+    fy.par_chunks_mut(nx).enumerate().for_each(|(f, row)| {
+        if f >= 2 && f + 2 <= ny {
+            let r0 = &c[(f - 2) * nx..(f - 1) * nx];
+            let r1 = &c[(f - 1) * nx..f * nx];
+            let r2 = &c[f * nx..(f + 1) * nx];
+            let r3 = &c[(f + 1) * nx..(f + 2) * nx];
+            let v1 = &v[(f - 1) * nx..f * nx];
+            let v2 = &v[f * nx..(f + 1) * nx];
+            mc_fy_inner(hoc, r0, r1, r2, r3, v1, v2, row);
+        } else {
+            for (i, o) in row.iter_mut().enumerate() {
+                *o = mc_face_y(fs, c, vel, i as i64, f as i64);
+            }
+        }
+    });
+    let (fx, fy) = (&*fx, &*fy);
+    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        let cell = |i: usize| {
+            let n = j * nx + i;
+            let c0 = c[n];
+            let g = if fs.closed == 1 { c0 } else { 0.0 };
+            let cw = if i > 0 { c[n - 1] } else { g };
+            let ce = if i + 1 < nx { c[n + 1] } else { g };
+            let cs = if j > 0 { c[n - nx] } else { g };
+            let cn = if j + 1 < ny { c[n + nx] } else { g };
+            mc_update(
+                fs,
+                c0,
+                fx[j * (nx + 1) + i],
+                fx[j * (nx + 1) + i + 1],
+                fy[j * nx + i],
+                fy[(j + 1) * nx + i],
+                cw,
+                ce,
+                cs,
+                cn,
+            )
+        };
+        if j == 0 || j + 1 == ny {
+            for (i, o) in row.iter_mut().enumerate() {
+                *o = cell(i);
+            }
+            return;
+        }
+        row[0] = cell(0);
+        row[nx - 1] = cell(nx - 1);
+        let r = &c[j * nx..(j + 1) * nx];
+        let rs = &c[(j - 1) * nx..j * nx];
+        let rn = &c[(j + 1) * nx..(j + 2) * nx];
+        let fxr = &fx[j * (nx + 1)..(j + 1) * (nx + 1)];
+        let fys = &fy[j * nx..(j + 1) * nx];
+        let fyn = &fy[(j + 1) * nx..(j + 2) * nx];
+        mc_cells_inner(fs, r, rs, rn, fxr, fys, fyn, row);
+    });
+}
+
 /// Twin of `field_record` for word `w` of the frame (4 plume-area cells).
 #[inline]
 pub fn field_record_word(ps: &PlumeStatic, fs: &FieldStatic, c: &[f32], w: u32) -> u32 {
@@ -261,6 +555,9 @@ pub struct CpuField<'m> {
     pub c: Vec<f32>,
     next: Vec<f32>,
     pub vel: Vec<[f32; 2]>,
+    uv: (Vec<f32>, Vec<f32>),
+    fx: Vec<f32>,
+    fy: Vec<f32>,
     /// Per wind node `(u, v, psi_even, psi_odd)`, as the GPU's `wind_cur`.
     pub wind_cur: Vec<[f32; 4]>,
     pub step: u32,
@@ -279,6 +576,9 @@ impl<'m> CpuField<'m> {
             c: vec![0.0; n],
             next: vec![0.0; n],
             vel: vec![[0.0; 2]; n],
+            uv: (vec![0.0; n], vec![0.0; n]),
+            fx: Vec::new(),
+            fy: Vec::new(),
             wind_cur: vec![[0.0; 4]; model.wind_nodes()],
             step: 0,
         }
@@ -301,13 +601,27 @@ impl<'m> CpuField<'m> {
                     *v = field_velocity(ps, &fs, wind, j as u32 * fs.fnx + i as u32);
                 }
             });
+        if fs.scheme == 1 {
+            for (k, w) in self.vel.iter().enumerate() {
+                self.uv.0[k] = w[0];
+                self.uv.1[k] = w[1];
+            }
+        }
         if st.release == 1 {
             for e in &self.field.stamp {
                 self.c[e.idx as usize] += e.amount;
             }
         }
         for _ in 0..fs.substeps {
-            substep(&fs, &self.c, &self.vel, &mut self.next);
+            substep(
+                &fs,
+                &self.c,
+                &self.vel,
+                &self.uv,
+                &mut self.next,
+                &mut self.fx,
+                &mut self.fy,
+            );
             std::mem::swap(&mut self.c, &mut self.next);
         }
         self.step += 1;
@@ -337,11 +651,32 @@ impl<'m> CpuField<'m> {
     }
 }
 
-/// One sub-step over the whole field: rows in parallel; interior cells take
-/// a branch-free path that computes exactly what [`field_step`] does.
-pub fn substep(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]) {
+/// One sub-step over the whole field with the model's scheme; `uv` holds
+/// the velocity components of `vel` as two arrays, `fx`, `fy` are scratch
+/// space (the MC scheme's face fluxes).
+#[allow(clippy::too_many_arguments)]
+pub fn substep(
+    fs: &FieldStatic,
+    c: &[f32],
+    vel: &[[f32; 2]],
+    uv: &(Vec<f32>, Vec<f32>),
+    out: &mut [f32],
+    fx: &mut Vec<f32>,
+    fy: &mut Vec<f32>,
+) {
+    if fs.scheme == 1 {
+        substep_mc(fs, c, vel, &uv.0, &uv.1, out, fx, fy)
+    } else {
+        substep_upwind(fs, c, vel, out)
+    }
+}
+
+/// The upwind sub-step: rows in parallel; interior cells take a branch-free
+/// path that computes exactly what [`field_step`] does.
+fn substep_upwind(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]) {
     let nx = fs.fnx as usize;
     let ny = fs.fny as usize;
+
     out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
         if j == 0 || j + 1 == ny || nx < 3 {
             for (i, o) in row.iter_mut().enumerate() {
@@ -355,24 +690,9 @@ pub fn substep(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]) {
             &vel[j * nx..(j + 1) * nx],
             &vel[(j + 1) * nx..(j + 2) * nx],
         );
+        upwind_cells_inner(fs, rs, r0, rn, vs, v0, vn, row);
         row[0] = field_step(fs, c, vel, (j * nx) as u32);
         row[nx - 1] = field_step(fs, c, vel, (j * nx + nx - 1) as u32);
-        for i in 1..nx - 1 {
-            let u = v0[i];
-            row[i] = field_update(
-                fs,
-                r0[i],
-                r0[i - 1],
-                r0[i + 1],
-                rs[i],
-                rn[i],
-                v0[i - 1][0].max(0.0),
-                (-v0[i + 1][0]).max(0.0),
-                vs[i][1].max(0.0),
-                (-vn[i][1]).max(0.0),
-                u[0].abs() + u[1].abs(),
-            );
-        }
     });
 }
 
@@ -403,5 +723,84 @@ pub fn generate(model: &PlumeModel, mut progress: impl FnMut(u32)) -> Scenario {
         info: model.info("cpu"),
         conc,
         wind,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{FieldAdvection, FieldBoundary, Preset, PresetKind};
+
+    fn model(adv: FieldAdvection, boundary: FieldBoundary) -> PlumeModel {
+        let mut p = Preset::builtin(PresetKind::Low).unwrap().plume;
+        p.model = crate::config::PlumeModelKind::Field;
+        p.field = Some(FieldParams {
+            diffusivity_along: 0.05,
+            diffusivity_cross: 0.2,
+            decay_per_s: 0.01,
+            release_mass: 2000.0,
+            release_sigma: 0.4,
+            substeps: 8,
+            speed_cap: 3.0,
+            boundary,
+            advection: adv,
+        });
+        p.frames = 4;
+        PlumeModel::from_params("low", &p, 5)
+    }
+
+    /// The whole-field sub-steps (rows in parallel, interior fast paths,
+    /// face fluxes computed once) give exactly the per-cell twins of the
+    /// WGSL kernel, edges included, for both schemes and boundaries.
+    #[test]
+    fn fast_substep_equals_per_cell_twin() {
+        for adv in [FieldAdvection::Upwind, FieldAdvection::Mc] {
+            for b in [FieldBoundary::Outflow, FieldBoundary::Closed] {
+                let m = model(adv, b);
+                let fm = m.field.as_ref().unwrap();
+                let fs = fm.stat;
+                let n = fm.cells();
+                // a rough field (also at the edges) and a varied velocity
+                let c: Vec<f32> = (0..n)
+                    .map(|k| {
+                        let h = crate::rng::uniform(7, k as u32, 0, 1);
+                        if h < 0.3 { 0.0 } else { 200.0 * h * h }
+                    })
+                    .collect();
+                let vel: Vec<[f32; 2]> = (0..n)
+                    .map(|k| {
+                        let a = crate::rng::uniform(7, k as u32, 1, 2) - 0.5;
+                        let b = crate::rng::uniform(7, k as u32, 2, 3) - 0.5;
+                        [2.0 * a, 1.6 * b]
+                    })
+                    .collect();
+                let uv = (
+                    vel.iter().map(|v| v[0]).collect::<Vec<_>>(),
+                    vel.iter().map(|v| v[1]).collect::<Vec<_>>(),
+                );
+                let mut out = vec![0f32; n];
+                let (mut fx, mut fy) = (Vec::new(), Vec::new());
+                substep(&fs, &c, &vel, &uv, &mut out, &mut fx, &mut fy);
+                for (k, o) in out.iter().enumerate() {
+                    let want = if fs.scheme == 1 {
+                        field_step_mc(&fs, &c, &vel, k as u32)
+                    } else {
+                        field_step(&fs, &c, &vel, k as u32)
+                    };
+                    assert_eq!(o.to_bits(), want.to_bits(), "{adv:?} {b:?} cell {k}: {o} vs {want}");
+                }
+            }
+        }
+    }
+
+    /// The release stamp holds the release mass.
+    #[test]
+    fn stamp_holds_the_release_mass() {
+        let m = model(FieldAdvection::Upwind, FieldBoundary::Outflow);
+        let f = m.field.as_ref().unwrap();
+        let cell2 = (f.stat.cell as f64).powi(2);
+        let mass: f64 = f.stamp.iter().map(|e| e.amount as f64).sum::<f64>() * cell2;
+        assert!((mass - 2000.0).abs() < 1e-3, "{mass}");
+        assert!(f.stamp.len() > 20);
     }
 }
