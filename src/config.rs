@@ -231,7 +231,9 @@ pub struct PlumeParams {
 }
 
 /// The plume model (`[plume] model`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum PlumeModelKind {
     /// Lagrangian filaments (Farrell et al. 2002), rasterised per frame.
@@ -363,7 +365,9 @@ impl FieldParams {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("plume.field.{name} must be a positive number, got {v}"))
+                Err(format!(
+                    "plume.field.{name} must be a positive number, got {v}"
+                ))
             }
         };
         nonneg("diffusivity_along", self.diffusivity_along)?;

@@ -355,6 +355,11 @@ pub struct OptimizeArgs {
     /// Scenario cache folder.
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// What to minimise: d-t (mean final distance; the moth's, which only
+    /// follows plumes), p (1 - P(d_T <= 6 m), ties broken by d_T; the FSMs'
+    /// default) or cost (the paper's cost, Eq. 12, as the CTRNNs are evolved on).
+    #[arg(long, value_enum)]
+    pub objective: Option<crate::protocol::optimize::Objective>,
 }
 
 #[derive(Args, Debug)]

@@ -82,7 +82,7 @@ fn with_ga_bar<T>(
     );
     let out = f(&mut |g, best| {
         pb.set_position(g as u64);
-        pb.set_message(format!("best d_T {best:.2} m"));
+        pb.set_message(format!("best {best:.2}"));
     });
     pb.finish_and_clear();
     out
@@ -113,6 +113,13 @@ pub fn print_moth(f: &MothFile) {
 
 pub fn moth(a: OptimizeArgs) -> Result<()> {
     let preset = load_preset(&a.preset)?;
+    if matches!(a.objective, Some(o) if o != optimize::Objective::DT) {
+        return Err(crate::error::Error::Input(
+            "the moth only follows plumes (paper 2.5): it is optimised for d-t from plume starts"
+                .into(),
+        )
+        .into());
+    }
     let out = a
         .out
         .clone()
@@ -135,12 +142,23 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
     let o = Optimize::from(&a);
     let setup = training_setup(&preset, &o, a.cache.as_deref())?;
     let kind = StrategyKind::fsm_for(preset.kind());
-    let (genes, d) = with_ga_bar("FSM", o.generations, |progress| {
-        optimize::optimize_fsm(&setup, kind, &o.ga(), o.runs, o.post_runs, o.seed, progress)
+    let objective = a.objective.unwrap_or(optimize::Objective::P);
+    let r = with_ga_bar("FSM", o.generations, |progress| {
+        optimize::optimize_fsm(
+            &setup,
+            kind,
+            objective,
+            &o.ga(),
+            o.runs,
+            o.post_runs,
+            o.seed,
+            progress,
+        )
     });
+    let d = r.d_t_mean;
     let f = FsmFile::new(
         &preset.name,
-        FsmBody::new(kind, genes),
+        FsmBody::new(kind, r.genes),
         d,
         o.generations as usize,
         o.seed,
@@ -154,9 +172,10 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
         .map(|(n, g)| format!("{n} = {g:.3}"))
         .collect();
     eprintln!(
-        "{kind} ({}): {} (training mean d_T {d:.2} m)",
+        "{kind} ({}): {} (training post-evaluation: mean {objective:?} {:.2}, mean d_T {d:.2} m)",
         preset.name,
-        pairs.join(", ")
+        pairs.join(", "),
+        r.objective
     );
     eprintln!("wrote {}", out.display());
     Ok(())

@@ -117,10 +117,14 @@ fn render_cmd(a: RenderArgs) -> Result<()> {
 pub fn parse_seeds(text: &str) -> std::result::Result<Vec<u64>, String> {
     let mut out = Vec::new();
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let bad = || format!("--seeds: cannot read '{part}' (give seeds and ranges like 301-308,104)");
+        let bad =
+            || format!("--seeds: cannot read '{part}' (give seeds and ranges like 301-308,104)");
         match part.split_once('-') {
             Some((a, b)) => {
-                let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+                let (a, b): (u64, u64) = (
+                    a.trim().parse().map_err(|_| bad())?,
+                    b.trim().parse().map_err(|_| bad())?,
+                );
                 if b < a || b - a > 10_000 {
                     return Err(bad());
                 }
@@ -169,7 +173,12 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
         if !super::quiet() {
             eprintln!(
                 "seed {seed}: moth P {:.3} d_T {:.2} +- {:.2} m, FSM P {:.3}, sensed {:.4} / {:.4}",
-                row.moth_p, row.moth_d_t_mean, row.moth_d_t_std, row.fsm_p, row.sensed_fraction_area, row.sensed_fraction_world
+                row.moth_p,
+                row.moth_d_t_mean,
+                row.moth_d_t_std,
+                row.fsm_p,
+                row.sensed_fraction_area,
+                row.sensed_fraction_world
             );
         }
         rows.push(row);

@@ -114,8 +114,13 @@ pub fn plume_kernels() -> [Kernel; 4] {
 /// The field model's kernels, in dispatch order within a step: velocity,
 /// release, step (sub-steps), record.
 pub fn field_kernels() -> [Kernel; 4] {
-    ["field_velocity", "field_release", "field_step", "field_record"]
-        .map(|entry| kernel(entry, &[RNG, WIND, PLUME_TYPES, PLUME_FIELD]))
+    [
+        "field_velocity",
+        "field_release",
+        "field_step",
+        "field_record",
+    ]
+    .map(|entry| kernel(entry, &[RNG, WIND, PLUME_TYPES, PLUME_FIELD]))
 }
 
 /// The robot kernel.

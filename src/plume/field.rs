@@ -154,7 +154,12 @@ impl FieldModel {
 /// Twin of `field_velocity` for cell `n`: the wind at the cell centre from
 /// this step's grid, scaled so that |u| + |v| <= speed_cap.
 #[inline]
-pub fn field_velocity(ps: &PlumeStatic, fs: &FieldStatic, wind_cur: &[[f32; 4]], n: u32) -> [f32; 2] {
+pub fn field_velocity(
+    ps: &PlumeStatic,
+    fs: &FieldStatic,
+    wind_cur: &[[f32; 4]],
+    n: u32,
+) -> [f32; 2] {
     let i = n % fs.fnx;
     let j = n / fs.fnx;
     let x = fs.fx0 + (i as f32 + 0.5) * fs.cell;
@@ -247,7 +252,9 @@ pub fn field_step(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], n: u32) -> f32 
 pub fn mc_slope(cm: f32, c0: f32, cp: f32) -> f32 {
     let a = c0 - cm;
     let b = cp - c0;
-    let s = (2.0 * a.abs()).min(0.5 * (cp - cm).abs()).min(2.0 * b.abs());
+    let s = (2.0 * a.abs())
+        .min(0.5 * (cp - cm).abs())
+        .min(2.0 * b.abs());
     let s = if a * b > 0.0 { s } else { 0.0 };
     if a > 0.0 {
         s
@@ -684,7 +691,11 @@ fn substep_upwind(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]
             }
             return;
         }
-        let (rs, r0, rn) = (&c[(j - 1) * nx..j * nx], &c[j * nx..(j + 1) * nx], &c[(j + 1) * nx..(j + 2) * nx]);
+        let (rs, r0, rn) = (
+            &c[(j - 1) * nx..j * nx],
+            &c[j * nx..(j + 1) * nx],
+            &c[(j + 1) * nx..(j + 2) * nx],
+        );
         let (vs, v0, vn) = (
             &vel[(j - 1) * nx..j * nx],
             &vel[j * nx..(j + 1) * nx],
@@ -764,7 +775,11 @@ mod tests {
                 let c: Vec<f32> = (0..n)
                     .map(|k| {
                         let h = crate::rng::uniform(7, k as u32, 0, 1);
-                        if h < 0.3 { 0.0 } else { 200.0 * h * h }
+                        if h < 0.3 {
+                            0.0
+                        } else {
+                            200.0 * h * h
+                        }
                     })
                     .collect();
                 let vel: Vec<[f32; 2]> = (0..n)
@@ -787,7 +802,11 @@ mod tests {
                     } else {
                         field_step(&fs, &c, &vel, k as u32)
                     };
-                    assert_eq!(o.to_bits(), want.to_bits(), "{adv:?} {b:?} cell {k}: {o} vs {want}");
+                    assert_eq!(
+                        o.to_bits(),
+                        want.to_bits(),
+                        "{adv:?} {b:?} cell {k}: {o} vs {want}"
+                    );
                 }
             }
         }

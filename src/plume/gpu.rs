@@ -148,104 +148,107 @@ impl PlumeBuffers {
             )));
         }
         ctx.scoped("allocating plume buffers", || {
-        let stat = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("plume static"),
-                contents: bytemuck::bytes_of::<PlumeStatic>(s),
-                usage: wgpu::BufferUsages::UNIFORM,
+            let stat = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("plume static"),
+                    contents: bytemuck::bytes_of::<PlumeStatic>(s),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+            let steps_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("plume steps"),
+                size: align * CHUNK as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
             });
-        let steps_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("plume steps"),
-            size: align * CHUNK as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let ou = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("wind noise"),
-                contents: bytemuck::cast_slice(&model.ou),
-                usage: wgpu::BufferUsages::STORAGE,
+            let ou = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("wind noise"),
+                    contents: bytemuck::cast_slice(&model.ou),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+            let shear = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("shear rows"),
+                    contents: bytemuck::cast_slice(&model.shear_rows),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+            let wind_cur = storage(
+                ctx,
+                "wind now",
+                model.wind_nodes() as u64 * 16,
+                wgpu::BufferUsages::empty(),
+            );
+            let fils = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("filaments"),
+                    contents: bytemuck::cast_slice(&vec![
+                        Filament::default();
+                        filament_slots.max(1)
+                    ]),
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                });
+            let wind = storage(ctx, "wind frames", wind_bytes, wgpu::BufferUsages::empty());
+            let conc = storage(ctx, "conc frames", conc_bytes, wgpu::BufferUsages::empty());
+            let step_binding = wgpu::BufferBinding {
+                buffer: &steps_buf,
+                offset: 0,
+                size: Some(
+                    std::num::NonZeroU64::new(std::mem::size_of::<PlumeStep>() as u64).unwrap(),
+                ),
+            };
+            let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("plume"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: stat.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Buffer(step_binding),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: ou.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: shear.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wind_cur.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: wind.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: fils.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: conc.as_entire_binding(),
+                    },
+                ],
             });
-        let shear = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("shear rows"),
-                contents: bytemuck::cast_slice(&model.shear_rows),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-        let wind_cur = storage(
-            ctx,
-            "wind now",
-            model.wind_nodes() as u64 * 16,
-            wgpu::BufferUsages::empty(),
-        );
-        let fils = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("filaments"),
-                contents: bytemuck::cast_slice(&vec![Filament::default(); filament_slots.max(1)]),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            });
-        let wind = storage(ctx, "wind frames", wind_bytes, wgpu::BufferUsages::empty());
-        let conc = storage(ctx, "conc frames", conc_bytes, wgpu::BufferUsages::empty());
-        let step_binding = wgpu::BufferBinding {
-            buffer: &steps_buf,
-            offset: 0,
-            size: Some(std::num::NonZeroU64::new(std::mem::size_of::<PlumeStep>() as u64).unwrap()),
-        };
-        let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("plume"),
-            layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: stat.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Buffer(step_binding),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: ou.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: shear.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wind_cur.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: wind.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 6,
-                    resource: fils.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 7,
-                    resource: conc.as_entire_binding(),
-                },
-            ],
-        });
-        PlumeBuffers {
-            stat,
-            steps: steps_buf,
-            wind_cur,
-            wind,
-            conc,
-            bind,
-        }
-    })
+            PlumeBuffers {
+                stat,
+                steps: steps_buf,
+                wind_cur,
+                wind,
+                conc,
+                bind,
+            }
+        })
     }
 }
-
-
 
 /// The stride of the per-step parameter slots (the device's uniform offset
 /// alignment, at least one `PlumeStep`).
@@ -261,7 +264,8 @@ fn fill_step_slots(model: &PlumeModel, step: u32, n: u32, align: u64, slot_bytes
     for k in 0..n {
         let sp = model.step_params(step + k);
         let o = (k as u64 * align) as usize;
-        slot_bytes[o..o + std::mem::size_of::<PlumeStep>()].copy_from_slice(bytemuck::bytes_of(&sp));
+        slot_bytes[o..o + std::mem::size_of::<PlumeStep>()]
+            .copy_from_slice(bytemuck::bytes_of(&sp));
     }
 }
 
@@ -400,7 +404,9 @@ impl FieldPipelines {
                 ],
             });
         let k = shaders::field_kernels();
-        let p = |i: usize| ctx.pipeline_groups(k[i].entry, &k[i].source, k[i].entry, &[&layout0, &layout1]);
+        let p = |i: usize| {
+            ctx.pipeline_groups(k[i].entry, &k[i].source, k[i].entry, &[&layout0, &layout1])
+        };
         Ok(FieldPipelines {
             velocity: p(0)?,
             release: p(1)?,
@@ -452,7 +458,12 @@ pub fn generate_field(
                 contents: bytemuck::cast_slice(&fm.stamp),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-        let vel = storage(ctx, "field velocity", cells * 8, wgpu::BufferUsages::empty());
+        let vel = storage(
+            ctx,
+            "field velocity",
+            cells * 8,
+            wgpu::BufferUsages::empty(),
+        );
         // zero-initialised (wgpu clears new buffers)
         let c_a = storage(ctx, "field a", cells * 4, wgpu::BufferUsages::empty());
         let c_b = storage(ctx, "field b", cells * 4, wgpu::BufferUsages::empty());
@@ -478,7 +489,13 @@ pub fn generate_field(
             ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("field group 1"),
                 layout: &pipes.layout1,
-                entries: &[entry(0, &fstat), entry(1, &stamp), entry(2, &vel), entry(3, cur), entry(4, nxt)],
+                entries: &[
+                    entry(0, &fstat),
+                    entry(1, &stamp),
+                    entry(2, &vel),
+                    entry(3, cur),
+                    entry(4, nxt),
+                ],
             })
         };
         (bind0, [group1(&c_a, &c_b), group1(&c_b, &c_a)])

@@ -311,7 +311,10 @@ pub fn source_sides(s: &Scenario, threshold: u8) -> SourceSides {
         let mut hit = 0u64;
         for k in 0..i.frames {
             let f = s.frame(k);
-            hit += cells.iter().filter(|&&c| reading(f[c], threshold) > 0).count() as u64;
+            hit += cells
+                .iter()
+                .filter(|&&c| reading(f[c], threshold) > 0)
+                .count() as u64;
         }
         hit as f64 / (cells.len().max(1) as f64 * i.frames.max(1) as f64)
     };

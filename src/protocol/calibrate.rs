@@ -71,9 +71,13 @@ pub struct Calibration {
 /// The FSM the calibration runs for a preset (built-in or the given genes).
 pub fn fsm_controller(kind: StrategyKind, genes: Option<&[f32]>) -> Box<dyn Controller> {
     if kind == StrategyKind::FsmHigh {
-        Box::new(FsmHigh::new(genes.map(FsmHighParams::from_genes).unwrap_or_default()))
+        Box::new(FsmHigh::new(
+            genes.map(FsmHighParams::from_genes).unwrap_or_default(),
+        ))
     } else {
-        Box::new(FsmLow::new(genes.map(FsmLowParams::from_genes).unwrap_or_default()))
+        Box::new(FsmLow::new(
+            genes.map(FsmLowParams::from_genes).unwrap_or_default(),
+        ))
     }
 }
 
@@ -100,7 +104,9 @@ pub fn seed_row(
     }));
     let fsm = StrategyKind::fsm_for(preset.kind());
     let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Random, &setup.robot);
-    let f = eval::summarize(&run_plan(&setup, &plan, &|_| fsm_controller(fsm, fsm_genes)));
+    let f = eval::summarize(&run_plan(&setup, &plan, &|_| {
+        fsm_controller(fsm, fsm_genes)
+    }));
     Ok(SeedRow {
         seed,
         sensed_fraction_area: st.sensed_fraction,

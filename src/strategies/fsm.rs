@@ -104,7 +104,13 @@ impl Default for FsmLowParams {
 impl FsmLowParams {
     /// Gene order for the GA: v, search_deg, turn_right, turn_left,
     /// downwind_deg, upwind_deg, lost_s, cf_alpha, margin (turn_max and
-    /// source_c stay fixed). Bounds keep the robot's limits (0.4 m/s, 0.5 rad/s).
+    /// source_c stay fixed). Bounds keep the robot's limits (0.4 m/s, 0.5
+    /// rad/s) and the paper's search side: upwind on the right, -150 to -30
+    /// deg (the evolved robot: -51.9 deg). Left free, the GA finds that
+    /// heading almost downwind (upwind at +150 deg) wins on the training
+    /// scenarios: the random toroid brings the robot back upwind of the
+    /// source, from where it runs down into the plume; that is not the
+    /// strategy the paper's FSM re-implements.
     pub const NAMES: [&'static str; 9] = [
         "v",
         "search_deg",
@@ -118,7 +124,7 @@ impl FsmLowParams {
     ];
     pub const BOUNDS: [(f32, f32); 9] = [
         (0.1, 0.4),
-        (-150.0, 150.0),
+        (-150.0, -30.0),
         (0.0, 0.5),
         (0.0, 0.5),
         (60.0, 180.0),
@@ -544,7 +550,11 @@ mod tests {
         assert_eq!(f.state, HighState::Cross { left: true });
         // a new hit during the turn: circles from here
         let a = f.step(&obs(1.5, 25.0, psi), 0.5);
-        assert!(matches!(f.state, HighState::Circle { left: true, turned } if turned < 0.5), "{:?}", f.state);
+        assert!(
+            matches!(f.state, HighState::Circle { left: true, turned } if turned < 0.5),
+            "{:?}",
+            f.state
+        );
         assert!(a.psi_dot < 0.0, "circles are clockwise: {a:?}");
         for i in 0..20 {
             f.step(&obs(2.0 + i as f32 * 0.5, 0.0, psi), 0.5);

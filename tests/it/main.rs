@@ -6,6 +6,7 @@ mod analysis;
 mod cli;
 mod common;
 mod evolve;
+mod field;
 mod files;
 mod ga_fidelity;
 mod islands;

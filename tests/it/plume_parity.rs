@@ -119,3 +119,67 @@ fn tile_cull_raster_equals_plain_raster() {
         assert_eq!(all.wind, cull.wind);
     }
 }
+
+/// A field-model scenario (`plume::field`) of `frames` frames after a short
+/// spin-up, with the low preset's wind and scheme `adv`.
+fn field_model(adv: gpuevo::config::FieldAdvection, seed: u64, frames: u32) -> PlumeModel {
+    use gpuevo::config::{FieldBoundary, FieldParams, PlumeModelKind, Preset, PresetKind};
+    let mut p = Preset::builtin(PresetKind::Low).unwrap().plume;
+    p.model = PlumeModelKind::Field;
+    p.field = Some(FieldParams {
+        diffusivity_along: 0.02,
+        diffusivity_cross: 0.3,
+        decay_per_s: 0.01,
+        release_mass: 4000.0,
+        release_sigma: 0.3,
+        substeps: 7,
+        speed_cap: 3.0,
+        boundary: FieldBoundary::Outflow,
+        advection: adv,
+    });
+    p.frames = frames;
+    p.spinup_s = 40.0;
+    PlumeModel::from_params("low", &p, seed)
+}
+
+/// The field kernels on the GPU give the CPU twin's frames: the kernels use
+/// only +, -, *, / and min/max/abs/select in the twin's order (no exp or
+/// log), so on the software adapter the u8 frames agree on >= 99.99% of the
+/// cells and never by more than 1 (the one source of difference is the wind
+/// grid's rounding, see above), for both advection schemes; the GPU is
+/// deterministic too.
+#[test]
+fn field_gpu_matches_cpu() {
+    use gpuevo::config::FieldAdvection;
+    for adv in [FieldAdvection::Upwind, FieldAdvection::Mc] {
+        let model = field_model(adv, 21, 80);
+        let cpu = plume::cpu::generate(&model, |_| {});
+        let gpu = run_gpu(&model);
+        assert_eq!(cpu.conc.len(), gpu.conc.len());
+        let n = cpu.conc.len() as f64;
+        let (mut exact, mut max_diff) = (0usize, 0i32);
+        for (a, b) in cpu.conc.iter().zip(&gpu.conc) {
+            let d = (*a as i32 - *b as i32).abs();
+            exact += (d == 0) as usize;
+            max_diff = max_diff.max(d);
+        }
+        let nonzero = cpu.conc.iter().filter(|&&c| c > 0).count() as f64 / n;
+        eprintln!(
+            "field {adv:?}: {:.6} exact, max |diff| {max_diff}, {nonzero:.3} non-zero",
+            exact as f64 / n
+        );
+        assert!(nonzero > 0.05, "{adv:?}: plume nearly empty ({nonzero})");
+        assert!(
+            exact as f64 / n >= 0.9999,
+            "{adv:?}: only {} exact",
+            exact as f64 / n
+        );
+        assert!(max_diff <= 1, "{adv:?}: max u8 difference {max_diff}");
+        assert_eq!(cpu.wind.len(), gpu.wind.len());
+    }
+    let m = field_model(FieldAdvection::Mc, 22, 20);
+    assert!(
+        run_gpu(&m).to_bytes() == run_gpu(&m).to_bytes(),
+        "two GPU runs differ"
+    );
+}

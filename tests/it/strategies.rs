@@ -423,3 +423,96 @@ fn moth_and_fsm_eval_commands() {
         "fsm-high",
     );
 }
+
+/// A static scripted plume in a uniform wind toward +x: c = a(x)
+/// exp(-(y - 40)^2 / 2 s(x)^2) downwind of the source (12, 40), widening and
+/// weakening downwind, nothing upwind of it; every frame the same.
+fn static_plume_setup(steps: u32) -> EvalSetup {
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
+    p.plume.frames = steps;
+    p.robot.steps = steps;
+    let m = PlumeModel::new(&p, 1);
+    let info = m.info("scripted");
+    let (nx, ny) = (info.nx as usize, info.ny as usize);
+    let mut frame = vec![0u8; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            let (x, y) = ((i as f32 + 0.5) * info.cell, (j as f32 + 0.5) * info.cell);
+            if x < 12.0 {
+                continue;
+            }
+            let s = 1.0 + 0.25 * (x - 12.0);
+            let a = 200.0 / (1.0 + 0.03 * (x - 12.0));
+            frame[j * nx + i] = (a * (-(y - 40.0).powi(2) / (2.0 * s * s)).exp())
+                .round()
+                .min(255.0) as u8;
+        }
+    }
+    let nodes = (info.wnx * info.wny) as usize;
+    let scen = gpuevo::plume::Scenario {
+        conc: frame.repeat(steps as usize),
+        wind: vec![[1.0, 0.0]; nodes * steps as usize],
+        info,
+    };
+    EvalSetup::new(&p, vec![scen]).unwrap()
+}
+
+/// FSM-low, searching on the paper's side (upwind 52 deg to its right, so
+/// toward the bottom left), meets the static plume from the top and follows
+/// its top isoline up to the source: after the first contact it stays on the
+/// top half of the plume, the readings stay low and steady (an isoline, not
+/// the centre line), and so it reaches the source.
+#[test]
+fn fsm_low_follows_a_static_isoline_from_the_top() {
+    use gpuevo::strategies::fsm::{FsmLow, FsmLowParams};
+    let setup = static_plume_setup(1600);
+    let p = FsmLowParams {
+        v: 0.3,
+        search_deg: -52.0,
+        turn_right: 0.15,
+        turn_left: 0.45,
+        turn_max: 0.5,
+        downwind_deg: 135.0,
+        upwind_deg: 30.0,
+        lost_s: 60.0,
+        source_c: 250.0,
+        cf_alpha: 0.9,
+        margin: 0.0,
+    };
+    for (x0, y0) in [(45.0f32, 78.0f32), (70.0, 79.0), (60.0, 79.0)] {
+        let spec = gpuevo::eval::RunSpec {
+            key: 1,
+            genome: 0,
+            scenario: 0,
+            x0,
+            y0,
+            psi0: -2.0,
+            stream: Some(0),
+        };
+        let mut c = FsmLow::new(p);
+        let (r, tr) = gpuevo::strategies::run_one(&setup, &spec, 0, &mut c, true);
+        let first = tr.iter().position(|s| s.c > 0.0).expect("the plume is met");
+        // from the top: the first contact is above the centre line
+        assert!(tr[first].y > 40.0, "met at y = {}", tr[first].y);
+        // following: until within 8 m of the source, on the top half and on a low isoline
+        let follow: Vec<_> = tr[first..]
+            .iter()
+            .take_while(|s| ((s.x - 12.0).powi(2) + (s.y - 40.0).powi(2)).sqrt() > 8.0)
+            .collect();
+        assert!(follow.len() > 50, "{} following steps", follow.len());
+        let top = follow.iter().filter(|s| s.y >= 40.0).count() as f64 / follow.len() as f64;
+        assert!(
+            top > 0.9,
+            "({x0}, {y0}): {top} of the following on the top half"
+        );
+        let mean_c = follow.iter().map(|s| s.c as f64).sum::<f64>() / follow.len() as f64;
+        assert!(
+            mean_c < 60.0,
+            "({x0}, {y0}): mean reading {mean_c}: not an isoline on the flank"
+        );
+        // progress toward the source while following
+        let (a, b) = (follow.first().unwrap(), follow.last().unwrap());
+        assert!(b.x < a.x - 10.0, "({x0}, {y0}): x {} -> {}", a.x, b.x);
+        assert!(r.passed, "({x0}, {y0}): never within 6 m of the source");
+    }
+}
