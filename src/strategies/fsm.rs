@@ -17,7 +17,10 @@
 //! **FSM-high** (paper Fig. 22, cross-wind search with loops). `Search`:
 //! hold a heading `search_deg` from upwind on the search side. A hit (a
 //! positive reading after a step without) switches to `Cross`: turn at
-//! `turn_max` (the short way) until heading cross-wind the other way, then
+//! `turn_max` (the short way) until upwind lies at `cross_deg` on the
+//! search side (`-search_deg`: "across wind in the opposite direction";
+//! 90: pure cross-wind, the evolved robot's "first steers slightly to its
+//! left", which puts the clockwise circles' centre upwind of the hit), then
 //! `Circle`: `circles` (two, the paper's) clockwise circles. The circles
 //! drift up-wind (paper 4.2: "two loops that move up-wind and end closely
 //! downwind of the position of the odor detection"): the turn rate is
@@ -105,12 +108,13 @@ impl FsmLowParams {
     /// Gene order for the GA: v, search_deg, turn_right, turn_left,
     /// downwind_deg, upwind_deg, lost_s, cf_alpha, margin (turn_max and
     /// source_c stay fixed). Bounds keep the robot's limits (0.4 m/s, 0.5
-    /// rad/s) and the paper's search side: upwind on the right, -150 to -30
-    /// deg (the evolved robot: -51.9 deg). Left free, the GA finds that
-    /// heading almost downwind (upwind at +150 deg) wins on the training
-    /// scenarios: the random toroid brings the robot back upwind of the
-    /// source, from where it runs down into the plume; that is not the
-    /// strategy the paper's FSM re-implements.
+    /// rad/s) and the paper's search: "across wind", on the side of the
+    /// evolved robot (upwind on the right, -51.9 deg): -100 to -30 deg. Left
+    /// free (bounds -150..150, or -150..-30), the GA finds that heading
+    /// obliquely downwind (upwind at +150 or -143 deg) wins on the training
+    /// scenarios: the random toroid brings the robot in upwind of the source,
+    /// from where it runs down into the plume. That is not the strategy the
+    /// paper's FSM re-implements, nor one its evolved robots found.
     pub const NAMES: [&'static str; 9] = [
         "v",
         "search_deg",
@@ -124,7 +128,7 @@ impl FsmLowParams {
     ];
     pub const BOUNDS: [(f32, f32); 9] = [
         (0.1, 0.4),
-        (-150.0, -30.0),
+        (-100.0, -30.0),
         (0.0, 0.5),
         (0.0, 0.5),
         (60.0, 180.0),
@@ -247,6 +251,12 @@ pub enum SearchSide {
 pub struct FsmHighParams {
     pub v: f32,
     pub search_deg: f32,
+    /// Heading the crossing turn ends on: upwind at `cross_deg` on the
+    /// search side (negative: on the other side); `-search_deg` is "across
+    /// wind in the opposite direction", 90 the evolved robot's turn toward
+    /// pure cross-wind (paper 4.2: "first steers slightly to its left"),
+    /// which puts the clockwise circles' centre upwind of the detection.
+    pub cross_deg: f32,
     pub turn_max: f32,
     /// Mean turn rate of the circles (rad/s).
     pub circle_rate: f32,
@@ -266,6 +276,7 @@ impl Default for FsmHighParams {
         FsmHighParams {
             v: 0.4,
             search_deg: 59.0,
+            cross_deg: -59.0,
             turn_max: 0.5,
             circle_rate: 0.3,
             circles: 2.0,
@@ -277,21 +288,34 @@ impl Default for FsmHighParams {
 }
 
 impl FsmHighParams {
-    /// Gene order for the GA: v, search_deg, circle_rate, drift (the two
-    /// circles, turn_max and source_c stay fixed).
-    pub const NAMES: [&'static str; 4] = ["v", "search_deg", "circle_rate", "drift"];
-    pub const BOUNDS: [(f32, f32); 4] = [(0.1, 0.4), (30.0, 150.0), (0.05, 0.5), (0.0, 0.9)];
+    /// Gene order for the GA: v, search_deg, cross_deg, circle_rate, drift
+    /// (the two circles, turn_max and source_c stay fixed).
+    pub const NAMES: [&'static str; 5] = ["v", "search_deg", "cross_deg", "circle_rate", "drift"];
+    pub const BOUNDS: [(f32, f32); 5] = [
+        (0.1, 0.4),
+        (30.0, 150.0),
+        (-150.0, 150.0),
+        (0.05, 0.5),
+        (0.0, 0.9),
+    ];
     pub fn from_genes(g: &[f32]) -> Self {
         FsmHighParams {
             v: g[0],
             search_deg: g[1],
-            circle_rate: g[2],
-            drift: g[3],
+            cross_deg: g[2],
+            circle_rate: g[3],
+            drift: g[4],
             ..Default::default()
         }
     }
     pub fn genes(&self) -> Vec<f32> {
-        vec![self.v, self.search_deg, self.circle_rate, self.drift]
+        vec![
+            self.v,
+            self.search_deg,
+            self.cross_deg,
+            self.circle_rate,
+            self.drift,
+        ]
     }
 }
 
@@ -299,9 +323,10 @@ impl FsmHighParams {
 pub enum HighState {
     /// Cross-wind search with upwind on the left (`left`) or right.
     Search { left: bool },
-    /// Turning until cross-wind on side `left`.
+    /// After a hit while searching on side `left`: turning until upwind is
+    /// at `cross_deg` on that side.
     Cross { left: bool },
-    /// Clockwise circles; `turned` radians so far; then search on side `left`.
+    /// Clockwise circles; `turned` radians so far (`left`: the search side).
     Circle { left: bool, turned: f32 },
 }
 
@@ -329,20 +354,23 @@ impl Controller for FsmHigh {
         let a = o.upwind_angle();
         let hit = o.c > 0.0 && self.prev_c <= 0.0;
         self.prev_c = o.c;
-        let target = |left: bool| {
+        let side = |left: bool, deg: f32| {
             if left {
-                p.search_deg.to_radians()
+                deg.to_radians()
             } else {
-                -p.search_deg.to_radians()
+                -deg.to_radians()
             }
         };
+        let target = |left: bool| side(left, p.search_deg);
         self.state = match self.state {
-            HighState::Search { left } if hit => HighState::Cross { left: !left },
+            HighState::Search { left } if hit => HighState::Cross { left },
             // a hit during the crossing turn or the circles restarts the circles
             HighState::Cross { left } | HighState::Circle { left, .. } if hit => {
                 HighState::Circle { left, turned: 0.0 }
             }
-            HighState::Cross { left } if wrap(target(left) - a).abs() < 10f32.to_radians() => {
+            HighState::Cross { left }
+                if wrap(side(left, p.cross_deg) - a).abs() < 10f32.to_radians() =>
+            {
                 HighState::Circle { left, turned: 0.0 }
             }
             HighState::Circle { left, turned } if turned >= p.circles * std::f32::consts::TAU => {
@@ -350,7 +378,8 @@ impl Controller for FsmHigh {
                     left: match p.search_side {
                         SearchSide::Right => false,
                         SearchSide::Left => true,
-                        SearchSide::Alternate => left,
+                        // the side the crossing turned to
+                        SearchSide::Alternate => (p.cross_deg >= 0.0) == left,
                     },
                 }
             }
@@ -359,8 +388,8 @@ impl Controller for FsmHigh {
         let psi_dot = match &mut self.state {
             HighState::Search { left } => steer_to(a, target(*left), 1.0, p.turn_max),
             HighState::Cross { left } => {
-                // turn the short way round toward the other cross-wind heading
-                if wrap(target(*left) - a) > 0.0 {
+                // turn the short way round toward the crossing heading
+                if wrap(side(*left, p.cross_deg) - a) > 0.0 {
                     -p.turn_max
                 } else {
                     p.turn_max
@@ -483,10 +512,11 @@ mod tests {
         assert!(a.psi_dot.abs() < 1e-4 && psi.cos() < 0.0 && psi.sin() < 0.0);
         // hit: cross to the other side, circle, then back to the same side
         f.step(&obs(1.0, 30.0, psi), 0.5);
-        assert_eq!(f.state, HighState::Cross { left: true });
+        assert_eq!(f.state, HighState::Cross { left: false });
+        // the default crossing: across wind the other way (upwind on the left)
         let psi2 = std::f32::consts::PI - p.search_deg.to_radians();
         f.step(&obs(1.5, 0.0, psi2), 0.5);
-        assert!(matches!(f.state, HighState::Circle { left: true, .. }));
+        assert!(matches!(f.state, HighState::Circle { left: false, .. }));
         for i in 0..400 {
             f.step(&obs(2.0 + i as f32, 0.0, psi2), 0.5);
         }
@@ -497,6 +527,7 @@ mod tests {
     fn fsm_high_transitions() {
         let p = FsmHighParams {
             search_deg: 80.0,
+            cross_deg: -80.0,
             search_side: SearchSide::Alternate,
             drift: 0.0,
             ..FsmHighParams::default()
@@ -505,17 +536,17 @@ mod tests {
         let north = std::f32::consts::FRAC_PI_2;
         f.step(&obs(0.0, 0.0, north), 0.5);
         assert_eq!(f.state, HighState::Search { left: true });
-        // a hit: cross-wind the other way (upwind on the right)
+        // a hit while searching on the left: cross-wind the other way (upwind on the right)
         f.step(&obs(0.5, 30.0, north), 0.5);
-        assert_eq!(f.state, HighState::Cross { left: false });
+        assert_eq!(f.state, HighState::Cross { left: true });
         // a continuing reading is not a new hit
         f.step(&obs(1.0, 30.0, north), 0.5);
-        assert_eq!(f.state, HighState::Cross { left: false });
+        assert_eq!(f.state, HighState::Cross { left: true });
         // heading south: cross-wind the other way reached -> clockwise circles
         let target = -p.search_deg.to_radians();
         let psi = std::f32::consts::PI - target; // upwind angle = target
         let a = f.step(&obs(1.5, 0.0, psi), 0.5);
-        assert!(matches!(f.state, HighState::Circle { left: false, .. }));
+        assert!(matches!(f.state, HighState::Circle { left: true, .. }));
         assert_eq!(a.psi_dot, -p.circle_rate);
         // circles run for 2 full turns: 4 pi / (rate dt) steps
         let steps = (p.circles * std::f32::consts::TAU / (p.circle_rate * 0.5)).ceil() as usize;
@@ -544,14 +575,14 @@ mod tests {
         let psi = -std::f32::consts::PI + p.search_deg.to_radians();
         f.step(&obs(0.0, 0.0, psi), 0.5);
         f.step(&obs(0.5, 30.0, psi), 0.5);
-        assert_eq!(f.state, HighState::Cross { left: true });
+        assert_eq!(f.state, HighState::Cross { left: false });
         // still turning (heading unchanged in this scripted test), odor gone
         f.step(&obs(1.0, 0.0, psi), 0.5);
-        assert_eq!(f.state, HighState::Cross { left: true });
+        assert_eq!(f.state, HighState::Cross { left: false });
         // a new hit during the turn: circles from here
         let a = f.step(&obs(1.5, 25.0, psi), 0.5);
         assert!(
-            matches!(f.state, HighState::Circle { left: true, turned } if turned < 0.5),
+            matches!(f.state, HighState::Circle { left: false, turned } if turned < 0.5),
             "{:?}",
             f.state
         );
