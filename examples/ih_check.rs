@@ -15,7 +15,7 @@ use gpuevo::cost::mi_normalised;
 use gpuevo::ctrnn::Genome;
 use gpuevo::eval::{self, trace, EvalSetup, RunPlan, StartMode};
 use gpuevo::gpu::Backend;
-use gpuevo::protocol::config::{Overrides, RunConfig};
+use gpuevo::protocol::run_config::{Overrides, RunConfig};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();

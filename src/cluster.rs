@@ -14,7 +14,7 @@ use mpi::traits::*;
 use mpi::Count;
 
 use crate::error::{Error, Result};
-use crate::protocol::islands::Transport;
+use crate::protocol::transport::Transport;
 
 /// Environment variables MPI launchers set in every rank.
 const LAUNCHER_VARS: [&str; 4] = [

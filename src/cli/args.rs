@@ -9,8 +9,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::config::PresetKind;
 use crate::eval::StartMode;
 use crate::gpu::BackendChoice;
-use crate::protocol::config::Overrides;
 use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
+use crate::protocol::run_config::Overrides;
 
 #[derive(Parser, Debug)]
 #[command(

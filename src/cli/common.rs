@@ -23,7 +23,7 @@ pub fn load_preset(a: &PresetArg) -> Result<Preset> {
 pub fn load_preset_for(a: &PresetArg, recorded: Option<PresetKind>) -> Result<Preset> {
     match &a.config {
         // one schema: a preset file (configs/low.toml) or a run's config.toml
-        Some(path) => Ok(crate::protocol::config::preset_from_file(path)?),
+        Some(path) => Ok(crate::protocol::run_config::preset_from_file(path)?),
         None => Ok(Preset::builtin(choose_preset(a.preset, recorded))?),
     }
 }

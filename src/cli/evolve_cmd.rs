@@ -21,9 +21,11 @@ use super::args::EvolveArgs;
 use super::common::{bar, scenarios};
 use crate::error::Error;
 use crate::gpu::Backend;
-use crate::protocol::checkpoint::{self, Checkpoint};
-use crate::protocol::config::{Overrides, RunConfig};
-use crate::protocol::islands::{self, Solo, Transport};
+use crate::protocol::checkpoint;
+use crate::protocol::islands;
+use crate::protocol::run_config::{Overrides, RunConfig};
+use crate::protocol::state::RunState;
+use crate::protocol::transport::{self, Solo, Transport};
 use crate::protocol::{evolve, report};
 
 /// Exit code after Ctrl-C (checkpoint written).
@@ -142,7 +144,7 @@ enum Start {
     /// Run (or resume) from this state, writing into `dir` (locked).
     Run {
         dir: PathBuf,
-        ck: Box<Checkpoint>,
+        ck: Box<RunState>,
         _lock: crate::io::Lock,
     },
     /// A finished run: nothing to do.
@@ -153,20 +155,15 @@ enum Start {
 /// "finished", or the exit code of the error it met.
 fn start_message(s: &Result<Start>) -> Vec<u8> {
     match s {
-        Ok(Start::Run { ck, .. }) => {
-            let mut m = b"R".to_vec();
-            m.extend(serde_json::to_vec(ck).expect("checkpoint serialises"));
-            m
-        }
-        Ok(Start::Finished) => b"F".to_vec(),
-        Err(e) => {
-            let code = e
-                .chain()
+        Ok(Start::Run { ck, .. }) => transport::Start::Run(ck.clone()),
+        Ok(Start::Finished) => transport::Start::Finished,
+        Err(e) => transport::Start::Failed(
+            e.chain()
                 .find_map(|c| c.downcast_ref::<Error>())
-                .map_or(1, |c| c.exit_code());
-            vec![b'E', code as u8]
-        }
+                .map_or(1, |c| c.exit_code()),
+        ),
     }
+    .encode()
 }
 
 fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
@@ -193,19 +190,11 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
                 s?;
                 return Ok(Outcome::Done);
             }
-            (_, Some(b'R')) => {
-                // serde_json parses f32 and f64 exactly (float_roundtrip):
-                // every rank starts from rank 0's bits
-                let ck: Checkpoint = serde_json::from_slice(&msg[1..]).map_err(|e| {
-                    Error::Input(format!("the run state from MPI rank 0 does not parse: {e}"))
-                })?;
-                (None, ck, None)
-            }
-            (_, Some(b'F')) => return Ok(Outcome::Done),
-            (_, Some(b'E')) => return Ok(Outcome::Quiet(msg.get(1).copied().unwrap_or(1) as i32)),
-            _ => {
-                return Err(Error::Input("an unknown first message from MPI rank 0".into()).into())
-            }
+            _ => match transport::Start::decode(&msg)? {
+                transport::Start::Run(ck) => (None, *ck, None),
+                transport::Start::Finished => return Ok(Outcome::Done),
+                transport::Start::Failed(code) => return Ok(Outcome::Quiet(code)),
+            },
         }
     } else {
         match start? {
@@ -308,7 +297,7 @@ fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
     let ck = match &a.resume {
         Some(_) => {
             let ck = if dir.join(checkpoint::FILE).exists() {
-                let mut ck = Checkpoint::load(&dir)?;
+                let mut ck = checkpoint::load(&dir)?;
                 ck.config.backend = cfg.backend;
                 if ck.config != cfg {
                     return Err(Error::Input(format!(
@@ -334,7 +323,7 @@ fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
                     "no checkpoint yet in {}: starting from generation 0",
                     dir.display()
                 );
-                evolve::initial_checkpoint(&cfg)
+                evolve::initial_state(&cfg)
             };
             let finished = ck.next_generation as usize == cfg.ga.generations
                 && dir.join("results.json").exists();
@@ -371,7 +360,7 @@ fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
                 }
             }
             crate::io::write_atomic(&dir.join("config.toml"), cfg.to_toml().as_bytes())?;
-            evolve::initial_checkpoint(&cfg)
+            evolve::initial_state(&cfg)
         }
     };
     Ok(Start::Run {
@@ -387,7 +376,7 @@ fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
 fn run_steps(
     t: &dyn Transport,
     dir: Option<&Path>,
-    ck: &mut Checkpoint,
+    ck: &mut RunState,
     cfg: RunConfig,
     cache_dir: PathBuf,
     backend: Backend,
@@ -464,10 +453,10 @@ fn run_steps(
             );
         }
     };
-    let mut save = |c: &Checkpoint| -> crate::error::Result<()> {
+    let mut save = |c: &RunState| -> crate::error::Result<()> {
         match dir {
             Some(dir) => {
-                c.save(dir)?;
+                checkpoint::save(dir, c)?;
                 report::write_progress_files(dir, c)
             }
             None => Ok(()),
@@ -528,7 +517,7 @@ fn run_steps(
         r => r?,
     };
     // every rank's champions, in island order, with their genes
-    let mut res = islands::gather_json(t, res)?;
+    let mut res = transport::gather_json(t, res)?;
     for r in res.iter_mut() {
         let st = &ck.evolutions[r.evolution as usize];
         r.genes = st.bests[r.champion_generation as usize].genes.clone();

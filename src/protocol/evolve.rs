@@ -33,9 +33,10 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use super::checkpoint::{BestEntry, Checkpoint, EvoState, GenRow};
-use super::config::RunConfig;
-use super::islands::{self, Transport};
+use super::islands;
+use super::run_config::RunConfig;
+use super::state::{BestEntry, EvoState, GenRow, RunState};
+use super::transport::{self, Transport};
 use crate::cost::RunResult;
 use crate::ctrnn::{self, Genome};
 use crate::error::{Error, Result};
@@ -59,7 +60,7 @@ pub fn evo_key(cfg: &RunConfig, e: u32) -> u32 {
 }
 
 /// The state before generation 0.
-pub fn initial_checkpoint(cfg: &RunConfig) -> Checkpoint {
+pub fn initial_state(cfg: &RunConfig) -> RunState {
     let bounds = ctrnn::all_bounds();
     let evolutions = (0..cfg.evolutions)
         .map(|e| EvoState {
@@ -73,7 +74,7 @@ pub fn initial_checkpoint(cfg: &RunConfig) -> Checkpoint {
             best_ever: None,
         })
         .collect();
-    Checkpoint {
+    RunState {
         next_generation: 0,
         config: cfg.clone(),
         evolutions,
@@ -255,24 +256,24 @@ type Stepped = Option<(u64, Vec<Vec<f64>>)>;
 /// One generation of the paper-text GA: every individual (the elite too)
 /// evaluated, the generation best recorded and kept as the elite.
 fn paper_text_generation(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     g: u32,
     stop: &AtomicBool,
     active: Range<usize>,
 ) -> Result<Stepped> {
-    let cfg = ck.config.clone();
+    let cfg = state.config.clone();
     let bounds = ctrnn::all_bounds();
-    let keys = generation_keys(&cfg, ck.evolutions.len(), g)[active.clone()].to_vec();
+    let keys = generation_keys(&cfg, state.evolutions.len(), g)[active.clone()].to_vec();
     let a0 = active.start;
-    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions[active.clone()]
+    let sets: Vec<Vec<Vec<f32>>> = state.evolutions[active.clone()]
         .iter()
         .map(|s| s.population.clone())
         .collect();
     let Some((comp, steps)) = evaluate_sets_from(ev, &cfg, &sets, &keys, a0, stop)? else {
         return Ok(None);
     };
-    for (i, st) in ck.evolutions[active.clone()].iter_mut().enumerate() {
+    for (i, st) in state.evolutions[active.clone()].iter_mut().enumerate() {
         let e = a0 + i;
         let c = &comp[i];
         let costs: Vec<f64> = c.iter().map(|v| v[0]).collect();
@@ -307,19 +308,19 @@ fn paper_text_generation(
 /// the best ever as the best of the population (migrants included) and
 /// the best ever on s_g (see `super::islands`).
 fn pygmo_generation(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     g: u32,
     stop: &AtomicBool,
     active: Range<usize>,
 ) -> Result<Stepped> {
-    let cfg = ck.config.clone();
+    let cfg = state.config.clone();
     let bounds = ctrnn::all_bounds();
     let pop = cfg.ga.pop;
     let reselect = cfg.migration.is_some_and(|m| m.follows(g));
-    let keys = generation_keys(&cfg, ck.evolutions.len(), g)[active.clone()].to_vec();
+    let keys = generation_keys(&cfg, state.evolutions.len(), g)[active.clone()].to_vec();
     let a0 = active.start;
-    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions[active.clone()]
+    let sets: Vec<Vec<Vec<f32>>> = state.evolutions[active.clone()]
         .iter()
         .map(|s| {
             let mut v = s.population.clone();
@@ -332,7 +333,7 @@ fn pygmo_generation(
     };
     let mut bests = Vec::new();
     let mut children = Vec::new();
-    for (i, st) in ck.evolutions[active.clone()].iter().enumerate() {
+    for (i, st) in state.evolutions[active.clone()].iter().enumerate() {
         let e = a0 + i;
         let costs: Vec<f64> = comp[i][..pop].iter().map(|v| v[0]).collect();
         let mut best = match &st.best_ever {
@@ -391,7 +392,7 @@ fn pygmo_generation(
         return Ok(None);
     };
     let mut next_costs = Vec::with_capacity(active.len());
-    for (i, (st, ch)) in ck.evolutions[active.clone()]
+    for (i, (st, ch)) in state.evolutions[active.clone()]
         .iter_mut()
         .zip(children)
         .enumerate()
@@ -420,18 +421,18 @@ fn pygmo_generation(
     Ok(Some((steps_a + steps_b, next_costs)))
 }
 
-/// Runs generations `ck.next_generation..` in place. Writes a checkpoint
+/// Runs generations `state.next_generation..` in place. Writes a checkpoint
 /// through `save` every `checkpoint_every` generations and when `stop` is
 /// raised (then returns `Ok(false)`); `Ok(true)` when all generations are done.
 /// Islands migrate on their schedule.
 pub fn run_generations(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     stop: &AtomicBool,
-    save: &mut dyn FnMut(&Checkpoint) -> Result<()>,
+    save: &mut dyn FnMut(&RunState) -> Result<()>,
     progress: Progress<'_>,
 ) -> Result<bool> {
-    run_generations_on(ck, ev, stop, save, progress, &islands::Solo)
+    run_generations_on(state, ev, stop, save, progress, &transport::Solo)
 }
 
 /// [`run_generations`] on one rank of `t`: it steps its block of the
@@ -441,47 +442,47 @@ pub fn run_generations(
 /// Under several ranks a generation is never cut short: a stop asked of
 /// any rank ends every rank after the same generation.
 pub fn run_generations_on(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     stop: &AtomicBool,
-    save: &mut dyn FnMut(&Checkpoint) -> Result<()>,
+    save: &mut dyn FnMut(&RunState) -> Result<()>,
     progress: Progress<'_>,
     t: &dyn Transport,
 ) -> Result<bool> {
-    let cfg = ck.config.clone();
-    let active = islands::share(ck.evolutions.len(), t.rank(), t.size());
+    let cfg = state.config.clone();
+    let active = islands::share(state.evolutions.len(), t.rank(), t.size());
     let never = AtomicBool::new(false);
     let eval_stop = if t.size() > 1 { &never } else { stop };
-    while (ck.next_generation as usize) < cfg.ga.generations {
-        let g = ck.next_generation;
+    while (state.next_generation as usize) < cfg.ga.generations {
+        let g = state.next_generation;
         let t0 = Instant::now();
         let done = match cfg.ga.variant {
-            Variant::PaperText => paper_text_generation(ck, ev, g, eval_stop, active.clone())?,
-            Variant::Pygmo => pygmo_generation(ck, ev, g, eval_stop, active.clone())?,
+            Variant::PaperText => paper_text_generation(state, ev, g, eval_stop, active.clone())?,
+            Variant::Pygmo => pygmo_generation(state, ev, g, eval_stop, active.clone())?,
         };
         // stopped inside a huge generation: it is dropped, the checkpoint
         // keeps the state before it
         let Some((steps, costs)) = done else {
-            save(ck)?;
+            save(state)?;
             return Ok(false);
         };
         let (steps, asked) = islands::after_generation(
             t,
-            ck,
+            state,
             g,
             active.clone(),
             costs,
             steps,
             stop.load(Ordering::SeqCst),
         )?;
-        ck.robot_steps += steps;
-        ck.next_generation = g + 1;
-        let rows = ck.evolutions.iter().map(|e| &e.rows[g as usize]);
+        state.robot_steps += steps;
+        state.next_generation = g + 1;
+        let rows = state.evolutions.iter().map(|e| &e.rows[g as usize]);
         let best = rows
             .clone()
             .map(|r| r.best_cost)
             .fold(f64::INFINITY, f64::min);
-        let mean = rows.map(|r| r.mean_cost).sum::<f64>() / ck.evolutions.len() as f64;
+        let mean = rows.map(|r| r.mean_cost).sum::<f64>() / state.evolutions.len() as f64;
         progress(
             g + 1,
             cfg.ga.generations as u32,
@@ -497,10 +498,10 @@ pub fn run_generations_on(
             stop.load(Ordering::SeqCst)
         };
         if stopping
-            || ck.next_generation.is_multiple_of(cfg.checkpoint_every)
-            || ck.next_generation as usize == cfg.ga.generations
+            || state.next_generation.is_multiple_of(cfg.checkpoint_every)
+            || state.next_generation as usize == cfg.ga.generations
         {
-            save(ck)?;
+            save(state)?;
         }
         if stopping {
             return Ok(false);
@@ -530,26 +531,26 @@ pub struct EvoResult {
 /// Stops with `Error::Interrupted` between chunks when `stop` is raised;
 /// `progress(runs done, total)` reports both stages' runs.
 pub fn post_and_test(
-    ck: &Checkpoint,
+    state: &RunState,
     ev: &mut dyn Evaluator,
     test: &mut dyn Evaluator,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
-    post_and_test_of(ck, 0..ck.evolutions.len(), ev, test, stop, progress)
+    post_and_test_of(state, 0..state.evolutions.len(), ev, test, stop, progress)
 }
 
 /// [`post_and_test`] of evolutions `active` only (an MPI rank's block),
 /// with the results they get in the whole batch.
 pub fn post_and_test_of(
-    ck: &Checkpoint,
+    state: &RunState,
     active: Range<usize>,
     ev: &mut dyn Evaluator,
     test: &mut dyn Evaluator,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
-    let cfg = &ck.config;
+    let cfg = &state.config;
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let mut genomes = Vec::new();
     let mut plan = RunPlan { runs: Vec::new() };
@@ -557,7 +558,7 @@ pub fn post_and_test_of(
     // identical genomes get identical results, so each distinct genome of an
     // evolution is run once (the pygmo variant's best ever repeats a lot).
     let mut slots: Vec<Vec<usize>> = Vec::new();
-    for (e, st) in ck.evolutions.iter().enumerate() {
+    for (e, st) in state.evolutions.iter().enumerate() {
         let key = rng::derive_key(evo_key(cfg, e as u32), TAG_POST);
         let g0 = genomes.len();
         let mut slot = Vec::with_capacity(st.bests.len());
@@ -616,7 +617,7 @@ pub fn post_and_test_of(
     }
     // test: every champion, random starts and inside the plume, one batch
     let champ_genomes = genomes_of(
-        ck.evolutions[active.clone()]
+        state.evolutions[active.clone()]
             .iter()
             .zip(&champions)
             .map(|(st, &(w, _))| &st.bests[w].genes),
@@ -652,7 +653,7 @@ pub fn post_and_test_of(
     let tres =
         eval::evaluate_in_chunks(test, &champ_genomes, &tplan, eval::CHUNK_RUNS, &mut between)?
             .ok_or_else(interrupted)?;
-    Ok(ck.evolutions[active.clone()]
+    Ok(state.evolutions[active.clone()]
         .iter()
         .enumerate()
         .map(|(i, st)| {

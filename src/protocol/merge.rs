@@ -15,10 +15,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::config::{Overrides, RunConfig};
 use super::evolve::EvoResult;
-use super::islands::Migration;
+use super::migration::Migration;
 use super::report;
+use super::run_config::{Overrides, RunConfig};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 

@@ -4,12 +4,28 @@
 //! ranks with `--features mpi`), the optimisation of the hand-coded
 //! strategies, the comparison with them, the reports (CSV, JSON lines,
 //! JSON, Markdown, PNG) and the merge of finished runs into one table.
+//!
+//! Files, in dependency order (each uses only those before it):
+//! * [`migration`] — the island model's schedule and topology;
+//! * [`run_config`] — a run's resolved configuration (defaults, file, flags);
+//! * [`state`] — the live state of a run between generations;
+//! * [`checkpoint`] — its file format;
+//! * [`transport`] — the collectives between ranks and their messages;
+//! * [`islands`] — migration and the exchange of islands between ranks;
+//! * [`evolve`] — generations, post-evaluation and test;
+//! * [`report`] — the output files of a run;
+//! * [`merge`] — finished runs into one table;
+//! * [`optimize`] — the hand-coded strategies' parameters by the GA;
+//! * [`compare`] — the champion against the moth and the FSM.
 
 pub mod checkpoint;
 pub mod compare;
-pub mod config;
 pub mod evolve;
 pub mod islands;
 pub mod merge;
+pub mod migration;
 pub mod optimize;
 pub mod report;
+pub mod run_config;
+pub mod state;
+pub mod transport;

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::checkpoint::Checkpoint;
 use super::evolve::EvoResult;
+use super::state::RunState;
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
 use crate::figures::{line_plot, Series};
@@ -18,8 +18,11 @@ use crate::provenance::Provenance;
 pub const GEN_CSV_HEADER: &str =
     "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
 
-pub fn write_generations_csv(dir: &Path, ck: &Checkpoint) -> Result<()> {
-    write_atomic(&dir.join(GENERATIONS_CSV), generations_csv(ck).as_bytes())
+pub fn write_generations_csv(dir: &Path, state: &RunState) -> Result<()> {
+    write_atomic(
+        &dir.join(GENERATIONS_CSV),
+        generations_csv(state).as_bytes(),
+    )
 }
 
 pub const GENERATIONS_CSV: &str = "generations.csv";
@@ -27,17 +30,17 @@ pub const BESTS_JSONL: &str = "best_per_generation.jsonl";
 pub const MANIFEST: &str = "manifest.json";
 
 /// The text of `generations.csv` for a checkpoint's state.
-pub fn generations_csv(ck: &Checkpoint) -> String {
+pub fn generations_csv(state: &RunState) -> String {
     let mut s = String::from(GEN_CSV_HEADER);
     s.push('\n');
-    let n = ck
+    let n = state
         .evolutions
         .iter()
         .map(|e| e.rows.len())
         .max()
         .unwrap_or(0);
     for g in 0..n {
-        for e in &ck.evolutions {
+        for e in &state.evolutions {
             if let Some(r) = e.rows.get(g) {
                 let _ = writeln!(
                     s,
@@ -60,9 +63,9 @@ pub fn generations_csv(ck: &Checkpoint) -> String {
 }
 
 /// The text of `best_per_generation.jsonl` for a checkpoint's state.
-pub fn bests_jsonl(ck: &Checkpoint) -> String {
+pub fn bests_jsonl(state: &RunState) -> String {
     let mut s = String::new();
-    for e in &ck.evolutions {
+    for e in &state.evolutions {
         for b in &e.bests {
             s.push_str(&serde_json::to_string(b).expect("serialises"));
             s.push('\n');
@@ -71,8 +74,8 @@ pub fn bests_jsonl(ck: &Checkpoint) -> String {
     s
 }
 
-pub fn write_bests_jsonl(dir: &Path, ck: &Checkpoint) -> Result<()> {
-    write_atomic(&dir.join(BESTS_JSONL), bests_jsonl(ck).as_bytes())
+pub fn write_bests_jsonl(dir: &Path, state: &RunState) -> Result<()> {
+    write_atomic(&dir.join(BESTS_JSONL), bests_jsonl(state).as_bytes())
 }
 
 /// Checks every file `manifest.json` lists against its recorded size and
@@ -116,7 +119,7 @@ pub fn verify_manifest(dir: &Path, accept: &dyn Fn(&str, &[u8]) -> bool) -> Resu
     Ok(())
 }
 
-pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
+pub fn write_fitness_png(dir: &Path, state: &RunState) -> Result<()> {
     let palette = [
         [31, 119, 180],
         [214, 39, 40],
@@ -127,8 +130,8 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
     ];
     // one line per evolution for its best; the population mean is one line
     // (averaged over the evolutions), so the legend names every line
-    let k = ck.evolutions.len();
-    let n = ck
+    let k = state.evolutions.len();
+    let n = state
         .evolutions
         .iter()
         .map(|e| e.rows.len())
@@ -136,13 +139,13 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         .unwrap_or(0);
     let mean: Vec<(f64, f64)> = (0..n)
         .map(|g| {
-            let m = ck
+            let m = state
                 .evolutions
                 .iter()
                 .map(|e| e.rows[g].mean_cost)
                 .sum::<f64>()
                 / k as f64;
-            (ck.evolutions[0].rows[g].generation as f64, m)
+            (state.evolutions[0].rows[g].generation as f64, m)
         })
         .collect();
     let mut series = vec![Series {
@@ -154,7 +157,7 @@ pub fn write_fitness_png(dir: &Path, ck: &Checkpoint) -> Result<()> {
         color: [170, 170, 170],
         points: mean,
     }];
-    for (i, e) in ck.evolutions.iter().enumerate() {
+    for (i, e) in state.evolutions.iter().enumerate() {
         series.push(Series {
             label: if k > 1 {
                 format!("best of the generation (its runs), evolution {i}")
@@ -189,7 +192,7 @@ pub struct Results<'a> {
     pub runs: u32,
     /// The island model's migration schedule (absent: independent evolutions).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub migration: Option<super::islands::Migration>,
+    pub migration: Option<super::migration::Migration>,
     pub backend: String,
     #[serde(flatten)]
     pub provenance: Provenance,
@@ -208,9 +211,9 @@ pub struct Timing {
 }
 
 /// Writes the per-generation files from a checkpoint's state.
-pub fn write_progress_files(dir: &Path, ck: &Checkpoint) -> Result<()> {
-    write_generations_csv(dir, ck)?;
-    write_bests_jsonl(dir, ck)?;
+pub fn write_progress_files(dir: &Path, state: &RunState) -> Result<()> {
+    write_generations_csv(dir, state)?;
+    write_bests_jsonl(dir, state)?;
     write_manifest(dir)
 }
 
@@ -224,10 +227,10 @@ pub fn best_evolution(res: &[EvoResult]) -> usize {
     b
 }
 
-fn champion_doc(ck: &Checkpoint, r: &EvoResult) -> Result<serde_json::Value> {
+fn champion_doc(state: &RunState, r: &EvoResult) -> Result<serde_json::Value> {
     let g = Genome::new(r.genes.clone()).map_err(|m| Error::Input(format!("champion: {m}")))?;
     Ok(g.to_json(serde_json::json!({
-        "preset": ck.config.preset.name,
+        "preset": state.config.preset.name,
         "evolution": r.evolution,
         "seed": r.seed,
         "generation": r.champion_generation,
@@ -239,7 +242,7 @@ fn champion_doc(ck: &Checkpoint, r: &EvoResult) -> Result<serde_json::Value> {
 /// Writes champions, results.json and results.md.
 pub fn write_results(
     dir: &Path,
-    ck: &Checkpoint,
+    state: &RunState,
     res: &[EvoResult],
     backend: &str,
     provenance: Provenance,
@@ -247,15 +250,15 @@ pub fn write_results(
 ) -> Result<()> {
     let b = best_evolution(res);
     for r in res {
-        let doc = serde_json::to_string_pretty(&champion_doc(ck, r)?).expect("serialises");
+        let doc = serde_json::to_string_pretty(&champion_doc(state, r)?).expect("serialises");
         write_atomic(
             &dir.join(format!("champion_e{}.json", r.evolution)),
             doc.as_bytes(),
         )?;
     }
-    let doc = serde_json::to_string_pretty(&champion_doc(ck, &res[b])?).expect("serialises");
+    let doc = serde_json::to_string_pretty(&champion_doc(state, &res[b])?).expect("serialises");
     write_atomic(&dir.join("champion.json"), doc.as_bytes())?;
-    let c = &ck.config;
+    let c = &state.config;
     let out = Results {
         format: "gpuevo-results",
         version: 1,
@@ -270,7 +273,7 @@ pub fn write_results(
         best_evolution: b as u32,
         evolutions: res,
         timing_s: timing,
-        robot_steps: ck.robot_steps,
+        robot_steps: state.robot_steps,
     };
     write_atomic(
         &dir.join("results.json"),
@@ -278,7 +281,10 @@ pub fn write_results(
             .expect("serialises")
             .as_bytes(),
     )?;
-    write_atomic(&dir.join("results.md"), table_markdown(ck, res).as_bytes())?;
+    write_atomic(
+        &dir.join("results.md"),
+        table_markdown(state, res).as_bytes(),
+    )?;
     write_atomic(&dir.join(RESULTS_CSV), results_csv(res).as_bytes())
 }
 
@@ -319,8 +325,8 @@ pub fn results_csv(res: &[EvoResult]) -> String {
 }
 
 /// The paper's Table 1 columns, one row per evolution.
-pub fn table_markdown(ck: &Checkpoint, res: &[EvoResult]) -> String {
-    let c = &ck.config;
+pub fn table_markdown(state: &RunState, res: &[EvoResult]) -> String {
+    let c = &state.config;
     let n = c.test_runs;
     let mut s = format!(
         "# gpuevo evolve: {} turbulence, seed {}, {} generations, pop {}, R = {}\n\n\

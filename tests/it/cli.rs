@@ -360,14 +360,14 @@ fn compare_reads_the_preset_of_the_run() {
 fn config_accepts_preset_files_and_run_configs() {
     let dir = tempfile::tempdir().unwrap();
     let preset_file = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/high.toml");
-    let f =
-        gpuevo::protocol::config::RunConfig::from_file(std::path::Path::new(preset_file)).unwrap();
-    let c = gpuevo::protocol::config::RunConfig::resolve(Some(f), &Default::default()).unwrap();
+    let f = gpuevo::protocol::run_config::RunConfig::from_file(std::path::Path::new(preset_file))
+        .unwrap();
+    let c = gpuevo::protocol::run_config::RunConfig::resolve(Some(f), &Default::default()).unwrap();
     assert_eq!((c.preset.name.as_str(), c.preset.c_thr), ("high", 20));
     // a run's config.toml as the preset of another command
     let run_cfg = dir.path().join("config.toml");
     std::fs::write(&run_cfg, c.to_toml()).unwrap();
-    let p = gpuevo::protocol::config::preset_from_file(&run_cfg).unwrap();
+    let p = gpuevo::protocol::run_config::preset_from_file(&run_cfg).unwrap();
     assert_eq!(p, c.preset);
     let out = gpuevo(&[
         "plume",

@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 
-use gpuevo::protocol::config::{Overrides, RunConfig};
+use gpuevo::protocol::run_config::{Overrides, RunConfig};
 
 pub(crate) fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_gpuevo"));
@@ -219,7 +219,7 @@ fn outputs_and_kill_resume_give_identical_results() {
     assert!(st.success());
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(130));
-    let ck = gpuevo::protocol::checkpoint::Checkpoint::load(&c).unwrap();
+    let ck = gpuevo::protocol::checkpoint::load(&c).unwrap();
     assert_eq!(
         ck.next_generation, 8,
         "the interrupted generation is completed and checkpointed"

@@ -9,8 +9,8 @@ use gpuevo::ctrnn::{self, Genome};
 use gpuevo::eval::{EvalSetup, Evaluator, RunPlan};
 use gpuevo::ga::{Selection, Variant};
 use gpuevo::gpu::Backend;
-use gpuevo::protocol::config::{Overrides, RunConfig};
 use gpuevo::protocol::evolve;
+use gpuevo::protocol::run_config::{Overrides, RunConfig};
 use gpuevo::robot::RobotState;
 
 /// The low preset shortened to runs of `steps` steps, and its config.
@@ -130,7 +130,7 @@ fn pygmo_best_ever_is_kept_until_a_paired_comparison_beats_it() {
     for crn in [true, false] {
         let cfg = small(crn, Variant::Pygmo, 120);
         let mut ev = Noisy(setup(&cfg.preset, tmp.path()));
-        let mut ck = evolve::initial_checkpoint(&cfg);
+        let mut ck = evolve::initial_state(&cfg);
         let stop = std::sync::atomic::AtomicBool::new(false);
         let done = evolve::run_generations(
             &mut ck,

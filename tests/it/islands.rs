@@ -7,10 +7,13 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Barrier, Mutex};
 
 use gpuevo::plume::Scenario;
-use gpuevo::protocol::checkpoint::Checkpoint;
-use gpuevo::protocol::config::{Overrides, RunConfig};
+use gpuevo::protocol::checkpoint;
 use gpuevo::protocol::evolve;
-use gpuevo::protocol::islands::{self, Topology, Transport};
+use gpuevo::protocol::islands;
+use gpuevo::protocol::migration::{Topology, DEFAULT_MIGRATION};
+use gpuevo::protocol::run_config::{Overrides, RunConfig};
+use gpuevo::protocol::state::RunState;
+use gpuevo::protocol::transport::{self, Transport};
 
 use super::evolve::{bin, evolve, ok, read, resume, start_paused};
 
@@ -92,8 +95,8 @@ fn islands_flags_files_and_bad_input() {
             && conf.contains("[migration]\nevery = 10\nmigrants = 1\ntopology = \"ring\""),
         "{conf}"
     );
-    let ck = Checkpoint::load(&out).unwrap();
-    assert_eq!(ck.config.migration, Some(islands::DEFAULT_MIGRATION));
+    let ck = checkpoint::load(&out).unwrap();
+    assert_eq!(ck.config.migration, Some(DEFAULT_MIGRATION));
     assert_eq!(ck.evolutions.len(), 3);
     let res: serde_json::Value = serde_json::from_str(&read(&out.join("results.json"))).unwrap();
     assert_eq!(res["migration"]["topology"], "ring");
@@ -258,7 +261,7 @@ fn runs_from_before_islands_load_as_independent_evolutions() {
     let mut child = start_paused(&cfg, &b, &cache, 7);
     child.kill().unwrap();
     child.wait().unwrap();
-    assert_eq!(Checkpoint::load(&b).unwrap().config.migration, None);
+    assert_eq!(checkpoint::load(&b).unwrap().config.migration, None);
     ok(&resume(&b, &cache));
     let a = tmp.path().join("a");
     ok(&evolve(&cfg, &a, &cache, &[]));
@@ -305,7 +308,7 @@ fn run_rank(
     cfg: &RunConfig,
     scen: &(Vec<Scenario>, Scenario),
     t: &dyn Transport,
-) -> (Checkpoint, String) {
+) -> (RunState, String) {
     let (mut ev, mut tev) = evolve::evaluators(
         cfg,
         &gpuevo::gpu::Backend::Cpu,
@@ -313,7 +316,7 @@ fn run_rank(
         scen.1.clone(),
     )
     .unwrap();
-    let mut ck = evolve::initial_checkpoint(cfg);
+    let mut ck = evolve::initial_state(cfg);
     let stop = Default::default();
     let done = evolve::run_generations_on(
         &mut ck,
@@ -335,7 +338,7 @@ fn run_rank(
         &mut |_, _| {},
     )
     .unwrap();
-    let res = islands::gather_json(t, res).unwrap();
+    let res = transport::gather_json(t, res).unwrap();
     (ck, serde_json::to_string(&res).unwrap())
 }
 
@@ -384,13 +387,13 @@ fn islands_on_several_ranks_equal_one_process() {
             p.train_seeds.iter().map(|&s| load(s)).collect::<Vec<_>>(),
             load(p.test_seed),
         );
-        let one = run_rank(&cfg, &scen, &islands::Solo);
+        let one = run_rank(&cfg, &scen, &transport::Solo);
         for size in [2usize, 3] {
             let hub = Arc::new(Hub {
                 slots: Mutex::new(vec![Vec::new(); size]),
                 barrier: Barrier::new(size),
             });
-            let outs: Vec<(Checkpoint, String)> = std::thread::scope(|s| {
+            let outs: Vec<(RunState, String)> = std::thread::scope(|s| {
                 let hs: Vec<_> = (0..size)
                     .map(|rank| {
                         let t = ThreadRank {

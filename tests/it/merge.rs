@@ -1,6 +1,6 @@
 //! `gpuevo merge`: finished runs into one table; bad input exits 2.
 
-use gpuevo::protocol::config::Overrides;
+use gpuevo::protocol::run_config::Overrides;
 
 use super::common::assert_user_error;
 use super::evolve::{bin, evolve, ok, read, start_paused};

@@ -59,9 +59,12 @@ const FOLDERS: &[(&str, &[&str])] = &[
         "protocol",
         &[
             "mod",
-            "islands",
-            "config",
+            "migration",
+            "run_config",
+            "state",
             "checkpoint",
+            "transport",
+            "islands",
             "evolve",
             "report",
             "merge",
@@ -250,10 +253,10 @@ fn names(text: &str, word: &str) -> bool {
     while let Some(p) = text[from..].find(word) {
         let s = from + p;
         let e = s + word.len();
-        let ok_before = s == 0 || !(b[s - 1].is_ascii_alphanumeric() || b[s - 1] == b'_' || b[s - 1] == b'.');
-        let ok_after = word.ends_with(':')
-            || e == b.len()
-            || !(b[e].is_ascii_alphanumeric() || b[e] == b'_');
+        let ok_before =
+            s == 0 || !(b[s - 1].is_ascii_alphanumeric() || b[s - 1] == b'_' || b[s - 1] == b'.');
+        let ok_after =
+            word.ends_with(':') || e == b.len() || !(b[e].is_ascii_alphanumeric() || b[e] == b'_');
         if ok_before && ok_after {
             return true;
         }
@@ -392,7 +395,10 @@ fn files_inside_folders_depend_in_order() {
 fn the_order_check_finds_a_backward_import() {
     let dir = tempfile::tempdir().unwrap();
     let w = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).unwrap();
-    w("mod.rs", "pub mod a;\npub mod b;\npub use b::Thing;\npub fn f() { a::g(); }\n");
+    w(
+        "mod.rs",
+        "pub mod a;\npub mod b;\npub use b::Thing;\npub fn f() { a::g(); }\n",
+    );
     w("a.rs", "use super::{Thing, f};\npub fn g() {}\n");
     w("b.rs", "pub struct Thing;\nfn h() { crate::fold::a::g(); }\n#[cfg(test)]\nmod tests { use super::mod_only; }\n");
     let e = folder_edges(dir.path(), "fold");

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::{Child, Command, Output};
 
-use gpuevo::protocol::config::Overrides;
+use gpuevo::protocol::run_config::Overrides;
 
 use super::evolve::ok;
 use super::islands::{island_config, same_results};
@@ -112,7 +112,7 @@ fn an_mpi_run_resumes_under_mpi_and_in_one_process() {
     let a = tmp.path().join("mpi-mpi");
     terminate(start_paused(&cfg, &a, &cache, 7));
     assert!(!a.join("results.json").exists());
-    let ck = gpuevo::protocol::checkpoint::Checkpoint::load(&a).unwrap();
+    let ck = gpuevo::protocol::checkpoint::load(&a).unwrap();
     assert_eq!(ck.next_generation, 5);
     let o = output(mpirun(
         2,

@@ -157,8 +157,8 @@ fn physical_and_size_limits_of_configs() {
         "[preset.plume]\nwind_mean = 1.25\n[ga]\ngenerations = 1\n",
     )
     .unwrap();
-    let f = gpuevo::protocol::config::RunConfig::from_file(&p).unwrap();
-    let c = gpuevo::protocol::config::RunConfig::resolve(Some(f), &Default::default()).unwrap();
+    let f = gpuevo::protocol::run_config::RunConfig::from_file(&p).unwrap();
+    let c = gpuevo::protocol::run_config::RunConfig::resolve(Some(f), &Default::default()).unwrap();
     assert_eq!(c.preset.plume.wind_mean, 1.25);
     assert_eq!(c.preset.name, "low");
     assert_eq!(c.preset.plume.area, 80.0);

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::islands::{Migration, Topology, DEFAULT_MIGRATION};
+use super::migration::{Migration, Topology, DEFAULT_MIGRATION};
 use crate::config::{Preset, PresetKind};
 use crate::error::{Error, Result};
 use crate::ga::{GaParams, Selection, Variant};
@@ -38,7 +38,7 @@ pub struct RunConfig {
     #[serde(default)]
     pub crn: bool,
     /// The island model: the evolutions are islands that exchange migrants
-    /// on this schedule (`protocol::islands`). Absent (and in runs made
+    /// on this schedule (`super::islands`). Absent (and in runs made
     /// before islands): independent evolutions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub migration: Option<Migration>,
@@ -174,18 +174,87 @@ pub const DEFAULTS: Defaults = Defaults {
     crn: true,
 };
 
+/// A value of [`LEGACY_DEFAULTS`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Legacy {
+    Bool(bool),
+    Str(&'static str),
+}
+
 /// Keys added to a run's configuration after its first version, with the
 /// value that reproduces the behaviour of a run written without them: a run
 /// folder (config.toml, checkpoint) lacking one was made before it existed.
+/// One table for both files ([`fill_legacy_keys`] for config.toml,
+/// [`fill_legacy_json`] for the checkpoint); a key inside a table
+/// (`ga.variant`) is filled only where that table exists.
+pub const LEGACY_DEFAULTS: [(&str, Legacy); 3] = [
+    ("crn", Legacy::Bool(false)),
+    ("ga.variant", Legacy::Str("paper-text")),
+    ("ga.selection", Legacy::Str("roulette")),
+];
+
+/// Fills the [`LEGACY_DEFAULTS`] a run's `config.toml` lacks.
 pub fn fill_legacy_keys(doc: &mut toml::Table) {
-    doc.entry("crn").or_insert(toml::Value::Boolean(false));
-    if let Some(toml::Value::Table(ga)) = doc.get_mut("ga") {
-        ga.entry("variant")
-            .or_insert(toml::Value::String("paper-text".into()));
-        ga.entry("selection")
-            .or_insert(toml::Value::String("roulette".into()));
+    fn fill(t: &mut toml::Table, keys: &[&str], v: Legacy) {
+        match keys {
+            [last] => {
+                t.entry(*last).or_insert(match v {
+                    Legacy::Bool(b) => toml::Value::Boolean(b),
+                    Legacy::Str(s) => toml::Value::String(s.into()),
+                });
+            }
+            [first, rest @ ..] => {
+                if let Some(toml::Value::Table(sub)) = t.get_mut(*first) {
+                    fill(sub, rest, v)
+                }
+            }
+            [] => {}
+        }
+    }
+    for (path, v) in LEGACY_DEFAULTS {
+        fill(doc, &path.split('.').collect::<Vec<_>>(), v);
     }
 }
+
+/// Fills the [`LEGACY_DEFAULTS`] the configuration of a checkpoint's
+/// body (JSON) lacks.
+pub fn fill_legacy_json(config: &mut serde_json::Value) {
+    fn fill(t: &mut serde_json::Value, keys: &[&str], v: Legacy) {
+        let Some(o) = t.as_object_mut() else {
+            return;
+        };
+        match keys {
+            [last] => {
+                o.entry(*last).or_insert(match v {
+                    Legacy::Bool(b) => b.into(),
+                    Legacy::Str(s) => s.into(),
+                });
+            }
+            [first, rest @ ..] => {
+                if let Some(sub) = o.get_mut(*first) {
+                    fill(sub, rest, v)
+                }
+            }
+            [] => {}
+        }
+    }
+    for (path, v) in LEGACY_DEFAULTS {
+        fill(config, &path.split('.').collect::<Vec<_>>(), v);
+    }
+}
+
+/// The top-level keys of a preset file (`configs/low.toml`): a file that has
+/// any of them and no `[preset]` table is a preset file (none of them is a
+/// key of a run configuration).
+pub const PRESET_KEYS: [&str; 7] = [
+    "name",
+    "c_thr",
+    "train_seeds",
+    "test_seed",
+    "plume",
+    "robot",
+    "cost",
+];
 
 impl RunConfig {
     pub fn resolve(file: Option<RunConfigFile>, o: &Overrides) -> Result<RunConfig> {
@@ -330,9 +399,19 @@ impl RunConfig {
         if legacy {
             fill_legacy_keys(&mut doc);
         }
-        // a preset file (configs/high.toml: `name`, `c_thr`, `[plume]`, ...)
-        // is the `[preset]` table of a run configuration
-        if doc.contains_key("plume") && !doc.contains_key("preset") {
+        // a preset file (configs/high.toml: `name`, `c_thr`, `[plume]`, ...;
+        // any subset of them) is the `[preset]` table of a run configuration
+        let preset_keys: Vec<&String> = doc
+            .keys()
+            .filter(|k| PRESET_KEYS.contains(&k.as_str()))
+            .collect();
+        if !preset_keys.is_empty() && !doc.contains_key("preset") {
+            if let Some(other) = doc.keys().find(|k| !PRESET_KEYS.contains(&k.as_str())) {
+                return Err(at(&format!(
+                    "`{other}` is a key of a run configuration but `{}` one of a preset file: a run configuration holds its preset in a [preset] table",
+                    preset_keys[0]
+                )));
+            }
             doc = toml::Table::from_iter([("preset".to_string(), toml::Value::Table(doc))]);
         }
         if let Some(toml::Value::Table(p)) = doc.get("preset") {
