@@ -1,18 +1,18 @@
 //! Per-part cost of one robot step on the CPU (criterion, one thread): each
-//! part of `Lanes::robots_step` run on its own over the same block of lane
-//! groups and the same frames the evaluator uses (a low-turbulence scenario,
-//! robots spread over the world by 200 warm-up steps), so the parts can be
+//! part of the step run on its own over the same block of lane groups and
+//! the same frames the evaluator uses (a low-turbulence scenario, robots
+//! spread over the world by 200 warm-up steps), so the parts can be
 //! compared with the whole step. Throughput is in robot-steps; divide the
-//! time per element by the clock to get cycles per robot-step (the closing
-//! notes of issue 13 do, at the TSC's 2.6 GHz).
+//! time per element by the clock to get cycles per robot-step.
 //!
 //! Parts: `conc` (the u8 frame gather and threshold), `wind` (bilinear wind
 //! sample), `inputs` (c_f filter, s1..s4 with two atan2), `ctrnn` (the CTRNN
 //! update and outputs: 180 multiply-adds, 14 tanh), `act` (accumulators,
 //! kinematics, toroid), `step` (the whole step). `twin/*` times the CPU
-//! twin's helpers (`robot::Lanes<8>`, what the evaluator ran before issue
-//! 13), `fast/*` the phases of the evaluator's fast path
-//! (`eval::fast::FastLanes` on `Pair<Avx2>`, 16 lanes), on the same robots.
+//! twin (`robot::Lanes<16>`: the phases of `robot::step` on `f32`, one
+//! robot after the other), `fast/*` the phases of the evaluator's fast path
+//! (`eval::fast::FastLanes` on `Pair<Avx2>`, 16 lanes: the same phases on
+//! vectors), on the same robots.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gpuevo::config::{Preset, PresetKind};
@@ -21,9 +21,10 @@ use gpuevo::eval::fast::{Consts, FastLanes};
 use gpuevo::eval::simd::{Avx2, Pair, Real, Simd};
 use gpuevo::eval::{cpu, EvalSetup, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel, Scenario};
+use gpuevo::robot::step::{self, StepConsts};
 use gpuevo::robot::{
-    accumulate, act, ctrnn_inputs, sense_reading, sense_upwind, FrameView, Lanes, Pose, RobotChunk,
-    RobotState, RobotStatic,
+    accumulate, sense_reading, sense_upwind, FrameView, Lanes, Pose, RobotChunk, RobotState,
+    RobotStatic,
 };
 
 const L: usize = cpu::LANES;
@@ -169,12 +170,13 @@ part!(wind, |fx, lanes| {
 
 part!(inputs, |fx, lanes| {
     let mut acc = 0f32;
+    let sc = StepConsts::<f32>::new(&fx.rs);
     for k in WARM..WARM + STEPS {
         for lg in lanes.iter_mut() {
             for l in 0..L {
                 let c = (k % 7) as f32;
                 let up = [lg.hy[l], lg.hx[l] * 0.5];
-                let s = ctrnn_inputs(&fx.rs, c, &mut lg.cf[l], up, lg.hx[l], lg.hy[l]);
+                let s = step::inputs(&sc, c, &mut lg.cf[l], up, lg.hx[l], lg.hy[l]);
                 acc += s[0] + s[1] + s[2] + s[3];
             }
         }
@@ -184,11 +186,14 @@ part!(inputs, |fx, lanes| {
 
 part!(ctrnn, |fx, lanes| {
     let mut acc = 0f32;
+    let sc = StepConsts::<f32>::new(&fx.rs);
     for k in WARM..WARM + STEPS {
-        let s = [[(k % 5) as f32 * 0.1; L]; N_IN];
+        let s = [(k % 5) as f32 * 0.1; N_IN];
         for lg in lanes.iter_mut() {
-            let o = lg.think(&fx.rs, &s);
-            acc += o[0][0] + o[3][L - 1];
+            for l in 0..L {
+                let o = step::think(&sc, &lg.w[l], &mut lg.h[l], &mut lg.a[l], &s);
+                acc += o[0] + o[3];
+            }
         }
     }
     acc
@@ -196,6 +201,7 @@ part!(ctrnn, |fx, lanes| {
 
 part!(act_part, |fx, lanes| {
     let rs = &fx.rs;
+    let sc = StepConsts::<f32>::new(rs);
     for k in WARM..WARM + STEPS {
         for lg in lanes.iter_mut() {
             for l in 0..L {
@@ -204,7 +210,7 @@ part!(act_part, |fx, lanes| {
                     fx.ch.source(),
                     lg.x[l],
                     lg.y[l],
-                    lg.h[0][l] >= 0.0,
+                    lg.h[l][0] >= 0.0,
                     &mut lg.n,
                     l,
                 );
@@ -215,9 +221,9 @@ part!(act_part, |fx, lanes| {
                     hx: lg.hx[l],
                     hy: lg.hy[l],
                 };
-                let v = lg.h[1][l].clamp(0.0, 1.0) * rs.v_max;
-                let w = lg.h[2][l].clamp(-1.0, 1.0) * rs.psi_dot_max;
-                act(rs, &mut p, v, w, lg.key[l], lg.entity[l], k);
+                let v = lg.h[l][1].clamp(0.0, 1.0) * rs.v_max;
+                let w = lg.h[l][2].clamp(-1.0, 1.0) * rs.psi_dot_max;
+                step::act(rs, &sc, &mut p, v, w, lg.key[l], lg.entity[l], k);
                 (lg.x[l], lg.y[l], lg.hx[l], lg.hy[l]) = (p.x, p.y, p.hx, p.hy);
             }
         }

@@ -10,12 +10,13 @@
 
 use std::path::PathBuf;
 
-use gpuevo::cli::common::scenarios;
 use gpuevo::cost::mi_normalised;
 use gpuevo::ctrnn::Genome;
-use gpuevo::eval::{self, trace, EvalSetup, RunPlan, StartMode};
+use gpuevo::eval::{self, EvalSetup, RunPlan, StartMode};
 use gpuevo::gpu::Backend;
+use gpuevo::plume::cache;
 use gpuevo::protocol::run_config::{Overrides, RunConfig};
+use gpuevo::strategies::{run_one, CtrnnController, Env};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -28,7 +29,13 @@ fn main() -> anyhow::Result<()> {
     let file = RunConfig::from_file(&dir.join("config.toml"))?;
     let cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
     let p = &cfg.preset;
-    let test = scenarios(p, &[p.test_seed], None, &Backend::Cpu)?;
+    let test = cache::load_all(
+        &cache::default_dir(),
+        p,
+        &[p.test_seed],
+        &Backend::Cpu,
+        &mut |_, _, _| {},
+    )?;
     let setup = EvalSetup::new(p, test)?;
     let g = Genome::load(&champ)?;
     let genomes = vec![g];
@@ -55,7 +62,8 @@ fn main() -> anyhow::Result<()> {
     let mut p_within = 0f64;
     let mut sum_mean = vec![0f64; ts.len()];
     for (i, r) in res.iter().enumerate() {
-        let tr = trace::trace(&setup, &genomes, &plan, i);
+        let mut ctrl = CtrnnController::new(&genomes[0], setup.robot_static(), setup.robot.cf_init);
+        let tr = run_one(&setup, &plan.runs[i], &mut ctrl, &Env::standard(), true).1;
         let mut n = [0u32; 4];
         let mut nr = vec![[0u32; 4]; ts.len()];
         let mut nm = vec![[0u32; 4]; ts.len()];
@@ -73,8 +81,8 @@ fn main() -> anyhow::Result<()> {
             let (dx, dy) = (s.x - src[0], s.y - src[1]);
             let q = (dx * dx + dy * dy <= r2) as usize;
             near += q as u32;
-            n[q * 2 + (s.o[3] >= 0.0) as usize] += 1;
-            let cf = (s.s[1] + 1.0) * c_max / 2.0;
+            n[q * 2 + s.o4 as usize] += 1;
+            let cf = (s.s.expect("a CTRNN")[1] + 1.0) * c_max / 2.0;
             for (k, &t) in ts.iter().enumerate() {
                 nr[k][q * 2 + (cf < t) as usize] += 1;
                 nm[k][q * 2 + (m < t as f64) as usize] += 1;

@@ -1,12 +1,21 @@
 //! Small file helpers every writer uses: atomic writes (temporary file,
-//! fsync, rename), CRC-32 checksums in the project's hex form, and advisory
+//! fsync, rename), CRC-32 checksums in the project's hex form, advisory
 //! locks on run folders and cache entries (released by the OS when the
-//! process ends, however it ends).
+//! process ends, however it ends), and messages to stderr that never panic
+//! ([`stderr_write`], behind the crate's `eprintln!`).
 
 use std::io::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+
+/// Writes a message to stderr and ignores a failure: a closed stderr
+/// (`gpuevo ... 2>&1 | head -1`) must not end a computation with a panic,
+/// as `std::eprintln!` would. Every `eprintln!` of the crate is this
+/// (the macro of `src/lib.rs`).
+pub fn stderr_write(args: std::fmt::Arguments<'_>) {
+    let _ = std::io::stderr().lock().write_fmt(args);
+}
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, fsync,
 /// then rename over the target.

@@ -54,14 +54,20 @@
 //! * [`cli`] — clap structs (parse only) and the commands.
 //! * [`error`] — typed errors and their exit codes.
 //!
-//! Before the restructure that gave this order (for readers of older
-//! notes): the robot kernel was spread over `robot` (structs, its twin under
-//! another name `Lanes::step`), `eval::gpu` (driver, `RobotChunk`, kernel
-//! assembly) and `gpu::shaders` (which imported `eval::gpu`); WGSL constants
-//! came from `ctrnn`; `ga` owned the host RNG stream; `protocol::compare`
-//! also optimised the moth and FSMs; `bench` held `random_genomes`;
-//! `plume::scenario` held `write_atomic`; presets and strategies were
-//! strings. Now each of those lives once, in the module listed above.
+//! Messages: every `eprintln!` in the crate is the macro below, which
+//! writes through [`io::stderr_write`] and ignores a closed stderr instead
+//! of panicking (stdout's results go through `cli::out`, which ends
+//! quietly on a closed pipe).
+
+/// `std::eprintln!` without its panic on a failed write (see the crate docs).
+macro_rules! eprintln {
+    () => {
+        $crate::io::stderr_write(format_args!("\n"))
+    };
+    ($($t:tt)*) => {
+        $crate::io::stderr_write(format_args!("{}\n", format_args!($($t)*)))
+    };
+}
 
 pub mod analysis;
 pub mod bench;

@@ -1,15 +1,16 @@
 //! The `gpuevo` binary: parses arguments, runs the command, prints the cause
-//! chain of an error and returns its exit code (2 for bad input, files or
-//! configuration; 1 for GPU or internal failures).
+//! chain of an error (a closed stderr ignored) and returns its exit code (2
+//! for bad input, files or configuration; 1 for GPU or internal failures).
 
 use clap::Parser;
 
 fn main() {
     let cli = gpuevo::cli::Cli::parse();
     if let Err(err) = gpuevo::cli::run(cli) {
-        eprintln!("error: {err}");
+        // a closed stderr must not turn the error into a panic
+        gpuevo::io::stderr_write(format_args!("error: {err}\n"));
         for cause in err.chain().skip(1) {
-            eprintln!("  caused by: {cause}");
+            gpuevo::io::stderr_write(format_args!("  caused by: {cause}\n"));
         }
         let code = err
             .chain()

@@ -9,13 +9,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::sim::MakeAgent;
-use super::{
-    angle_histogram, circular_stats_deg, finite, histogram_csv, simulate_all, wrap_pi, write_json,
-    Env,
-};
+use super::{angle_histogram, circular_stats_deg, finite, histogram_csv, wrap_pi, write_json};
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
+use crate::strategies::{run_all, Env, MakeController};
 
 #[derive(Clone, Debug)]
 pub struct GradientOpts {
@@ -44,9 +41,9 @@ pub struct Gradient {
     pub counts: Vec<f64>,
 }
 
-pub fn gradient(setup: &EvalSetup, make: MakeAgent, o: &GradientOpts) -> Gradient {
+pub fn gradient(setup: &EvalSetup, make: MakeController, o: &GradientOpts) -> Gradient {
     let plan = RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot);
-    let runs = simulate_all(setup, &plan.runs, make, &Env::standard(), true);
+    let runs = run_all(setup, &plan.runs, make, &Env::standard(), true);
     let mut angles = Vec::new();
     for ((_, steps), spec) in runs.iter().zip(&plan.runs) {
         let scen = &setup.scenarios[spec.scenario as usize];

@@ -7,12 +7,12 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::sim::MakeAgent;
-use super::{simulate_all, write_json, Env, World};
+use super::write_json;
 use crate::error::{Error, Result};
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Colormap, Map, Raster};
 use crate::rng::{self, purpose};
+use crate::strategies::{run_all, Env, MakeController, World};
 
 #[derive(Clone, Debug)]
 pub struct GridOpts {
@@ -45,7 +45,7 @@ pub struct Grid {
     pub cells: Vec<GridCell>,
 }
 
-pub fn grid(setup: &EvalSetup, make: MakeAgent, o: &GridOpts) -> Result<Grid> {
+pub fn grid(setup: &EvalSetup, make: MakeController, o: &GridOpts) -> Result<Grid> {
     let area = setup.scenarios[0].info.area;
     let n = (area / o.cell).round() as usize;
     if n == 0 || (n as f32 * o.cell - area).abs() > 1e-3 {
@@ -67,7 +67,7 @@ pub fn grid(setup: &EvalSetup, make: MakeAgent, o: &GridOpts) -> Result<Grid> {
                     x0: (i as f32 + 0.5) * o.cell,
                     y0: (j as f32 + 0.5) * o.cell,
                     psi0: (-std::f64::consts::PI + std::f64::consts::TAU * u) as f32,
-                    stream: None,
+                    stream: idx,
                 });
             }
         }
@@ -77,7 +77,7 @@ pub fn grid(setup: &EvalSetup, make: MakeAgent, o: &GridOpts) -> Result<Grid> {
         wind: o.wind,
         ..Env::standard()
     };
-    let res = simulate_all(setup, &specs, make, &env, false);
+    let res = run_all(setup, &specs, make, &env, false);
     let r = o.runs_per_cell as usize;
     let cells: Vec<GridCell> = res
         .chunks(r)

@@ -1,23 +1,22 @@
 //! The paper's analyses of a controller (sections 3.2 and 4.2): what it
 //! does along one run and why it works. Each analysis is a pure function of
 //! a setup, a controller and its options and returns a serialisable report;
-//! `write` functions put its PNG, CSV and JSON into a folder.
+//! `write` functions put its PNG, CSV and JSON into a folder. Every run is
+//! the scalar runner's (`strategies::run_one`, with its switches: odor off,
+//! puffs, constant wind, infinite world, a record of every step).
 //!
-//! * [`sim`] — the probing runner (odor off, puffs, constant wind, infinite
-//!   world, a replaced input) and its per-step record.
 //! * [`trace`] — one run: `trace.csv`, `trajectory.png`, `activations.png`
 //!   (paper Figs. 6, 12, 17, 25, 26).
 //! * [`wind_angle`] — heading relative to the wind without odor (Fig. 8).
 //! * [`gradient`] — heading relative to the concentration gradient (Figs. 9, 19).
 //! * [`grid`] — generalisation map: P(d_T <= 6 m) per start cell.
-//! * [`replace`] — one sensory input replaced on a shadow network (4.2.3).
+//! * [`replace`] — sensory inputs replaced on a shadow network (3.2.3, 4.2.3).
 //! * [`puffs`] — artificial puffs without a plume (Fig. 21).
 
 pub mod gradient;
 pub mod grid;
 pub mod puffs;
 pub mod replace;
-pub mod sim;
 pub mod trace;
 pub mod wind_angle;
 
@@ -25,43 +24,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::ctrnn::Genome;
 use crate::error::Result;
-use crate::eval::EvalSetup;
 use crate::io::write_atomic;
-use crate::protocol::compare::fsm_factory;
-use crate::strategies::moth::{Moth, MothParams};
-use crate::strategies::StrategyKind;
-
-pub use sim::{simulate, simulate_all, Agent, Env, Odor, Replace, Step, World};
-
-/// The controller an analysis studies.
-#[derive(Clone, Debug)]
-pub enum Subject {
-    Ctrnn(Genome),
-    Moth(MothParams),
-    /// FSM-low or FSM-high with its parameters (None: built-in defaults).
-    Fsm(StrategyKind, Option<Vec<f32>>),
-}
-
-impl Subject {
-    pub fn kind(&self) -> StrategyKind {
-        match self {
-            Subject::Ctrnn(_) => StrategyKind::Ctrnn,
-            Subject::Moth(_) => StrategyKind::Moth,
-            Subject::Fsm(k, _) => *k,
-        }
-    }
-
-    /// A fresh agent for one run.
-    pub fn agent(&self, setup: &EvalSetup) -> Agent {
-        match self {
-            Subject::Ctrnn(g) => Agent::ctrnn(g, setup, None),
-            Subject::Moth(p) => Agent::Other(Box::new(Moth::new(*p))),
-            Subject::Fsm(k, genes) => Agent::Other(fsm_factory(*k, genes.clone())()),
-        }
-    }
-}
 
 /// Wraps an angle to (-pi, pi].
 pub fn wrap_pi(a: f64) -> f64 {
@@ -113,7 +77,6 @@ pub fn histogram_csv(counts: &[f64]) -> String {
     s
 }
 
-/// Writes `v` as pretty JSON.
 /// Writes an analysis result as JSON, with the provenance of the run (the
 /// analyses run on the CPU runner) beside its own keys.
 pub fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {

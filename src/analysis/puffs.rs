@@ -8,11 +8,11 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::sim::{MakeAgent, Puffs};
-use super::{simulate, write_json, Env, Odor, Step, World};
+use super::write_json;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Dots, Map, Series, PALETTE};
+use crate::strategies::{run_one, Env, MakeController, Odor, Puffs, Step, World};
 
 #[derive(Clone, Debug)]
 pub struct PuffOpts {
@@ -42,7 +42,7 @@ pub struct PuffReport {
     pub runs: Vec<PuffRun>,
 }
 
-pub fn puffs(setup: &EvalSetup, make: MakeAgent, o: &PuffOpts) -> PuffReport {
+pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffReport {
     let runs = o
         .levels
         .iter()
@@ -60,7 +60,7 @@ pub fn puffs(setup: &EvalSetup, make: MakeAgent, o: &PuffOpts) -> PuffReport {
                 world: World::Infinite,
             };
             let mut a = make(0);
-            let (_, steps) = simulate(setup, &o.spec, 0, &mut a, &env, true);
+            let (_, steps) = run_one(setup, &o.spec, a.as_mut(), &env, true);
             let first = steps.iter().position(|s| s.t >= o.t_first);
             let source = first.map(|k| [steps[k].x - p.offset, steps[k].y]);
             let puffs = steps

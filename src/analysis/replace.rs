@@ -1,20 +1,72 @@
-//! Which inputs matter (paper 4.2.3): on a shadow copy of the network, one
-//! sensory input (s1..s4) is replaced by its value at the same step of an
-//! independent run (another start of the same controller), or by a
-//! constant, while the robot's world is unchanged; P(d_T <= 6 m) and
-//! I(Q;O4)/H(Q) with and without the replacement, over the same starts.
+//! Which inputs matter (paper 3.2.3, 4.2.3): CTRNN inputs replaced while
+//! the robot's world is unchanged, P(d_T <= 6 m) and I(Q;O4)/H(Q) with and
+//! without the replacement, over the same starts.
+//!
+//! By default the replacement is the paper's test: the robot runs on the
+//! normal network, a copy of it runs on the replaced inputs, and only the
+//! copy's o4 is scored ([`ReplaceOn::Shadow`]), so every trajectory and P
+//! stay as evolved and only I/H can move. With [`ReplaceOn::Driving`] the
+//! network that sees the replaced inputs also drives the robot.
+//!
+//! What replaces an input ([`With`]): its value at the same step of an
+//! independent run (another start of the same controller), a constant, or
+//! one of the paper's three tests ([`PaperTest`]).
 
 use std::path::Path;
 use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::{simulate_all, write_json, Agent, Env, Replace};
+use super::write_json;
 use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::figures::{self, Series, PALETTE};
 use crate::rng;
+use crate::strategies::{run_all, Controller, CtrnnController, Env, Replace, ReplaceOn};
+
+/// The paper's replacements.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PaperTest {
+    /// s1 set to -1.0 where it is below 1.5 (paper 3.2.3: the detection of
+    /// a concentration increase stays, the baseline goes).
+    S1Baseline,
+    /// s2 set to -1.0 (paper 3.2.3).
+    S2Low,
+    /// s3 and s4 after t = 700 s replaced by their values 500 s earlier
+    /// (paper 4.2.3).
+    WindDelayed,
+}
+
+impl PaperTest {
+    fn label(self) -> &'static str {
+        match self {
+            PaperTest::S1Baseline => "s1 = -1 where s1 < 1.5",
+            PaperTest::S2Low => "s2 = -1",
+            PaperTest::WindDelayed => "s3 and s4 after 700 s from 500 s earlier",
+        }
+    }
+
+    fn replace(self) -> Replace {
+        match self {
+            PaperTest::S1Baseline => Replace::Below {
+                input: 0,
+                below: 1.5,
+                value: -1.0,
+            },
+            PaperTest::S2Low => Replace::Const {
+                input: 1,
+                value: -1.0,
+            },
+            PaperTest::WindDelayed => Replace::Delayed {
+                inputs: vec![2, 3],
+                after_s: 700.0,
+                lag_s: 500.0,
+            },
+        }
+    }
+}
 
 /// What replaces the input.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -24,6 +76,8 @@ pub enum With {
     Independent,
     /// A constant.
     Constant(f32),
+    /// One of the paper's tests (the inputs it names; `inputs` is unused).
+    Paper(PaperTest),
 }
 
 #[derive(Clone, Debug)]
@@ -32,14 +86,16 @@ pub struct ReplaceOpts {
     pub key: u32,
     pub start: StartMode,
     pub scenarios: Vec<u32>,
-    /// Input indices (0 = s1).
+    /// Input indices (0 = s1), replaced one at a time.
     pub inputs: Vec<usize>,
     pub with: With,
+    /// Which network sees the replaced inputs.
+    pub on: ReplaceOn,
 }
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
-    /// "none" (the network as evolved) or s1..s4.
+    /// "none" (the network as evolved), s1..s4, or the paper's test.
     pub input: String,
     pub p_within_6m: f64,
     pub mi_norm_mean: f64,
@@ -50,6 +106,8 @@ pub struct Row {
 #[derive(Clone, Debug, Serialize)]
 pub struct ReplaceReport {
     pub with: With,
+    /// The network that saw the replaced inputs.
+    pub network: ReplaceOn,
     pub runs: u32,
     pub rows: Vec<Row>,
     /// d_T of every run per row (same order as the starts), for plots.
@@ -70,8 +128,9 @@ fn row(input: String, r: &[crate::cost::RunResult]) -> Row {
 pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceReport {
     let plan = RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot);
     let env = Env::standard();
-    let plain = |_: usize| Agent::ctrnn(genome, setup, None);
-    let base = simulate_all(setup, &plan.runs, &plain, &env, false);
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let plain = |_: usize| Box::new(CtrnnController::new(genome, rs, cf)) as Box<dyn Controller>;
+    let base = run_all(setup, &plan.runs, &plain, &env, false);
     let mut rows = vec![row(
         "none".into(),
         &base.iter().map(|r| r.0).collect::<Vec<_>>(),
@@ -88,32 +147,54 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
             o.start,
             &setup.robot,
         );
-        simulate_all(setup, &p2.runs, &plain, &env, true)
+        run_all(setup, &p2.runs, &plain, &env, true)
     } else {
         Vec::new()
     };
-    for &input in &o.inputs {
-        let series: Vec<Arc<Vec<f32>>> = other
-            .iter()
-            .map(|(_, st)| Arc::new(st.iter().map(|s| s.s.expect("ctrnn")[input]).collect()))
-            .collect();
+    // (label, the replacement of run i)
+    type Case<'a> = (String, Box<dyn Fn(usize) -> Replace + Sync + 'a>);
+    let mut cases: Vec<Case> = Vec::new();
+    match o.with {
+        With::Paper(t) => cases.push((t.label().into(), Box::new(move |_| t.replace()))),
+        With::Constant(value) => {
+            for &input in &o.inputs {
+                cases.push((
+                    format!("s{}", input + 1),
+                    Box::new(move |_| Replace::Const { input, value }),
+                ));
+            }
+        }
+        With::Independent => {
+            for &input in &o.inputs {
+                let series: Vec<Arc<Vec<f32>>> = other
+                    .iter()
+                    .map(|(_, st)| {
+                        Arc::new(st.iter().map(|s| s.s.expect("a CTRNN")[input]).collect())
+                    })
+                    .collect();
+                cases.push((
+                    format!("s{}", input + 1),
+                    Box::new(move |i| Replace::Series {
+                        input,
+                        values: series[i].clone(),
+                    }),
+                ));
+            }
+        }
+    }
+    for (label, rep) in &cases {
         let make = |i: usize| {
-            let rep = match o.with {
-                With::Constant(value) => Replace::Const { input, value },
-                With::Independent => Replace::Series {
-                    input,
-                    values: series[i].clone(),
-                },
-            };
-            Agent::ctrnn(genome, setup, Some(rep))
+            Box::new(CtrnnController::new(genome, rs, cf).replacing(rep(i), o.on))
+                as Box<dyn Controller>
         };
-        let res = simulate_all(setup, &plan.runs, &make, &env, false);
+        let res = run_all(setup, &plan.runs, &make, &env, false);
         let rr: Vec<_> = res.iter().map(|r| r.0).collect();
-        rows.push(row(format!("s{}", input + 1), &rr));
+        rows.push(row(label.clone(), &rr));
         d_t.push(rr.iter().map(|r| r.d_t).collect());
     }
     ReplaceReport {
         with: o.with,
+        network: o.on,
         runs: o.runs,
         rows,
         d_t,
@@ -138,9 +219,15 @@ pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
         .enumerate()
         .map(|(i, (w, d))| Series {
             label: if w.input == "none" {
-                format!("as evolved: P = {:.3}", w.p_within_6m)
+                format!(
+                    "as evolved: P = {:.3}, I/H = {:.3}",
+                    w.p_within_6m, w.mi_norm_mean
+                )
             } else {
-                format!("{} replaced: P = {:.3}", w.input, w.p_within_6m)
+                format!(
+                    "{} replaced: P = {:.3}, I/H = {:.3}",
+                    w.input, w.p_within_6m, w.mi_norm_mean
+                )
             },
             color: PALETTE[i % PALETTE.len()],
             points: cdf(d),

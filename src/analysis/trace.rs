@@ -10,13 +10,13 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::{write_json, Step};
+use super::write_json;
 use crate::cost::RunResult;
 use crate::ctrnn::N_HID;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Colormap, Dots, Map, Panel, Raster, Series, PALETTE};
-use crate::strategies::StrategyKind;
+use crate::strategies::{Step, StrategyKind};
 
 pub const CSV_HEADER: &str =
     "t,x,y,psi,c,c_f,s1,s2,s3,s4,h1,h2,h3,h4,h5,h6,h7,h8,h9,h10,o1,o2,o3,o4,v,psi_dot,d";

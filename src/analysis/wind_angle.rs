@@ -9,13 +9,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::sim::MakeAgent;
-use super::{
-    angle_histogram, circular_stats_deg, finite, histogram_csv, simulate_all, write_json, Env,
-    Odor, World,
-};
+use super::{angle_histogram, circular_stats_deg, finite, histogram_csv, write_json};
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
+use crate::strategies::{run_all, Env, MakeController, Odor, World};
 
 #[derive(Clone, Debug)]
 pub struct WindAngleOpts {
@@ -45,14 +42,14 @@ pub struct WindAngle {
     pub angles: Vec<f64>,
 }
 
-pub fn wind_angle(setup: &EvalSetup, make: MakeAgent, o: &WindAngleOpts) -> WindAngle {
+pub fn wind_angle(setup: &EvalSetup, make: MakeController, o: &WindAngleOpts) -> WindAngle {
     let plan = RunPlan::round_robin(o.key, 0, 1, &[0], o.runs, StartMode::Random, &setup.robot);
     let env = Env {
         odor: Odor::Off,
         wind: Some([o.wind, 0.0]),
         world: World::Toroid,
     };
-    let runs = simulate_all(setup, &plan.runs, make, &env, true);
+    let runs = run_all(setup, &plan.runs, make, &env, true);
     let angles: Vec<f64> = runs
         .iter()
         .flat_map(|(_, steps)| steps.iter().filter(|s| s.t > o.t_min))

@@ -13,9 +13,7 @@ use super::args::{
 };
 use super::common::recorded_preset;
 use super::common::scenarios;
-use crate::analysis::{
-    self, gradient, grid, puffs, replace, simulate, trace, wind_angle, Env, Subject,
-};
+use crate::analysis::{gradient, grid, puffs, replace, trace, wind_angle};
 use crate::config::{Preset, PresetKind};
 use crate::ctrnn::Genome;
 use crate::error::Error;
@@ -23,11 +21,11 @@ use crate::eval::{EvalSetup, RunPlan, RunSpec};
 use crate::gpu::Backend;
 use crate::rng;
 use crate::strategies::params::MothFile;
-use crate::strategies::StrategyKind;
+use crate::strategies::{run_one, Env, Strategy, StrategyKind, World};
 
 /// A resolved subject: controller, setup and output folder.
 pub struct Resolved {
-    pub subject: Subject,
+    pub subject: Strategy,
     pub preset: Preset,
     pub setup: EvalSetup,
     pub out: PathBuf,
@@ -69,13 +67,13 @@ pub fn resolve_checked(
             None => "champion".into(),
         };
         (
-            Subject::Ctrnn(Genome::load(&path)?),
+            Strategy::Ctrnn(Genome::load(&path)?),
             recorded_preset(&path),
             what,
         )
     } else if let Some(p) = &a.genome {
         (
-            Subject::Ctrnn(Genome::load(p)?),
+            Strategy::Ctrnn(Genome::load(p)?),
             recorded_preset(p),
             p.file_name()
                 .map(|f| f.to_string_lossy().into_owned())
@@ -84,7 +82,7 @@ pub fn resolve_checked(
     } else if let Some(p) = &a.moth {
         let f = MothFile::load(p)?;
         (
-            Subject::Moth(f.body.params),
+            Strategy::Moth(f.body.params),
             PresetKind::from_name(&f.preset),
             "moth".into(),
         )
@@ -93,7 +91,7 @@ pub fn resolve_checked(
             FsmChoice::Low => (StrategyKind::FsmLow, PresetKind::Low),
             FsmChoice::High => (StrategyKind::FsmHigh, PresetKind::High),
         };
-        (Subject::Fsm(k, None), Some(p), k.name().into())
+        (Strategy::fsm(k, None), Some(p), k.name().into())
     } else {
         return Err(Error::Input(
             "name a controller: --run DIR (an evolve output folder), --genome FILE, --moth FILE or --fsm low|high"
@@ -169,7 +167,7 @@ pub fn trace(a: TraceArgs) -> Result<()> {
             x0: x,
             y0: y,
             psi0: psi,
-            stream: None,
+            stream: 0,
         },
         (None, seed) => {
             let key = rng::key_from_seed(seed.unwrap_or(1));
@@ -185,8 +183,8 @@ pub fn trace(a: TraceArgs) -> Result<()> {
             plan.runs[0]
         }
     };
-    let mut agent = r.subject.agent(&r.setup);
-    let (res, steps) = simulate(&r.setup, &spec, 0, &mut agent, &Env::standard(), true);
+    let mut ctrl = r.subject.controller(&r.setup);
+    let (res, steps) = run_one(&r.setup, &spec, ctrl.as_mut(), &Env::standard(), true);
     trace::write(
         &r.out,
         &r.setup,
@@ -235,7 +233,7 @@ fn print_json(v: &impl serde::Serialize) {
 
 fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
     let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let make = |_: usize| r.subject.controller(&r.setup);
     let w = wind_angle::wind_angle(
         &r.setup,
         &make,
@@ -266,7 +264,7 @@ fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
 
 fn grid_cmd(a: GridArgs) -> Result<()> {
     let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let make = |_: usize| r.subject.controller(&r.setup);
     let g = grid::grid(
         &r.setup,
         &make,
@@ -280,8 +278,8 @@ fn grid_cmd(a: GridArgs) -> Result<()> {
         },
     )?;
     let world = match a.world {
-        analysis::World::Toroid => "random toroid",
-        analysis::World::Infinite => "infinite world",
+        World::Toroid => "random toroid",
+        World::Infinite => "infinite world",
     };
     grid::write(
         &r.out,
@@ -297,7 +295,7 @@ fn grid_cmd(a: GridArgs) -> Result<()> {
 
 fn gradient_cmd(a: GradientArgs) -> Result<()> {
     let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let make = |_: usize| r.subject.controller(&r.setup);
     let g = gradient::gradient(
         &r.setup,
         &make,
@@ -324,7 +322,7 @@ fn gradient_cmd(a: GradientArgs) -> Result<()> {
 
 fn replace_cmd(a: ReplaceArgs) -> Result<()> {
     let r = resolve(&a.subject)?;
-    let Subject::Ctrnn(genome) = &r.subject else {
+    let Strategy::Ctrnn(genome) = &r.subject else {
         return Err(Error::Input(format!(
             "analyze replace needs a CTRNN (--run or --genome); {} has no network inputs",
             r.subject.kind()
@@ -345,24 +343,26 @@ fn replace_cmd(a: ReplaceArgs) -> Result<()> {
             start: a.start,
             scenarios: scenario_ids(&r),
             inputs,
-            with: match a.constant {
-                Some(v) => replace::With::Constant(v),
-                None => replace::With::Independent,
+            with: match (a.paper, a.constant) {
+                (Some(t), _) => replace::With::Paper(t),
+                (None, Some(v)) => replace::With::Constant(v),
+                (None, None) => replace::With::Independent,
             },
+            on: a.network,
         },
     );
-    replace::write(
-        &r.out,
-        &rep,
-        &format!("{}: one input replaced on a shadow network", r.label),
-    )?;
+    let what = match a.network {
+        crate::strategies::ReplaceOn::Shadow => "inputs replaced on a shadow network (o4 scored)",
+        crate::strategies::ReplaceOn::Driving => "inputs replaced on the driving network",
+    };
+    replace::write(&r.out, &rep, &format!("{}: {what}", r.label))?;
     print_json(&rep);
     Ok(())
 }
 
 fn puffs_cmd(a: PuffsArgs) -> Result<()> {
     let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let make = |_: usize| r.subject.controller(&r.setup);
     let plan = RunPlan::round_robin(
         r.key,
         0,

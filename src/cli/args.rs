@@ -556,7 +556,7 @@ pub enum AnalyzeCmd {
     Grid(GridArgs),
     /// Heading relative to the concentration gradient while in odor (paper Figs. 9, 19).
     Gradient(GradientArgs),
-    /// Replace one CTRNN input on a shadow network by an independent run's value or a constant (paper 4.2.3).
+    /// Replace CTRNN inputs on a shadow network (the robot drives on the normal one, the copy's o4 is scored): by an independent run's value, a constant, or the paper's tests (3.2.3, 4.2.3).
     Replace(ReplaceArgs),
     /// Artificial puffs without a plume, c = 30 and c = 75 (paper Fig. 21).
     Puffs(PuffsArgs),
@@ -585,8 +585,8 @@ pub struct GridArgs {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// toroid: the evolution's random toroid; infinite: one plume, no wrap.
-    #[arg(long, value_enum, default_value_t = crate::analysis::World::Toroid)]
-    pub world: crate::analysis::World,
+    #[arg(long, value_enum, default_value_t = crate::strategies::World::Toroid)]
+    pub world: crate::strategies::World,
 }
 
 #[derive(Args, Debug)]
@@ -620,6 +620,15 @@ pub struct ReplaceArgs {
     /// Replace by this constant instead of an independent run's value.
     #[arg(long, allow_hyphen_values = true)]
     pub constant: Option<f32>,
+    /// One of the paper's tests instead: s1-baseline (s1 = -1 where s1 < 1.5),
+    /// s2-low (s2 = -1), wind-delayed (s3, s4 after 700 s from 500 s earlier).
+    #[arg(long, value_enum, conflicts_with_all = ["input", "constant"])]
+    pub paper: Option<crate::analysis::replace::PaperTest>,
+    /// Which network sees the replaced inputs: shadow (the paper's test: a
+    /// copy whose o4 alone is scored; trajectories and P unchanged) or
+    /// driving (the replaced network drives the robot).
+    #[arg(long, value_enum, default_value_t = crate::strategies::ReplaceOn::Shadow)]
+    pub network: crate::strategies::ReplaceOn,
     /// Runs per row.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,

@@ -72,7 +72,8 @@ pub fn frames_bar(len: u64, msg: &str) -> ProgressBar {
     )
 }
 
-/// Loads (or generates into the cache) the scenarios `seeds` of `preset`.
+/// Loads (or generates into the cache) the scenarios `seeds` of `preset`
+/// (`plume::cache::load_all`), with a progress bar for each one generated.
 pub fn scenarios(
     preset: &Preset,
     seeds: &[u64],
@@ -82,29 +83,26 @@ pub fn scenarios(
     let dir: PathBuf = cache_dir
         .map(Path::to_path_buf)
         .unwrap_or_else(cache::default_dir);
-    let mut out = Vec::new();
-    for &seed in seeds {
-        let name = dir.join(cache::file_name(&preset.name, seed, &preset.plume));
-        let pb = frames_bar(
-            preset.plume.frames as u64,
-            &format!("scenario {} seed {seed}", preset.name),
-        );
-        if !name.exists() {
-            eprintln!(
-                "generating scenario {} seed {seed} into {}",
-                preset.name,
-                dir.display()
+    let mut bar: Option<(u64, ProgressBar)> = None;
+    let out = cache::load_all(&dir, preset, seeds, backend, &mut |seed, f, total| {
+        if bar.as_ref().is_none_or(|(s, _)| *s != seed) {
+            if let Some((_, pb)) = bar.take() {
+                pb.finish_and_clear();
+            }
+            let pb = frames_bar(
+                total as u64,
+                &format!("scenario {} seed {seed}", preset.name),
             );
-        } else {
-            pb.finish_and_clear();
+            bar = Some((seed, pb));
         }
-        let s = cache::load_or_generate(&dir, preset, seed, backend, |f, _| {
-            pb.set_position(f as u64)
-        })?;
+        if let Some((_, pb)) = &bar {
+            pb.set_position(f as u64);
+        }
+    });
+    if let Some((_, pb)) = bar {
         pb.finish_and_clear();
-        out.push(s);
     }
-    Ok(out)
+    Ok(out?)
 }
 
 /// Checks up front that `path` can be written, so a long computation is not lost.

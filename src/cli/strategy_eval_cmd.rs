@@ -11,11 +11,10 @@ use crate::config::Preset;
 use crate::error::Error;
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::gpu::Backend;
-use crate::protocol::compare::{fsm_factory, Factory};
-use crate::strategies::fsm::{FsmHigh, FsmHighParams};
-use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::fsm::FsmHighParams;
+use crate::strategies::moth::MothParams;
 use crate::strategies::params::{FsmFile, MothFile};
-use crate::strategies::{run_plan, Controller, StrategyKind};
+use crate::strategies::{run_plan, Strategy, StrategyKind};
 
 #[derive(Serialize)]
 struct Output<P: Serialize> {
@@ -38,9 +37,8 @@ fn evaluate<P: Serialize>(
     preset: &Preset,
     c: &StrategyEvalArgs,
     default_start: StartMode,
-    strategy: StrategyKind,
+    strategy: &Strategy,
     params: P,
-    make: Factory,
 ) -> Result<()> {
     let seeds: Vec<u64> = match c.scenario {
         ScenarioSet::Test => vec![preset.test_seed],
@@ -60,7 +58,8 @@ fn evaluate<P: Serialize>(
         start,
         &setup.robot,
     );
-    let res = run_plan(&setup, &plan, &|_| make());
+    let res = run_plan(&setup, &plan, &|_| strategy.controller(&setup));
+    let strategy = strategy.kind();
     let s = eval::summarize(&res);
     let out = Output {
         strategy,
@@ -107,14 +106,7 @@ pub fn moth_eval(a: MothEvalArgs) -> Result<()> {
             p
         }
     };
-    evaluate(
-        &preset,
-        &a.common,
-        StartMode::Plume,
-        StrategyKind::Moth,
-        p,
-        Box::new(move || Box::new(Moth::new(p)) as Box<dyn Controller>),
-    )
+    evaluate(&preset, &a.common, StartMode::Plume, &Strategy::Moth(p), p)
 }
 
 pub fn fsm_eval(a: FsmEvalArgs) -> Result<()> {
@@ -136,22 +128,20 @@ pub fn fsm_eval(a: FsmEvalArgs) -> Result<()> {
         }
         None => None,
     };
-    let name = want;
-    let mut make = fsm_factory(want, genes.clone());
+    let mut strategy = Strategy::fsm(want, genes.as_deref());
     if let Some(side) = a.side {
-        if name != StrategyKind::FsmHigh {
+        if want != StrategyKind::FsmHigh {
             return Err(
                 Error::Input("--side applies to FSM-high (preset high) only".into()).into(),
             );
         }
-        let p = FsmHighParams {
+        strategy = Strategy::FsmHigh(FsmHighParams {
             search_side: side,
             ..genes
                 .as_deref()
                 .map(FsmHighParams::from_genes)
                 .unwrap_or_default()
-        };
-        make = Box::new(move || Box::new(FsmHigh::new(p)) as Box<dyn Controller>);
+        });
     }
-    evaluate(&preset, &a.common, StartMode::Random, name, genes, make)
+    evaluate(&preset, &a.common, StartMode::Random, &strategy, genes)
 }

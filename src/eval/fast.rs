@@ -1,18 +1,18 @@
-//! The CPU backend's fast path: eight robots of one scenario stepped as one
-//! group in explicit 8-lane vectors ([`Simd`]: AVX2 intrinsics where the
-//! CPU has them, plain loops elsewhere). It computes exactly what the CPU
-//! twin of the kernel, `robot::Lanes::robots_step`, computes, operation for
-//! operation, so every result is bit-identical to the twin, to the scalar
+//! The CPU backend's fast path: a group of robots of one scenario (`V::L`
+//! lanes: 16 with the evaluator's `Pair` of 8-lane vectors) stepped as one
+//! in explicit vectors ([`Simd`]: AVX2 intrinsics where the CPU has them,
+//! plain loops elsewhere). The step's arithmetic is `robot::step`, the
+//! same generic functions the twin `robot::Lanes::robots_step` runs on
+//! `f32`, so every result is bit-identical to the twin, to the scalar
 //! backend and (on the software adapter) to the WGSL kernel (tested).
 //!
-//! Why not the twin itself: LLVM does not vectorise the twin's loops over
-//! lanes reliably (its 100 hidden-to-hidden multiply-adds became scalar
-//! code with the accumulators in memory: ~108 of ~260 cycles per
-//! robot-step, see `benches/step_parts.rs`). Here every value of the step
-//! is one vector (`[V; N_HID]` of them stay in registers), the gathers of
-//! the concentration frame and the wind grid are the only per-lane work,
-//! branches become selects, and the rare random toroid falls back to the
-//! scalar helper for the lanes that left the world.
+//! What is its own here: the gathers of the concentration frame and the
+//! wind grid (the only per-lane work), the accumulators as lane masks, the
+//! prefetch of the next frame, and the check that sends the rare lanes that
+//! left the world to the scalar toroid (`robot::toroid`). Every value of the
+//! step is one vector (`[V; N_HID]` of them stay in registers) and branches
+//! are selects, which LLVM does not reliably make of the twin's loops over
+//! lanes.
 
 // Index loops instead of iterator adaptors, `array::from_fn`, `map` or
 // `copy_from_slice`: those are not always inlined, and a call out of the
@@ -21,12 +21,12 @@
 #![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
 
 use super::simd::{Simd, MAX_L};
-use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
-use crate::fastmath::{atan2_approx, sincos_small, tanh_approx, PI};
+use crate::ctrnn::{N_GENES, N_HID, N_IN, N_OUT};
 use crate::plume::Scenario;
+use crate::robot::step::{self, StepConsts};
 use crate::robot::{toroid, Pose, RobotState, RobotStatic};
 
-/// Eight robots in vectors, their genomes transposed to `[gene][lane]`.
+/// `V::L` robots in vectors, their genomes transposed to `[gene][lane]`.
 #[derive(Clone)]
 pub struct FastLanes<V: Simd> {
     x: V,
@@ -63,16 +63,11 @@ pub struct Consts<V: Simd> {
     wnx2: V::I,
     wny2: V::I,
     wnx: V::I,
-    alpha: V,
-    one_m_alpha: V,
-    cf_floor: V,
-    c_max: V,
-    dt: V,
     near_r2: V,
-    v_max: V,
-    psi_dot_max: V,
     lo: V,
     hi: V,
+    /// The constants of the step's arithmetic (`robot::step`).
+    step: StepConsts<V>,
 }
 
 impl<V: Simd> Consts<V> {
@@ -102,16 +97,10 @@ impl<V: Simd> Consts<V> {
             wnx2: i(rs.wnx - 2),
             wny2: i(rs.wny - 2),
             wnx: i(rs.wnx),
-            alpha: c(rs.cf_alpha),
-            one_m_alpha: c(1.0 - rs.cf_alpha),
-            cf_floor: c(rs.cf_floor),
-            c_max: c(rs.c_max),
-            dt: c(rs.dt),
             near_r2: c(rs.near_r2),
-            v_max: c(rs.v_max),
-            psi_dot_max: c(rs.psi_dot_max),
             lo: c(-rs.border),
             hi: c(rs.area + rs.border),
+            step: StepConsts::new(rs),
         }
     }
 }
@@ -133,8 +122,8 @@ fn u32s<F: Fn(usize) -> u32>(f: F) -> [u32; MAX_L] {
 }
 
 impl<V: Simd> FastLanes<V> {
-    /// Loads robots `states` (1 to 8; missing lanes repeat the first, as the
-    /// twin does) with their genomes.
+    /// Loads robots `states` (1 to `V::L`; missing lanes repeat the first, as
+    /// the twin does) with their genomes.
     #[inline(always)]
     pub fn load(states: &[RobotState], genomes: &[&[f32]]) -> Self {
         assert!(!states.is_empty() && states.len() <= V::L && genomes.len() == states.len());
@@ -146,11 +135,10 @@ impl<V: Simd> FastLanes<V> {
             w[i] = V::load(&f32s(|l| g(l)[i]));
         }
         let mut h = [V::splat(0.0); N_HID];
-        let mut a = [V::splat(0.0); N_HID];
         for j in 0..N_HID {
             h[j] = V::load(&f32s(|l| st(l).h[j]));
-            a[j] = tanh_approx(h[j] + w[THETA_H + j]);
         }
+        let a = step::activations(&w, &h);
         let mut n = [V::isplat(0); 4];
         for q in 0..4 {
             n[q] = V::iload(&u32s(|l| st(l).n[q]));
@@ -208,7 +196,7 @@ impl<V: Simd> FastLanes<V> {
 
     /// One step at step index `k` over frame (`conc`, `wind` as x, y pairs)
     /// with the source at `src`: `robot::Lanes::robots_step` for `V::L`
-    /// lanes, as its five phases (each public, so `benches/step_parts.rs` can
+    /// lanes, in five phases (each public, so `benches/step_parts.rs` can
     /// time them one by one). `next` is frame k + 1, to prefetch.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
@@ -287,23 +275,11 @@ impl<V: Simd> FastLanes<V> {
         up
     }
 
-    /// Phase 1c: c_f from reading `cr`, then the CTRNN inputs s1..s4.
+    /// Phase 1c: c_f from reading `cr`, then the CTRNN inputs s1..s4
+    /// (`robot::step::inputs`).
     #[inline(always)]
     pub fn inputs(&mut self, c: &Consts<V>, cr: V, up: [V; 2]) -> [V; N_IN] {
-        let f = (c.alpha * self.cf + c.one_m_alpha * cr).max(c.cf_floor);
-        self.cf = f;
-        let (hx, hy) = (self.hx, self.hy);
-        let dot = hx * up[0] + hy * up[1];
-        let crs = hx * up[1] - hy * up[0];
-        let two = V::splat(2.0);
-        let one_f = V::splat(1.0);
-        let pi = V::splat(PI);
-        [
-            (cr - f) / f,
-            two * f / c.c_max - one_f,
-            two * atan2_approx(crs.abs(), dot) / pi - one_f,
-            two * atan2_approx(dot.abs(), crs) / pi - one_f,
-        ]
+        step::inputs(&c.step, cr, &mut self.cf, up, self.hx, self.hy)
     }
 
     /// Phases 3-5: the cost accumulators at the sensing position, the move
@@ -321,20 +297,9 @@ impl<V: Simd> FastLanes<V> {
         self.n[2] = V::iinc(self.n[2], V::and(q, no4));
         self.n[3] = V::iinc(self.n[3], V::and(q, o4));
         self.passed = V::ior1(self.passed, q);
-        let half = V::splat(0.5);
-        let one_f = V::splat(1.0);
-        let v = (o[2] + one_f) * half * c.v_max;
-        let wr = (o[1] - o[0]) * half * c.psi_dot_max;
-        let nx = x + v * hx * c.dt;
-        let ny = y + v * hy * c.dt;
-        let (ca, sa) = sincos_small(wr * c.dt);
-        let nhx = hx * ca - hy * sa;
-        let nhy = hx * sa + hy * ca;
-        let g = (V::splat(3.0) - (nhx * nhx + nhy * nhy)) * half;
-        self.hx = nhx * g;
-        self.hy = nhy * g;
-        self.x = nx;
-        self.y = ny;
+        let (v, psi_dot) = step::motors(&c.step, o);
+        let [nx, ny, nhx, nhy] = step::kinematics(&c.step, [x, y, hx, hy], v, psi_dot);
+        (self.x, self.y, self.hx, self.hy) = (nx, ny, nhx, nhy);
         let out = V::or(
             V::or(nx.gt(c.hi), nx.lt(c.lo)),
             V::or(ny.gt(c.hi), ny.lt(c.lo)),
@@ -368,43 +333,10 @@ impl<V: Simd> FastLanes<V> {
         self.y = V::load(&y);
     }
 
-    /// The CTRNN step: the twin's `Lanes::think`, one vector per neuron.
+    /// Phase 2: the CTRNN step (`robot::step::think`), one vector per neuron.
     #[inline(always)]
     pub fn think(&mut self, c: &Consts<V>, s: &[V; N_IN]) -> [V; N_OUT] {
-        let w = &*self.w;
-        let mut acc = [self.h[0].neg(); N_HID];
-        for i in 1..N_HID {
-            acc[i] = self.h[i].neg();
-        }
-        for j in 0..N_HID {
-            let aj = self.a[j];
-            for i in 0..N_HID {
-                acc[i] = acc[i] + w[W_HH + j * N_HID + i] * aj;
-            }
-        }
-        for (kk, &sk) in s.iter().enumerate() {
-            for i in 0..N_HID {
-                acc[i] = acc[i] + w[W_IN + kk * N_HID + i] * sk;
-            }
-        }
-        for i in 0..N_HID {
-            self.h[i] = self.h[i] + (c.dt * w[INV_TAU + i]) * acc[i];
-            self.a[i] = tanh_approx(self.h[i] + w[THETA_H + i]);
-        }
-        let mut z = [w[THETA_O]; N_OUT];
-        for i in 1..N_OUT {
-            z[i] = w[THETA_O + i];
-        }
-        for j in 0..N_HID {
-            let aj = self.a[j];
-            for i in 0..N_OUT {
-                z[i] = z[i] + w[W_HO + j * N_OUT + i] * aj;
-            }
-        }
-        for v in z.iter_mut() {
-            *v = tanh_approx(*v);
-        }
-        z
+        step::think(&c.step, &self.w, &mut self.h, &mut self.a, s)
     }
 }
 

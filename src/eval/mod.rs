@@ -11,7 +11,6 @@ pub mod gpu;
 pub mod plan;
 pub mod scalar;
 pub mod simd;
-pub mod trace;
 
 use std::sync::Arc;
 
@@ -106,21 +105,20 @@ impl EvalSetup {
 
     /// Initial robot states of a plan.
     pub fn initial_states(&self, plan: &RunPlan) -> Vec<RobotState> {
-        plan.runs
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                RobotState::start(
-                    r.x0,
-                    r.y0,
-                    r.psi0,
-                    r.genome,
-                    r.key,
-                    r.stream.unwrap_or(i as u32),
-                    self.robot.cf_init,
-                )
-            })
-            .collect()
+        plan.runs.iter().map(|r| self.start_state(r)).collect()
+    }
+
+    /// The state a run starts from.
+    pub fn start_state(&self, r: &RunSpec) -> RobotState {
+        RobotState::start(
+            r.x0,
+            r.y0,
+            r.psi0,
+            r.genome,
+            r.key,
+            r.stream,
+            self.robot.cf_init,
+        )
     }
 
     /// The cost components of a finished run.

@@ -1,6 +1,8 @@
-//! Run plans: which genome runs on which scenario from which start. Starts
-//! are drawn with the counter-based RNG from the plan's key, so a plan is a
-//! pure function of (key, sizes, start mode) on every backend.
+//! Run plans: which genome runs on which scenario from which start, with
+//! which stream of toroid draws. Starts are drawn with the counter-based RNG
+//! from the plan's key, and every run's stream is set by the builder, so a
+//! plan is a pure function of (key, sizes, start mode) on every backend, and
+//! an evaluator may batch or split its runs freely.
 
 use serde::{Deserialize, Serialize};
 
@@ -35,12 +37,17 @@ pub struct RunSpec {
     pub x0: f32,
     pub y0: f32,
     pub psi0: f32,
-    /// Entity of this run's toroid draws `(key, stream, step, TOROID_*)`;
-    /// `None`: the run's position in the plan. Common-random-number plans
-    /// give run slot r of every genome the same stream.
-    #[serde(default)]
-    pub stream: Option<u32>,
+    /// Entity of this run's toroid draws `(key, stream, step, TOROID_*)`.
+    /// Plans with their own draws per run number them by position; common
+    /// random numbers give run slot r of every genome stream r.
+    pub stream: u32,
 }
+
+/// Streams numbered by position in a batch ([`RunPlan::with_streams_from`])
+/// wrap at this count: the batches of `evolve` were once evaluated in chunks
+/// of 8192 runs that numbered their runs from 0, and the numbering is kept
+/// so those runs' results stay what they were.
+pub const STREAM_WRAP: usize = 8192;
 
 /// Run `i`'s start under `key`: uniform in the mode's box, heading in [-pi, pi].
 fn draw_start(key: u32, i: u32, b: [f32; 4]) -> (f32, f32, f32) {
@@ -67,7 +74,7 @@ pub struct RunPlan {
 impl RunPlan {
     /// `per_scenario` runs of each of `n_genomes` genomes on each of the
     /// scenarios `scenarios`, genome-major. Run i draws its start from
-    /// `(key, i, 0, START_*)`.
+    /// `(key, i, 0, START_*)` and its toroid from stream i.
     pub fn build(
         key: u32,
         n_genomes: u32,
@@ -82,7 +89,8 @@ impl RunPlan {
         for g in 0..n_genomes {
             for &s in scenarios {
                 for _ in 0..per_scenario {
-                    let (x0, y0, psi0) = draw_start(key, runs.len() as u32, b);
+                    let i = runs.len() as u32;
+                    let (x0, y0, psi0) = draw_start(key, i, b);
                     runs.push(RunSpec {
                         key,
                         genome: g,
@@ -90,7 +98,7 @@ impl RunPlan {
                         x0,
                         y0,
                         psi0,
-                        stream: None,
+                        stream: i,
                     });
                 }
             }
@@ -100,7 +108,9 @@ impl RunPlan {
 
     /// `runs` runs of each of `n_genomes` genomes, run r of a genome on
     /// scenario `scenarios[r % len]` (the paper's 2 runs per training scenario
-    /// for R = 6), genome-major; genome indices start at `genome0`.
+    /// for R = 6), genome-major; genome indices start at `genome0`. Run i of
+    /// the plan draws its start from `(key, i, 0, START_*)` and its toroid
+    /// from stream i.
     #[allow(clippy::too_many_arguments)]
     pub fn round_robin(
         key: u32,
@@ -115,7 +125,8 @@ impl RunPlan {
         let mut out = Vec::with_capacity(n_genomes as usize * runs as usize);
         for g in 0..n_genomes {
             for r in 0..runs {
-                let (x0, y0, psi0) = draw_start(key, g * runs + r, b);
+                let i = g * runs + r;
+                let (x0, y0, psi0) = draw_start(key, i, b);
                 out.push(RunSpec {
                     key,
                     genome: genome0 + g,
@@ -123,7 +134,7 @@ impl RunPlan {
                     x0,
                     y0,
                     psi0,
-                    stream: None,
+                    stream: i,
                 });
             }
         }
@@ -156,16 +167,25 @@ impl RunPlan {
                     x0,
                     y0,
                     psi0,
-                    stream: Some(r as u32),
+                    stream: r as u32,
                 });
             }
         }
         RunPlan { runs: out }
     }
 
-    /// Appends another plan's runs (their keys travel with them).
+    /// Appends another plan's runs (their keys and streams travel with them).
     pub fn extend(&mut self, other: RunPlan) {
         self.runs.extend(other.runs);
+    }
+
+    /// The plan as a part of a batch whose runs draw from streams numbered
+    /// by position: run i gets stream (first + i) mod [`STREAM_WRAP`].
+    pub fn with_streams_from(mut self, first: usize) -> RunPlan {
+        for (i, r) in self.runs.iter_mut().enumerate() {
+            r.stream = ((first + i) % STREAM_WRAP) as u32;
+        }
+        self
     }
 
     /// Run indices sorted by scenario, and the `(scenario, start, count)`
@@ -225,9 +245,14 @@ mod tests {
             assert_eq!(s.genome, 10 + i as u32 / 6);
             assert_eq!(
                 (s.x0, s.y0, s.psi0, s.scenario, s.stream),
-                (t.x0, t.y0, t.psi0, t.scenario, Some(i as u32 % 6))
+                (t.x0, t.y0, t.psi0, t.scenario, i as u32 % 6)
             );
         }
+        assert!(p.runs.iter().enumerate().all(|(i, s)| s.stream == i as u32));
+        let w =
+            RunPlan::round_robin(5, 0, 3, &[0], 4, StartMode::Random, &r).with_streams_from(8190);
+        let streams: Vec<u32> = w.runs.iter().map(|s| s.stream).collect();
+        assert_eq!(streams, [8190, 8191, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
         let q = RunPlan::build(5, 4, &[3], 250, StartMode::Plume, &r);
         for s in &q.runs {
             assert!((40.0..=60.0).contains(&s.x0) && (25.0..=55.0).contains(&s.y0));

@@ -86,3 +86,32 @@ pub fn load_or_generate(
     s.save(&path)?;
     Ok(s)
 }
+
+/// Loads (or generates into the cache `dir`) the scenarios `seeds` of
+/// `preset`, in order, saying on stderr which ones it generates;
+/// `progress(seed, frames done, total)` reports a generation's frames.
+pub fn load_all(
+    dir: &Path,
+    preset: &Preset,
+    seeds: &[u64],
+    backend: &Backend,
+    progress: &mut dyn FnMut(u64, u32, u32),
+) -> Result<Vec<Scenario>> {
+    let mut out = Vec::with_capacity(seeds.len());
+    for &seed in seeds {
+        if !dir
+            .join(file_name(&preset.name, seed, &preset.plume))
+            .exists()
+        {
+            eprintln!(
+                "generating scenario {} seed {seed} into {}",
+                preset.name,
+                dir.display()
+            );
+        }
+        out.push(load_or_generate(dir, preset, seed, backend, |f, total| {
+            progress(seed, f, total)
+        })?);
+    }
+    Ok(out)
+}

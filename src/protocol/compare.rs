@@ -8,9 +8,8 @@ use serde::Serialize;
 use crate::cost::RunResult;
 use crate::eval::{self, Evaluator, RunPlan, StartMode};
 use crate::rng;
-use crate::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
 use crate::strategies::moth::{Moth, MothParams};
-use crate::strategies::{run_plan, Controller, StrategyKind};
+use crate::strategies::{run_plan, Controller, Strategy, StrategyKind};
 
 /// One row of the comparison table.
 #[derive(Clone, Debug, Serialize)]
@@ -59,24 +58,6 @@ pub fn bootstrap_p(a: &[f64], b: &[f64], resamples: usize, key: u32) -> f64 {
         }
     }
     (count as f64 + 1.0) / (resamples as f64 + 1.0)
-}
-
-/// Builds a fresh controller.
-pub type Factory = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
-
-/// FSM `fsm` (with `genes`, or its defaults) as a controller factory.
-pub fn fsm_factory(fsm: StrategyKind, genes: Option<Vec<f32>>) -> Factory {
-    if fsm == StrategyKind::FsmHigh {
-        let p = genes
-            .map(|g| FsmHighParams::from_genes(&g))
-            .unwrap_or_default();
-        Box::new(move || Box::new(FsmHigh::new(p)) as Box<dyn Controller>)
-    } else {
-        let p = genes
-            .map(|g| FsmLowParams::from_genes(&g))
-            .unwrap_or_default();
-        Box::new(move || Box::new(FsmLow::new(p)) as Box<dyn Controller>)
-    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -161,7 +142,7 @@ pub fn compare(
     let key = rng::key_from_seed(seed);
     let mut rows = Vec::new();
     let mut records = Vec::new();
-    let fsm = fsm_factory(fsm_kind, fsm_genes);
+    let fsm = Strategy::fsm(fsm_kind, fsm_genes.as_deref());
     let mut ctrnn_plume = Vec::new();
     let mut moth_plume = Vec::new();
     for (i, start) in [StartMode::Plume, StartMode::Random]
@@ -198,7 +179,7 @@ pub fn compare(
             ctrnn_plume = rc.iter().map(|r| r.d_t).collect();
             moth_plume = rm.iter().map(|r| r.d_t).collect();
         }
-        let rf = run_plan(&setup, &plan, &|_| fsm());
+        let rf = run_plan(&setup, &plan, &|_| fsm.controller(&setup));
         rows.push(row(fsm_kind, start, &rf));
         keep(fsm_kind, &rf);
     }

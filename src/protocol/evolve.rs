@@ -25,9 +25,10 @@
 //!
 //! Every function here can step a block of the evolutions (`active`, an
 //! MPI rank's islands) with the results it gets in the whole batch: keys
-//! are per evolution, and runs without a fixed toroid stream (non-CRN
-//! plans, the test) get the stream they have in the whole batch
-//! ([`pin_streams`]).
+//! are per evolution, and runs with their own draws (non-CRN plans, the
+//! test) are given the toroid stream of their position in the whole batch
+//! when their plan is built (`RunPlan::with_streams_from`). How the
+//! evaluator then batches or chunks the runs changes nothing.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -120,7 +121,11 @@ fn genomes_of<'a>(genes: impl IntoIterator<Item = &'a Vec<f32>>) -> Result<Vec<G
 }
 
 /// The plan of `n` genomes (indices from `genome0`) under `key`: common
-/// random numbers when the run uses them, else every run its own draws.
+/// random numbers when the run uses them (run slot r: stream r), else
+/// every run its own draws, from the stream of its position in the whole
+/// batch, whose first run this plan's is at `first` (so a rank that plans
+/// only its block of the evolutions gives them the draws they have in the
+/// whole batch).
 #[allow(clippy::too_many_arguments)]
 fn plan_for(
     crn: bool,
@@ -131,22 +136,12 @@ fn plan_for(
     runs: u32,
     mode: StartMode,
     robot: &crate::config::RobotParams,
+    first: usize,
 ) -> RunPlan {
     if crn {
         RunPlan::common(key, genome0, n, scen, runs, mode, robot)
     } else {
-        RunPlan::round_robin(key, genome0, n, scen, runs, mode, robot)
-    }
-}
-
-/// Gives every run of `plan` without a toroid stream the one it has at
-/// position `offset + j` of a batch evaluated in chunks of
-/// `eval::CHUNK_RUNS` (the evaluator numbers a chunk's runs from 0): the
-/// same draws as before, now independent of what else is in the batch.
-pub fn pin_streams(plan: &mut RunPlan, offset: usize) {
-    for (j, r) in plan.runs.iter_mut().enumerate() {
-        r.stream
-            .get_or_insert(((offset + j) % eval::CHUNK_RUNS) as u32);
+        RunPlan::round_robin(key, genome0, n, scen, runs, mode, robot).with_streams_from(first)
     }
 }
 
@@ -158,16 +153,16 @@ pub fn generation_keys(cfg: &RunConfig, n: usize, g: u32) -> Vec<u32> {
         .collect()
 }
 
-/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`,
-/// `cfg.runs` runs each, CRN as `cfg.crn` says) in one batch; returns each
-/// set's per-genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]` means
-/// and the robot-steps simulated.
 /// Per set, per genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]`,
 /// and the robot-steps simulated.
 pub type SetCosts = (Vec<Vec<[f64; 6]>>, u64);
 
-/// A huge batch runs in chunks (`eval::CHUNK_RUNS`) with progress lines,
-/// and stops between chunks when `stop` is raised: then `Ok(None)`.
+/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`,
+/// `cfg.runs` runs each, CRN as `cfg.crn` says) in one batch; returns each
+/// set's per-genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]` means
+/// and the robot-steps simulated. A huge batch runs in chunks
+/// (`eval::CHUNK_RUNS`) with progress lines, and stops between chunks when
+/// `stop` is raised: then `Ok(None)`.
 pub fn evaluate_sets(
     ev: &mut dyn Evaluator,
     cfg: &RunConfig,
@@ -193,6 +188,7 @@ pub fn evaluate_sets_from(
     let mut genomes = Vec::new();
     let mut plan = RunPlan { runs: Vec::new() };
     let mut offsets = Vec::with_capacity(sets.len());
+    let per_set = sets.first().map_or(0, |s| s.len()) * cfg.runs as usize;
     for (set, &key) in sets.iter().zip(keys) {
         offsets.push(genomes.len());
         plan.extend(plan_for(
@@ -204,11 +200,10 @@ pub fn evaluate_sets_from(
             cfg.runs,
             StartMode::Random,
             &ev.setup().robot,
+            first * per_set + plan.len(),
         ));
         genomes.extend(genomes_of(set)?);
     }
-    let per_set = sets.first().map_or(0, |s| s.len()) * cfg.runs as usize;
-    pin_streams(&mut plan, first * per_set);
     let big = plan.len() > eval::CHUNK_RUNS;
     let mut within = |done: usize, total: usize| {
         if big {
@@ -578,7 +573,7 @@ pub fn post_and_test_of(
         // every evolution's genomes are counted (so later ones keep their
         // places), only the active ones' runs are planned
         if active.contains(&e) {
-            let mut p = plan_for(
+            plan.extend(plan_for(
                 cfg.crn,
                 key,
                 g0 as u32,
@@ -587,9 +582,8 @@ pub fn post_and_test_of(
                 cfg.post_runs,
                 StartMode::Random,
                 &ev.setup().robot,
-            );
-            pin_streams(&mut p, g0 * cfg.post_runs as usize);
-            plan.extend(p);
+                g0 * cfg.post_runs as usize,
+            ));
         }
         slots.push(slot);
     }
@@ -633,17 +627,18 @@ pub fn post_and_test_of(
         .into_iter()
         .enumerate()
         {
-            let mut p = RunPlan::round_robin(
-                rng::derive_key(k, tag),
-                i as u32,
-                1,
-                &[0],
-                cfg.test_runs,
-                mode,
-                &test.setup().robot,
+            tplan.extend(
+                RunPlan::round_robin(
+                    rng::derive_key(k, tag),
+                    i as u32,
+                    1,
+                    &[0],
+                    cfg.test_runs,
+                    mode,
+                    &test.setup().robot,
+                )
+                .with_streams_from((2 * e + j) * per),
             );
-            pin_streams(&mut p, (2 * e + j) * per);
-            tplan.extend(p);
         }
     }
     let mut between = |done: usize, _: usize| {

@@ -1,10 +1,10 @@
-//! The `robots_step` kernel in one place: its WGSL (`shaders/robots_step.wgsl`
-//! with `shaders/common/robot_types.wgsl`, assembled by `gpu::shaders`), its
-//! CPU twin of the same name ([`Lanes::robots_step`], over `L` lanes: L = 1 for
-//! traces and controllers, L = 8 for the vectorised CPU backend), the uniform
-//! and storage structs both sides share ([`RobotStatic`], [`RobotChunk`],
-//! [`RobotState`]; layouts checked against naga's reflection in a test), its
-//! bind group layout and its GPU driver ([`RobotsStepGpu`]).
+//! The `robots_step` kernel: its WGSL (`shaders/robots_step.wgsl` with
+//! `shaders/common/robot_types.wgsl`, assembled by `gpu::shaders`), its CPU
+//! twin of the same name ([`Lanes::robots_step`], over `L` robots stepped
+//! one after the other with the phases of `super::step`: L = 1 for the
+//! scalar backend, L = `eval::cpu::LANES` (16) in the per-part bench), its
+//! bind group layout and its GPU driver ([`RobotsStepGpu`]). The structs
+//! both sides share are `super::types`.
 //!
 //! Bindings (group 0): 0 `rs: RobotStatic` (uniform), 1 `ch: RobotChunk`
 //! (uniform, dynamic offset: one slot per chunk and scenario), 2 `genomes`
@@ -13,156 +13,20 @@
 //! One invocation per robot, `WORKGROUP_SIZE` per workgroup; the time loop is
 //! chunked in `CHUNK_STEPS` steps per dispatch so no GPU watchdog fires.
 
-// Index loops mirror the WGSL kernel line for line (and vectorise over lanes).
-#![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
-
 use std::sync::Arc;
 
-use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use super::{accumulate, act, ctrnn_inputs, sense_reading, sense_upwind, Pose};
-use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
+use super::step::{self, StepConsts};
+use super::types::{FrameView, RobotChunk, RobotState, RobotStatic, CHUNK_STEPS};
+use super::world::{accumulate, sense_reading, sense_upwind, Pose};
+use crate::ctrnn::{N_GENES, N_HID};
 use crate::error::{Error, Result};
-use crate::fastmath::tanh_approx;
 use crate::gpu::{layout_entry, shaders, GpuContext, PassTimer};
 use crate::plume::gpu::GpuScenario;
 use crate::plume::{Scenario, ScenarioInfo};
 
-/// Steps per dispatch.
-pub const CHUNK_STEPS: u32 = 100;
-
-/// Parameters of a whole batch (uniform binding 0).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct RobotStatic {
-    pub thr: u32,
-    pub nx: u32,
-    pub ny: u32,
-    pub wnx: u32,
-    pub wny: u32,
-    pub cell: f32,
-    pub area: f32,
-    pub border: f32,
-    pub dt: f32,
-    pub wx0: f32,
-    pub wy0: f32,
-    pub wdx: f32,
-    pub v_max: f32,
-    pub psi_dot_max: f32,
-    pub cf_alpha: f32,
-    pub c_max: f32,
-    pub near_r2: f32,
-    pub cf_floor: f32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-}
-
-/// Parameters of one dispatch (uniform binding 1, dynamic offset): steps
-/// `k0..k1` of robots `robot0..robot0 + count`, all of one scenario, whose
-/// source is at (`src_x`, `src_y`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
-pub struct RobotChunk {
-    pub k0: u32,
-    pub k1: u32,
-    pub robot0: u32,
-    pub count: u32,
-    pub src_x: f32,
-    pub src_y: f32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-}
-
-impl RobotChunk {
-    /// A chunk over steps `k0..k1` of `count` robots of `scenario`.
-    pub fn new(k0: u32, k1: u32, robot0: u32, count: u32, scenario: &Scenario) -> RobotChunk {
-        Self::of(k0, k1, robot0, count, &scenario.info)
-    }
-
-    /// The same from the scenario's description only.
-    pub fn of(k0: u32, k1: u32, robot0: u32, count: u32, info: &ScenarioInfo) -> RobotChunk {
-        let [src_x, src_y] = info.source;
-        RobotChunk {
-            k0,
-            k1,
-            robot0,
-            count,
-            src_x,
-            src_y,
-            ..Default::default()
-        }
-    }
-
-    pub fn source(&self) -> [f32; 2] {
-        [self.src_x, self.src_y]
-    }
-}
-
-/// One robot's state between dispatches (storage). `(key, entity)` name the
-/// robot's RNG stream for its toroid draws.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
-pub struct RobotState {
-    pub x: f32,
-    pub y: f32,
-    pub hx: f32,
-    pub hy: f32,
-    pub cf: f32,
-    pub c_sum: u32,
-    pub genome: u32,
-    pub passed: u32,
-    /// Step counts of (Q, O4): index q * 2 + o.
-    pub n: [u32; 4],
-    pub h: [f32; N_HID],
-    pub entity: u32,
-    /// The run's RNG key (each run may carry its own, e.g. one per evolution).
-    pub key: u32,
-}
-
-impl RobotState {
-    pub fn start(
-        x: f32,
-        y: f32,
-        psi: f32,
-        genome: u32,
-        key: u32,
-        entity: u32,
-        cf_init: f32,
-    ) -> RobotState {
-        RobotState {
-            x,
-            y,
-            hx: (psi as f64).cos() as f32,
-            hy: (psi as f64).sin() as f32,
-            cf: cf_init,
-            genome,
-            entity,
-            key,
-            ..Default::default()
-        }
-    }
-}
-
-/// A scenario frame as the robots see it.
-#[derive(Clone, Copy)]
-pub struct FrameView<'a> {
-    pub conc: &'a [u8],
-    pub wind: &'a [[f32; 2]],
-}
-
-/// Per-step outputs, for traces.
-#[derive(Clone, Copy, Debug)]
-pub struct StepOut<const L: usize> {
-    pub c: [f32; L],
-    pub s: [[f32; L]; N_IN],
-    pub o: [[f32; L]; N_OUT],
-    pub v: [f32; L],
-    pub w: [f32; L],
-}
-
-/// `L` robots in structure-of-arrays form with their genomes transposed to
-/// `[gene][lane]`, so every loop over lanes vectorises.
+/// `L` robots with their genomes, each lane a robot of its own.
 #[derive(Clone)]
 pub struct Lanes<const L: usize> {
     pub x: [f32; L],
@@ -173,12 +37,12 @@ pub struct Lanes<const L: usize> {
     pub c_sum: [u32; L],
     pub passed: [u32; L],
     pub n: [[u32; L]; 4],
-    pub h: [[f32; L]; N_HID],
+    pub h: [[f32; N_HID]; L],
     /// tanh(h + theta) of the current state (derived; recomputed on load).
-    pub a: [[f32; L]; N_HID],
+    pub a: [[f32; N_HID]; L],
     pub entity: [u32; L],
     pub key: [u32; L],
-    pub w: Box<[[f32; L]; N_GENES]>,
+    pub w: Box<[[f32; N_GENES]; L]>,
 }
 
 impl<const L: usize> Lanes<L> {
@@ -186,15 +50,15 @@ impl<const L: usize> Lanes<L> {
     /// their genomes.
     pub fn load(states: &[RobotState], genomes: &[&[f32]]) -> Self {
         assert!(!states.is_empty() && states.len() <= L);
-        let st = |l: usize| &states[l.min(states.len() - 1)];
-        let mut w = Box::new([[0f32; L]; N_GENES]);
-        for (l, _) in (0..L).enumerate() {
-            let g = genomes[l.min(states.len() - 1)];
-            for (i, wi) in w.iter_mut().enumerate() {
-                wi[l] = g[i];
-            }
+        let last = states.len() - 1;
+        let st = |l: usize| &states[l.min(last)];
+        let mut w = Box::new([[0f32; N_GENES]; L]);
+        for (l, wl) in w.iter_mut().enumerate() {
+            wl.copy_from_slice(&genomes[l.min(last)][..N_GENES]);
         }
-        let mut lanes = Lanes {
+        let h: [[f32; N_HID]; L] = std::array::from_fn(|l| st(l).h);
+        let a = std::array::from_fn(|l| step::activations(&w[l], &h[l]));
+        Lanes {
             x: std::array::from_fn(|l| st(l).x),
             y: std::array::from_fn(|l| st(l).y),
             hx: std::array::from_fn(|l| st(l).hx),
@@ -203,23 +67,11 @@ impl<const L: usize> Lanes<L> {
             c_sum: std::array::from_fn(|l| st(l).c_sum),
             passed: std::array::from_fn(|l| st(l).passed),
             n: std::array::from_fn(|q| std::array::from_fn(|l| st(l).n[q])),
-            h: std::array::from_fn(|j| std::array::from_fn(|l| st(l).h[j])),
-            a: [[0.0; L]; N_HID],
+            h,
+            a,
             entity: std::array::from_fn(|l| st(l).entity),
             key: std::array::from_fn(|l| st(l).key),
             w,
-        };
-        lanes.refresh_activations();
-        lanes
-    }
-
-    /// a = tanh(h + theta): the WGSL kernel does the same at every dispatch start.
-    #[inline(always)]
-    pub fn refresh_activations(&mut self) {
-        for j in 0..N_HID {
-            for l in 0..L {
-                self.a[j][l] = tanh_approx(self.h[j][l] + self.w[THETA_H + j][l]);
-            }
         }
     }
 
@@ -236,113 +88,38 @@ impl<const L: usize> Lanes<L> {
             for q in 0..4 {
                 s.n[q] = self.n[q][l];
             }
-            for j in 0..N_HID {
-                s.h[j] = self.h[j][l];
-            }
+            s.h = self.h[l];
         }
-    }
-
-    /// The CTRNN step from inputs `s`: Euler update of the hidden state, new
-    /// activations, outputs o1..o4.
-    #[inline(always)]
-    pub fn think(&mut self, rs: &RobotStatic, s: &[[f32; L]; N_IN]) -> [[f32; L]; N_OUT] {
-        let w = &*self.w;
-        let mut acc = [[0f32; L]; N_HID];
-        for i in 0..N_HID {
-            for l in 0..L {
-                acc[i][l] = -self.h[i][l];
-            }
-        }
-        for j in 0..N_HID {
-            for i in 0..N_HID {
-                for l in 0..L {
-                    acc[i][l] += w[W_HH + j * N_HID + i][l] * self.a[j][l];
-                }
-            }
-        }
-        for (kk, sk) in s.iter().enumerate() {
-            for i in 0..N_HID {
-                for l in 0..L {
-                    acc[i][l] += w[W_IN + kk * N_HID + i][l] * sk[l];
-                }
-            }
-        }
-        for i in 0..N_HID {
-            for l in 0..L {
-                self.h[i][l] += (rs.dt * w[INV_TAU + i][l]) * acc[i][l];
-                self.a[i][l] = tanh_approx(self.h[i][l] + w[THETA_H + i][l]);
-            }
-        }
-        let mut o = [[0f32; L]; N_OUT];
-        for i in 0..N_OUT {
-            let mut z = [0f32; L];
-            for l in 0..L {
-                z[l] = w[THETA_O + i][l];
-            }
-            for j in 0..N_HID {
-                for l in 0..L {
-                    z[l] += w[W_HO + j * N_OUT + i][l] * self.a[j][l];
-                }
-            }
-            for l in 0..L {
-                o[i][l] = tanh_approx(z[l]);
-            }
-        }
-        o
     }
 
     /// The CPU twin of the `robots_step` kernel: one step, at step index `k`
     /// over `frame`, of every lane (the kernel runs this for k in
     /// `ch.k0..ch.k1`; see the module docs of `robot` for the order).
     #[inline(always)]
-    pub fn robots_step(
-        &mut self,
-        rs: &RobotStatic,
-        ch: &RobotChunk,
-        frame: FrameView<'_>,
-        k: u32,
-    ) -> StepOut<L> {
-        // 1. sense
-        let mut c = [0f32; L];
-        let mut s = [[0f32; L]; N_IN];
+    pub fn robots_step(&mut self, rs: &RobotStatic, ch: &RobotChunk, frame: FrameView<'_>, k: u32) {
+        let c = StepConsts::<f32>::new(rs);
         for l in 0..L {
-            let r = sense_reading(rs, frame.conc, self.x[l], self.y[l]);
+            // 1. sense
+            let (x, y) = (self.x[l], self.y[l]);
+            let r = sense_reading(rs, frame.conc, x, y);
             self.c_sum[l] += r;
-            c[l] = r as f32;
-            let u = sense_upwind(rs, frame.wind, self.x[l], self.y[l]);
-            let si = ctrnn_inputs(rs, c[l], &mut self.cf[l], u, self.hx[l], self.hy[l]);
-            for (sj, v) in s.iter_mut().zip(si) {
-                sj[l] = v;
-            }
-        }
-        // 2. CTRNN
-        let o = self.think(rs, &s);
-        // 3. accumulate, 4. act, 5. toroid
-        let mut v = [0f32; L];
-        let mut wr = [0f32; L];
-        for l in 0..L {
-            let q = accumulate(
-                rs,
-                ch.source(),
-                self.x[l],
-                self.y[l],
-                o[3][l] >= 0.0,
-                &mut self.n,
-                l,
-            );
+            let up = sense_upwind(rs, frame.wind, x, y);
+            let s = step::inputs(&c, r as f32, &mut self.cf[l], up, self.hx[l], self.hy[l]);
+            // 2. CTRNN
+            let o = step::think(&c, &self.w[l], &mut self.h[l], &mut self.a[l], &s);
+            // 3. accumulate, 4. act, 5. toroid
+            let q = accumulate(rs, ch.source(), x, y, o[3] >= 0.0, &mut self.n, l);
             self.passed[l] |= q;
-            v[l] = (o[2][l] + 1.0) * 0.5 * rs.v_max;
-            wr[l] = (o[1][l] - o[0][l]) * 0.5 * rs.psi_dot_max;
+            let (v, psi_dot) = step::motors(&c, &o);
             let mut p = Pose {
-                x: self.x[l],
-                y: self.y[l],
+                x,
+                y,
                 hx: self.hx[l],
                 hy: self.hy[l],
             };
-            act(rs, &mut p, v[l], wr[l], self.key[l], self.entity[l], k);
+            step::act(rs, &c, &mut p, v, psi_dot, self.key[l], self.entity[l], k);
             (self.x[l], self.y[l], self.hx[l], self.hy[l]) = (p.x, p.y, p.hx, p.hy);
         }
-        StepOut { c, s, o, v, w: wr }
     }
 }
 

@@ -1,14 +1,12 @@
 //! The analyses (`gpuevo::analysis`) on short configurations, checking
 //! numbers with scripted controllers whose answer is known.
 
-use gpuevo::analysis::{
-    self, gradient, grid, replace, simulate_all, trace, wind_angle, Agent, Env, World,
-};
+use gpuevo::analysis::{self, gradient, grid, replace, trace, wind_angle};
 use gpuevo::config::{Preset, PresetKind};
 use gpuevo::ctrnn::{random_genomes, Genome, N_HID, W_IN};
 use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel};
-use gpuevo::strategies::{Act, Controller, Obs};
+use gpuevo::strategies::{run_all, Act, Controller, CtrnnController, Env, Obs, ReplaceOn, World};
 
 use crate::common::{assert_user_error, gpuevo};
 
@@ -66,14 +64,21 @@ fn probe_runner_equals_batch_backend() {
     let batch = CpuEvaluator::new(setup.clone())
         .evaluate(&genomes, &plan)
         .unwrap();
-    let make = |i: usize| Agent::ctrnn(&genomes[plan.runs[i].genome as usize], &setup, None);
-    let probe: Vec<_> = simulate_all(&setup, &plan.runs, &make, &Env::standard(), true)
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let make = |i: usize| {
+        Box::new(CtrnnController::new(
+            &genomes[plan.runs[i].genome as usize],
+            rs,
+            cf,
+        )) as Box<dyn Controller>
+    };
+    let probe: Vec<_> = run_all(&setup, &plan.runs, &make, &Env::standard(), true)
         .into_iter()
         .map(|r| r.0)
         .collect();
     assert_eq!(batch, probe);
     // the trace CSV has the documented columns, one row per step
-    let (_, steps) = &simulate_all(&setup, &plan.runs[..1], &make, &Env::standard(), true)[0];
+    let (_, steps) = &run_all(&setup, &plan.runs[..1], &make, &Env::standard(), true)[0];
     let csv = trace::csv(steps);
     let mut lines = csv.lines();
     assert_eq!(
@@ -88,7 +93,8 @@ fn probe_runner_equals_batch_backend() {
 fn wind_angle_histogram_peaks_at_the_held_angle() {
     let setup = setup_with(|_| {});
     for target_deg in [-50.0f32, 70.0] {
-        let make = |_: usize| Agent::Other(Box::new(HoldWindAngle(target_deg.to_radians())));
+        let make =
+            |_: usize| Box::new(HoldWindAngle(target_deg.to_radians())) as Box<dyn Controller>;
         let r = wind_angle::wind_angle(
             &setup,
             &make,
@@ -136,10 +142,10 @@ fn gradient_angle_of_a_ramp() {
         (std::f32::consts::FRAC_PI_2, 90.0),
     ] {
         let make = |_: usize| {
-            Agent::Other(Box::new(DriveAt {
+            Box::new(DriveAt {
                 heading: Some(heading),
                 v: 0.05,
-            }))
+            }) as Box<dyn Controller>
         };
         let g = gradient::gradient(
             &setup,
@@ -164,7 +170,7 @@ fn gradient_angle_of_a_ramp() {
 fn upwind_driver_succeeds_in_a_band_downwind_of_the_source() {
     let setup = setup_with(|_| {});
     let v = 0.1;
-    let make = |_: usize| Agent::Other(Box::new(DriveAt { heading: None, v }));
+    let make = |_: usize| Box::new(DriveAt { heading: None, v }) as Box<dyn Controller>;
     let g = grid::grid(
         &setup,
         &make,
@@ -233,6 +239,7 @@ fn replacing_an_ignored_input_changes_nothing() {
                 scenarios: vec![0],
                 inputs: vec![2, 3],
                 with,
+                on: ReplaceOn::Driving,
             },
         );
         assert_eq!(r.rows.len(), 3);
@@ -295,7 +302,7 @@ impl Controller for UpwindWhileOdor {
 fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
     use gpuevo::analysis::puffs;
     let setup = setup_with(|_| {});
-    let make = |_: usize| Agent::Other(Box::new(UpwindWhileOdor));
+    let make = |_: usize| Box::new(UpwindWhileOdor) as Box<dyn Controller>;
     let spec = gpuevo::eval::RunSpec {
         key: 1,
         genome: 0,
@@ -303,7 +310,7 @@ fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
         x0: 40.0,
         y0: 40.0,
         psi0: 0.0,
-        stream: None,
+        stream: 0,
     };
     let r = puffs::puffs(
         &setup,

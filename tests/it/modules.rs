@@ -47,14 +47,24 @@ const FOLDERS: &[(&str, &[&str])] = &[
         "plume",
         &["mod", "scenario", "cpu", "gpu", "cache", "stats", "render"],
     ),
-    ("robot", &["robots_step", "mod"]),
+    ("robot", &["mod", "types", "world", "step", "robots_step"]),
     (
         "eval",
+        &["plan", "simd", "fast", "mod", "cpu", "gpu", "scalar"],
+    ),
+    (
+        "strategies",
         &[
-            "plan", "simd", "fast", "mod", "cpu", "gpu", "scalar", "trace",
+            "mod",
+            "controller",
+            "moth",
+            "fsm",
+            "params",
+            "ctrnn",
+            "strategy",
+            "runner",
         ],
     ),
-    ("strategies", &["mod", "moth", "fsm", "params"]),
     (
         "protocol",
         &[
@@ -75,7 +85,6 @@ const FOLDERS: &[(&str, &[&str])] = &[
     (
         "analysis",
         &[
-            "sim",
             "mod",
             "trace",
             "wind_angle",

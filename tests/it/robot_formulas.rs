@@ -1,12 +1,53 @@
 //! Hand-computed checks of the robot's formulas on synthetic scenarios
 //! (uniform odor, uniform wind): sensors, filter, CTRNN step, kinematics,
-//! toroid wrap, cost accumulators.
+//! toroid wrap, cost accumulators. The records come from the scalar runner
+//! (`strategies::run_one`), which gives the batch backends' results.
 
 use gpuevo::config::Preset;
-use gpuevo::ctrnn::{self, Genome, N_GENES};
-use gpuevo::eval::{trace, EvalSetup, RunPlan, RunSpec};
+use gpuevo::ctrnn::{self, Genome, N_GENES, N_HID};
+use gpuevo::eval::{EvalSetup, RunPlan, RunSpec};
 use gpuevo::plume::{PlumeModel, Scenario};
 use gpuevo::robot::RobotState;
+use gpuevo::strategies::{run_one, CtrnnController, Env};
+
+/// One recorded step of a CTRNN run (state before moving; `h`: the hidden
+/// activations tanh(y + theta) after the step).
+struct Rec {
+    x: f32,
+    y: f32,
+    psi: f32,
+    c: f32,
+    s: [f32; 4],
+    h: [f32; N_HID],
+    o: [f32; 4],
+    v: f32,
+    psi_dot: f32,
+}
+
+/// Every step of run `run` of `plan`.
+fn trace(setup: &EvalSetup, genomes: &[Genome], plan: &RunPlan, run: usize) -> Vec<Rec> {
+    let spec = &plan.runs[run];
+    let mut c = CtrnnController::new(
+        &genomes[spec.genome as usize],
+        setup.robot_static(),
+        setup.robot.cf_init,
+    );
+    run_one(setup, spec, &mut c, &Env::standard(), true)
+        .1
+        .into_iter()
+        .map(|s| Rec {
+            x: s.x,
+            y: s.y,
+            psi: s.psi,
+            c: s.c,
+            s: s.s.unwrap(),
+            h: s.h.unwrap(),
+            o: s.o.unwrap(),
+            v: s.v,
+            psi_dot: s.psi_dot,
+        })
+        .collect()
+}
 
 /// A scenario of `frames` frames with concentration `c` everywhere in the plume
 /// area and wind (wx, wy) everywhere.
@@ -37,7 +78,7 @@ fn one_run(x0: f32, y0: f32, psi0: f32) -> RunPlan {
             x0,
             y0,
             psi0,
-            stream: None,
+            stream: 0,
         }],
     }
 }
@@ -52,7 +93,7 @@ fn genome(f: impl Fn(&mut Vec<f32>)) -> Genome {
 fn sensors_by_hand() {
     // c = 100 everywhere, wind blowing toward +x at 1 m/s, robot heading +x (downwind).
     let st = setup(uniform(100, 1.0, 0.0, 4), 4, 0);
-    let t = trace::trace(&st, &[genome(|_| {})], &one_run(40.0, 40.0, 0.0), 0);
+    let t = trace(&st, &[genome(|_| {})], &one_run(40.0, 40.0, 0.0), 0);
     let cf = 0.9f32 * 1.0 + 0.1 * 100.0; // updated right after c
     assert_eq!(t[0].c, 100.0);
     assert!(
@@ -73,7 +114,7 @@ fn sensors_by_hand() {
 
     // Robot heading +y (psi = pi/2): upwind vector (-1, 0) is 90 deg from the
     // heading (s3 = 0) and 0 deg from heading + 90 deg (s4 = -1).
-    let t = trace::trace(
+    let t = trace(
         &st,
         &[genome(|_| {})],
         &one_run(40.0, 40.0, std::f32::consts::FRAC_PI_2),
@@ -87,7 +128,7 @@ fn sensors_by_hand() {
 
     // Heading 45 deg into the wind (psi = 135 deg: upwind is 180 deg): |diff| = 45 deg
     // -> s3 = 2 * (pi/4) / pi - 1 = -0.5; heading + 90 = 225 deg: |diff| = 45 deg -> s4 = -0.5.
-    let t = trace::trace(
+    let t = trace(
         &st,
         &[genome(|_| {})],
         &one_run(40.0, 40.0, 0.75 * std::f32::consts::PI),
@@ -101,13 +142,13 @@ fn sensors_by_hand() {
 
     // Threshold: c = 15 < C_thr = 20 reads 0, so c_f decays and s1 = -1.
     let st = setup(uniform(15, 1.0, 0.0, 3), 3, 20);
-    let t = trace::trace(&st, &[genome(|_| {})], &one_run(40.0, 40.0, 0.0), 0);
+    let t = trace(&st, &[genome(|_| {})], &one_run(40.0, 40.0, 0.0), 0);
     assert_eq!(t[0].c, 0.0);
     assert!((t[0].s[0] + 1.0).abs() < 1e-6);
     assert!((t[0].s[1] - (2.0 * 0.9 / 255.0 - 1.0)).abs() < 1e-6);
     // Outside the plume area (border) the concentration is 0.
     let st = setup(uniform(100, 1.0, 0.0, 3), 3, 0);
-    let t = trace::trace(&st, &[genome(|_| {})], &one_run(-10.0, 40.0, 0.0), 0);
+    let t = trace(&st, &[genome(|_| {})], &one_run(-10.0, 40.0, 0.0), 0);
     assert_eq!(t[0].c, 0.0);
 }
 
@@ -125,21 +166,24 @@ fn ctrnn_step_and_kinematics_by_hand() {
         g[ctrnn::THETA_O] = -1.0;
         g[ctrnn::THETA_O + 1] = 1.0;
     });
-    let t = trace::trace(&st, std::slice::from_ref(&g), &one_run(30.0, 30.0, 0.0), 0);
+    let t = trace(&st, std::slice::from_ref(&g), &one_run(30.0, 30.0, 0.0), 0);
     // by hand in f64
     let cf = 0.9 + 0.1 * 50.0;
     let s1: f64 = (50.0 - cf) / cf;
     let a0 = (0.0f64 + 0.2).tanh(); // activation of the initial state y = 0
     let y0 = 0.0 + 0.5 * 0.8 * (-0.0 + 1.0 * a0 + 0.5 * s1);
+    let a_new = (y0 + 0.2).tanh();
     assert!(
-        (t[0].h[0] as f64 - y0).abs() < 1e-5,
-        "y0 {} vs {y0}",
+        (t[0].h[0] as f64 - a_new).abs() < 1e-5,
+        "tanh(y0 + theta) {} vs {a_new}",
         t[0].h[0]
     );
     for j in 1..10 {
-        assert_eq!(t[0].h[j], 0.0, "neurons with 1/tau = 0 hold their state");
+        assert_eq!(
+            t[0].h[j], 0.0,
+            "neurons with 1/tau = 0 hold their state (0, theta 0)"
+        );
     }
-    let a_new = (y0 + 0.2).tanh();
     let o = [(-1.0f64).tanh(), (1.0f64).tanh(), (1.5 * a_new).tanh(), 0.0];
     for (i, (got, want)) in t[0].o.iter().zip(o).enumerate() {
         assert!(
@@ -167,7 +211,7 @@ fn toroid_wraps_with_random_reappearance() {
     // full speed straight up from just below the top edge of the world (100 m)
     let g = genome(|g| g[ctrnn::THETA_O + 2] = 2.0);
     let plan = one_run(50.0, 99.9, std::f32::consts::FRAC_PI_2);
-    let t = trace::trace(&st, std::slice::from_ref(&g), &plan, 0);
+    let t = trace(&st, std::slice::from_ref(&g), &plan, 0);
     let v = ((2.0f64).tanh() + 1.0) / 2.0 * 0.4;
     let y_expect = 99.9 + v * 0.5 - 120.0;
     assert!(
@@ -183,7 +227,7 @@ fn toroid_wraps_with_random_reappearance() {
     );
     // sideways exit to the right: x wraps, y is drawn
     let plan = one_run(99.95, 40.0, 0.0);
-    let t = trace::trace(&st, &[g], &plan, 0);
+    let t = trace(&st, &[g], &plan, 0);
     assert!(
         (t[1].x as f64 - (99.95 + v * 0.5 - 120.0)).abs() < 1e-4,
         "x {}",

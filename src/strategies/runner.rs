@@ -1,29 +1,32 @@
-//! The probing runner: one run of any controller through the robots' world
-//! (`robot::{sense_reading, sense_upwind, accumulate, act}`, the same order
-//! as `strategies::run_one`), with switches the analyses need and a record
-//! of everything per step (sensors, inputs, hidden activations, outputs).
-//!
-//! With [`Env::standard`] and no replaced input, a CTRNN run here gives
-//! exactly the batch backends' result (a test checks it). The switches:
+//! The one scalar runner: a run of any [`Controller`] through the robots'
+//! world (`robot::{sense_reading, sense_upwind, accumulate}`, the step's
+//! kinematics `robot::step::act`, the random toroid), one robot at a time,
+//! runs in parallel on all cores. With the standard world ([`Env::standard`])
+//! a CTRNN run here gives exactly the batch backends' result (tested); the
+//! commands run the moth and the FSMs here, and the analyses run every
+//! controller here with the switches they need:
 //! * odor: the scenario's plume, none (every reading 0: plume search), or
 //!   artificial puffs ([`Puffs`]);
 //! * wind: the scenario's field or a constant vector;
 //! * world: the random toroid, or an infinite plane (no wrap; outside the
 //!   plume area the reading is 0 and the wind field's edge values continue);
-//! * a CTRNN input replaced by a constant or a recorded series ([`Replace`]).
+//! * a record of every step ([`Step`]: sensors, c_f, the network's inputs,
+//!   hidden activations and outputs when it has them).
+//!
+//! A controller that turns first (`Controller::turns_first`, the moth) is
+//! rotated exactly by psi_dot dt (any angle) and then moves along its new
+//! heading; every other moves, then turns, as the CTRNN robot does.
 
-use std::sync::Arc;
-
+use glam::Vec2;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::controller::{Controller, Obs, SIDE_ANGLE_DEG, SIDE_DIST};
 use crate::cost::RunResult;
-use crate::ctrnn::{Genome, N_HID};
-use crate::eval::{EvalSetup, RunSpec};
-use crate::robot::{
-    accumulate, act, ctrnn_inputs, sense_reading, sense_upwind, Lanes, Pose, RobotState,
-};
-use crate::strategies::{Controller, Obs, SIDE_ANGLE_DEG, SIDE_DIST};
+use crate::ctrnn::N_HID;
+use crate::eval::{EvalSetup, RunPlan, RunSpec};
+use crate::robot::step::{act, StepConsts};
+use crate::robot::{accumulate, sense_reading, sense_upwind, Pose};
 
 /// Where robots live.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -110,46 +113,6 @@ impl Env {
     }
 }
 
-/// A CTRNN input replaced on a shadow copy of the network: the robot's
-/// world is unchanged, the network sees `s[input]` from here instead.
-#[derive(Clone, Debug)]
-pub enum Replace {
-    Const {
-        input: usize,
-        value: f32,
-    },
-    /// Step k sees `values[k]` (the last value after the end).
-    Series {
-        input: usize,
-        values: Arc<Vec<f32>>,
-    },
-}
-
-/// A controller the runner can probe.
-pub enum Agent {
-    /// The evolved CTRNN (inputs, hidden activations and outputs recorded).
-    Ctrnn {
-        lanes: Box<Lanes<1>>,
-        replace: Option<Replace>,
-    },
-    /// Any other strategy (moth, FSMs, scripted test controllers).
-    Other(Box<dyn Controller>),
-}
-
-impl Agent {
-    pub fn ctrnn(genome: &Genome, setup: &EvalSetup, replace: Option<Replace>) -> Agent {
-        let st = RobotState {
-            cf: setup.robot.cf_init,
-            hx: 1.0,
-            ..Default::default()
-        };
-        Agent::Ctrnn {
-            lanes: Box::new(Lanes::<1>::load(&[st], &[genome.genes()])),
-            replace,
-        }
-    }
-}
-
 /// One recorded step (state before moving). Angles in radians.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Step {
@@ -187,13 +150,12 @@ impl Step {
     }
 }
 
-/// Runs `spec` with `agent` in `env`; returns the result and, when
-/// `record`, every step.
-pub fn simulate(
+/// Runs `spec` with `ctrl` in `env`; returns the result and, when
+/// `record`, every step. The toroid draws from the run's stream.
+pub fn run_one(
     setup: &EvalSetup,
     spec: &RunSpec,
-    entity: u32,
-    agent: &mut Agent,
+    ctrl: &mut dyn Controller,
     env: &Env,
     record: bool,
 ) -> (RunResult, Vec<Step>) {
@@ -203,33 +165,27 @@ pub fn simulate(
     if env.world == World::Infinite {
         rs_move.border = 1e30;
     }
+    let k = StepConsts::<f32>::new(&rs);
     let src = scen.info.source;
-    let init = RobotState::start(
-        spec.x0,
-        spec.y0,
-        spec.psi0,
-        spec.genome,
-        spec.key,
-        entity,
-        setup.robot.cf_init,
-    );
+    let mut st = setup.start_state(spec);
     let mut p = Pose {
-        x: init.x,
-        y: init.y,
-        hx: init.hx,
-        hy: init.hy,
+        x: st.x,
+        y: st.y,
+        hx: st.hx,
+        hy: st.hy,
     };
-    let mut st = init;
-    let mut cf_probe = setup.robot.cf_init;
+    let mut cf = setup.robot.cf_init;
     let mut n = [[0u32; 1]; 4];
-    let to_left = glam::Vec2::from_angle(SIDE_ANGLE_DEG.to_radians());
-    let to_right = glam::Vec2::new(to_left.x, -to_left.y);
-    let sides = matches!(agent, Agent::Other(c) if c.needs_sides());
+    // the antennae's directions as rotations of the heading
+    let to_left = Vec2::from_angle(SIDE_ANGLE_DEG.to_radians());
+    let to_right = Vec2::new(to_left.x, -to_left.y);
+    let sides = ctrl.needs_sides();
+    let turns_first = ctrl.turns_first();
     let mut out = Vec::new();
     let mut puff = PuffState::default();
-    for k in 0..setup.robot.steps {
-        let t = k as f32 * rs.dt;
-        let conc = scen.frame(k);
+    for step in 0..setup.robot.steps {
+        let t = step as f32 * rs.dt;
+        let conc = scen.frame(step);
         let read = |x: f32, y: f32| match env.odor {
             Odor::Plume => sense_reading(&rs, conc, x, y),
             Odor::Off | Odor::Puffs(_) => 0,
@@ -241,7 +197,7 @@ pub fn simulate(
         st.c_sum += r;
         let up = match env.wind {
             Some(u) => [-u[0], -u[1]],
-            None => sense_upwind(&rs, scen.wind_frame(k), p.x, p.y),
+            None => sense_upwind(&rs, scen.wind_frame(step), p.x, p.y),
         };
         let mut o = Obs {
             t,
@@ -252,42 +208,18 @@ pub fn simulate(
             ..Default::default()
         };
         if sides {
-            let (pos, h) = (glam::Vec2::new(p.x, p.y), glam::Vec2::new(p.hx, p.hy));
+            let (pos, h) = (Vec2::new(p.x, p.y), Vec2::new(p.hx, p.hy));
             let l = pos + SIDE_DIST * to_left.rotate(h);
             let rr = pos + SIDE_DIST * to_right.rotate(h);
             o.c_left = read(l.x, l.y) as f32;
             o.c_right = read(rr.x, rr.y) as f32;
         }
-        let (v, psi_dot, o4, s, hid, outs, cf) = match agent {
-            Agent::Ctrnn { lanes, replace } => {
-                let mut s = ctrnn_inputs(&rs, o.c, &mut lanes.cf[0], o.up, o.hx, o.hy);
-                match replace {
-                    Some(Replace::Const { input, value }) => s[*input] = *value,
-                    Some(Replace::Series { input, values }) => {
-                        s[*input] = values[(k as usize).min(values.len() - 1)]
-                    }
-                    None => {}
-                }
-                let y = lanes.think(&rs, &s.map(|v| [v]));
-                let outs = [y[0][0], y[1][0], y[2][0], y[3][0]];
-                (
-                    (outs[2] + 1.0) * 0.5 * rs.v_max,
-                    (outs[1] - outs[0]) * 0.5 * rs.psi_dot_max,
-                    outs[3] >= 0.0,
-                    Some(s),
-                    Some(std::array::from_fn(|j| lanes.a[j][0])),
-                    Some(outs),
-                    lanes.cf[0],
-                )
-            }
-            Agent::Other(c) => {
-                let a = c.step(&o, rs.dt);
-                cf_probe = (rs.cf_alpha * cf_probe + (1.0 - rs.cf_alpha) * o.c).max(rs.cf_floor);
-                (a.v, a.psi_dot, a.o4, None, None, None, cf_probe)
-            }
-        };
+        let a = ctrl.step(&o, rs.dt);
+        // c_f for the record: the CTRNN's own filter, the same for every controller
+        cf = (k.alpha * cf + k.one_m_alpha * o.c).max(k.cf_floor);
         if record {
             let (dx, dy) = (p.x - src[0], p.y - src[1]);
+            let inside = ctrl.internals();
             out.push(Step {
                 t,
                 x: p.x,
@@ -295,18 +227,33 @@ pub fn simulate(
                 psi: p.hy.atan2(p.hx),
                 c: o.c,
                 c_f: cf,
-                s,
-                h: hid,
-                o: outs,
-                o4,
-                v,
-                psi_dot,
+                s: inside.map(|i| i.s),
+                h: inside.map(|i| i.h),
+                o: inside.map(|i| i.o),
+                o4: a.o4,
+                v: a.v,
+                psi_dot: a.psi_dot,
                 d: (dx * dx + dy * dy).sqrt(),
                 up,
             });
         }
-        st.passed |= accumulate(&rs, src, p.x, p.y, o4, &mut n, 0);
-        act(&rs_move, &mut p, v, psi_dot, spec.key, entity, k);
+        st.passed |= accumulate(&rs, src, p.x, p.y, a.o4, &mut n, 0);
+        if turns_first {
+            let (s, c) = (a.psi_dot * rs.dt).sin_cos();
+            (p.hx, p.hy) = (p.hx * c - p.hy * s, p.hx * s + p.hy * c);
+            act(&rs_move, &k, &mut p, a.v, 0.0, spec.key, spec.stream, step);
+        } else {
+            act(
+                &rs_move,
+                &k,
+                &mut p,
+                a.v,
+                a.psi_dot,
+                spec.key,
+                spec.stream,
+                step,
+            );
+        }
     }
     st.x = p.x;
     st.y = p.y;
@@ -314,15 +261,14 @@ pub fn simulate(
     (setup.finalize(&st, spec), out)
 }
 
-/// Builds run i's agent.
-pub type MakeAgent<'a> = &'a (dyn Fn(usize) -> Agent + Sync);
+/// Builds run i's controller.
+pub type MakeController<'a> = &'a (dyn Fn(usize) -> Box<dyn Controller> + Sync);
 
-/// Runs every spec in parallel (entity = its stream, else its index, as
-/// `strategies::run_plan` and the batch backends).
-pub fn simulate_all(
+/// Runs every spec in parallel in `env` (`make(i)`: spec i's controller).
+pub fn run_all(
     setup: &EvalSetup,
     specs: &[RunSpec],
-    make: MakeAgent,
+    make: MakeController,
     env: &Env,
     record: bool,
 ) -> Vec<(RunResult, Vec<Step>)> {
@@ -330,15 +276,25 @@ pub fn simulate_all(
         .par_iter()
         .enumerate()
         .map(|(i, spec)| {
-            let mut a = make(i);
-            simulate(
-                setup,
-                spec,
-                spec.stream.unwrap_or(i as u32),
-                &mut a,
-                env,
-                record,
-            )
+            let mut c = make(i);
+            run_one(setup, spec, c.as_mut(), env, record)
+        })
+        .collect()
+}
+
+/// Every run of `plan` in the standard world, in parallel; `make` builds a
+/// run's controller.
+pub fn run_plan(
+    setup: &EvalSetup,
+    plan: &RunPlan,
+    make: &(dyn Fn(&RunSpec) -> Box<dyn Controller> + Sync),
+) -> Vec<RunResult> {
+    let env = Env::standard();
+    plan.runs
+        .par_iter()
+        .map(|spec| {
+            let mut c = make(spec);
+            run_one(setup, spec, c.as_mut(), &env, false).0
         })
         .collect()
 }

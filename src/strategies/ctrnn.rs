@@ -1,0 +1,188 @@
+//! The evolved CTRNN as a [`Controller`]: the same arithmetic as the batch
+//! backends (`robot::step`: inputs, CTRNN, motor mapping), one robot at a
+//! time, and the sensor-replacement tests of paper 4.2.3 ([`Replace`]): one
+//! or more inputs replaced either on a shadow copy of the network whose o4
+//! alone is scored while the normal network drives the robot (the paper's
+//! test: the behaviour stays identical), or on the driving network itself.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::controller::{Act, Controller, Internals, Obs};
+use crate::ctrnn::{Genome, N_GENES, N_HID, N_IN, N_OUT};
+use crate::robot::step::{self, StepConsts};
+use crate::robot::RobotStatic;
+
+/// One network's weights and state.
+#[derive(Clone)]
+struct Network {
+    w: Box<[f32; N_GENES]>,
+    h: [f32; N_HID],
+    a: [f32; N_HID],
+}
+
+impl Network {
+    fn new(genome: &Genome) -> Network {
+        let mut w = Box::new([0f32; N_GENES]);
+        w.copy_from_slice(genome.genes());
+        let h = [0f32; N_HID];
+        let a = step::activations(&w, &h);
+        Network { w, h, a }
+    }
+
+    fn think(&mut self, k: &StepConsts<f32>, s: &[f32; N_IN]) -> [f32; N_OUT] {
+        step::think(k, &self.w, &mut self.h, &mut self.a, s)
+    }
+}
+
+/// What replaces CTRNN inputs (indices: 0 = s1).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Replace {
+    /// `input` is `value` at every step.
+    Const { input: usize, value: f32 },
+    /// `input` is `value` wherever it is below `below` (paper 3.2.3: s1 set
+    /// to -1.0 if it is lower than 1.5).
+    Below {
+        input: usize,
+        below: f32,
+        value: f32,
+    },
+    /// Step k sees `values[k]` (the last value after the end): another
+    /// run's input at the same step.
+    Series { input: usize, values: Arc<Vec<f32>> },
+    /// From `after_s` on, `inputs` take their own values `lag_s` earlier
+    /// (paper 4.2.3: s3 and s4 after t = 700 s replaced by their values
+    /// 500 s before).
+    Delayed {
+        inputs: Vec<usize>,
+        after_s: f32,
+        lag_s: f32,
+    },
+}
+
+/// Which network sees the replaced inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ReplaceOn {
+    /// The paper's test: the robot runs on the normal network, a copy runs
+    /// on the replaced inputs and only the copy's o4 is scored, so every
+    /// trajectory (and P) stays as it was and only I/H can change.
+    Shadow,
+    /// The network that sees the replaced inputs also drives the robot (its
+    /// trajectory, and so P, change too).
+    Driving,
+}
+
+/// The evolved CTRNN (same arithmetic as the batch backends).
+pub struct CtrnnController {
+    k: StepConsts<f32>,
+    cf: f32,
+    net: Network,
+    replace: Option<(Replace, ReplaceOn)>,
+    shadow: Option<Network>,
+    /// Steps taken so far.
+    steps: usize,
+    /// The normal inputs of every step so far (kept for `Replace::Delayed`).
+    history: Vec<[f32; N_IN]>,
+    last: Option<Internals>,
+}
+
+impl CtrnnController {
+    pub fn new(genome: &Genome, rs: RobotStatic, cf_init: f32) -> Self {
+        CtrnnController {
+            k: StepConsts::new(&rs),
+            cf: cf_init,
+            net: Network::new(genome),
+            replace: None,
+            shadow: None,
+            steps: 0,
+            history: Vec::new(),
+            last: None,
+        }
+    }
+
+    /// The same controller with inputs replaced on network `on`.
+    pub fn replacing(mut self, r: Replace, on: ReplaceOn) -> Self {
+        if on == ReplaceOn::Shadow {
+            self.shadow = Some(self.net.clone());
+        }
+        self.replace = Some((r, on));
+        self
+    }
+
+    /// `s` with the replacement applied at step `k`, time `t`, step length `dt`.
+    fn replaced(&self, r: &Replace, s: [f32; N_IN], k: usize, t: f32, dt: f32) -> [f32; N_IN] {
+        let mut out = s;
+        match r {
+            Replace::Const { input, value } => out[*input] = *value,
+            Replace::Below {
+                input,
+                below,
+                value,
+            } => {
+                if out[*input] < *below {
+                    out[*input] = *value
+                }
+            }
+            Replace::Series { input, values } => out[*input] = values[k.min(values.len() - 1)],
+            Replace::Delayed {
+                inputs,
+                after_s,
+                lag_s,
+            } => {
+                let lag = (lag_s / dt).round() as usize;
+                if t >= *after_s && k >= lag {
+                    for &i in inputs {
+                        out[i] = self.history[k - lag][i];
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+impl Controller for CtrnnController {
+    fn step(&mut self, o: &Obs, dt: f32) -> Act {
+        let k = self.k;
+        let s = step::inputs(&k, o.c, &mut self.cf, o.up, o.hx, o.hy);
+        let step_k = self.steps;
+        self.steps += 1;
+        if matches!(self.replace, Some((Replace::Delayed { .. }, _))) {
+            self.history.push(s);
+        }
+        let (seen, out, o4) = match &self.replace {
+            None => {
+                let out = self.net.think(&k, &s);
+                (s, out, out[3])
+            }
+            Some((r, ReplaceOn::Driving)) => {
+                let s2 = self.replaced(r, s, step_k, o.t, dt);
+                let out = self.net.think(&k, &s2);
+                (s2, out, out[3])
+            }
+            Some((r, ReplaceOn::Shadow)) => {
+                let s2 = self.replaced(r, s, step_k, o.t, dt);
+                let out = self.net.think(&k, &s);
+                let shadow = self.shadow.as_mut().expect("a shadow network");
+                (s, out, shadow.think(&k, &s2)[3])
+            }
+        };
+        self.last = Some(Internals {
+            s: seen,
+            h: self.net.a,
+            o: out,
+        });
+        let (v, psi_dot) = step::motors(&k, &out);
+        Act {
+            v,
+            psi_dot,
+            o4: o4 >= 0.0,
+        }
+    }
+
+    fn internals(&self) -> Option<Internals> {
+        self.last
+    }
+}
