@@ -2,13 +2,13 @@
 //! build time), the date, and the host. Every results file carries it,
 //! together with the backend and adapter that actually ran.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Provenance of a results file.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Provenance {
-    pub gpuevo_version: &'static str,
-    pub commit: &'static str,
+    pub gpuevo_version: String,
+    pub commit: String,
     /// UTC, ISO 8601.
     pub date: String,
     /// The backend that ran (`cpu` or `gpu`) and its adapter description.
@@ -16,20 +16,20 @@ pub struct Provenance {
     pub adapter: String,
     /// The host's CPU model and logical core count.
     pub host_cpu: String,
-    pub host_os: &'static str,
+    pub host_os: String,
 }
 
 impl Provenance {
     /// Provenance now, for a run on `backend_used` (`cpu`/`gpu`) described as `adapter`.
     pub fn now(backend_used: &str, adapter: &str) -> Provenance {
         Provenance {
-            gpuevo_version: env!("CARGO_PKG_VERSION"),
-            commit: env!("GPUEVO_COMMIT"),
+            gpuevo_version: env!("CARGO_PKG_VERSION").into(),
+            commit: env!("GPUEVO_COMMIT").into(),
             date: utc_now(),
             backend_used: backend_used.into(),
             adapter: adapter.into(),
             host_cpu: host_cpu(),
-            host_os: std::env::consts::OS,
+            host_os: std::env::consts::OS.into(),
         }
     }
 }

@@ -11,7 +11,6 @@ use super::args::{
     AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, ScenarioSet,
     SubjectArgs, TraceArgs, WindAngleArgs,
 };
-use super::common::recorded_preset;
 use super::common::scenarios;
 use crate::analysis::{gradient, grid, puffs, replace, trace, wind_angle};
 use crate::config::{Preset, PresetKind};
@@ -19,6 +18,7 @@ use crate::ctrnn::Genome;
 use crate::error::Error;
 use crate::eval::{EvalSetup, RunPlan, RunSpec};
 use crate::gpu::Backend;
+use crate::protocol::run_dir;
 use crate::rng;
 use crate::strategies::params::MothFile;
 use crate::strategies::{run_one, Env, Strategy, StrategyKind, World};
@@ -45,36 +45,16 @@ pub fn resolve_checked(
     check: impl FnOnce(&Preset) -> Result<()>,
 ) -> Result<Resolved> {
     let (subject, recorded, what) = if let Some(dir) = &a.run {
-        let name = match a.evolution {
-            Some(k) => format!("champion_e{k}.json"),
-            None => "champion.json".into(),
-        };
-        let path = dir.join(&name);
-        if !path.is_file() {
-            return Err(Error::Input(format!(
-                "{} has no {name}: pass the output folder of a finished `gpuevo evolve`{}",
-                dir.display(),
-                if a.evolution.is_some() {
-                    " and an evolution it ran"
-                } else {
-                    ""
-                }
-            ))
-            .into());
-        }
+        let (genome, recorded) = run_dir::champion(dir, a.evolution)?;
         let what = match a.evolution {
             Some(k) => format!("evolution {k}"),
             None => "champion".into(),
         };
-        (
-            Strategy::Ctrnn(Genome::load(&path)?),
-            recorded_preset(&path),
-            what,
-        )
+        (Strategy::Ctrnn(genome), recorded, what)
     } else if let Some(p) = &a.genome {
         (
             Strategy::Ctrnn(Genome::load(p)?),
-            recorded_preset(p),
+            run_dir::recorded_preset(p),
             p.file_name()
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default(),

@@ -42,13 +42,6 @@ pub fn choose_preset(given: Option<PresetKind>, recorded: Option<PresetKind>) ->
     }
 }
 
-/// The preset a genome/champion file records (its `"preset"` field).
-pub fn recorded_preset(path: &Path) -> Option<PresetKind> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    PresetKind::from_name(v.get("preset")?.as_str()?)
-}
-
 pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {
     let pb = if super::quiet() {
         ProgressBar::hidden()
@@ -72,6 +65,47 @@ pub fn frames_bar(len: u64, msg: &str) -> ProgressBar {
     )
 }
 
+/// A progress bar for each scenario generated in turn (the `frames` hook
+/// of `plume::cache::load_all`); cleared when dropped.
+pub struct FramesBars {
+    preset: String,
+    current: Option<(u64, ProgressBar)>,
+}
+
+impl FramesBars {
+    pub fn new(preset: &str) -> FramesBars {
+        FramesBars {
+            preset: preset.to_string(),
+            current: None,
+        }
+    }
+
+    /// Frame `f` of `total` of scenario `seed`.
+    pub fn update(&mut self, seed: u64, f: u32, total: u32) {
+        if self.current.as_ref().is_none_or(|(s, _)| *s != seed) {
+            if let Some((_, pb)) = self.current.take() {
+                pb.finish_and_clear();
+            }
+            let pb = frames_bar(
+                total as u64,
+                &format!("scenario {} seed {seed}", self.preset),
+            );
+            self.current = Some((seed, pb));
+        }
+        if let Some((_, pb)) = &self.current {
+            pb.set_position(f as u64);
+        }
+    }
+}
+
+impl Drop for FramesBars {
+    fn drop(&mut self) {
+        if let Some((_, pb)) = self.current.take() {
+            pb.finish_and_clear();
+        }
+    }
+}
+
 /// Loads (or generates into the cache) the scenarios `seeds` of `preset`
 /// (`plume::cache::load_all`), with a progress bar for each one generated.
 pub fn scenarios(
@@ -83,26 +117,14 @@ pub fn scenarios(
     let dir: PathBuf = cache_dir
         .map(Path::to_path_buf)
         .unwrap_or_else(cache::default_dir);
-    let mut bar: Option<(u64, ProgressBar)> = None;
-    let out = cache::load_all(&dir, preset, seeds, backend, &mut |seed, f, total| {
-        if bar.as_ref().is_none_or(|(s, _)| *s != seed) {
-            if let Some((_, pb)) = bar.take() {
-                pb.finish_and_clear();
-            }
-            let pb = frames_bar(
-                total as u64,
-                &format!("scenario {} seed {seed}", preset.name),
-            );
-            bar = Some((seed, pb));
-        }
-        if let Some((_, pb)) = &bar {
-            pb.set_position(f as u64);
-        }
-    });
-    if let Some((_, pb)) = bar {
-        pb.finish_and_clear();
-    }
-    Ok(out?)
+    let mut bars = FramesBars::new(&preset.name);
+    Ok(cache::load_all(
+        &dir,
+        preset,
+        seeds,
+        backend,
+        &mut |s, f, t| bars.update(s, f, t),
+    )?)
 }
 
 /// Checks up front that `path` can be written, so a long computation is not lost.

@@ -7,35 +7,25 @@ use super::args::CompareArgs;
 use super::common::scenarios;
 use super::optimize_cmd::{optimize_moth, print_moth, Optimize};
 use crate::config::Preset;
-use crate::ctrnn::Genome;
 use crate::error::Error;
 use crate::eval::{self, EvalSetup};
 use crate::gpu::Backend;
 use crate::plume::cache;
 use crate::protocol::compare;
 use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
+use crate::protocol::run_dir;
 use crate::strategies::params::{FsmFile, MothFile};
 use crate::strategies::StrategyKind;
 
 pub fn compare(a: CompareArgs) -> Result<()> {
-    // the run folder is the unit of work: its champion records the preset
-    let recorded = super::common::recorded_preset(&a.run.join("champion.json"));
+    // the run folder is the unit of work: its champion records the preset,
+    // and its files must be what its manifest recorded
+    let (champion, recorded) = run_dir::champion(&a.run, None)?;
     let preset = Preset::builtin(super::common::choose_preset(a.preset, recorded))?;
     let fsm_kind = StrategyKind::fsm_for(preset.kind());
     for p in [&a.save_runs, &a.cdf].into_iter().flatten() {
         super::common::check_writable(p)?;
     }
-    // a finished run's files must be what its manifest recorded
-    crate::protocol::report::verify_manifest(&a.run, &|_, _| false)?;
-    let champ_path = a.run.join("champion.json");
-    if !champ_path.is_file() {
-        return Err(Error::Input(format!(
-            "{} has no champion.json: pass the output folder of a finished `gpuevo evolve`",
-            a.run.display()
-        ))
-        .into());
-    }
-    let champion = Genome::load(&champ_path)?;
     let fsm_genes = match &a.fsm {
         Some(p) => {
             let f = FsmFile::load(p)?;

@@ -10,15 +10,17 @@ use crate::eval::{self, EvalSetup, RunPlan};
 use crate::gpu::Backend;
 
 pub fn run(a: EvalArgs) -> Result<()> {
-    let preset =
-        super::common::load_preset_for(&a.preset, super::common::recorded_preset(&a.genome))?;
+    let preset = super::common::load_preset_for(
+        &a.preset,
+        crate::protocol::run_dir::recorded_preset(&a.genome),
+    )?;
     // a genome inside a run folder must be what its manifest recorded
     if let Some(dir) = a.genome.parent() {
         let name = a
             .genome
             .file_name()
             .map(|n| n.to_string_lossy().to_string());
-        crate::protocol::report::verify_manifest(dir, &|n, _| Some(n) != name.as_deref())?;
+        crate::protocol::run_dir::verify_manifest(dir, &|n, _| Some(n) != name.as_deref())?;
     }
     let genome = Genome::load(&a.genome)?;
     crate::resources::check(

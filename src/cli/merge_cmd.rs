@@ -8,11 +8,7 @@ use crate::protocol::merge;
 
 pub fn run(a: MergeArgs) -> Result<()> {
     // every folder is checked before anything is written
-    let runs = a
-        .runs
-        .iter()
-        .map(|d| merge::read_run(d))
-        .collect::<crate::error::Result<Vec<_>>>()?;
+    let runs = merge::read_runs(&a.runs)?;
     if let Some(out) = &a.out {
         merge::write(out, &runs)?;
         eprintln!(

@@ -505,8 +505,9 @@ pub fn run_generations_on(
     Ok(true)
 }
 
-/// What post-evaluation and test found for one evolution.
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+/// What post-evaluation and test found for one evolution (its champion's
+/// genes are those of its best of `champion_generation` in the run's state).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct EvoResult {
     pub evolution: u32,
     pub seed: u64,
@@ -517,8 +518,6 @@ pub struct EvoResult {
     pub post_runs: u32,
     pub test_random: Summary,
     pub test_plume: Summary,
-    #[serde(skip)]
-    pub genes: Vec<f32>,
 }
 
 /// Post-evaluates every generation's best (all evolutions in one batch),
@@ -663,7 +662,6 @@ pub fn post_and_test_of(
                 post_runs: cfg.post_runs,
                 test_random: eval::summarize(&tres[base..base + per]),
                 test_plume: eval::summarize(&tres[base + per..base + 2 * per]),
-                genes: st.bests[w].genes.clone(),
             }
         })
         .collect())

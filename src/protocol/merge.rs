@@ -15,10 +15,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::evolve::EvoResult;
 use super::migration::Migration;
-use super::report;
-use super::run_config::{Overrides, RunConfig};
+use super::run_dir;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
@@ -59,17 +57,6 @@ pub struct Row {
     pub plume_p_within_6m: f64,
 }
 
-/// What `merge` reads of a run's `results.json`.
-#[derive(Deserialize)]
-struct ResultsIn {
-    format: String,
-    preset: String,
-    generations: usize,
-    pop: usize,
-    runs: u32,
-    evolutions: Vec<EvoResult>,
-}
-
 /// A finished, verified run folder.
 pub struct Run {
     pub dir: PathBuf,
@@ -80,47 +67,9 @@ pub struct Run {
 
 /// Reads and verifies one finished run folder.
 pub fn read_run(dir: &Path) -> Result<Run> {
-    let shown = dir.display();
-    if !dir.is_dir() {
-        return Err(Error::Input(format!("{shown}: not a folder")));
-    }
-    if !dir.join("config.toml").is_file() {
-        return Err(Error::Input(format!(
-            "{shown}: not a gpuevo evolve run folder (no config.toml)"
-        )));
-    }
-    let unfinished = || {
-        Error::Input(format!(
-            "{shown}: an unfinished run (no results yet): finish it with `gpuevo evolve --resume {shown}`"
-        ))
-    };
-    let mpath = dir.join(report::MANIFEST);
-    if !mpath.is_file() || !dir.join("results.json").is_file() {
-        return Err(unfinished());
-    }
-    let mbytes = std::fs::read(&mpath).map_err(|e| Error::io(&mpath, e))?;
-    let manifest: serde_json::Value = serde_json::from_slice(&mbytes)
-        .map_err(|e| Error::format(&mpath, format!("not a gpuevo manifest: {e}")))?;
-    if manifest
-        .get("files")
-        .and_then(|f| f.get("results.json"))
-        .is_none()
-    {
-        return Err(unfinished());
-    }
-    // every file the manifest lists, as recorded: nothing is accepted anyway
-    report::verify_manifest(dir, &|_, _| false)?;
-    let cfg = RunConfig::resolve(
-        Some(RunConfig::from_run_file(&dir.join("config.toml"))?),
-        &Overrides::default(),
-    )?;
-    let rpath = dir.join("results.json");
-    let text = std::fs::read(&rpath).map_err(|e| Error::io(&rpath, e))?;
-    let res: ResultsIn = serde_json::from_slice(&text)
-        .map_err(|e| Error::format(&rpath, format!("not gpuevo results: {e}")))?;
-    if res.format != "gpuevo-results" {
-        return Err(Error::format(&rpath, "not gpuevo results"));
-    }
+    let res = run_dir::read_results(dir)?;
+    let cfg = run_dir::read_config(dir)?;
+    let rpath = dir.join(run_dir::RESULTS_JSON);
     if res.evolutions.len() != cfg.evolutions as usize {
         return Err(Error::format(
             &rpath,
@@ -131,6 +80,9 @@ pub fn read_run(dir: &Path) -> Result<Run> {
             ),
         ));
     }
+    let mpath = dir.join(run_dir::MANIFEST);
+    let mbytes = std::fs::read(&mpath).map_err(|e| Error::io(&mpath, e))?;
+    let shown = dir.display();
     let rows = res
         .evolutions
         .iter()
@@ -162,6 +114,24 @@ pub fn read_run(dir: &Path) -> Result<Run> {
         manifest_crc32: crate::io::crc32_hex(&mbytes),
         rows,
     })
+}
+
+/// Reads and verifies the run folders `dirs`; the same folder given twice
+/// (by any path) is refused: it would count its evolutions twice.
+pub fn read_runs(dirs: &[PathBuf]) -> Result<Vec<Run>> {
+    let mut seen: Vec<(PathBuf, &PathBuf)> = Vec::new();
+    for d in dirs {
+        let canon = std::fs::canonicalize(d).unwrap_or_else(|_| d.clone());
+        if let Some((_, first)) = seen.iter().find(|(c, _)| *c == canon) {
+            return Err(Error::Input(format!(
+                "{} and {} are the same run folder: give each run once (it would count its evolutions twice)",
+                first.display(),
+                d.display()
+            )));
+        }
+        seen.push((canon, d));
+    }
+    dirs.iter().map(|d| read_run(d)).collect()
 }
 
 /// A CSV field: quoted when it holds a comma, quote or line break.
@@ -302,7 +272,7 @@ struct Merged<'a> {
 }
 
 /// The files `merge` writes into its folder.
-pub const FILES: [&str; 4] = [CSV, MARKDOWN, JSON, report::MANIFEST];
+pub const FILES: [&str; 4] = [CSV, MARKDOWN, JSON, run_dir::MANIFEST];
 
 /// Writes the merged table into `out` (created; it may hold only files
 /// an earlier merge wrote, which are replaced).
@@ -342,7 +312,7 @@ pub fn write(out: &Path, runs: &[Run]) -> Result<()> {
             .expect("serialises")
             .as_bytes(),
     )?;
-    report::write_manifest(out)
+    run_dir::write_manifest(out)
 }
 
 #[cfg(test)]

@@ -13,7 +13,9 @@
 //! * [`transport`] — the collectives between ranks and their messages;
 //! * [`islands`] — migration and the exchange of islands between ranks;
 //! * [`evolve`] — generations, post-evaluation and test;
-//! * [`report`] — the output files of a run;
+//! * [`report`] — the contents of a run's output files, its typed results;
+//! * [`run_dir`] — a run folder: file names, create, resume, read, write;
+//! * [`job`] — a run from its state to its results (the `evolve` command);
 //! * [`merge`] — finished runs into one table;
 //! * [`optimize`] — the hand-coded strategies' parameters by the GA;
 //! * [`compare`] — the champion against the moth and the FSM.
@@ -22,10 +24,12 @@ pub mod checkpoint;
 pub mod compare;
 pub mod evolve;
 pub mod islands;
+pub mod job;
 pub mod merge;
 pub mod migration;
 pub mod optimize;
 pub mod report;
 pub mod run_config;
+pub mod run_dir;
 pub mod state;
 pub mod transport;

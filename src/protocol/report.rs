@@ -1,35 +1,26 @@
-//! Output files of `evolve` (all written atomically): `generations.csv`,
-//! `best_per_generation.jsonl`, `champion.json` (+ `champion_e<K>.json`),
-//! `results.json`, `results.md`, `fitness.png`.
+//! The contents of a run's output files: the per-generation table and
+//! bests, the fitness figure, the champions' documents, the typed
+//! [`Results`] (`results.json`, read back by every command that uses a
+//! finished run) and its Markdown, CSV and terminal tables. Which file is
+//! which, and writing them into the folder, is `super::run_dir`.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::evolve::EvoResult;
+use super::migration::Migration;
 use super::state::RunState;
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
 use crate::figures::{line_plot, Series};
-use crate::io::write_atomic;
 use crate::provenance::Provenance;
 
 pub const GEN_CSV_HEADER: &str =
     "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
 
-pub fn write_generations_csv(dir: &Path, state: &RunState) -> Result<()> {
-    write_atomic(
-        &dir.join(GENERATIONS_CSV),
-        generations_csv(state).as_bytes(),
-    )
-}
-
-pub const GENERATIONS_CSV: &str = "generations.csv";
-pub const BESTS_JSONL: &str = "best_per_generation.jsonl";
-pub const MANIFEST: &str = "manifest.json";
-
-/// The text of `generations.csv` for a checkpoint's state.
+/// The text of `generations.csv` for a run's state.
 pub fn generations_csv(state: &RunState) -> String {
     let mut s = String::from(GEN_CSV_HEADER);
     s.push('\n');
@@ -62,7 +53,7 @@ pub fn generations_csv(state: &RunState) -> String {
     s
 }
 
-/// The text of `best_per_generation.jsonl` for a checkpoint's state.
+/// The text of `best_per_generation.jsonl` for a run's state.
 pub fn bests_jsonl(state: &RunState) -> String {
     let mut s = String::new();
     for e in &state.evolutions {
@@ -74,52 +65,8 @@ pub fn bests_jsonl(state: &RunState) -> String {
     s
 }
 
-pub fn write_bests_jsonl(dir: &Path, state: &RunState) -> Result<()> {
-    write_atomic(&dir.join(BESTS_JSONL), bests_jsonl(state).as_bytes())
-}
-
-/// Checks every file `manifest.json` lists against its recorded size and
-/// CRC-32. A file that differs is an error naming it, unless
-/// `accept(name, bytes)` says its content is fine anyway (e.g. a file the
-/// checkpoint regenerates). A folder without a manifest passes.
-pub fn verify_manifest(dir: &Path, accept: &dyn Fn(&str, &[u8]) -> bool) -> Result<()> {
-    let path = dir.join(MANIFEST);
-    if !path.exists() {
-        return Ok(());
-    }
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let doc: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::format(&path, format!("not a gpuevo manifest: {e}")))?;
-    if doc.get("format").and_then(|f| f.as_str()) != Some("gpuevo-manifest") {
-        return Err(Error::format(&path, "not a gpuevo manifest"));
-    }
-    let files = doc
-        .get("files")
-        .and_then(|f| f.as_object())
-        .ok_or_else(|| Error::format(&path, "the manifest lists no files"))?;
-    for (name, entry) in files {
-        if name.contains('/') || name.contains('\\') || name.starts_with('.') {
-            return Err(Error::format(&path, format!("bad file name {name:?}")));
-        }
-        let file = dir.join(name);
-        let bytes = std::fs::read(&file).map_err(|e| Error::io(&file, e))?;
-        let size = entry.get("bytes").and_then(|b| b.as_u64());
-        let crc = entry.get("crc32").and_then(|c| c.as_str());
-        let matches =
-            size == Some(bytes.len() as u64) && crc == Some(crate::io::crc32_hex(&bytes).as_str());
-        if !matches && !accept(name, &bytes) {
-            return Err(Error::format(
-                &file,
-                format!(
-                    "does not match {MANIFEST} (size or CRC-32 differ): it was edited or is corrupt"
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-pub fn write_fitness_png(dir: &Path, state: &RunState) -> Result<()> {
+/// The cost per generation of every evolution as a PNG at `path`.
+pub fn fitness_png(path: &Path, state: &RunState) -> Result<()> {
     let palette = [
         [31, 119, 180],
         [214, 39, 40],
@@ -177,46 +124,78 @@ pub fn write_fitness_png(dir: &Path, state: &RunState) -> Result<()> {
         "generation",
         "cost C = d_T - 2 c_mean - 50 B1 - 50 B2 - 150 I/H",
         &series,
-        &dir.join("fitness.png"),
+        path,
     )
 }
 
-#[derive(Serialize)]
-pub struct Results<'a> {
-    pub format: &'static str,
+/// `results.json`: the run's configuration in brief, where it ran, and
+/// what post-evaluation and test found for every evolution.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Results {
+    pub format: String,
     pub version: u32,
-    pub preset: &'a str,
+    pub preset: String,
     pub seed: u64,
     pub generations: usize,
     pub pop: usize,
     pub runs: u32,
     /// The island model's migration schedule (absent: independent evolutions).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub migration: Option<super::migration::Migration>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub migration: Option<Migration>,
     pub backend: String,
     #[serde(flatten)]
     pub provenance: Provenance,
     /// Evolution whose champion has the lowest post-evaluation cost.
     pub best_evolution: u32,
-    pub evolutions: &'a [EvoResult],
+    pub evolutions: Vec<EvoResult>,
     pub timing_s: Timing,
     pub robot_steps: u64,
 }
 
-#[derive(Serialize, Clone, Copy, Default)]
+pub const RESULTS_FORMAT: &str = "gpuevo-results";
+pub const RESULTS_VERSION: u32 = 1;
+
+impl Results {
+    pub fn new(
+        state: &RunState,
+        evolutions: Vec<EvoResult>,
+        backend: &str,
+        provenance: Provenance,
+        timing: Timing,
+    ) -> Results {
+        let c = &state.config;
+        Results {
+            format: RESULTS_FORMAT.into(),
+            version: RESULTS_VERSION,
+            preset: c.preset.name.clone(),
+            seed: c.seed,
+            generations: c.ga.generations,
+            pop: c.ga.pop,
+            runs: c.runs,
+            migration: c.migration,
+            backend: backend.to_string(),
+            provenance,
+            best_evolution: best_evolution(&evolutions) as u32,
+            evolutions,
+            timing_s: timing,
+            robot_steps: state.robot_steps,
+        }
+    }
+
+    /// The best evolution's results.
+    pub fn best(&self) -> &EvoResult {
+        &self.evolutions[self.best_evolution as usize]
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Timing {
     pub scenarios: f64,
     pub evolution: f64,
     pub post_and_test: f64,
 }
 
-/// Writes the per-generation files from a checkpoint's state.
-pub fn write_progress_files(dir: &Path, state: &RunState) -> Result<()> {
-    write_generations_csv(dir, state)?;
-    write_bests_jsonl(dir, state)?;
-    write_manifest(dir)
-}
-
+/// The evolution with the lowest post-evaluation cost (the first of equals).
 pub fn best_evolution(res: &[EvoResult]) -> usize {
     let mut b = 0;
     for (i, r) in res.iter().enumerate() {
@@ -227,8 +206,13 @@ pub fn best_evolution(res: &[EvoResult]) -> usize {
     b
 }
 
-fn champion_doc(state: &RunState, r: &EvoResult) -> Result<serde_json::Value> {
-    let g = Genome::new(r.genes.clone()).map_err(|m| Error::Input(format!("champion: {m}")))?;
+/// The genome file of evolution `r`'s champion (`champion_e<K>.json`, and
+/// `champion.json` for the best): its genes from the run's state.
+pub fn champion_doc(state: &RunState, r: &EvoResult) -> Result<serde_json::Value> {
+    let genes = state.evolutions[r.evolution as usize].bests[r.champion_generation as usize]
+        .genes
+        .clone();
+    let g = Genome::new(genes).map_err(|m| Error::Input(format!("champion: {m}")))?;
     Ok(g.to_json(serde_json::json!({
         "preset": state.config.preset.name,
         "evolution": r.evolution,
@@ -238,57 +222,6 @@ fn champion_doc(state: &RunState, r: &EvoResult) -> Result<serde_json::Value> {
         "post_runs": r.post_runs,
     })))
 }
-
-/// Writes champions, results.json and results.md.
-pub fn write_results(
-    dir: &Path,
-    state: &RunState,
-    res: &[EvoResult],
-    backend: &str,
-    provenance: Provenance,
-    timing: Timing,
-) -> Result<()> {
-    let b = best_evolution(res);
-    for r in res {
-        let doc = serde_json::to_string_pretty(&champion_doc(state, r)?).expect("serialises");
-        write_atomic(
-            &dir.join(format!("champion_e{}.json", r.evolution)),
-            doc.as_bytes(),
-        )?;
-    }
-    let doc = serde_json::to_string_pretty(&champion_doc(state, &res[b])?).expect("serialises");
-    write_atomic(&dir.join("champion.json"), doc.as_bytes())?;
-    let c = &state.config;
-    let out = Results {
-        format: "gpuevo-results",
-        version: 1,
-        preset: &c.preset.name,
-        seed: c.seed,
-        generations: c.ga.generations,
-        pop: c.ga.pop,
-        runs: c.runs,
-        migration: c.migration,
-        backend: backend.to_string(),
-        provenance,
-        best_evolution: b as u32,
-        evolutions: res,
-        timing_s: timing,
-        robot_steps: state.robot_steps,
-    };
-    write_atomic(
-        &dir.join("results.json"),
-        serde_json::to_string_pretty(&out)
-            .expect("serialises")
-            .as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join("results.md"),
-        table_markdown(state, res).as_bytes(),
-    )?;
-    write_atomic(&dir.join(RESULTS_CSV), results_csv(res).as_bytes())
-}
-
-pub const RESULTS_CSV: &str = "results.csv";
 
 /// The flat table beside `results.json`: one row per evolution and start
 /// kind (test scenario), for pandas. Distances in m; cost and c_mean in
@@ -374,33 +307,4 @@ pub fn table_text(res: &[EvoResult]) -> String {
         );
     }
     s
-}
-
-/// Writes `DIR/manifest.json`: format, version and the size and CRC-32 of
-/// every other file in DIR, so any output can be checked after the fact.
-pub fn write_manifest(dir: &Path) -> Result<()> {
-    let mut files = serde_json::Map::new();
-    let mut names: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| crate::error::Error::io(dir, e))?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().is_file())
-        .map(|e| e.file_name().to_string_lossy().to_string())
-        .filter(|n| n != "manifest.json" && !n.starts_with('.'))
-        .collect();
-    names.sort();
-    for n in names {
-        let p = dir.join(&n);
-        let bytes = std::fs::read(&p).map_err(|e| crate::error::Error::io(&p, e))?;
-        files.insert(
-            n,
-            serde_json::json!({"bytes": bytes.len(), "crc32": crate::io::crc32_hex(&bytes)}),
-        );
-    }
-    let doc = serde_json::json!({"format": "gpuevo-manifest", "version": 1, "files": files});
-    write_atomic(
-        &dir.join("manifest.json"),
-        serde_json::to_string_pretty(&doc)
-            .expect("serialises")
-            .as_bytes(),
-    )
 }

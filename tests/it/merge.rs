@@ -70,7 +70,7 @@ fn merge_tables_finished_runs_and_refuses_bad_ones() {
     assert_eq!(doc["format"], "gpuevo-merge");
     assert_eq!(doc["version"], 1);
     assert_eq!(doc["rows"].as_array().unwrap().len(), 5);
-    gpuevo::protocol::report::verify_manifest(&out, &|_, _| false).unwrap();
+    gpuevo::protocol::run_dir::verify_manifest(&out, &|_, _| false).unwrap();
     // again into the same folder: replaced
     ok(&bin()
         .args(["merge"])

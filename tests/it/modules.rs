@@ -77,6 +77,8 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "islands",
             "evolve",
             "report",
+            "run_dir",
+            "job",
             "merge",
             "optimize",
             "compare",
