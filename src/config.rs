@@ -54,6 +54,16 @@ impl std::fmt::Display for PresetKind {
     }
 }
 
+/// Which scenarios of a preset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScenarioSet {
+    /// The test scenario (the 4th seed).
+    Test,
+    /// The three training scenarios.
+    Train,
+}
+
 /// A complete preset: the turbulence scenario family and its sensing threshold.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -214,6 +224,14 @@ impl Preset {
     /// Loads a built-in preset.
     pub fn builtin(kind: PresetKind) -> Result<Preset> {
         Preset::from_toml(kind.text(), &format!("built-in preset '{kind}'"))
+    }
+
+    /// The seeds of a scenario set: the three training scenarios or the test one.
+    pub fn seeds(&self, set: ScenarioSet) -> Vec<u64> {
+        match set {
+            ScenarioSet::Test => vec![self.test_seed],
+            ScenarioSet::Train => self.train_seeds.to_vec(),
+        }
     }
 
     /// Which built-in preset this is by name (`None` for a user's own).

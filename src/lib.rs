@@ -56,7 +56,7 @@
 //!
 //! Messages: every `eprintln!` in the crate is the macro below, which
 //! writes through [`io::stderr_write`] and ignores a closed stderr instead
-//! of panicking (stdout's results go through `cli::out`, which ends
+//! of panicking (stdout's results go through `cli::output::out`, which ends
 //! quietly on a closed pipe).
 
 /// `std::eprintln!` without its panic on a failed write (see the crate docs).
@@ -84,9 +84,11 @@ pub mod figures;
 pub mod ga;
 pub mod gpu;
 pub mod io;
+pub mod paper;
 pub mod plume;
 pub mod protocol;
 pub mod provenance;
+pub mod reproduce;
 pub mod resources;
 pub mod rng;
 pub mod robot;

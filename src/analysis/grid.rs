@@ -14,6 +14,10 @@ use crate::figures::{self, Colormap, Map, Raster};
 use crate::rng::{self, purpose};
 use crate::strategies::{run_all, Env, MakeController, World};
 
+/// The paper's map: a start in every 1 m x 1 m cell of the area.
+pub const PAPER_CELL_M: f32 = 1.0;
+pub const PAPER_RUNS_PER_CELL: u32 = 1;
+
 #[derive(Clone, Debug)]
 pub struct GridOpts {
     pub cell: f32,

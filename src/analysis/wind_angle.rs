@@ -14,6 +14,12 @@ use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
 use crate::strategies::{run_all, Env, MakeController, Odor, World};
 
+/// The paper's runs (10) and its time after which samples count (200 s).
+pub const PAPER_RUNS: u32 = 10;
+pub const PAPER_T_MIN_S: f32 = 200.0;
+/// Bins of the histogram over [-180, 180) deg (5 deg each).
+pub const BINS: usize = 72;
+
 #[derive(Clone, Debug)]
 pub struct WindAngleOpts {
     pub runs: u32,

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::args::{
-    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, ScenarioSet,
-    SubjectArgs, TraceArgs, WindAngleArgs,
+    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, SubjectArgs, TraceArgs,
+    WindAngleArgs,
 };
 use super::common::scenarios;
 use crate::analysis::{gradient, grid, puffs, replace, trace, wind_angle};
@@ -83,10 +83,7 @@ pub fn resolve_checked(
     let preset = Preset::builtin(kind)?;
     check(&preset)?;
     let backend = Backend::resolve(a.backend.backend)?;
-    let seeds: Vec<u64> = match a.scenario {
-        ScenarioSet::Test => vec![preset.test_seed],
-        ScenarioSet::Train => preset.train_seeds.to_vec(),
-    };
+    let seeds: Vec<u64> = preset.seeds(a.scenario);
     let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
     let setup = EvalSetup::new(&preset, scen)?;
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
@@ -222,14 +219,13 @@ fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
             key: r.key,
             t_min: a.t_min,
             wind: r.preset.plume.wind_mean,
-            bins: 72,
+            bins: wind_angle::BINS,
         },
     );
-    let paper = match r.preset.kind() {
-        Some(PresetKind::Low) => Some(-51.9),
-        Some(PresetKind::High) => Some(-59.0),
-        None => None,
-    };
+    let paper = r
+        .preset
+        .kind()
+        .map(|k| crate::paper::paper(k).wind_angle_deg);
     wind_angle::write(
         &r.out,
         &w,

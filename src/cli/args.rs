@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use crate::config::PresetKind;
+use crate::config::{PresetKind, ScenarioSet};
 use crate::eval::StartMode;
 use crate::gpu::BackendChoice;
 use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
@@ -353,16 +353,6 @@ pub struct CompareArgs {
     pub backend: BackendArg,
 }
 
-/// Which scenarios of a preset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ScenarioSet {
-    /// The test scenario (the 4th seed).
-    Test,
-    /// The three training scenarios.
-    Train,
-}
-
 #[derive(Args, Debug)]
 pub struct EvalArgs {
     /// Genome file: {"format": "gpuevo-genome", "version": 1, "genes": [204 numbers]}.
@@ -567,10 +557,10 @@ pub struct WindAngleArgs {
     #[command(flatten)]
     pub subject: SubjectArgs,
     /// Runs (paper: 10).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = crate::analysis::wind_angle::PAPER_RUNS, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// Keep samples at t > this (s; paper 200).
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, default_value_t = crate::analysis::wind_angle::PAPER_T_MIN_S)]
     pub t_min: f32,
 }
 
@@ -579,10 +569,10 @@ pub struct GridArgs {
     #[command(flatten)]
     pub subject: SubjectArgs,
     /// Side of a start cell (m); must divide the 80 m area.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = crate::analysis::grid::PAPER_CELL_M)]
     pub cell: f32,
     /// Runs per cell (random headings).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = crate::analysis::grid::PAPER_RUNS_PER_CELL, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// toroid: the evolution's random toroid; infinite: one plume, no wrap.
     #[arg(long, value_enum, default_value_t = crate::strategies::World::Toroid)]

@@ -43,7 +43,7 @@ pub fn choose_preset(given: Option<PresetKind>, recorded: Option<PresetKind>) ->
 }
 
 pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {
-    let pb = if super::quiet() {
+    let pb = if super::output::quiet() {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(len)
@@ -68,14 +68,15 @@ pub fn frames_bar(len: u64, msg: &str) -> ProgressBar {
 /// A progress bar for each scenario generated in turn (the `frames` hook
 /// of `plume::cache::load_all`); cleared when dropped.
 pub struct FramesBars {
-    preset: String,
+    /// What the bars name before the seed (`scenario low`).
+    what: String,
     current: Option<(u64, ProgressBar)>,
 }
 
 impl FramesBars {
-    pub fn new(preset: &str) -> FramesBars {
+    pub fn new(what: &str) -> FramesBars {
         FramesBars {
-            preset: preset.to_string(),
+            what: what.to_string(),
             current: None,
         }
     }
@@ -86,10 +87,7 @@ impl FramesBars {
             if let Some((_, pb)) = self.current.take() {
                 pb.finish_and_clear();
             }
-            let pb = frames_bar(
-                total as u64,
-                &format!("scenario {} seed {seed}", self.preset),
-            );
+            let pb = frames_bar(total as u64, &format!("{} seed {seed}", self.what));
             self.current = Some((seed, pb));
         }
         if let Some((_, pb)) = &self.current {
@@ -117,7 +115,7 @@ pub fn scenarios(
     let dir: PathBuf = cache_dir
         .map(Path::to_path_buf)
         .unwrap_or_else(cache::default_dir);
-    let mut bars = FramesBars::new(&preset.name);
+    let mut bars = FramesBars::new(&format!("scenario {}", preset.name));
     Ok(cache::load_all(
         &dir,
         preset,

@@ -60,7 +60,10 @@ pub fn compare(a: CompareArgs) -> Result<()> {
                     );
                     let f = optimize_moth(
                         &preset,
-                        &Optimize::from(&OPTIMIZE_DEFAULTS),
+                        &Optimize {
+                            settings: OPTIMIZE_DEFAULTS,
+                            backend: crate::gpu::BackendChoice::Auto,
+                        },
                         a.cache.as_deref(),
                     )?;
                     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;

@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 
-use super::args::{EvalArgs, ScenarioSet};
+use super::args::EvalArgs;
 use super::common::scenarios;
 use crate::ctrnn::Genome;
 use crate::eval::{self, EvalSetup, RunPlan};
@@ -29,10 +29,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             + 3 * crate::resources::scenario_bytes(&preset.plume),
     )?;
     let backend = Backend::resolve(a.backend.backend)?;
-    let seeds: Vec<u64> = match a.scenario {
-        ScenarioSet::Test => vec![preset.test_seed],
-        ScenarioSet::Train => preset.train_seeds.to_vec(),
-    };
+    let seeds: Vec<u64> = preset.seeds(a.scenario);
     let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
     let setup = EvalSetup::new(&preset, scen)?;
     let mut ev = eval::evaluator(&backend, setup.clone())?;
@@ -81,7 +78,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
         outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        super::out(&s.to_text());
+        super::output::out(&s.to_text());
     }
     Ok(())
 }

@@ -114,7 +114,7 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
     let root = t.rank() == 0;
     if !root {
         // one rank speaks for the job
-        super::QUIET.store(true, std::sync::atomic::Ordering::Relaxed);
+        super::output::QUIET.store(true, std::sync::atomic::Ordering::Relaxed);
     }
     let start = if root {
         prepare(&a, t.size())
@@ -158,7 +158,7 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
     if !root {
         crate::io::check_dir_writable(&cache_dir)?;
     }
-    if super::verbose() && root {
+    if super::output::verbose() && root {
         eprintln!("resolved configuration:\n{}", cfg.to_toml());
     }
     let backend = Backend::resolve(cfg.backend)?;
@@ -272,7 +272,7 @@ fn run_steps(
                 eprintln!("\nsecond Ctrl-C: exiting without a checkpoint");
                 std::process::exit(EXIT_INTERRUPTED);
             }
-            if !super::quiet() {
+            if !super::output::quiet() {
                 eprintln!("\nCtrl-C: stopping at the next safe point (end of a generation or of a chunk of runs) ...");
             }
         });
@@ -284,7 +284,7 @@ fn run_steps(
     pb.set_position(state.next_generation as u64);
     let t1 = Instant::now();
     let k = cfg.evolutions;
-    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr()) && !super::quiet();
+    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr()) && !super::output::quiet();
     let mut last_line = Instant::now();
     let mut best_so_far = state
         .evolutions
@@ -337,7 +337,7 @@ fn run_steps(
         "post-evaluation [{bar:20}] {pos}/{len} runs eta {eta}",
         "",
     );
-    let mut frames = FramesBars::new(&cfg.preset.name);
+    let mut frames = FramesBars::new(&format!("scenario {}", cfg.preset.name));
     let steps_before = state.robot_steps;
     let outcome = job::run(
         t,

@@ -8,21 +8,8 @@
 /// 0, as `head` expects (ripgrep does the same), instead of panicking.
 macro_rules! outln {
     ($($t:tt)*) => {
-        $crate::cli::out(&format!("{}\n", format_args!($($t)*)))
+        $crate::cli::output::out(&format!("{}\n", format_args!($($t)*)))
     };
-}
-
-/// Writes `text` to stdout (see the `outln!` macro above).
-pub fn out(text: &str) {
-    use std::io::Write;
-    let mut o = std::io::stdout().lock();
-    if let Err(e) = o.write_all(text.as_bytes()).and_then(|_| o.flush()) {
-        if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(0);
-        }
-        eprintln!("error: writing to stdout: {e}");
-        std::process::exit(1);
-    }
 }
 
 pub mod analyze_cmd;
@@ -34,6 +21,7 @@ pub mod eval_cmd;
 pub mod evolve_cmd;
 pub mod merge_cmd;
 pub mod optimize_cmd;
+pub mod output;
 pub mod plume_cmd;
 pub mod reproduce_cmd;
 pub mod strategy_eval_cmd;
@@ -42,23 +30,10 @@ use anyhow::Result;
 
 pub use args::{Cli, Command};
 
-/// `--quiet`: no progress bars or lines.
-pub static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-/// `--verbose`: resolved configurations and stage commands.
-pub static VERBOSE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-pub fn quiet() -> bool {
-    QUIET.load(std::sync::atomic::Ordering::Relaxed)
-}
-
-pub fn verbose() -> bool {
-    VERBOSE.load(std::sync::atomic::Ordering::Relaxed)
-}
-
 pub fn run(cli: Cli) -> Result<()> {
     use std::sync::atomic::Ordering::Relaxed;
-    QUIET.store(cli.quiet, Relaxed);
-    VERBOSE.store(cli.verbose, Relaxed);
+    output::QUIET.store(cli.quiet, Relaxed);
+    output::VERBOSE.store(cli.verbose, Relaxed);
     if let Some(n) = cli.threads {
         // the first call sets the pool; a later one (reproduce's stages) keeps it
         let _ = rayon::ThreadPoolBuilder::new()

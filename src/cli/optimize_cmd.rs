@@ -10,51 +10,27 @@ use super::args::OptimizeArgs;
 use super::common::{bar, check_writable, load_preset, scenarios};
 use crate::config::Preset;
 use crate::eval::EvalSetup;
-use crate::ga::GaParams;
 use crate::gpu::Backend;
-use crate::protocol::optimize::{self, OptimizeDefaults};
-use crate::strategies::params::{FsmBody, FsmFile, MothBody, MothFile};
+use crate::protocol::optimize::{self, OptimizeSettings};
+use crate::strategies::params::{FsmBody, FsmFile, MothFile};
 use crate::strategies::StrategyKind;
 
-/// What one optimisation runs (resolved from the flags or the defaults).
+/// What one optimisation runs, and where missing scenarios are generated.
 pub struct Optimize {
-    pub generations: u32,
-    pub runs: u32,
-    pub post_runs: u32,
-    pub seed: u64,
-    /// Where missing scenarios are generated.
+    pub settings: OptimizeSettings,
     pub backend: crate::gpu::BackendChoice,
 }
 
 impl From<&OptimizeArgs> for Optimize {
     fn from(a: &OptimizeArgs) -> Self {
         Optimize {
-            generations: a.generations,
-            runs: a.runs,
-            post_runs: a.post_runs,
-            seed: a.seed,
+            settings: OptimizeSettings {
+                generations: a.generations,
+                runs: a.runs,
+                post_runs: a.post_runs,
+                seed: a.seed,
+            },
             backend: a.backend,
-        }
-    }
-}
-
-impl From<&OptimizeDefaults> for Optimize {
-    fn from(d: &OptimizeDefaults) -> Self {
-        Optimize {
-            generations: d.generations,
-            runs: d.runs,
-            post_runs: d.post_runs,
-            seed: d.seed,
-            backend: crate::gpu::BackendChoice::Auto,
-        }
-    }
-}
-
-impl Optimize {
-    fn ga(&self) -> GaParams {
-        GaParams {
-            generations: self.generations as usize,
-            ..Default::default()
         }
     }
 }
@@ -91,16 +67,9 @@ fn with_ga_bar<T>(
 /// Optimises the moth on `preset`'s training scenarios.
 pub fn optimize_moth(preset: &Preset, o: &Optimize, cache: Option<&Path>) -> Result<MothFile> {
     let setup = training_setup(preset, o, cache)?;
-    let (params, d) = with_ga_bar("moth", o.generations, |progress| {
-        optimize::optimize_moth(&setup, &o.ga(), o.runs, o.post_runs, o.seed, progress)
-    });
-    Ok(MothFile::new(
-        &preset.name,
-        MothBody { params },
-        d,
-        o.generations as usize,
-        o.seed,
-    ))
+    Ok(with_ga_bar("moth", o.settings.generations, |progress| {
+        optimize::moth_file(&setup, &preset.name, &o.settings, progress)
+    }))
 }
 
 pub fn print_moth(f: &MothFile) {
@@ -135,15 +104,24 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
     let o = Optimize::from(&a);
     let setup = training_setup(&preset, &o, a.cache.as_deref())?;
     let kind = StrategyKind::fsm_for(preset.kind());
-    let (genes, d) = with_ga_bar("FSM", o.generations, |progress| {
-        optimize::optimize_fsm(&setup, kind, &o.ga(), o.runs, o.post_runs, o.seed, progress)
+    let st = &o.settings;
+    let (genes, d) = with_ga_bar("FSM", st.generations, |progress| {
+        optimize::optimize_fsm(
+            &setup,
+            kind,
+            &st.ga(),
+            st.runs,
+            st.post_runs,
+            st.seed,
+            progress,
+        )
     });
     let f = FsmFile::new(
         &preset.name,
         FsmBody::new(kind, genes),
         d,
-        o.generations as usize,
-        o.seed,
+        st.generations as usize,
+        st.seed,
     );
     f.save(&out)?;
     let pairs: Vec<String> = f

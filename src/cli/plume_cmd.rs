@@ -78,7 +78,7 @@ fn stats_cmd(a: StatsArgs) -> Result<()> {
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&st)?);
     } else {
-        super::out(&st.to_text());
+        super::output::out(&st.to_text());
     }
     Ok(())
 }

@@ -5,9 +5,10 @@
 use anyhow::Result;
 use serde::Serialize;
 
-use super::args::{FsmEvalArgs, MothEvalArgs, ScenarioSet, StrategyEvalArgs};
+use super::args::{FsmEvalArgs, MothEvalArgs, StrategyEvalArgs};
 use super::common::{load_preset, scenarios};
 use crate::config::Preset;
+use crate::config::ScenarioSet;
 use crate::error::Error;
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::gpu::Backend;
@@ -40,10 +41,7 @@ fn evaluate<P: Serialize>(
     strategy: &Strategy,
     params: P,
 ) -> Result<()> {
-    let seeds: Vec<u64> = match c.scenario {
-        ScenarioSet::Test => vec![preset.test_seed],
-        ScenarioSet::Train => preset.train_seeds.to_vec(),
-    };
+    let seeds: Vec<u64> = preset.seeds(c.scenario);
     // the strategies run on the CPU runner; scenarios are generated there too
     let scen = scenarios(preset, &seeds, c.cache.as_deref(), &Backend::Cpu)?;
     let setup = EvalSetup::new(preset, scen)?;

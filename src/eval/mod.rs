@@ -5,6 +5,7 @@
 //! per robot, chunked time loop, accumulators on the device). Nothing here
 //! knows about the GA.
 
+pub mod backend;
 pub mod cpu;
 pub mod fast;
 pub mod gpu;
@@ -21,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::plume::Scenario;
 use crate::robot::{RobotState, RobotStatic, CF_FLOOR};
 
+pub use backend::evaluator;
 pub use plan::{RunPlan, RunSpec, StartMode};
 
 /// What an evaluator needs besides genomes and a plan: the scenarios and the
@@ -221,14 +223,6 @@ pub fn evaluate_in_chunks(
         }
     }
     Ok(Some(out))
-}
-
-/// Opens the evaluator for a resolved backend.
-pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<dyn Evaluator>> {
-    Ok(match backend {
-        crate::gpu::Backend::Cpu => Box::new(cpu::CpuEvaluator::new(setup)),
-        crate::gpu::Backend::Gpu(ctx) => Box::new(gpu::GpuEvaluator::new(ctx.clone(), setup)?),
-    })
 }
 
 /// Header of the per-run CSV files (`eval`/`compare --save-runs`).

@@ -14,19 +14,32 @@ use crate::ga::{self, GaParams};
 use crate::rng;
 use crate::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
 use crate::strategies::moth::{Moth, MothParams, BOUNDS};
-use crate::strategies::params::fsm_bounds;
+use crate::strategies::params::{fsm_bounds, MothBody, MothFile};
 use crate::strategies::{run_plan, Controller, StrategyKind};
 
-/// The defaults of `gpuevo moth optimize` and `gpuevo fsm optimize` (and of
-/// the moth `compare` optimises when none is given).
-pub struct OptimizeDefaults {
+/// What one optimisation runs: GA generations, runs per individual per
+/// generation, post-evaluation runs of each generation's best, seed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OptimizeSettings {
     pub generations: u32,
     pub runs: u32,
     pub post_runs: u32,
     pub seed: u64,
 }
 
-pub const OPTIMIZE_DEFAULTS: OptimizeDefaults = OptimizeDefaults {
+impl OptimizeSettings {
+    /// The GA's parameters: the paper's, for `generations` generations.
+    pub fn ga(&self) -> GaParams {
+        GaParams {
+            generations: self.generations as usize,
+            ..Default::default()
+        }
+    }
+}
+
+/// The defaults of `gpuevo moth optimize` and `gpuevo fsm optimize` (and of
+/// the moth `compare` and `reproduce` optimise).
+pub const OPTIMIZE_DEFAULTS: OptimizeSettings = OptimizeSettings {
     generations: 400,
     runs: 6,
     post_runs: 30,
@@ -121,6 +134,24 @@ pub fn optimize_moth(
         progress,
     );
     (MothParams::from_genes(&g), d)
+}
+
+/// The moth optimised on the training scenarios of `setup` (preset
+/// `preset`) with `s`, as its parameter file.
+pub fn moth_file(
+    setup: &EvalSetup,
+    preset: &str,
+    s: &OptimizeSettings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> MothFile {
+    let (params, d) = optimize_moth(setup, &s.ga(), s.runs, s.post_runs, s.seed, progress);
+    MothFile::new(
+        preset,
+        MothBody { params },
+        d,
+        s.generations as usize,
+        s.seed,
+    )
 }
 
 /// Optimises the preset's FSM parameters (from random starts: the FSMs

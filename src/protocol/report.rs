@@ -286,11 +286,9 @@ pub fn table_markdown(state: &RunState, res: &[EvoResult]) -> String {
             p.p_within_6m
         );
     }
-    let paper = if c.preset.name == "high" {
-        "| paper (high, robot 1) | | -137 | 7.85 (+-17.3) | 0.843 | 0.439 | 4.3 (+-12.7) | 0.933 |"
-    } else {
-        "| paper (low, robot 2) | | -289 | 2.60 (+-8.68) | 0.974 | 0.731 | 1.5 (+-2.6) | 0.998 |"
-    };
+    // the paper's row of the preset of that name (low's for a preset of one's own)
+    let kind = c.preset.kind().unwrap_or(crate::config::PresetKind::Low);
+    let paper = crate::paper::paper(kind).table_row;
     let _ = writeln!(s, "{paper}");
     s
 }

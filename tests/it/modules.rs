@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 21] = [
+const ORDER: [&str; 23] = [
     "error",
     "rng",
     "fastmath",
@@ -30,9 +30,11 @@ const ORDER: [&str; 21] = [
     "cost",
     "eval",
     "strategies",
+    "paper",
     "ga",
     "protocol",
     "analysis",
+    "reproduce",
     "bench",
     "cluster",
     "cli",
@@ -50,7 +52,9 @@ const FOLDERS: &[(&str, &[&str])] = &[
     ("robot", &["mod", "types", "world", "step", "robots_step"]),
     (
         "eval",
-        &["plan", "simd", "fast", "mod", "cpu", "gpu", "scalar"],
+        &[
+            "plan", "simd", "fast", "mod", "cpu", "gpu", "scalar", "backend",
+        ],
     ),
     (
         "strategies",
@@ -99,7 +103,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
     (
         "cli",
         &[
-            "mod",
+            "output",
             "args",
             "common",
             "plume_cmd",
@@ -112,6 +116,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "analyze_cmd",
             "bench_cmd",
             "reproduce_cmd",
+            "mod",
         ],
     ),
 ];

@@ -1,0 +1,703 @@
+//! The paper's whole protocol, per preset, as one library call ([`run`]):
+//!
+//! 1. `evolve` of K evolutions in one batch, with post-evaluation and the
+//!    tests from random and plume starts (`DIR/<preset>/evolve`, a run
+//!    folder of `protocol::run_dir`);
+//! 2. the silkworm moth optimised by the same GA (`DIR/<preset>/moth.json`);
+//! 3. the comparison on the test scenario: the champion against the moth and
+//!    the preset's FSM, same starts, single-sided bootstrap; plus the moth
+//!    with the paper's own parameters (`DIR/<preset>/compare.json`,
+//!    `compare_runs.csv`, `compare_cdf.png`);
+//! 4. the analyses of the champion with the commands' defaults: trace,
+//!    wind angle, generalisation map (`DIR/<preset>/analyses/`).
+//!
+//! The typed [`Report`] (`DIR/report.json`) and its Markdown
+//! (`DIR/report.md`) put every number beside the paper's (`crate::paper`).
+//! A stage whose outputs are there and verify is skipped (a finished
+//! evolution, a readable moth file), so an interrupted reproduction
+//! continues where it stopped.
+
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::analysis::{grid, trace, wind_angle, write_json};
+use crate::config::{Preset, PresetKind};
+use crate::error::{Error, Result};
+use crate::eval::{self, EvalSetup, RunPlan, StartMode};
+use crate::gpu::{Backend, BackendChoice};
+use crate::paper::{paper, Distances};
+use crate::plume::cache;
+use crate::protocol::compare::{self, Comparison};
+use crate::protocol::job::{self, GenerationDone, Hooks};
+use crate::protocol::optimize::{self, OptimizeSettings, OPTIMIZE_DEFAULTS};
+use crate::protocol::report::Results;
+use crate::protocol::run_config::{Overrides, RunConfig};
+use crate::protocol::run_dir::{self, Resumed, RunDir};
+use crate::protocol::transport::Solo;
+use crate::provenance::Provenance;
+use crate::rng;
+use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::params::MothFile;
+use crate::strategies::{run_one, run_plan, Controller, Env, Strategy, StrategyKind, World};
+
+/// What to reproduce.
+#[derive(Clone, Debug)]
+pub struct Opts {
+    pub presets: Vec<PresetKind>,
+    /// Evolutions per preset, stepped in one batch (the paper ran 6).
+    pub evolutions: u32,
+    /// Master seed (evolution e uses seed + e; also the test starts and the bootstrap).
+    pub seed: u64,
+    /// Generations of the evolutions and of the moth's optimisation
+    /// (`None`: the paper's 400).
+    pub generations: Option<u64>,
+    /// Test runs per strategy and start kind (the paper: 1000).
+    pub test_runs: u32,
+    pub out: PathBuf,
+    pub backend: BackendChoice,
+    /// The scenario cache.
+    pub cache: PathBuf,
+}
+
+/// How a reproduction shows its progress (every method may do nothing).
+pub trait Observer {
+    /// A stage starts (one line of text).
+    fn stage(&mut self, _text: &str) {}
+    /// A scenario's frames while it is generated.
+    fn frames(&mut self, _seed: u64, _done: u32, _total: u32) {}
+    /// A generation of the evolution finished.
+    fn generation(&mut self, _g: GenerationDone) {}
+    /// Post-evaluation and test runs done.
+    fn post(&mut self, _done: usize, _total: usize) {}
+    /// A generation of the moth's optimisation finished, of `total`.
+    fn optimise(&mut self, _generation: usize, _total: u32, _best_d_t: f64) {}
+}
+
+/// The seed the analyses use (the analysis commands' default).
+pub const ANALYSIS_SEED: u64 = 1;
+
+/// A row of the comparison.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct CompareRow {
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+    pub runs: usize,
+}
+
+/// The best evolution on the test scenario from random starts.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Best {
+    pub evolution: u32,
+    pub cost_mean: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+    pub mi_norm_mean: f64,
+}
+
+/// One evolution's test results.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct EvolutionRow {
+    pub evolution: u32,
+    pub p_within_6m: f64,
+    pub mi_norm_mean: f64,
+    pub cost_mean: f64,
+    pub plume_p_within_6m: f64,
+}
+
+/// The moth with the paper's parameters, from plume starts.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct PaperMoth {
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+    pub runs: usize,
+    pub params: MothParams,
+}
+
+/// The paper's numbers as the report lists them.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct PaperNumbers {
+    pub cost: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+    pub mi_norm_mean: f64,
+    pub plume: Distances,
+    pub moth: Distances,
+    pub fsm_p_within_6m: f64,
+}
+
+/// One preset's reproduction beside the paper.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PresetReport {
+    pub best: Best,
+    pub best_plume: Distances,
+    pub evolutions: Vec<EvolutionRow>,
+    pub moth: Option<CompareRow>,
+    pub moth_params: MothParams,
+    pub moth_paper_params: PaperMoth,
+    pub ctrnn_plume: Option<CompareRow>,
+    pub fsm: Option<CompareRow>,
+    pub fsm_plume: Option<CompareRow>,
+    pub p_value_ctrnn_vs_moth: f64,
+    pub wind_angle_mean_deg: Option<f64>,
+    pub grid_p_mean: f64,
+    pub paper: PaperNumbers,
+}
+
+/// How long a stage took, and whether its outputs were there already.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Stage {
+    pub name: String,
+    pub seconds: f64,
+    pub skipped: bool,
+}
+
+/// `DIR/report.json`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Report {
+    pub format: String,
+    pub version: u32,
+    pub presets: BTreeMap<String, PresetReport>,
+    pub evolutions: u32,
+    pub seed: u64,
+    pub generations: u64,
+    pub test_runs: u32,
+    pub stages: Vec<Stage>,
+    pub wall_s: f64,
+    pub provenance: Provenance,
+}
+
+pub const REPORT_FORMAT: &str = "gpuevo-report";
+pub const REPORT_VERSION: u32 = 1;
+
+/// Runs (or continues) the reproduction `o`; writes `report.json` and
+/// `report.md` into `o.out` and returns the report and its Markdown.
+/// Raising `stop` ends it at the next safe point of an evolution with
+/// `Error::Interrupted`.
+pub fn run(o: &Opts, stop: &AtomicBool, obs: &mut dyn Observer) -> Result<(Report, String)> {
+    let t0 = Instant::now();
+    crate::io::check_dir_writable(&o.out)?;
+    let _lock = crate::io::lock_dir(&o.out)?;
+    let backend = Backend::resolve(o.backend)?;
+    let mut presets = BTreeMap::new();
+    let mut stages = Vec::new();
+    let mut md = String::from(
+        "# gpuevo reproduction of de Croon et al. (2013)\n\nEvery number is on the test scenario; \
+         `paper` is the paper's Table 1-2 and sections 3.2/4.2. Produced by `gpuevo reproduce`.\n",
+    );
+    for (pi, &kind) in o.presets.iter().enumerate() {
+        obs.stage(&format!(
+            "== preset {kind} ({} of {}): evolve, moth, comparison, analyses",
+            pi + 1,
+            o.presets.len()
+        ));
+        let rep = one_preset(o, kind, &backend, stop, obs, &mut stages)?;
+        md += &preset_markdown(kind, &rep);
+        presets.insert(kind.name().to_string(), rep);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let prov = Provenance::now(backend.name(), &backend.describe());
+    md += &format!(
+        "\nWall time {wall:.0} s on {} ({}); gpuevo {} ({}).\n",
+        prov.adapter, prov.host_cpu, prov.gpuevo_version, prov.commit
+    );
+    let report = Report {
+        format: REPORT_FORMAT.into(),
+        version: REPORT_VERSION,
+        presets,
+        evolutions: o.evolutions,
+        seed: o.seed,
+        generations: o
+            .generations
+            .unwrap_or(crate::ga::GaParams::default().generations as u64),
+        test_runs: o.test_runs,
+        stages,
+        wall_s: wall,
+        provenance: prov,
+    };
+    // keys in alphabetical order at every level, as every report so far
+    let doc = serde_json::to_value(&report).expect("the report serialises");
+    crate::io::write_atomic(
+        &o.out.join("report.json"),
+        serde_json::to_string_pretty(&doc)
+            .expect("serialises")
+            .as_bytes(),
+    )?;
+    crate::io::write_atomic(&o.out.join("report.md"), md.as_bytes())?;
+    Ok((report, md))
+}
+
+/// Stage 1: the evolutions (continued, or read back when finished).
+fn evolve_stage(
+    o: &Opts,
+    preset: &Preset,
+    edir: &Path,
+    backend: &Backend,
+    stop: &AtomicBool,
+    obs: &mut dyn Observer,
+) -> Result<Results> {
+    let resume = edir.join(run_dir::CONFIG).exists();
+    let cfg = if resume {
+        let mut cfg = run_dir::read_config(edir)?;
+        if o.backend != cfg.backend {
+            eprintln!(
+                "note: resuming with --backend {:?} (the run used {:?}); results match an uninterrupted run only on the same backend",
+                o.backend, cfg.backend
+            );
+        }
+        cfg.backend = o.backend;
+        cfg
+    } else {
+        RunConfig::resolve(
+            None,
+            &Overrides {
+                preset: preset.kind(),
+                evolutions: Some(o.evolutions),
+                seed: Some(o.seed),
+                generations: o.generations.map(|g| g as usize),
+                test_runs: Some(o.test_runs),
+                backend: Some(o.backend),
+                ..Default::default()
+            },
+        )?
+    };
+    crate::resources::check("this run", cfg.memory_estimate())?;
+    let start = if resume {
+        match RunDir::resume(edir, &cfg, true, false)? {
+            Resumed::Run(d, st) => Some((d, *st)),
+            Resumed::Finished => None,
+        }
+    } else {
+        Some(RunDir::create(edir, &cfg, false)?)
+    };
+    let Some((dir, mut state)) = start else {
+        return run_dir::read_results(edir);
+    };
+    obs.stage(&format!("evolve: {}", edir.display()));
+    let obs = RefCell::new(obs);
+    let outcome = job::run(
+        &Solo,
+        Some(&dir),
+        &mut state,
+        &o.cache,
+        backend,
+        Hooks {
+            stop,
+            frames: &mut |s, f, n| obs.borrow_mut().frames(s, f, n),
+            generation: &mut |g| obs.borrow_mut().generation(g),
+            post: &mut |d, n| obs.borrow_mut().post(d, n),
+        },
+    )?;
+    match outcome {
+        job::Outcome::Done(res) => Ok(*res),
+        _ => Err(Error::Interrupted(format!(
+            "the evolution in {} is checkpointed: `gpuevo reproduce` with the same flags continues it",
+            edir.display()
+        ))),
+    }
+}
+
+/// Stage 2: the moth optimised by the same GA (kept once written).
+fn moth_stage(
+    o: &Opts,
+    preset: &Preset,
+    path: &Path,
+    backend: &Backend,
+    obs: &mut dyn Observer,
+) -> Result<(MothFile, bool)> {
+    if let Ok(f) = MothFile::load(path) {
+        return Ok((f, true));
+    }
+    obs.stage(&format!("optimising the moth ({}) ...", preset.name));
+    let train = cache::load_all(
+        &o.cache,
+        preset,
+        &preset.train_seeds,
+        backend,
+        &mut |s, f, n| obs.frames(s, f, n),
+    )?;
+    let setup = EvalSetup::new(preset, train)?;
+    let settings = OptimizeSettings {
+        generations: o
+            .generations
+            .map_or(OPTIMIZE_DEFAULTS.generations, |g| g as u32),
+        ..OPTIMIZE_DEFAULTS
+    };
+    let f = optimize::moth_file(&setup, &preset.name, &settings, &mut |g, best| {
+        obs.optimise(g, settings.generations, best)
+    });
+    f.save(path)?;
+    Ok((f, false))
+}
+
+fn row(c: &Comparison, st: StrategyKind, start: StartMode) -> Option<CompareRow> {
+    c.rows
+        .iter()
+        .find(|r| r.strategy == st && r.start == start)
+        .map(|r| CompareRow {
+            d_t_mean: r.d_t_mean,
+            d_t_std: r.d_t_std,
+            p_within_6m: r.p_within_6m,
+            runs: r.runs,
+        })
+}
+
+fn one_preset(
+    o: &Opts,
+    kind: PresetKind,
+    backend: &Backend,
+    stop: &AtomicBool,
+    obs: &mut dyn Observer,
+    stages: &mut Vec<Stage>,
+) -> Result<PresetReport> {
+    let name = kind.name();
+    let pdir = o.out.join(name);
+    std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
+    let preset = Preset::builtin(kind)?;
+    let p = paper(kind);
+
+    // 1. evolve
+    let t = Instant::now();
+    let edir = pdir.join("evolve");
+    let finished = run_dir::is_finished(&edir);
+    let results = evolve_stage(o, &preset, &edir, backend, stop, obs)?;
+    stages.push(Stage {
+        name: format!("{name}: evolve"),
+        seconds: t.elapsed().as_secs_f64(),
+        skipped: finished,
+    });
+    let best = results.best();
+
+    // 2. the moth optimised by the same GA
+    let t = Instant::now();
+    let (moth, skipped) = moth_stage(o, &preset, &pdir.join("moth.json"), backend, obs)?;
+    stages.push(Stage {
+        name: format!("{name}: moth"),
+        seconds: t.elapsed().as_secs_f64(),
+        skipped,
+    });
+
+    // 3. comparison (and the paper-parameter moth on the same starts)
+    let t = Instant::now();
+    obs.stage(&format!("comparison ({name}) ..."));
+    let test = cache::load_all(
+        &o.cache,
+        &preset,
+        &[preset.test_seed],
+        backend,
+        &mut |s, f, n| obs.frames(s, f, n),
+    )?;
+    let setup = EvalSetup::new(&preset, test)?;
+    let mut ev = eval::evaluator(backend, setup.clone())?;
+    let (champion, _) = run_dir::champion(&edir, None)?;
+    let fsm = StrategyKind::fsm_for(Some(kind));
+    let c = compare::compare(
+        name,
+        fsm,
+        &champion,
+        moth.body.params,
+        ev.as_mut(),
+        o.test_runs,
+        o.seed,
+        None,
+    )?;
+    let key = rng::key_from_seed(o.seed);
+    let plan = RunPlan::round_robin(
+        rng::derive_key(key, 0),
+        0,
+        1,
+        &[0],
+        o.test_runs,
+        StartMode::Plume,
+        &setup.robot,
+    );
+    let pm = p.moth_params;
+    let paper_moth = eval::summarize(&run_plan(&setup, &plan, &|_| {
+        Box::new(Moth::new(pm)) as Box<dyn Controller>
+    }));
+    write_json(&pdir.join("compare.json"), &c)?;
+    crate::io::write_atomic(
+        &pdir.join("compare_runs.csv"),
+        c.runs_csv(preset.test_seed).as_bytes(),
+    )?;
+    c.write_cdf_png(&pdir.join("compare_cdf.png"))?;
+    stages.push(Stage {
+        name: format!("{name}: comparison"),
+        seconds: t.elapsed().as_secs_f64(),
+        skipped: false,
+    });
+
+    // 4. analyses of the champion, with the analysis commands' defaults
+    let t = Instant::now();
+    obs.stage(&format!("analyses ({name}): trace, wind angle, grid ..."));
+    let adir = pdir.join("analyses");
+    let subject = Strategy::Ctrnn(champion);
+    let label = format!("{} ({name}, champion)", subject.kind());
+    let akey = rng::key_from_seed(ANALYSIS_SEED);
+    let make = |_: usize| subject.controller(&setup);
+    // trace: the start drawn from seed 1 in the random box
+    let tdir = adir.join("trace");
+    std::fs::create_dir_all(&tdir).map_err(|e| Error::io(&tdir, e))?;
+    let spec = RunPlan::round_robin(akey, 0, 1, &[0], 1, StartMode::Random, &setup.robot).runs[0];
+    let mut ctrl = subject.controller(&setup);
+    let (res, steps) = run_one(&setup, &spec, ctrl.as_mut(), &Env::standard(), true);
+    trace::write(&tdir, &setup, &spec, subject.kind(), &res, &steps, &label)?;
+    // wind angle
+    let wdir = adir.join("wind-angle");
+    std::fs::create_dir_all(&wdir).map_err(|e| Error::io(&wdir, e))?;
+    let w = wind_angle::wind_angle(
+        &setup,
+        &make,
+        &wind_angle::WindAngleOpts {
+            runs: wind_angle::PAPER_RUNS,
+            key: akey,
+            t_min: wind_angle::PAPER_T_MIN_S,
+            wind: preset.plume.wind_mean,
+            bins: wind_angle::BINS,
+        },
+    );
+    wind_angle::write(
+        &wdir,
+        &w,
+        &format!("{label}: wind angle during plume search"),
+        Some(p.wind_angle_deg),
+    )?;
+    // generalisation map on the toroid
+    let gdir = adir.join("grid");
+    std::fs::create_dir_all(&gdir).map_err(|e| Error::io(&gdir, e))?;
+    let g = grid::grid(
+        &setup,
+        &make,
+        &grid::GridOpts {
+            cell: grid::PAPER_CELL_M,
+            runs_per_cell: grid::PAPER_RUNS_PER_CELL,
+            key: akey,
+            world: World::Toroid,
+            wind: None,
+            scenario: 0,
+        },
+    )?;
+    grid::write(
+        &gdir,
+        &g,
+        &setup,
+        &format!("{label}: P(d_T <= 6 m) per start, random toroid"),
+    )?;
+    stages.push(Stage {
+        name: format!("{name}: analyses"),
+        seconds: t.elapsed().as_secs_f64(),
+        skipped: false,
+    });
+
+    let (tr, tp) = (&best.test_random, &best.test_plume);
+    Ok(PresetReport {
+        best: Best {
+            evolution: results.best_evolution,
+            cost_mean: tr.cost_mean,
+            d_t_mean: tr.d_t_mean,
+            d_t_std: tr.d_t_std,
+            p_within_6m: tr.p_within_6m,
+            mi_norm_mean: tr.mi_norm_mean,
+        },
+        best_plume: Distances {
+            d_t_mean: tp.d_t_mean,
+            d_t_std: tp.d_t_std,
+            p_within_6m: tp.p_within_6m,
+        },
+        evolutions: results
+            .evolutions
+            .iter()
+            .map(|e| EvolutionRow {
+                evolution: e.evolution,
+                p_within_6m: e.test_random.p_within_6m,
+                mi_norm_mean: e.test_random.mi_norm_mean,
+                cost_mean: e.test_random.cost_mean,
+                plume_p_within_6m: e.test_plume.p_within_6m,
+            })
+            .collect(),
+        moth: row(&c, StrategyKind::Moth, StartMode::Plume),
+        moth_params: moth.body.params,
+        moth_paper_params: PaperMoth {
+            d_t_mean: paper_moth.d_t_mean,
+            d_t_std: paper_moth.d_t_std,
+            p_within_6m: paper_moth.p_within_6m,
+            runs: paper_moth.runs,
+            params: pm,
+        },
+        ctrnn_plume: row(&c, StrategyKind::Ctrnn, StartMode::Plume),
+        fsm: row(&c, fsm, StartMode::Random),
+        fsm_plume: row(&c, fsm, StartMode::Plume),
+        p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
+        wind_angle_mean_deg: w.mean_deg,
+        grid_p_mean: g.p_mean,
+        paper: PaperNumbers {
+            cost: p.cost,
+            d_t_mean: p.random.d_t_mean,
+            d_t_std: p.random.d_t_std,
+            p_within_6m: p.random.p_within_6m,
+            mi_norm_mean: p.mi_norm_mean,
+            plume: p.plume,
+            moth: p.moth,
+            fsm_p_within_6m: p.fsm_p_within_6m,
+        },
+    })
+}
+
+/// A number with 3 decimals, `-` when there is none (not finite).
+fn f3(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.3}")
+    } else {
+        "-".into()
+    }
+}
+
+/// A number with 2 decimals, `-` when there is none (not finite).
+fn f2(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.2}")
+    } else {
+        "-".into()
+    }
+}
+
+/// One preset's section of `report.md`.
+pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
+    let name = kind.name();
+    let p = &r.paper;
+    let nan = f64::NAN;
+    let part = |row: &Option<CompareRow>| {
+        row.map_or((nan, nan, nan), |w| (w.d_t_mean, w.d_t_std, w.p_within_6m))
+    };
+    let (b, bp) = (&r.best, &r.best_plume);
+    let mut s = format!("\n## Preset {name}\n\n");
+    s += "| | ours | paper |\n|---|---|---|\n";
+    let _ = writeln!(
+        s,
+        "| best evolved robot: C mean | {} | {} |",
+        f2(b.cost_mean),
+        f2(p.cost)
+    );
+    let _ = writeln!(
+        s,
+        "| d_T (+-std), random starts (m) | {} (+-{}) | {} (+-{}) |",
+        f2(b.d_t_mean),
+        f2(b.d_t_std),
+        f2(p.d_t_mean),
+        f2(p.d_t_std)
+    );
+    let _ = writeln!(
+        s,
+        "| P(d_T <= 6 m), random starts | {} | {} |",
+        f3(b.p_within_6m),
+        f3(p.p_within_6m)
+    );
+    let _ = writeln!(
+        s,
+        "| I(Q;O4)/H(Q) | {} | {} |",
+        f3(b.mi_norm_mean),
+        f3(p.mi_norm_mean)
+    );
+    let _ = writeln!(
+        s,
+        "| d_T (+-std), plume starts (m) | {} (+-{}) | {} (+-{}) |",
+        f2(bp.d_t_mean),
+        f2(bp.d_t_std),
+        f2(p.plume.d_t_mean),
+        f2(p.plume.d_t_std)
+    );
+    let _ = writeln!(
+        s,
+        "| P(d_T <= 6 m), plume starts | {} | {} |",
+        f3(bp.p_within_6m),
+        f3(p.plume.p_within_6m)
+    );
+    let m = part(&r.moth);
+    let _ = writeln!(
+        s,
+        "| optimised moth, plume starts: d_T, P | {} (+-{}), {} | {} (+-{}), {} |",
+        f2(m.0),
+        f2(m.1),
+        f3(m.2),
+        f2(p.moth.d_t_mean),
+        f2(p.moth.d_t_std),
+        f3(p.moth.p_within_6m)
+    );
+    let mp = &r.moth_paper_params;
+    let _ = writeln!(
+        s,
+        "| moth with the paper's parameters: d_T, P | {} (+-{}), {} | {} (+-{}), {} |",
+        f2(mp.d_t_mean),
+        f2(mp.d_t_std),
+        f3(mp.p_within_6m),
+        f2(p.moth.d_t_mean),
+        f2(p.moth.d_t_std),
+        f3(p.moth.p_within_6m)
+    );
+    let _ = writeln!(
+        s,
+        "| FSM, random starts: P | {} | {} |",
+        f3(part(&r.fsm).2),
+        f3(p.fsm_p_within_6m)
+    );
+    let pv = r.p_value_ctrnn_vs_moth;
+    let _ = writeln!(
+        s,
+        "| bootstrap p (CTRNN closer than moth, plume starts) | {} | < 0.05 |",
+        if pv.is_finite() {
+            format!("{pv:.4}")
+        } else {
+            "-".into()
+        }
+    );
+    let _ = writeln!(
+        s,
+        "| wind angle while searching (deg, circular mean) | {} | {:.1} |",
+        f2(r.wind_angle_mean_deg.unwrap_or(nan)),
+        paper(kind).wind_angle_deg
+    );
+    let _ = writeln!(
+        s,
+        "| generalisation map, toroid: mean P | {} | |",
+        f3(r.grid_p_mean)
+    );
+    let _ = write!(
+        s,
+        "\nEvery evolution (random starts; {}):\n\n| evolution | P(d_T <= 6 m) | I/H | C mean | P plume |\n|---|---|---|---|---|\n",
+        paper(kind).evolutions_note
+    );
+    for e in &r.evolutions {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            e.evolution,
+            f3(e.p_within_6m),
+            f3(e.mi_norm_mean),
+            f2(e.cost_mean),
+            f3(e.plume_p_within_6m)
+        );
+    }
+    s += &format!(
+        "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png), [activations]({name}/analyses/trace/activations.png), \
+         [wind angle]({name}/analyses/wind-angle/wind_angle.png), [generalisation map]({name}/analyses/grid/grid.png), \
+         [fitness]({name}/evolve/fitness.png), [d_T of every strategy]({name}/compare_cdf.png).\n"
+    );
+    s
+}
