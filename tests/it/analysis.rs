@@ -366,3 +366,86 @@ fn trace_gif_animates_the_run() {
     assert_eq!(frames, 24, "2400 steps, a frame every 100");
     assert_eq!((dec.width(), dec.height()), (480, 480));
 }
+
+/// The paper's replacement test: on the shadow network the replaced inputs
+/// change only the scored o4, never the robot's behaviour, so every
+/// trajectory and P stay as evolved while I/H moves; on the driving
+/// network the same replacement changes trajectories too.
+#[test]
+fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h() {
+    use gpuevo::analysis::replace::{PaperTest, With};
+    use gpuevo::strategies::Replace;
+    // starts around the source, so Q takes both values along a run
+    let mut p = Preset::builtin(PresetKind::Low).unwrap();
+    p.plume.frames = 400;
+    p.robot.steps = 400;
+    let [sx, sy] = p.plume.source;
+    p.robot.plume_box = [sx - 4.0, sx + 4.0, sy - 4.0, sy + 4.0];
+    let s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
+    let setup = EvalSetup::new(&p, vec![s]).unwrap();
+    let genomes = random_genomes(4, 23);
+    let mut moved = 0;
+    for genome in &genomes {
+        for with in [
+            With::Independent,
+            With::Constant(0.9),
+            With::Paper(PaperTest::S1Baseline),
+            With::Paper(PaperTest::S2Low),
+        ] {
+            let r = replace::replace(
+                &setup,
+                genome,
+                &replace::ReplaceOpts {
+                    runs: 8,
+                    key: 4,
+                    start: StartMode::Plume,
+                    scenarios: vec![0],
+                    inputs: vec![0, 1, 2, 3],
+                    with,
+                    on: ReplaceOn::Shadow,
+                },
+            );
+            let base = &r.rows[0];
+            for (row, d) in r.rows.iter().zip(&r.d_t).skip(1) {
+                assert_eq!(d, &r.d_t[0], "{with:?} {}: a trajectory changed", row.input);
+                assert_eq!(row.p_within_6m, base.p_within_6m);
+                moved += (row.mi_norm_mean != base.mi_norm_mean) as usize;
+            }
+        }
+    }
+    assert!(moved > 0, "I/H never moved: the test would prove nothing");
+    // every step of every run, shadow against the network as evolved
+    let plan = RunPlan::round_robin(4, 0, 1, &[0], 8, StartMode::Plume, &setup.robot);
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let g = &genomes[0];
+    let s2 = Replace::Const {
+        input: 1,
+        value: -1.0,
+    };
+    let run = |on: Option<ReplaceOn>| {
+        let make = |_: usize| {
+            let c = CtrnnController::new(g, rs, cf);
+            Box::new(match on {
+                Some(on) => c.replacing(s2.clone(), on),
+                None => c,
+            }) as Box<dyn Controller>
+        };
+        run_all(&setup, &plan.runs, &make, &Env::standard(), true)
+    };
+    let (plain, shadow, driving) = (
+        run(None),
+        run(Some(ReplaceOn::Shadow)),
+        run(Some(ReplaceOn::Driving)),
+    );
+    let path = |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<Vec<[f32; 5]>> {
+        r.iter()
+            .map(|(_, st)| st.iter().map(|s| [s.x, s.y, s.psi, s.v, s.psi_dot]).collect())
+            .collect()
+    };
+    assert_eq!(path(&shadow), path(&plain), "the shadow network moved the robot");
+    let o4 = |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<bool> {
+        r.iter().flat_map(|(_, st)| st.iter().map(|s| s.o4)).collect()
+    };
+    assert_ne!(o4(&shadow), o4(&plain), "s2 = -1 changed no o4");
+    assert_ne!(path(&driving), path(&plain), "the driving network must move the robot");
+}

@@ -396,3 +396,124 @@ fn config_accepts_preset_files_and_run_configs() {
         "stats default to the scenario preset's C_thr: {v}"
     );
 }
+
+/// A preset file with only a name and scenario seeds (every other value
+/// from the built-in preset it names) works with every `--config`: the
+/// preset-file commands and `evolve`; a file that mixes run keys with
+/// preset keys is refused with both named.
+#[test]
+fn a_preset_file_with_only_a_name_and_seeds_works_with_every_config() {
+    use gpuevo::protocol::run_config::{preset_from_file, RunConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = d.join("mine.toml");
+    std::fs::write(
+        &file,
+        "name = \"low\"\ntrain_seeds = [911, 912, 913]\ntest_seed = 914\n",
+    )
+    .unwrap();
+    let low = gpuevo::config::Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
+    let p = preset_from_file(&file).unwrap();
+    assert_eq!((p.train_seeds, p.test_seed), ([911, 912, 913], 914));
+    assert_eq!((&p.plume, &p.robot, p.c_thr), (&low.plume, &low.robot, low.c_thr));
+    let c = RunConfig::resolve(Some(RunConfig::from_file(&file).unwrap()), &Default::default())
+        .unwrap();
+    assert_eq!(c.preset, p);
+    let f = file.to_str().unwrap();
+    let cache = d.join("cache");
+    let cache = cache.to_str().unwrap();
+    let genome = d.join("g.json");
+    std::fs::write(
+        &genome,
+        gpuevo::ctrnn::Genome::random(3, 0)
+            .to_json(serde_json::json!({}))
+            .to_string(),
+    )
+    .unwrap();
+    let g = genome.to_str().unwrap();
+    let out = |name: &str| d.join(name).to_str().unwrap().to_string();
+    let (scn, moth, fsm, run) = (out("s.scn"), out("m.json"), out("f.json"), out("run"));
+    let small = ["--generations", "1", "--runs", "1", "--post-runs", "1"];
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["plume", "generate", "--config", f, "--frames", "4", "--out", &scn],
+        vec!["eval", g, "--config", f, "--runs", "2", "--cache", cache],
+        vec![
+            "moth", "eval", "--config", f, "--t-m", "1", "--v", "0.5", "--c-m", "10", "--turn",
+            "20", "--runs", "2", "--cache", cache,
+        ],
+        vec!["fsm", "eval", "--config", f, "--runs", "2", "--cache", cache],
+        [&["moth", "optimize", "--config", f, "--out", &moth, "--cache", cache], &small[..]].concat(),
+        [&["fsm", "optimize", "--config", f, "--out", &fsm, "--cache", cache], &small[..]].concat(),
+        [
+            &["evolve", "--config", f, "--pop", "6", "--test-runs", "1", "--out", &run, "--cache", cache],
+            &small[..],
+        ]
+        .concat(),
+    ];
+    for args in &commands {
+        let o = gpuevo(args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let cfg = std::fs::read_to_string(d.join("run").join("config.toml")).unwrap();
+    assert!(cfg.contains("test_seed = 914"), "{cfg}");
+    // the test scenario of the file's seeds was generated (and no other test seed)
+    let names: Vec<String> = std::fs::read_dir(cache)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".scn"))
+        .collect();
+    assert!(names.iter().any(|n| n.starts_with("low-914-")), "{names:?}");
+    assert!(!names.iter().any(|n| n.starts_with("low-104-")), "{names:?}");
+    // run keys and preset keys in one file: both named
+    let mixed = d.join("mixed.toml");
+    std::fs::write(&mixed, "seed = 3\ntest_seed = 914\n").unwrap();
+    let o = gpuevo(&["evolve", "--config", mixed.to_str().unwrap(), "--out", &out("r2")]);
+    assert_user_error(&o, "`seed` is a key of a run configuration but `test_seed` one of a preset file");
+}
+
+/// `gpuevo compare --run R --cache EMPTY 2>&1 | head -1`: stdout and stderr
+/// into one pipe whose reader goes after the first line. The messages that
+/// follow (scenarios generated, the moth optimised first) must not panic
+/// on the closed stderr; the command finishes its work and ends with exit 0
+/// at its first result line, as `head` expects.
+#[test]
+fn compare_into_a_closed_pipe_with_an_empty_cache_exits_0() {
+    use std::io::BufRead;
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = crate::evolve::small_config(tmp.path(), 1, 1);
+    let run = tmp.path().join("run");
+    crate::evolve::ok(&crate::evolve::evolve(
+        &cfg,
+        &run,
+        &tmp.path().join("cache"),
+        &[],
+    ));
+    let empty = tmp.path().join("empty");
+    let (reader, writer) = std::io::pipe().unwrap();
+    let mut child = crate::evolve::bin()
+        .args(["compare", "--runs", "3", "--run"])
+        .arg(&run)
+        .arg("--cache")
+        .arg(&empty)
+        .stdout(writer.try_clone().unwrap())
+        .stderr(writer)
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(reader).read_line(&mut first).unwrap();
+    // the reader is gone: `head -1` has exited
+    let status = child.wait().unwrap();
+    assert!(
+        first.contains("optimising the moth first"),
+        "first line: {first}"
+    );
+    assert_eq!(status.code(), Some(0), "exit status {status}");
+    // the moth it optimised is cached for the next comparison
+    assert!(std::fs::read_dir(&empty)
+        .unwrap()
+        .any(|e| e.unwrap().file_name().to_string_lossy().starts_with("moth-low-")));
+}

@@ -87,6 +87,9 @@ fn merge_tables_finished_runs_and_refuses_bad_ones() {
     };
     bad(&[&isl, &tmp.path().join("nothing")], "not a folder");
     bad(&[&cache], "not a gpuevo evolve run folder");
+    // the same run twice (by another path) would count its evolutions twice
+    let again = tmp.path().join(".").join("isl");
+    bad(&[&isl, &evo, &again], "are the same run folder");
     // an unfinished run (killed after generation 6)
     let half = tmp.path().join("half");
     let mut child = start_paused(&cfg, &half, &cache, 6);

@@ -423,3 +423,89 @@ fn moth_and_fsm_eval_commands() {
         "fsm-high",
     );
 }
+
+/// `trace --moth` runs the moth `moth eval` runs: it turns before it moves
+/// (a surge turns up to 180 degrees in one step, exactly), so the same
+/// start ends at the same final distance, to the bit. (The trace's runner
+/// once moved the moth first and turned it with the small-angle rotation,
+/// valid for |a| <= 0.5 rad: another moth.)
+#[test]
+fn trace_of_the_moth_ends_where_moth_eval_ends() {
+    let dir = tempfile::tempdir().unwrap();
+    let moth = dir.path().join("moth.json");
+    crate::common::write_moth_file(&moth, "low");
+    let cache = dir.path().join("cache");
+    let (m, c) = (moth.to_str().unwrap(), cache.to_str().unwrap());
+    for seed in ["7", "11"] {
+        let e = gpuevo(&[
+            "moth", "eval", "--params", m, "--runs", "1", "--seed", seed, "--start", "plume",
+            "--json", "--cache", c,
+        ]);
+        assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+        let eval: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+        let out = dir.path().join(format!("trace{seed}"));
+        let t = gpuevo(&[
+            "trace",
+            "--moth",
+            m,
+            "--start-seed",
+            seed,
+            "--start-mode",
+            "plume",
+            "--out",
+            out.to_str().unwrap(),
+            "--cache",
+            c,
+        ]);
+        assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
+        let tr: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            tr["result"]["d_t"].as_f64().unwrap(),
+            eval["d_T_mean"].as_f64().unwrap(),
+            "seed {seed}"
+        );
+        // and the moth did surge: some step turned by more than the
+        // small-angle rotation's 0.5 rad
+        let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+        let big = csv.lines().skip(1).any(|l| {
+            let psi_dot: f64 = l.split(',').nth(25).unwrap().parse().unwrap();
+            psi_dot.abs() * 0.5 > 0.5
+        });
+        assert!(big, "seed {seed}: no surge turn, the test would prove little");
+    }
+}
+
+/// Toroid streams are data of the plan: a plan evaluated in chunks of any
+/// size gives the results of one batch (a run with its own draws once took
+/// its stream from its position in the evaluated chunk), and the stream is
+/// what the toroid draws from (another numbering, other results).
+#[test]
+fn results_do_not_depend_on_how_a_plan_is_chunked() {
+    use gpuevo::eval::evaluate_in_chunks;
+    // starts within 4 m of the world's right edge: robots cross the toroid
+    let mut p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
+    p.plume.frames = 200;
+    p.robot.steps = 200;
+    p.robot.random_box = [96.0, 100.0, 0.0, 80.0];
+    let s: Vec<_> = [5u64, 6]
+        .iter()
+        .map(|&seed| plume::cpu::generate(&PlumeModel::new(&p, seed), |_| {}))
+        .collect();
+    let setup = EvalSetup::new(&p, s).unwrap();
+    let genomes = random_genomes(5, 2);
+    // numbered from 8180: the numbering wraps inside the plan
+    let plan = RunPlan::round_robin(9, 0, 5, &[0, 1], 7, StartMode::Random, &setup.robot)
+        .with_streams_from(8180);
+    let mut ev = CpuEvaluator::new(setup.clone());
+    let one = ev.evaluate(&genomes, &plan).unwrap();
+    for chunk in [1, 6, 13] {
+        let got = evaluate_in_chunks(&mut ev, &genomes, &plan, chunk, &mut |_, _| true)
+            .unwrap()
+            .unwrap();
+        assert_eq!(got, one, "chunks of {chunk}");
+    }
+    let renumbered = ev.evaluate(&genomes, &plan.clone().with_streams_from(0)).unwrap();
+    assert_ne!(renumbered, one, "no run crossed the toroid: the test would prove little");
+}
