@@ -27,7 +27,11 @@ fn bench(c: &mut Criterion) {
             b.iter(|| plume::cpu::generate(&m, |_| {}));
         });
     }
-    let ctx = GpuContext::new(true).expect("plume bench needs a wgpu adapter (software is fine)");
+    let ctx = GpuContext::new(true).unwrap_or_else(|e| {
+        // one clear message, no panic trace: the GPU rows are part of the bench
+        eprintln!("the plume bench needs a wgpu adapter (a software one is enough): {e}");
+        std::process::exit(1)
+    });
     eprintln!("GPU rows on {}", ctx.describe());
     for preset in ["low", "high"] {
         let m = model(preset, 60);

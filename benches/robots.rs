@@ -14,6 +14,12 @@ use gpuevo::gpu::GpuContext;
 use gpuevo::plume::{self, PlumeModel};
 
 fn bench(c: &mut Criterion) {
+    // the adapter first: without one, one clear message and no panic trace
+    // (the GPU rows are part of the bench; it never skips them)
+    let ctx = std::sync::Arc::new(GpuContext::new(true).unwrap_or_else(|e| {
+        eprintln!("the robot bench needs a wgpu adapter (a software one is enough): {e}");
+        std::process::exit(1)
+    }));
     let p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
     let scen = p
         .train_seeds
@@ -21,9 +27,6 @@ fn bench(c: &mut Criterion) {
         .map(|&s| plume::cpu::generate(&PlumeModel::new(&p, s), |_| {}))
         .collect();
     let setup = EvalSetup::new(&p, scen).unwrap();
-    let ctx = std::sync::Arc::new(
-        GpuContext::new(true).expect("robot bench needs a wgpu adapter (software is fine)"),
-    );
     let mut evals: Vec<(String, Box<dyn Evaluator>)> = vec![
         ("cpu".into(), Box::new(CpuEvaluator::new(setup.clone()))),
         (

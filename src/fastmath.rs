@@ -20,7 +20,8 @@ pub const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
 
 /// The arithmetic the approximations need, so one definition serves the
 /// scalar code (`f32`, with Rust's own semantics) and the CPU fast path's
-/// 8-lane vectors (`eval::simd`), which must give the same bits.
+/// vectors (`eval::simd`: 8 lanes, or 16 as a `Pair`), which must give the
+/// same bits; the robot step's arithmetic (`robot::step`) is generic over it.
 pub trait Real:
     Copy
     + std::ops::Add<Output = Self>

@@ -13,46 +13,54 @@
 //! GA -> protocol -> reports.
 //!
 //! Modules, in pipeline order (each owns what its line says; nothing
-//! upstream imports anything downstream):
-//! * [`config`] — parameters of plume, robot and cost; built-in presets
-//!   ([`config::PresetKind`]); validation.
+//! upstream imports anything downstream, and inside a folder no file
+//! imports one after it: `tests/it/modules.rs` checks both):
+//! * [`error`] — typed errors and their exit codes.
 //! * [`rng`] — the counter-based RNG shared with WGSL, its purpose tags, and
 //!   the host stream [`rng::Draws`] (GA, bootstrap).
 //! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`,
 //!   generic over [`fastmath::Real`] (f32 and the CPU fast path's vectors).
-//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks.
-//! * [`resources`] — memory estimates checked before large allocations.
+//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks, messages
+//!   to stderr that never panic.
 //! * [`provenance`] — version, commit, date and host of every result.
 //! * [`figures`] — plotters figures with an embedded font (line plots,
 //!   histograms, stacked panels, maps of the world with colour bars).
+//! * [`config`] — parameters of plume, robot and cost; built-in presets
+//!   ([`config::PresetKind`]) and their scenario sets; validation.
+//! * [`resources`] — memory estimates checked before large allocations.
 //! * [`ctrnn`] — the genome layout (one table of offsets and bounds) and the
 //!   validated [`ctrnn::Genome`] with its file format.
 //! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
 //!   registry [`gpu::shaders`] (every kernel's assembly, and the WGSL
 //!   constants generated from Rust).
 //! * [`plume`] — the plume model: kernels' CPU twins (`plume::cpu`), GPU
-//!   driver, scenario files, cache, stats, pictures.
-//! * [`robot`] — the world every controller lives in (sensing, kinematics,
-//!   toroid, accumulators) and the `robots_step` kernel module
-//!   ([`robot::robots_step`]: structs, CPU twin, bind layout, GPU driver).
+//!   driver, scenario files, cache (and loading a preset's scenarios),
+//!   stats, pictures.
+//! * [`robot`] — the world every controller lives in (sensing, toroid,
+//!   accumulators), the robot step's arithmetic written once for the CPU
+//!   ([`robot::step`], generic over `Real`) and the `robots_step` kernel
+//!   ([`robot::robots_step`]: CPU twin, bind layout, GPU driver).
 //! * [`cost`] — cost components and mutual information.
-//! * [`eval`] — run plans and the [`eval::Evaluator`] trait with its CPU and
-//!   GPU backends (the CPU fast path: [`eval::fast`] over the vectors of
-//!   [`eval::simd`]); traces.
-//! * [`strategies`] — the [`strategies::Controller`] trait, the moth and the
-//!   FSMs, [`strategies::StrategyKind`], their parameter files.
+//! * [`eval`] — run plans (starts and toroid streams as data) and the
+//!   [`eval::Evaluator`] trait with its CPU and GPU backends (the CPU fast
+//!   path: [`eval::fast`] over the vectors of [`eval::simd`]).
+//! * [`strategies`] — the [`strategies::Controller`] trait, the CTRNN, the
+//!   moth and the FSMs, [`strategies::Strategy`] (a kind with its
+//!   parameters), their parameter files, and the one scalar runner with
+//!   the analyses' switches and records ([`strategies::run_one`]).
+//! * [`paper`] — the paper's numbers, which every comparison reads.
 //! * [`ga`] — the simple GA (genomes and costs only).
-//! * [`protocol`] — evolve with checkpoints, post-evaluation and test; the
-//!   strategies' optimisation; the comparison; reports and plots.
+//! * [`protocol`] — a run's configuration, state, checkpoint and folder;
+//!   evolve with post-evaluation and test; islands and their transport; the
+//!   strategies' optimisation; the comparison; reports and the merge of runs.
 //! * [`analysis`] — the paper's analyses of a controller (sections 3.2,
-//!   4.2): a probing runner with switchable world (odor off, puffs,
-//!   constant wind, infinite world, replaced inputs), traces, wind-angle and
-//!   gradient histograms, generalisation maps, input replacement.
+//!   4.2): traces, wind-angle and gradient histograms, generalisation maps,
+//!   input replacement on a shadow network, artificial puffs.
+//! * [`reproduce`] — the paper's whole protocol per preset, as one call.
 //! * [`bench`] — throughput measurements behind `gpuevo bench`.
 //! * `cluster` — (`--features mpi`) the MPI transport of the island model
-//!   (`protocol::islands`): rsmpi's world communicator.
+//!   (`protocol::transport::Transport`): rsmpi's world communicator.
 //! * [`cli`] — clap structs (parse only) and the commands.
-//! * [`error`] — typed errors and their exit codes.
 //!
 //! Messages: every `eprintln!` in the crate is the macro below, which
 //! writes through [`io::stderr_write`] and ignores a closed stderr instead

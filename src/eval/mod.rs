@@ -1,9 +1,12 @@
 //! Batch evaluation: given genomes, a set of scenarios and a run plan (which
-//! genome, scenario and start for each run), return each run's cost
-//! components. Two backends behind one trait: [`cpu::CpuEvaluator`] (all
-//! cores, 8-lane vectorised) and [`gpu::GpuEvaluator`] (WGSL, one invocation
-//! per robot, chunked time loop, accumulators on the device). Nothing here
-//! knows about the GA.
+//! genome, scenario, start and toroid stream for each run), return each
+//! run's cost components. Two backends behind one trait:
+//! [`cpu::CpuEvaluator`] (all cores, lane groups of `cpu::LANES` = 16
+//! robots in explicit vectors) and [`gpu::GpuEvaluator`] (WGSL, one
+//! invocation per robot, chunked time loop, accumulators on the device);
+//! [`scalar::ScalarEvaluator`] is the one-thread baseline of the benches.
+//! A run's result depends on its spec only, so an evaluator may batch,
+//! sort or split the runs of a plan freely. Nothing here knows about the GA.
 
 pub mod backend;
 pub mod cpu;
@@ -192,7 +195,8 @@ pub trait Evaluator {
 }
 
 /// Runs per chunk of [`evaluate_in_chunks`]: about a second of work on a
-/// 2-core CPU, so Ctrl-C and progress are honoured within a second or two.
+/// 2-core CPU, so Ctrl-C and progress are honoured within a second or two
+/// (the chunk size changes no result: streams are part of the plan).
 pub const CHUNK_RUNS: usize = 8192;
 
 /// Evaluates `plan` in chunks of at most `chunk` runs, calling

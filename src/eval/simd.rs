@@ -1,4 +1,5 @@
-//! Eight-lane vectors for the CPU fast path (`eval::fast`): the [`Simd`]
+//! Eight-lane vectors (and [`Pair`]s of them, 16 lanes) for the CPU fast
+//! path (`eval::fast`): the [`Simd`]
 //! trait (f32 lanes, u32 lanes, lane masks, gathers) with two
 //! implementations: [`Avx2`] (`std::arch` AVX2 intrinsics; x86-64 only,
 //! picked at run time) and [`Portable`] (plain `[f32; 8]` loops, for every

@@ -19,6 +19,13 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 
+/// What to install where wgpu finds no adapter at all: Mesa's software
+/// adapters, which run every kernel (and are what the GPU tests and
+/// benches run on without a GPU).
+pub const INSTALL_SOFTWARE_ADAPTER: &str = "Install a software adapter: \
+    `apt-get install -y mesa-vulkan-drivers libvulkan1` (lavapipe, Vulkan) or \
+    `apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri` (llvmpipe, GL)";
+
 /// What the user asked for.
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
@@ -159,9 +166,7 @@ impl GpuContext {
                 ));
             }
             Error::Gpu(if allow_software {
-                "no GPU adapter found (not even a software one). Install Mesa (llvmpipe for GL, or \
-                 `apt-get install -y mesa-vulkan-drivers libvulkan1` for lavapipe), or use --backend cpu"
-                    .to_string()
+                format!("no GPU adapter found (not even a software one). {INSTALL_SOFTWARE_ADAPTER}, or use --backend cpu")
             } else {
                 "no hardware GPU adapter found".to_string()
             })

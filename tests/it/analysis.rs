@@ -437,15 +437,30 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
         run(Some(ReplaceOn::Shadow)),
         run(Some(ReplaceOn::Driving)),
     );
-    let path = |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<Vec<[f32; 5]>> {
+    let path =
+        |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<Vec<[f32; 5]>> {
+            r.iter()
+                .map(|(_, st)| {
+                    st.iter()
+                        .map(|s| [s.x, s.y, s.psi, s.v, s.psi_dot])
+                        .collect()
+                })
+                .collect()
+        };
+    assert_eq!(
+        path(&shadow),
+        path(&plain),
+        "the shadow network moved the robot"
+    );
+    let o4 = |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<bool> {
         r.iter()
-            .map(|(_, st)| st.iter().map(|s| [s.x, s.y, s.psi, s.v, s.psi_dot]).collect())
+            .flat_map(|(_, st)| st.iter().map(|s| s.o4))
             .collect()
     };
-    assert_eq!(path(&shadow), path(&plain), "the shadow network moved the robot");
-    let o4 = |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<bool> {
-        r.iter().flat_map(|(_, st)| st.iter().map(|s| s.o4)).collect()
-    };
     assert_ne!(o4(&shadow), o4(&plain), "s2 = -1 changed no o4");
-    assert_ne!(path(&driving), path(&plain), "the driving network must move the robot");
+    assert_ne!(
+        path(&driving),
+        path(&plain),
+        "the driving network must move the robot"
+    );
 }

@@ -415,9 +415,15 @@ fn a_preset_file_with_only_a_name_and_seeds_works_with_every_config() {
     let low = gpuevo::config::Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
     let p = preset_from_file(&file).unwrap();
     assert_eq!((p.train_seeds, p.test_seed), ([911, 912, 913], 914));
-    assert_eq!((&p.plume, &p.robot, p.c_thr), (&low.plume, &low.robot, low.c_thr));
-    let c = RunConfig::resolve(Some(RunConfig::from_file(&file).unwrap()), &Default::default())
-        .unwrap();
+    assert_eq!(
+        (&p.plume, &p.robot, p.c_thr),
+        (&low.plume, &low.robot, low.c_thr)
+    );
+    let c = RunConfig::resolve(
+        Some(RunConfig::from_file(&file).unwrap()),
+        &Default::default(),
+    )
+    .unwrap();
     assert_eq!(c.preset, p);
     let f = file.to_str().unwrap();
     let cache = d.join("cache");
@@ -435,17 +441,45 @@ fn a_preset_file_with_only_a_name_and_seeds_works_with_every_config() {
     let (scn, moth, fsm, run) = (out("s.scn"), out("m.json"), out("f.json"), out("run"));
     let small = ["--generations", "1", "--runs", "1", "--post-runs", "1"];
     let commands: Vec<Vec<&str>> = vec![
-        vec!["plume", "generate", "--config", f, "--frames", "4", "--out", &scn],
+        vec![
+            "plume", "generate", "--config", f, "--frames", "4", "--out", &scn,
+        ],
         vec!["eval", g, "--config", f, "--runs", "2", "--cache", cache],
         vec![
             "moth", "eval", "--config", f, "--t-m", "1", "--v", "0.5", "--c-m", "10", "--turn",
             "20", "--runs", "2", "--cache", cache,
         ],
-        vec!["fsm", "eval", "--config", f, "--runs", "2", "--cache", cache],
-        [&["moth", "optimize", "--config", f, "--out", &moth, "--cache", cache], &small[..]].concat(),
-        [&["fsm", "optimize", "--config", f, "--out", &fsm, "--cache", cache], &small[..]].concat(),
+        vec![
+            "fsm", "eval", "--config", f, "--runs", "2", "--cache", cache,
+        ],
         [
-            &["evolve", "--config", f, "--pop", "6", "--test-runs", "1", "--out", &run, "--cache", cache],
+            &[
+                "moth", "optimize", "--config", f, "--out", &moth, "--cache", cache,
+            ],
+            &small[..],
+        ]
+        .concat(),
+        [
+            &[
+                "fsm", "optimize", "--config", f, "--out", &fsm, "--cache", cache,
+            ],
+            &small[..],
+        ]
+        .concat(),
+        [
+            &[
+                "evolve",
+                "--config",
+                f,
+                "--pop",
+                "6",
+                "--test-runs",
+                "1",
+                "--out",
+                &run,
+                "--cache",
+                cache,
+            ],
             &small[..],
         ]
         .concat(),
@@ -467,12 +501,24 @@ fn a_preset_file_with_only_a_name_and_seeds_works_with_every_config() {
         .filter(|n| n.ends_with(".scn"))
         .collect();
     assert!(names.iter().any(|n| n.starts_with("low-914-")), "{names:?}");
-    assert!(!names.iter().any(|n| n.starts_with("low-104-")), "{names:?}");
+    assert!(
+        !names.iter().any(|n| n.starts_with("low-104-")),
+        "{names:?}"
+    );
     // run keys and preset keys in one file: both named
     let mixed = d.join("mixed.toml");
     std::fs::write(&mixed, "seed = 3\ntest_seed = 914\n").unwrap();
-    let o = gpuevo(&["evolve", "--config", mixed.to_str().unwrap(), "--out", &out("r2")]);
-    assert_user_error(&o, "`seed` is a key of a run configuration but `test_seed` one of a preset file");
+    let o = gpuevo(&[
+        "evolve",
+        "--config",
+        mixed.to_str().unwrap(),
+        "--out",
+        &out("r2"),
+    ]);
+    assert_user_error(
+        &o,
+        "`seed` is a key of a run configuration but `test_seed` one of a preset file",
+    );
 }
 
 /// `gpuevo compare --run R --cache EMPTY 2>&1 | head -1`: stdout and stderr
@@ -504,7 +550,9 @@ fn compare_into_a_closed_pipe_with_an_empty_cache_exits_0() {
         .spawn()
         .unwrap();
     let mut first = String::new();
-    std::io::BufReader::new(reader).read_line(&mut first).unwrap();
+    std::io::BufReader::new(reader)
+        .read_line(&mut first)
+        .unwrap();
     // the reader is gone: `head -1` has exited
     let status = child.wait().unwrap();
     assert!(
@@ -513,7 +561,9 @@ fn compare_into_a_closed_pipe_with_an_empty_cache_exits_0() {
     );
     assert_eq!(status.code(), Some(0), "exit status {status}");
     // the moth it optimised is cached for the next comparison
-    assert!(std::fs::read_dir(&empty)
+    assert!(std::fs::read_dir(&empty).unwrap().any(|e| e
         .unwrap()
-        .any(|e| e.unwrap().file_name().to_string_lossy().starts_with("moth-low-")));
+        .file_name()
+        .to_string_lossy()
+        .starts_with("moth-low-")));
 }

@@ -7,28 +7,30 @@ use gpuevo::gpu::GpuContext;
 use gpuevo::plume::PlumeModel;
 
 /// The GPU context for tests, leased to one test at a time: software
-/// adapters allowed. When wgpu finds none at all this panics, so every GPU
-/// test fails loudly. Tests run in parallel threads, but GL's adapter context
-/// is one lock that wgpu gives up on after a few seconds; on a loaded machine
-/// a long llvmpipe dispatch in one test would make another test's call panic,
-/// so GPU tests take turns (CPU tests still run beside them).
+/// adapters allowed. The adapter is looked for once; where wgpu finds none
+/// every GPU test fails (never skips) with one message naming what to
+/// install (`gpu::INSTALL_SOFTWARE_ADAPTER`). Tests run in parallel threads,
+/// but GL's adapter context is one lock that wgpu gives up on after a few
+/// seconds; on a loaded machine a long llvmpipe dispatch in one test would
+/// make another test's call panic, so GPU tests take turns (CPU tests still
+/// run beside them).
+#[track_caller]
 pub fn gpu() -> GpuLease {
-    static CTX: OnceLock<Arc<GpuContext>> = OnceLock::new();
+    static CTX: OnceLock<Result<Arc<GpuContext>, String>> = OnceLock::new();
     static TURN: Mutex<()> = Mutex::new(());
     let guard = TURN.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-    let ctx = CTX
-        .get_or_init(|| {
-            let ctx = GpuContext::new(true).unwrap_or_else(|e| {
-                panic!(
-                    "GPU tests need a wgpu adapter; a software one is enough (Mesa llvmpipe via GL, or \
-                     lavapipe: apt-get install -y mesa-vulkan-drivers libvulkan1). {e}"
-                )
-            });
-            eprintln!("GPU tests run on {}", ctx.describe());
-            Arc::new(ctx)
-        })
-        .clone();
-    GpuLease { ctx, _turn: guard }
+    let ctx = CTX.get_or_init(|| {
+        let ctx = GpuContext::new(true).map_err(|e| e.to_string())?;
+        eprintln!("GPU tests run on {}", ctx.describe());
+        Ok(Arc::new(ctx))
+    });
+    match ctx {
+        Ok(ctx) => GpuLease {
+            ctx: ctx.clone(),
+            _turn: guard,
+        },
+        Err(e) => panic!("this GPU test needs a wgpu adapter (a software one is enough): {e}"),
+    }
 }
 
 /// The shared GPU context while a test holds its turn.

@@ -473,7 +473,10 @@ fn trace_of_the_moth_ends_where_moth_eval_ends() {
             let psi_dot: f64 = l.split(',').nth(25).unwrap().parse().unwrap();
             psi_dot.abs() * 0.5 > 0.5
         });
-        assert!(big, "seed {seed}: no surge turn, the test would prove little");
+        assert!(
+            big,
+            "seed {seed}: no surge turn, the test would prove little"
+        );
     }
 }
 
@@ -506,6 +509,11 @@ fn results_do_not_depend_on_how_a_plan_is_chunked() {
             .unwrap();
         assert_eq!(got, one, "chunks of {chunk}");
     }
-    let renumbered = ev.evaluate(&genomes, &plan.clone().with_streams_from(0)).unwrap();
-    assert_ne!(renumbered, one, "no run crossed the toroid: the test would prove little");
+    let renumbered = ev
+        .evaluate(&genomes, &plan.clone().with_streams_from(0))
+        .unwrap();
+    assert_ne!(
+        renumbered, one,
+        "no run crossed the toroid: the test would prove little"
+    );
 }
