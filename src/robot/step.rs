@@ -14,6 +14,12 @@
 //! * [`act`] — kinematics then the random toroid (`super::world::toroid`),
 //!   for one robot.
 
+// Index loops instead of iterator adaptors or `copy_from_slice`: this code
+// is inlined into the fast path's `#[target_feature]` callers, where a call
+// that is not inlined turns every vector operation behind it into a call
+// (see `eval::fast`).
+#![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
+
 use super::types::RobotStatic;
 use super::world::{toroid, Pose};
 use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
