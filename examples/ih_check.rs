@@ -1,4 +1,4 @@
-//! The I/H check of issue 8: along an evolved champion's own trajectories on
+//! The I/H check: along an evolved champion's own trajectories on
 //! the test scenario, how much identification would the best threshold rule
 //! "o4 < 0 when c_f >= T" reach, against what the champion's o4 reaches?
 //!

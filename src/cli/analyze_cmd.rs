@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::args::{
-    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, SubjectArgs, TraceArgs,
+    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, StrategyArgs, TraceArgs,
     WindAngleArgs,
 };
 use super::common::scenarios;
@@ -23,9 +23,9 @@ use crate::rng;
 use crate::strategies::params::MothFile;
 use crate::strategies::{run_one, Env, Strategy, StrategyKind, World};
 
-/// A resolved subject: controller, setup and output folder.
+/// A resolved strategy: its parameters, preset, setup and output folder.
 pub struct Resolved {
-    pub subject: Strategy,
+    pub strategy: Strategy,
     pub preset: Preset,
     pub setup: EvalSetup,
     pub out: PathBuf,
@@ -34,17 +34,17 @@ pub struct Resolved {
     pub label: String,
 }
 
-pub fn resolve(a: &SubjectArgs) -> Result<Resolved> {
+pub fn resolve(a: &StrategyArgs) -> Result<Resolved> {
     resolve_checked(a, |_| Ok(()))
 }
 
 /// As [`resolve`], running `check` on the preset before any scenario is
 /// loaded or generated (cheap input errors first).
 pub fn resolve_checked(
-    a: &SubjectArgs,
+    a: &StrategyArgs,
     check: impl FnOnce(&Preset) -> Result<()>,
 ) -> Result<Resolved> {
-    let (subject, recorded, what) = if let Some(dir) = &a.run {
+    let (strategy, recorded, what) = if let Some(dir) = &a.run {
         let (genome, recorded) = run_dir::champion(dir, a.evolution)?;
         let what = match a.evolution {
             Some(k) => format!("evolution {k}"),
@@ -87,9 +87,9 @@ pub fn resolve_checked(
     let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
     let setup = EvalSetup::new(&preset, scen)?;
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
-    let label = format!("{} ({}, {what})", subject.kind(), preset.name);
+    let label = format!("{} ({}, {what})", strategy.kind(), preset.name);
     Ok(Resolved {
-        subject,
+        strategy,
         preset,
         setup,
         out: a.out.clone(),
@@ -116,7 +116,7 @@ fn parse_start(s: &str) -> Result<[f32; 3]> {
 
 pub fn trace(a: TraceArgs) -> Result<()> {
     let start = a.start.as_deref().map(parse_start).transpose()?;
-    let r = resolve_checked(&a.subject, |p| {
+    let r = resolve_checked(&a.strategy, |p| {
         if let Some([x, y, _]) = start {
             let (lo, hi) = (-p.plume.border, p.plume.area + p.plume.border);
             if !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y) {
@@ -160,13 +160,13 @@ pub fn trace(a: TraceArgs) -> Result<()> {
             plan.runs[0]
         }
     };
-    let mut ctrl = r.subject.controller(&r.setup);
+    let mut ctrl = r.strategy.controller(&r.setup);
     let (res, steps) = run_one(&r.setup, &spec, ctrl.as_mut(), &Env::standard(), true);
     trace::write(
         &r.out,
         &r.setup,
         &spec,
-        r.subject.kind(),
+        r.strategy.kind(),
         &res,
         &steps,
         &r.label,
@@ -209,8 +209,8 @@ fn print_json(v: &impl serde::Serialize) {
 }
 
 fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.controller(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let w = wind_angle::wind_angle(
         &r.setup,
         &make,
@@ -239,8 +239,8 @@ fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
 }
 
 fn grid_cmd(a: GridArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.controller(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let g = grid::grid(
         &r.setup,
         &make,
@@ -270,8 +270,8 @@ fn grid_cmd(a: GridArgs) -> Result<()> {
 }
 
 fn gradient_cmd(a: GradientArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.controller(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let g = gradient::gradient(
         &r.setup,
         &make,
@@ -297,11 +297,11 @@ fn gradient_cmd(a: GradientArgs) -> Result<()> {
 }
 
 fn replace_cmd(a: ReplaceArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let Strategy::Ctrnn(genome) = &r.subject else {
+    let r = resolve(&a.strategy)?;
+    let Strategy::Ctrnn(genome) = &r.strategy else {
         return Err(Error::Input(format!(
             "analyze replace needs a CTRNN (--run or --genome); {} has no network inputs",
-            r.subject.kind()
+            r.strategy.kind()
         ))
         .into());
     };
@@ -337,8 +337,8 @@ fn replace_cmd(a: ReplaceArgs) -> Result<()> {
 }
 
 fn puffs_cmd(a: PuffsArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.controller(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let plan = RunPlan::round_robin(
         r.key,
         0,

@@ -469,7 +469,7 @@ pub enum FsmChoice {
 
 /// The controller an analysis studies, its preset, scenarios and outputs.
 #[derive(Args, Debug, Clone)]
-pub struct SubjectArgs {
+pub struct StrategyArgs {
     /// An `evolve` output folder: its champion (champion.json; champion_e<K>.json with --evolution K).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["genome", "moth", "fsm"])]
     pub run: Option<PathBuf>,
@@ -512,7 +512,7 @@ s, h and o empty for the moth and the FSMs)."
 )]
 pub struct TraceArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Start pose x,y,psi (m, m, rad); must lie in the world [-border, area + border].
     #[arg(
         long,
@@ -555,7 +555,7 @@ pub enum AnalyzeCmd {
 #[derive(Args, Debug)]
 pub struct WindAngleArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Runs (paper: 10).
     #[arg(long, default_value_t = crate::analysis::wind_angle::PAPER_RUNS, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
@@ -567,7 +567,7 @@ pub struct WindAngleArgs {
 #[derive(Args, Debug)]
 pub struct GridArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Side of a start cell (m); must divide the 80 m area.
     #[arg(long, default_value_t = crate::analysis::grid::PAPER_CELL_M)]
     pub cell: f32,
@@ -582,7 +582,7 @@ pub struct GridArgs {
 #[derive(Args, Debug)]
 pub struct GradientArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Runs (paper: 30).
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
@@ -603,7 +603,7 @@ pub enum InputName {
 #[derive(Args, Debug)]
 pub struct ReplaceArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Inputs to replace in turn (comma-separated; default all four).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub input: Vec<InputName>,
@@ -630,7 +630,7 @@ pub struct ReplaceArgs {
 #[derive(Args, Debug)]
 pub struct PuffsArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Puff concentrations, one run each.
     #[arg(long, value_delimiter = ',', default_value = "30,75")]
     pub levels: Vec<f32>,

@@ -1,4 +1,4 @@
-//! GA fidelity (issue 8): the pygmo variant, common random numbers, and
+//! GA fidelity: the pygmo variant, common random numbers, and
 //! their settings in config.toml.
 
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! The island model (issue 14): `--islands N` with migration, its flags
+//! The island model: `--islands N` with migration, its flags
 //! and files, resume, and islands stepped in blocks by several ranks (here
 //! threads over an in-process transport; `mpirun` in the MPI tests) with
 //! the results of one process, byte for byte.
