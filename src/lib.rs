@@ -57,7 +57,7 @@
 //!   4.2): traces, wind-angle and gradient histograms, generalisation maps,
 //!   input replacement on a shadow network, artificial puffs.
 //! * [`reproduce`] — the paper's whole protocol per preset, as one call.
-//! * [`bench`] — throughput measurements behind `gpuevo bench`.
+//! * [`bench`](mod@bench) — throughput measurements behind `gpuevo bench`.
 //! * `cluster` — (`--features mpi`) the MPI transport of the island model
 //!   (`protocol::transport::Transport`): rsmpi's world communicator.
 //! * [`cli`] — clap structs (parse only) and the commands.
