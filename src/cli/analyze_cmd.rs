@@ -8,26 +8,24 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::args::{
-    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, ScenarioSet,
-    SubjectArgs, TraceArgs, WindAngleArgs,
+    AnalyzeCmd, FsmChoice, GradientArgs, GridArgs, PuffsArgs, ReplaceArgs, StrategyArgs, TraceArgs,
+    WindAngleArgs,
 };
-use super::common::recorded_preset;
 use super::common::scenarios;
-use crate::analysis::{
-    self, gradient, grid, puffs, replace, simulate, trace, wind_angle, Env, Subject,
-};
+use crate::analysis::{gradient, grid, puffs, replace, trace, wind_angle};
 use crate::config::{Preset, PresetKind};
 use crate::ctrnn::Genome;
 use crate::error::Error;
 use crate::eval::{EvalSetup, RunPlan, RunSpec};
 use crate::gpu::Backend;
+use crate::protocol::run_dir;
 use crate::rng;
 use crate::strategies::params::MothFile;
-use crate::strategies::StrategyKind;
+use crate::strategies::{run_one, Env, Strategy, StrategyKind, World};
 
-/// A resolved subject: controller, setup and output folder.
+/// A resolved strategy: its parameters, preset, setup and output folder.
 pub struct Resolved {
-    pub subject: Subject,
+    pub strategy: Strategy,
     pub preset: Preset,
     pub setup: EvalSetup,
     pub out: PathBuf,
@@ -36,47 +34,27 @@ pub struct Resolved {
     pub label: String,
 }
 
-pub fn resolve(a: &SubjectArgs) -> Result<Resolved> {
+pub fn resolve(a: &StrategyArgs) -> Result<Resolved> {
     resolve_checked(a, |_| Ok(()))
 }
 
 /// As [`resolve`], running `check` on the preset before any scenario is
 /// loaded or generated (cheap input errors first).
 pub fn resolve_checked(
-    a: &SubjectArgs,
+    a: &StrategyArgs,
     check: impl FnOnce(&Preset) -> Result<()>,
 ) -> Result<Resolved> {
-    let (subject, recorded, what) = if let Some(dir) = &a.run {
-        let name = match a.evolution {
-            Some(k) => format!("champion_e{k}.json"),
-            None => "champion.json".into(),
-        };
-        let path = dir.join(&name);
-        if !path.is_file() {
-            return Err(Error::Input(format!(
-                "{} has no {name}: pass the output folder of a finished `gpuevo evolve`{}",
-                dir.display(),
-                if a.evolution.is_some() {
-                    " and an evolution it ran"
-                } else {
-                    ""
-                }
-            ))
-            .into());
-        }
+    let (strategy, recorded, what) = if let Some(dir) = &a.run {
+        let (genome, recorded) = run_dir::champion(dir, a.evolution)?;
         let what = match a.evolution {
             Some(k) => format!("evolution {k}"),
             None => "champion".into(),
         };
-        (
-            Subject::Ctrnn(Genome::load(&path)?),
-            recorded_preset(&path),
-            what,
-        )
+        (Strategy::Ctrnn(genome), recorded, what)
     } else if let Some(p) = &a.genome {
         (
-            Subject::Ctrnn(Genome::load(p)?),
-            recorded_preset(p),
+            Strategy::Ctrnn(Genome::load(p)?),
+            run_dir::recorded_preset(p),
             p.file_name()
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default(),
@@ -84,7 +62,7 @@ pub fn resolve_checked(
     } else if let Some(p) = &a.moth {
         let f = MothFile::load(p)?;
         (
-            Subject::Moth(f.body.params),
+            Strategy::Moth(f.body.params),
             PresetKind::from_name(&f.preset),
             "moth".into(),
         )
@@ -93,7 +71,7 @@ pub fn resolve_checked(
             FsmChoice::Low => (StrategyKind::FsmLow, PresetKind::Low),
             FsmChoice::High => (StrategyKind::FsmHigh, PresetKind::High),
         };
-        (Subject::Fsm(k, None), Some(p), k.name().into())
+        (Strategy::fsm(k, None), Some(p), k.name().into())
     } else {
         return Err(Error::Input(
             "name a controller: --run DIR (an evolve output folder), --genome FILE, --moth FILE or --fsm low|high"
@@ -105,16 +83,13 @@ pub fn resolve_checked(
     let preset = Preset::builtin(kind)?;
     check(&preset)?;
     let backend = Backend::resolve(a.backend.backend)?;
-    let seeds: Vec<u64> = match a.scenario {
-        ScenarioSet::Test => vec![preset.test_seed],
-        ScenarioSet::Train => preset.train_seeds.to_vec(),
-    };
+    let seeds: Vec<u64> = preset.seeds(a.scenario);
     let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
     let setup = EvalSetup::new(&preset, scen)?;
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
-    let label = format!("{} ({}, {what})", subject.kind(), preset.name);
+    let label = format!("{} ({}, {what})", strategy.kind(), preset.name);
     Ok(Resolved {
-        subject,
+        strategy,
         preset,
         setup,
         out: a.out.clone(),
@@ -141,7 +116,7 @@ fn parse_start(s: &str) -> Result<[f32; 3]> {
 
 pub fn trace(a: TraceArgs) -> Result<()> {
     let start = a.start.as_deref().map(parse_start).transpose()?;
-    let r = resolve_checked(&a.subject, |p| {
+    let r = resolve_checked(&a.strategy, |p| {
         if let Some([x, y, _]) = start {
             let (lo, hi) = (-p.plume.border, p.plume.area + p.plume.border);
             if !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y) {
@@ -169,7 +144,7 @@ pub fn trace(a: TraceArgs) -> Result<()> {
             x0: x,
             y0: y,
             psi0: psi,
-            stream: None,
+            stream: 0,
         },
         (None, seed) => {
             let key = rng::key_from_seed(seed.unwrap_or(1));
@@ -185,13 +160,13 @@ pub fn trace(a: TraceArgs) -> Result<()> {
             plan.runs[0]
         }
     };
-    let mut agent = r.subject.agent(&r.setup);
-    let (res, steps) = simulate(&r.setup, &spec, 0, &mut agent, &Env::standard(), true);
+    let mut ctrl = r.strategy.controller(&r.setup);
+    let (res, steps) = run_one(&r.setup, &spec, ctrl.as_mut(), &Env::standard(), true);
     trace::write(
         &r.out,
         &r.setup,
         &spec,
-        r.subject.kind(),
+        r.strategy.kind(),
         &res,
         &steps,
         &r.label,
@@ -234,8 +209,8 @@ fn print_json(v: &impl serde::Serialize) {
 }
 
 fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let w = wind_angle::wind_angle(
         &r.setup,
         &make,
@@ -244,14 +219,13 @@ fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
             key: r.key,
             t_min: a.t_min,
             wind: r.preset.plume.wind_mean,
-            bins: 72,
+            bins: wind_angle::BINS,
         },
     );
-    let paper = match r.preset.kind() {
-        Some(PresetKind::Low) => Some(-51.9),
-        Some(PresetKind::High) => Some(-59.0),
-        None => None,
-    };
+    let paper = r
+        .preset
+        .kind()
+        .map(|k| crate::paper::paper(k).wind_angle_deg);
     wind_angle::write(
         &r.out,
         &w,
@@ -265,8 +239,8 @@ fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
 }
 
 fn grid_cmd(a: GridArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let g = grid::grid(
         &r.setup,
         &make,
@@ -280,8 +254,8 @@ fn grid_cmd(a: GridArgs) -> Result<()> {
         },
     )?;
     let world = match a.world {
-        analysis::World::Toroid => "random toroid",
-        analysis::World::Infinite => "infinite world",
+        World::Toroid => "random toroid",
+        World::Infinite => "infinite world",
     };
     grid::write(
         &r.out,
@@ -296,8 +270,8 @@ fn grid_cmd(a: GridArgs) -> Result<()> {
 }
 
 fn gradient_cmd(a: GradientArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let g = gradient::gradient(
         &r.setup,
         &make,
@@ -323,11 +297,11 @@ fn gradient_cmd(a: GradientArgs) -> Result<()> {
 }
 
 fn replace_cmd(a: ReplaceArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let Subject::Ctrnn(genome) = &r.subject else {
+    let r = resolve(&a.strategy)?;
+    let Strategy::Ctrnn(genome) = &r.strategy else {
         return Err(Error::Input(format!(
             "analyze replace needs a CTRNN (--run or --genome); {} has no network inputs",
-            r.subject.kind()
+            r.strategy.kind()
         ))
         .into());
     };
@@ -345,24 +319,26 @@ fn replace_cmd(a: ReplaceArgs) -> Result<()> {
             start: a.start,
             scenarios: scenario_ids(&r),
             inputs,
-            with: match a.constant {
-                Some(v) => replace::With::Constant(v),
-                None => replace::With::Independent,
+            with: match (a.paper, a.constant) {
+                (Some(t), _) => replace::With::Paper(t),
+                (None, Some(v)) => replace::With::Constant(v),
+                (None, None) => replace::With::Independent,
             },
+            on: a.network,
         },
     );
-    replace::write(
-        &r.out,
-        &rep,
-        &format!("{}: one input replaced on a shadow network", r.label),
-    )?;
+    let what = match a.network {
+        crate::strategies::ReplaceOn::Shadow => "inputs replaced on a shadow network (o4 scored)",
+        crate::strategies::ReplaceOn::Driving => "inputs replaced on the driving network",
+    };
+    replace::write(&r.out, &rep, &format!("{}: {what}", r.label))?;
     print_json(&rep);
     Ok(())
 }
 
 fn puffs_cmd(a: PuffsArgs) -> Result<()> {
-    let r = resolve(&a.subject)?;
-    let make = |_: usize| r.subject.agent(&r.setup);
+    let r = resolve(&a.strategy)?;
+    let make = |_: usize| r.strategy.controller(&r.setup);
     let plan = RunPlan::round_robin(
         r.key,
         0,

@@ -6,11 +6,11 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use crate::config::PresetKind;
+use crate::config::{PresetKind, ScenarioSet};
 use crate::eval::StartMode;
 use crate::gpu::BackendChoice;
-use crate::protocol::config::Overrides;
 use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
+use crate::protocol::run_config::Overrides;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -398,16 +398,6 @@ pub struct CompareArgs {
     pub backend: BackendArg,
 }
 
-/// Which scenarios of a preset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ScenarioSet {
-    /// The test scenario (the 4th seed).
-    Test,
-    /// The three training scenarios.
-    Train,
-}
-
 #[derive(Args, Debug)]
 pub struct EvalArgs {
     /// Genome file: {"format": "gpuevo-genome", "version": 1, "genes": [204 numbers]}.
@@ -524,7 +514,7 @@ pub enum FsmChoice {
 
 /// The controller an analysis studies, its preset, scenarios and outputs.
 #[derive(Args, Debug, Clone)]
-pub struct SubjectArgs {
+pub struct StrategyArgs {
     /// An `evolve` output folder: its champion (champion.json; champion_e<K>.json with --evolution K).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["genome", "moth", "fsm"])]
     pub run: Option<PathBuf>,
@@ -567,7 +557,7 @@ s, h and o empty for the moth and the FSMs)."
 )]
 pub struct TraceArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Start pose x,y,psi (m, m, rad); must lie in the world [-border, area + border].
     #[arg(
         long,
@@ -601,7 +591,7 @@ pub enum AnalyzeCmd {
     Grid(GridArgs),
     /// Heading relative to the concentration gradient while in odor (paper Figs. 9, 19).
     Gradient(GradientArgs),
-    /// Replace one CTRNN input on a shadow network by an independent run's value or a constant (paper 4.2.3).
+    /// Replace CTRNN inputs on a shadow network (the robot drives on the normal one, the copy's o4 is scored): by an independent run's value, a constant, or the paper's tests (3.2.3, 4.2.3).
     Replace(ReplaceArgs),
     /// Artificial puffs without a plume, c = 30 and c = 75 (paper Fig. 21).
     Puffs(PuffsArgs),
@@ -610,34 +600,34 @@ pub enum AnalyzeCmd {
 #[derive(Args, Debug)]
 pub struct WindAngleArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Runs (paper: 10).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = crate::analysis::wind_angle::PAPER_RUNS, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// Keep samples at t > this (s; paper 200).
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, default_value_t = crate::analysis::wind_angle::PAPER_T_MIN_S)]
     pub t_min: f32,
 }
 
 #[derive(Args, Debug)]
 pub struct GridArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Side of a start cell (m); must divide the 80 m area.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = crate::analysis::grid::PAPER_CELL_M)]
     pub cell: f32,
     /// Runs per cell (random headings).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = crate::analysis::grid::PAPER_RUNS_PER_CELL, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// toroid: the evolution's random toroid; infinite: one plume, no wrap.
-    #[arg(long, value_enum, default_value_t = crate::analysis::World::Toroid)]
-    pub world: crate::analysis::World,
+    #[arg(long, value_enum, default_value_t = crate::strategies::World::Toroid)]
+    pub world: crate::strategies::World,
 }
 
 #[derive(Args, Debug)]
 pub struct GradientArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Runs (paper: 30).
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
@@ -658,13 +648,22 @@ pub enum InputName {
 #[derive(Args, Debug)]
 pub struct ReplaceArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Inputs to replace in turn (comma-separated; default all four).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub input: Vec<InputName>,
     /// Replace by this constant instead of an independent run's value.
     #[arg(long, allow_hyphen_values = true)]
     pub constant: Option<f32>,
+    /// One of the paper's tests instead: s1-baseline (s1 = -1 where s1 < 1.5),
+    /// s2-low (s2 = -1), wind-delayed (s3, s4 after 700 s from 500 s earlier).
+    #[arg(long, value_enum, conflicts_with_all = ["input", "constant"])]
+    pub paper: Option<crate::analysis::replace::PaperTest>,
+    /// Which network sees the replaced inputs: shadow (the paper's test: a
+    /// copy whose o4 alone is scored; trajectories and P unchanged) or
+    /// driving (the replaced network drives the robot).
+    #[arg(long, value_enum, default_value_t = crate::strategies::ReplaceOn::Shadow)]
+    pub network: crate::strategies::ReplaceOn,
     /// Runs per row.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
@@ -676,7 +675,7 @@ pub struct ReplaceArgs {
 #[derive(Args, Debug)]
 pub struct PuffsArgs {
     #[command(flatten)]
-    pub subject: SubjectArgs,
+    pub strategy: StrategyArgs,
     /// Puff concentrations, one run each.
     #[arg(long, value_delimiter = ',', default_value = "30,75")]
     pub levels: Vec<f32>,

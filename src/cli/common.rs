@@ -23,7 +23,7 @@ pub fn load_preset(a: &PresetArg) -> Result<Preset> {
 pub fn load_preset_for(a: &PresetArg, recorded: Option<PresetKind>) -> Result<Preset> {
     match &a.config {
         // one schema: a preset file (configs/low.toml) or a run's config.toml
-        Some(path) => Ok(crate::protocol::config::preset_from_file(path)?),
+        Some(path) => Ok(crate::protocol::run_config::preset_from_file(path)?),
         None => Ok(Preset::builtin(choose_preset(a.preset, recorded))?),
     }
 }
@@ -42,15 +42,8 @@ pub fn choose_preset(given: Option<PresetKind>, recorded: Option<PresetKind>) ->
     }
 }
 
-/// The preset a genome/champion file records (its `"preset"` field).
-pub fn recorded_preset(path: &Path) -> Option<PresetKind> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    PresetKind::from_name(v.get("preset")?.as_str()?)
-}
-
 pub fn bar(len: u64, template: &str, msg: &str) -> ProgressBar {
-    let pb = if super::quiet() {
+    let pb = if super::output::quiet() {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(len)
@@ -72,7 +65,47 @@ pub fn frames_bar(len: u64, msg: &str) -> ProgressBar {
     )
 }
 
-/// Loads (or generates into the cache) the scenarios `seeds` of `preset`.
+/// A progress bar for each scenario generated in turn (the `frames` hook
+/// of `plume::cache::load_all`); cleared when dropped.
+pub struct FramesBars {
+    /// What the bars name before the seed (`scenario low`).
+    what: String,
+    current: Option<(u64, ProgressBar)>,
+}
+
+impl FramesBars {
+    pub fn new(what: &str) -> FramesBars {
+        FramesBars {
+            what: what.to_string(),
+            current: None,
+        }
+    }
+
+    /// Frame `f` of `total` of scenario `seed`.
+    pub fn update(&mut self, seed: u64, f: u32, total: u32) {
+        if self.current.as_ref().is_none_or(|(s, _)| *s != seed) {
+            if let Some((_, pb)) = self.current.take() {
+                pb.finish_and_clear();
+            }
+            let pb = frames_bar(total as u64, &format!("{} seed {seed}", self.what));
+            self.current = Some((seed, pb));
+        }
+        if let Some((_, pb)) = &self.current {
+            pb.set_position(f as u64);
+        }
+    }
+}
+
+impl Drop for FramesBars {
+    fn drop(&mut self) {
+        if let Some((_, pb)) = self.current.take() {
+            pb.finish_and_clear();
+        }
+    }
+}
+
+/// Loads (or generates into the cache) the scenarios `seeds` of `preset`
+/// (`plume::cache::load_all`), with a progress bar for each one generated.
 pub fn scenarios(
     preset: &Preset,
     seeds: &[u64],
@@ -82,29 +115,14 @@ pub fn scenarios(
     let dir: PathBuf = cache_dir
         .map(Path::to_path_buf)
         .unwrap_or_else(cache::default_dir);
-    let mut out = Vec::new();
-    for &seed in seeds {
-        let name = dir.join(cache::file_name(&preset.name, seed, &preset.plume));
-        let pb = frames_bar(
-            preset.plume.frames as u64,
-            &format!("scenario {} seed {seed}", preset.name),
-        );
-        if !name.exists() {
-            eprintln!(
-                "generating scenario {} seed {seed} into {}",
-                preset.name,
-                dir.display()
-            );
-        } else {
-            pb.finish_and_clear();
-        }
-        let s = cache::load_or_generate(&dir, preset, seed, backend, |f, _| {
-            pb.set_position(f as u64)
-        })?;
-        pb.finish_and_clear();
-        out.push(s);
-    }
-    Ok(out)
+    let mut bars = FramesBars::new(&format!("scenario {}", preset.name));
+    Ok(cache::load_all(
+        &dir,
+        preset,
+        seeds,
+        backend,
+        &mut |s, f, t| bars.update(s, f, t),
+    )?)
 }
 
 /// Checks up front that `path` can be written, so a long computation is not lost.

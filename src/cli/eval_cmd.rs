@@ -3,22 +3,24 @@
 
 use anyhow::Result;
 
-use super::args::{EvalArgs, ScenarioSet};
+use super::args::EvalArgs;
 use super::common::scenarios;
 use crate::ctrnn::Genome;
 use crate::eval::{self, EvalSetup, RunPlan};
 use crate::gpu::Backend;
 
 pub fn run(a: EvalArgs) -> Result<()> {
-    let preset =
-        super::common::load_preset_for(&a.preset, super::common::recorded_preset(&a.genome))?;
+    let preset = super::common::load_preset_for(
+        &a.preset,
+        crate::protocol::run_dir::recorded_preset(&a.genome),
+    )?;
     // a genome inside a run folder must be what its manifest recorded
     if let Some(dir) = a.genome.parent() {
         let name = a
             .genome
             .file_name()
             .map(|n| n.to_string_lossy().to_string());
-        crate::protocol::report::verify_manifest(dir, &|n, _| Some(n) != name.as_deref())?;
+        crate::protocol::run_dir::verify_manifest(dir, &|n, _| Some(n) != name.as_deref())?;
     }
     let genome = Genome::load(&a.genome)?;
     crate::resources::check(
@@ -27,10 +29,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             + 3 * crate::resources::scenario_bytes(&preset.plume),
     )?;
     let backend = Backend::resolve(a.backend.backend)?;
-    let seeds: Vec<u64> = match a.scenario {
-        ScenarioSet::Test => vec![preset.test_seed],
-        ScenarioSet::Train => preset.train_seeds.to_vec(),
-    };
+    let seeds: Vec<u64> = preset.seeds(a.scenario);
     let scen = scenarios(&preset, &seeds, a.cache.as_deref(), &backend)?;
     let setup = EvalSetup::new(&preset, scen)?;
     let mut ev = eval::evaluator(&backend, setup.clone())?;
@@ -79,7 +78,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
         outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        super::out(&s.to_text());
+        super::output::out(&s.to_text());
     }
     Ok(())
 }

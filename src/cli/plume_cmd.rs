@@ -83,7 +83,7 @@ fn stats_cmd(a: StatsArgs) -> Result<()> {
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&st)?);
     } else {
-        super::out(&st.to_text());
+        super::output::out(&st.to_text());
     }
     Ok(())
 }
@@ -170,7 +170,7 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
             .pop()
             .expect("one scenario");
         let row = seed_row(&preset, s, a.runs, a.seed, fsm_genes.as_deref())?;
-        if !super::quiet() {
+        if !super::output::quiet() {
             eprintln!(
                 "seed {seed}: moth P {:.3} d_T {:.2} +- {:.2} m, FSM P {:.3}, sensed {:.4} / {:.4}",
                 row.moth_p,
@@ -187,7 +187,7 @@ fn calibrate(a: CalibrateArgs) -> Result<()> {
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&cal)?);
     } else {
-        super::out(&cal.to_markdown());
+        super::output::out(&cal.to_markdown());
     }
     Ok(())
 }

@@ -1,17 +1,20 @@
 //! Batch evaluation: given genomes, a set of scenarios and a run plan (which
-//! genome, scenario and start for each run), return each run's cost
-//! components. Two backends behind one trait: [`cpu::CpuEvaluator`] (all
-//! cores, 8-lane vectorised) and [`gpu::GpuEvaluator`] (WGSL, one invocation
-//! per robot, chunked time loop, accumulators on the device). Nothing here
-//! knows about the GA.
+//! genome, scenario, start and toroid stream for each run), return each
+//! run's cost components. Two backends behind one trait:
+//! [`cpu::CpuEvaluator`] (all cores, lane groups of `cpu::LANES` = 16
+//! robots in explicit vectors) and [`gpu::GpuEvaluator`] (WGSL, one
+//! invocation per robot, chunked time loop, accumulators on the device);
+//! [`scalar::ScalarEvaluator`] is the one-thread baseline of the benches.
+//! A run's result depends on its spec only, so an evaluator may batch,
+//! sort or split the runs of a plan freely. Nothing here knows about the GA.
 
+pub mod backend;
 pub mod cpu;
 pub mod fast;
 pub mod gpu;
 pub mod plan;
 pub mod scalar;
 pub mod simd;
-pub mod trace;
 
 use std::sync::Arc;
 
@@ -22,6 +25,7 @@ use crate::error::{Error, Result};
 use crate::plume::Scenario;
 use crate::robot::{RobotState, RobotStatic, CF_FLOOR};
 
+pub use backend::evaluator;
 pub use plan::{RunPlan, RunSpec, StartMode};
 
 /// What an evaluator needs besides genomes and a plan: the scenarios and the
@@ -106,21 +110,20 @@ impl EvalSetup {
 
     /// Initial robot states of a plan.
     pub fn initial_states(&self, plan: &RunPlan) -> Vec<RobotState> {
-        plan.runs
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                RobotState::start(
-                    r.x0,
-                    r.y0,
-                    r.psi0,
-                    r.genome,
-                    r.key,
-                    r.stream.unwrap_or(i as u32),
-                    self.robot.cf_init,
-                )
-            })
-            .collect()
+        plan.runs.iter().map(|r| self.start_state(r)).collect()
+    }
+
+    /// The state a run starts from.
+    pub fn start_state(&self, r: &RunSpec) -> RobotState {
+        RobotState::start(
+            r.x0,
+            r.y0,
+            r.psi0,
+            r.genome,
+            r.key,
+            r.stream,
+            self.robot.cf_init,
+        )
     }
 
     /// The cost components of a finished run.
@@ -192,7 +195,8 @@ pub trait Evaluator {
 }
 
 /// Runs per chunk of [`evaluate_in_chunks`]: about a second of work on a
-/// 2-core CPU, so Ctrl-C and progress are honoured within a second or two.
+/// 2-core CPU, so Ctrl-C and progress are honoured within a second or two
+/// (the chunk size changes no result: streams are part of the plan).
 pub const CHUNK_RUNS: usize = 8192;
 
 /// Evaluates `plan` in chunks of at most `chunk` runs, calling
@@ -223,14 +227,6 @@ pub fn evaluate_in_chunks(
         }
     }
     Ok(Some(out))
-}
-
-/// Opens the evaluator for a resolved backend.
-pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<dyn Evaluator>> {
-    Ok(match backend {
-        crate::gpu::Backend::Cpu => Box::new(cpu::CpuEvaluator::new(setup)),
-        crate::gpu::Backend::Gpu(ctx) => Box::new(gpu::GpuEvaluator::new(ctx.clone(), setup)?),
-    })
 }
 
 /// Header of the per-run CSV files (`eval`/`compare --save-runs`).

@@ -49,10 +49,12 @@
 pub mod cache;
 pub mod cpu;
 pub mod field;
+pub mod field_model;
 pub mod gpu;
 pub mod render;
 pub mod scenario;
 pub mod stats;
+pub mod wind;
 
 use bytemuck::{Pod, Zeroable};
 use serde::{Deserialize, Serialize};
@@ -156,7 +158,7 @@ pub struct PlumeModel {
     pub n_puffs: u32,
     /// The field model's grid, constants and release stamp (`model =
     /// "field"`); `None` for the filament model.
-    pub field: Option<field::FieldModel>,
+    pub field: Option<field_model::FieldModel>,
 }
 
 /// Geometry and provenance of a scenario (the file header).
@@ -276,7 +278,7 @@ impl PlumeModel {
             n_puffs,
             field: match (p.model, &p.field) {
                 (crate::config::PlumeModelKind::Field, Some(f)) => {
-                    Some(field::FieldModel::new(p, f))
+                    Some(field_model::FieldModel::new(p, f))
                 }
                 _ => None,
             },

@@ -13,9 +13,8 @@ use crate::config::{Preset, PresetKind};
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::plume::{stats, Scenario};
 use crate::rng;
-use crate::strategies::fsm::{FsmHigh, FsmHighParams, FsmLow, FsmLowParams};
-use crate::strategies::moth::{Moth, MothParams};
-use crate::strategies::{run_plan, Controller, StrategyKind};
+use crate::strategies::moth::MothParams;
+use crate::strategies::{run_plan, Strategy, StrategyKind};
 
 /// One seed's row of the calibration table.
 #[derive(Clone, Debug, Serialize)]
@@ -68,17 +67,10 @@ pub struct Calibration {
     pub summary: Vec<(String, Spread)>,
 }
 
-/// The FSM the calibration runs for a preset (built-in or the given genes).
-pub fn fsm_controller(kind: StrategyKind, genes: Option<&[f32]>) -> Box<dyn Controller> {
-    if kind == StrategyKind::FsmHigh {
-        Box::new(FsmHigh::new(
-            genes.map(FsmHighParams::from_genes).unwrap_or_default(),
-        ))
-    } else {
-        Box::new(FsmLow::new(
-            genes.map(FsmLowParams::from_genes).unwrap_or_default(),
-        ))
-    }
+/// The paper's optimised moth parameters for the preset (low's for a
+/// preset of the user's own).
+fn paper_moth(preset: &Preset) -> MothParams {
+    crate::paper::paper(preset.kind().unwrap_or(PresetKind::Low)).moth_params
 }
 
 /// One seed's row: `scenario` must be scenario `seed` of `preset`.
@@ -97,16 +89,12 @@ pub fn seed_row(
     let sides = stats::source_sides(&scenario, thr);
     let setup = EvalSetup::new(preset, vec![scenario])?;
     let key = rng::key_from_seed(key_seed);
-    let moth = MothParams::paper(preset.kind().unwrap_or(PresetKind::Low));
+    let moth = Strategy::Moth(paper_moth(preset));
     let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Plume, &setup.robot);
-    let m = eval::summarize(&run_plan(&setup, &plan, &|_| {
-        Box::new(Moth::new(moth)) as Box<dyn Controller>
-    }));
-    let fsm = StrategyKind::fsm_for(preset.kind());
+    let m = eval::summarize(&run_plan(&setup, &plan, &|_| moth.controller(&setup)));
+    let fsm = Strategy::fsm(StrategyKind::fsm_for(preset.kind()), fsm_genes);
     let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Random, &setup.robot);
-    let f = eval::summarize(&run_plan(&setup, &plan, &|_| {
-        fsm_controller(fsm, fsm_genes)
-    }));
+    let f = eval::summarize(&run_plan(&setup, &plan, &|_| fsm.controller(&setup)));
     Ok(SeedRow {
         seed,
         sensed_fraction_area: st.sensed_fraction,
@@ -170,7 +158,7 @@ impl Calibration {
             model: preset.plume.model.to_string(),
             c_thr: preset.c_thr,
             runs,
-            moth: MothParams::paper(preset.kind().unwrap_or(PresetKind::Low)),
+            moth: paper_moth(preset),
             fsm: StrategyKind::fsm_for(preset.kind()),
             rows,
             summary,

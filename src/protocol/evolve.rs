@@ -25,17 +25,19 @@
 //!
 //! Every function here can step a block of the evolutions (`active`, an
 //! MPI rank's islands) with the results it gets in the whole batch: keys
-//! are per evolution, and runs without a fixed toroid stream (non-CRN
-//! plans, the test) get the stream they have in the whole batch
-//! ([`pin_streams`]).
+//! are per evolution, and runs with their own draws (non-CRN plans, the
+//! test) are given the toroid stream of their position in the whole batch
+//! when their plan is built (`RunPlan::with_streams_from`). How the
+//! evaluator then batches or chunks the runs changes nothing.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use super::checkpoint::{BestEntry, Checkpoint, EvoState, GenRow};
-use super::config::RunConfig;
-use super::islands::{self, Transport};
+use super::islands;
+use super::run_config::RunConfig;
+use super::state::{BestEntry, EvoState, GenRow, RunState};
+use super::transport::{self, Transport};
 use crate::cost::RunResult;
 use crate::ctrnn::{self, Genome};
 use crate::error::{Error, Result};
@@ -59,7 +61,7 @@ pub fn evo_key(cfg: &RunConfig, e: u32) -> u32 {
 }
 
 /// The state before generation 0.
-pub fn initial_checkpoint(cfg: &RunConfig) -> Checkpoint {
+pub fn initial_state(cfg: &RunConfig) -> RunState {
     let bounds = ctrnn::all_bounds();
     let evolutions = (0..cfg.evolutions)
         .map(|e| EvoState {
@@ -73,7 +75,7 @@ pub fn initial_checkpoint(cfg: &RunConfig) -> Checkpoint {
             best_ever: None,
         })
         .collect();
-    Checkpoint {
+    RunState {
         next_generation: 0,
         config: cfg.clone(),
         evolutions,
@@ -119,7 +121,11 @@ fn genomes_of<'a>(genes: impl IntoIterator<Item = &'a Vec<f32>>) -> Result<Vec<G
 }
 
 /// The plan of `n` genomes (indices from `genome0`) under `key`: common
-/// random numbers when the run uses them, else every run its own draws.
+/// random numbers when the run uses them (run slot r: stream r), else
+/// every run its own draws, from the stream of its position in the whole
+/// batch, whose first run this plan's is at `first` (so a rank that plans
+/// only its block of the evolutions gives them the draws they have in the
+/// whole batch).
 #[allow(clippy::too_many_arguments)]
 fn plan_for(
     crn: bool,
@@ -130,22 +136,12 @@ fn plan_for(
     runs: u32,
     mode: StartMode,
     robot: &crate::config::RobotParams,
+    first: usize,
 ) -> RunPlan {
     if crn {
         RunPlan::common(key, genome0, n, scen, runs, mode, robot)
     } else {
-        RunPlan::round_robin(key, genome0, n, scen, runs, mode, robot)
-    }
-}
-
-/// Gives every run of `plan` without a toroid stream the one it has at
-/// position `offset + j` of a batch evaluated in chunks of
-/// `eval::CHUNK_RUNS` (the evaluator numbers a chunk's runs from 0): the
-/// same draws as before, now independent of what else is in the batch.
-pub fn pin_streams(plan: &mut RunPlan, offset: usize) {
-    for (j, r) in plan.runs.iter_mut().enumerate() {
-        r.stream
-            .get_or_insert(((offset + j) % eval::CHUNK_RUNS) as u32);
+        RunPlan::round_robin(key, genome0, n, scen, runs, mode, robot).with_streams_from(first)
     }
 }
 
@@ -157,16 +153,16 @@ pub fn generation_keys(cfg: &RunConfig, n: usize, g: u32) -> Vec<u32> {
         .collect()
 }
 
-/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`,
-/// `cfg.runs` runs each, CRN as `cfg.crn` says) in one batch; returns each
-/// set's per-genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]` means
-/// and the robot-steps simulated.
 /// Per set, per genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]`,
 /// and the robot-steps simulated.
 pub type SetCosts = (Vec<Vec<[f64; 6]>>, u64);
 
-/// A huge batch runs in chunks (`eval::CHUNK_RUNS`) with progress lines,
-/// and stops between chunks when `stop` is raised: then `Ok(None)`.
+/// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`,
+/// `cfg.runs` runs each, CRN as `cfg.crn` says) in one batch; returns each
+/// set's per-genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]` means
+/// and the robot-steps simulated. A huge batch runs in chunks
+/// (`eval::CHUNK_RUNS`) with progress lines, and stops between chunks when
+/// `stop` is raised: then `Ok(None)`.
 pub fn evaluate_sets(
     ev: &mut dyn Evaluator,
     cfg: &RunConfig,
@@ -192,6 +188,7 @@ pub fn evaluate_sets_from(
     let mut genomes = Vec::new();
     let mut plan = RunPlan { runs: Vec::new() };
     let mut offsets = Vec::with_capacity(sets.len());
+    let per_set = sets.first().map_or(0, |s| s.len()) * cfg.runs as usize;
     for (set, &key) in sets.iter().zip(keys) {
         offsets.push(genomes.len());
         plan.extend(plan_for(
@@ -203,11 +200,10 @@ pub fn evaluate_sets_from(
             cfg.runs,
             StartMode::Random,
             &ev.setup().robot,
+            first * per_set + plan.len(),
         ));
         genomes.extend(genomes_of(set)?);
     }
-    let per_set = sets.first().map_or(0, |s| s.len()) * cfg.runs as usize;
-    pin_streams(&mut plan, first * per_set);
     let big = plan.len() > eval::CHUNK_RUNS;
     let mut within = |done: usize, total: usize| {
         if big {
@@ -255,24 +251,24 @@ type Stepped = Option<(u64, Vec<Vec<f64>>)>;
 /// One generation of the paper-text GA: every individual (the elite too)
 /// evaluated, the generation best recorded and kept as the elite.
 fn paper_text_generation(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     g: u32,
     stop: &AtomicBool,
     active: Range<usize>,
 ) -> Result<Stepped> {
-    let cfg = ck.config.clone();
+    let cfg = state.config.clone();
     let bounds = ctrnn::all_bounds();
-    let keys = generation_keys(&cfg, ck.evolutions.len(), g)[active.clone()].to_vec();
+    let keys = generation_keys(&cfg, state.evolutions.len(), g)[active.clone()].to_vec();
     let a0 = active.start;
-    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions[active.clone()]
+    let sets: Vec<Vec<Vec<f32>>> = state.evolutions[active.clone()]
         .iter()
         .map(|s| s.population.clone())
         .collect();
     let Some((comp, steps)) = evaluate_sets_from(ev, &cfg, &sets, &keys, a0, stop)? else {
         return Ok(None);
     };
-    for (i, st) in ck.evolutions[active.clone()].iter_mut().enumerate() {
+    for (i, st) in state.evolutions[active.clone()].iter_mut().enumerate() {
         let e = a0 + i;
         let c = &comp[i];
         let costs: Vec<f64> = c.iter().map(|v| v[0]).collect();
@@ -307,19 +303,19 @@ fn paper_text_generation(
 /// the best ever as the best of the population (migrants included) and
 /// the best ever on s_g (see `super::islands`).
 fn pygmo_generation(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     g: u32,
     stop: &AtomicBool,
     active: Range<usize>,
 ) -> Result<Stepped> {
-    let cfg = ck.config.clone();
+    let cfg = state.config.clone();
     let bounds = ctrnn::all_bounds();
     let pop = cfg.ga.pop;
     let reselect = cfg.migration.is_some_and(|m| m.follows(g));
-    let keys = generation_keys(&cfg, ck.evolutions.len(), g)[active.clone()].to_vec();
+    let keys = generation_keys(&cfg, state.evolutions.len(), g)[active.clone()].to_vec();
     let a0 = active.start;
-    let sets: Vec<Vec<Vec<f32>>> = ck.evolutions[active.clone()]
+    let sets: Vec<Vec<Vec<f32>>> = state.evolutions[active.clone()]
         .iter()
         .map(|s| {
             let mut v = s.population.clone();
@@ -332,7 +328,7 @@ fn pygmo_generation(
     };
     let mut bests = Vec::new();
     let mut children = Vec::new();
-    for (i, st) in ck.evolutions[active.clone()].iter().enumerate() {
+    for (i, st) in state.evolutions[active.clone()].iter().enumerate() {
         let e = a0 + i;
         let costs: Vec<f64> = comp[i][..pop].iter().map(|v| v[0]).collect();
         let mut best = match &st.best_ever {
@@ -391,7 +387,7 @@ fn pygmo_generation(
         return Ok(None);
     };
     let mut next_costs = Vec::with_capacity(active.len());
-    for (i, (st, ch)) in ck.evolutions[active.clone()]
+    for (i, (st, ch)) in state.evolutions[active.clone()]
         .iter_mut()
         .zip(children)
         .enumerate()
@@ -420,18 +416,18 @@ fn pygmo_generation(
     Ok(Some((steps_a + steps_b, next_costs)))
 }
 
-/// Runs generations `ck.next_generation..` in place. Writes a checkpoint
+/// Runs generations `state.next_generation..` in place. Writes a checkpoint
 /// through `save` every `checkpoint_every` generations and when `stop` is
 /// raised (then returns `Ok(false)`); `Ok(true)` when all generations are done.
 /// Islands migrate on their schedule.
 pub fn run_generations(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     stop: &AtomicBool,
-    save: &mut dyn FnMut(&Checkpoint) -> Result<()>,
+    save: &mut dyn FnMut(&RunState) -> Result<()>,
     progress: Progress<'_>,
 ) -> Result<bool> {
-    run_generations_on(ck, ev, stop, save, progress, &islands::Solo)
+    run_generations_on(state, ev, stop, save, progress, &transport::Solo)
 }
 
 /// [`run_generations`] on one rank of `t`: it steps its block of the
@@ -441,47 +437,47 @@ pub fn run_generations(
 /// Under several ranks a generation is never cut short: a stop asked of
 /// any rank ends every rank after the same generation.
 pub fn run_generations_on(
-    ck: &mut Checkpoint,
+    state: &mut RunState,
     ev: &mut dyn Evaluator,
     stop: &AtomicBool,
-    save: &mut dyn FnMut(&Checkpoint) -> Result<()>,
+    save: &mut dyn FnMut(&RunState) -> Result<()>,
     progress: Progress<'_>,
     t: &dyn Transport,
 ) -> Result<bool> {
-    let cfg = ck.config.clone();
-    let active = islands::share(ck.evolutions.len(), t.rank(), t.size());
+    let cfg = state.config.clone();
+    let active = islands::share(state.evolutions.len(), t.rank(), t.size());
     let never = AtomicBool::new(false);
     let eval_stop = if t.size() > 1 { &never } else { stop };
-    while (ck.next_generation as usize) < cfg.ga.generations {
-        let g = ck.next_generation;
+    while (state.next_generation as usize) < cfg.ga.generations {
+        let g = state.next_generation;
         let t0 = Instant::now();
         let done = match cfg.ga.variant {
-            Variant::PaperText => paper_text_generation(ck, ev, g, eval_stop, active.clone())?,
-            Variant::Pygmo => pygmo_generation(ck, ev, g, eval_stop, active.clone())?,
+            Variant::PaperText => paper_text_generation(state, ev, g, eval_stop, active.clone())?,
+            Variant::Pygmo => pygmo_generation(state, ev, g, eval_stop, active.clone())?,
         };
         // stopped inside a huge generation: it is dropped, the checkpoint
         // keeps the state before it
         let Some((steps, costs)) = done else {
-            save(ck)?;
+            save(state)?;
             return Ok(false);
         };
         let (steps, asked) = islands::after_generation(
             t,
-            ck,
+            state,
             g,
             active.clone(),
             costs,
             steps,
             stop.load(Ordering::SeqCst),
         )?;
-        ck.robot_steps += steps;
-        ck.next_generation = g + 1;
-        let rows = ck.evolutions.iter().map(|e| &e.rows[g as usize]);
+        state.robot_steps += steps;
+        state.next_generation = g + 1;
+        let rows = state.evolutions.iter().map(|e| &e.rows[g as usize]);
         let best = rows
             .clone()
             .map(|r| r.best_cost)
             .fold(f64::INFINITY, f64::min);
-        let mean = rows.map(|r| r.mean_cost).sum::<f64>() / ck.evolutions.len() as f64;
+        let mean = rows.map(|r| r.mean_cost).sum::<f64>() / state.evolutions.len() as f64;
         progress(
             g + 1,
             cfg.ga.generations as u32,
@@ -497,10 +493,10 @@ pub fn run_generations_on(
             stop.load(Ordering::SeqCst)
         };
         if stopping
-            || ck.next_generation.is_multiple_of(cfg.checkpoint_every)
-            || ck.next_generation as usize == cfg.ga.generations
+            || state.next_generation.is_multiple_of(cfg.checkpoint_every)
+            || state.next_generation as usize == cfg.ga.generations
         {
-            save(ck)?;
+            save(state)?;
         }
         if stopping {
             return Ok(false);
@@ -509,8 +505,9 @@ pub fn run_generations_on(
     Ok(true)
 }
 
-/// What post-evaluation and test found for one evolution.
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+/// What post-evaluation and test found for one evolution (its champion's
+/// genes are those of its best of `champion_generation` in the run's state).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct EvoResult {
     pub evolution: u32,
     pub seed: u64,
@@ -521,8 +518,6 @@ pub struct EvoResult {
     pub post_runs: u32,
     pub test_random: Summary,
     pub test_plume: Summary,
-    #[serde(skip)]
-    pub genes: Vec<f32>,
 }
 
 /// Post-evaluates every generation's best (all evolutions in one batch),
@@ -530,26 +525,26 @@ pub struct EvoResult {
 /// Stops with `Error::Interrupted` between chunks when `stop` is raised;
 /// `progress(runs done, total)` reports both stages' runs.
 pub fn post_and_test(
-    ck: &Checkpoint,
+    state: &RunState,
     ev: &mut dyn Evaluator,
     test: &mut dyn Evaluator,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
-    post_and_test_of(ck, 0..ck.evolutions.len(), ev, test, stop, progress)
+    post_and_test_of(state, 0..state.evolutions.len(), ev, test, stop, progress)
 }
 
 /// [`post_and_test`] of evolutions `active` only (an MPI rank's block),
 /// with the results they get in the whole batch.
 pub fn post_and_test_of(
-    ck: &Checkpoint,
+    state: &RunState,
     active: Range<usize>,
     ev: &mut dyn Evaluator,
     test: &mut dyn Evaluator,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
-    let cfg = &ck.config;
+    let cfg = &state.config;
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let mut genomes = Vec::new();
     let mut plan = RunPlan { runs: Vec::new() };
@@ -557,7 +552,7 @@ pub fn post_and_test_of(
     // identical genomes get identical results, so each distinct genome of an
     // evolution is run once (the pygmo variant's best ever repeats a lot).
     let mut slots: Vec<Vec<usize>> = Vec::new();
-    for (e, st) in ck.evolutions.iter().enumerate() {
+    for (e, st) in state.evolutions.iter().enumerate() {
         let key = rng::derive_key(evo_key(cfg, e as u32), TAG_POST);
         let g0 = genomes.len();
         let mut slot = Vec::with_capacity(st.bests.len());
@@ -577,7 +572,7 @@ pub fn post_and_test_of(
         // every evolution's genomes are counted (so later ones keep their
         // places), only the active ones' runs are planned
         if active.contains(&e) {
-            let mut p = plan_for(
+            plan.extend(plan_for(
                 cfg.crn,
                 key,
                 g0 as u32,
@@ -586,9 +581,8 @@ pub fn post_and_test_of(
                 cfg.post_runs,
                 StartMode::Random,
                 &ev.setup().robot,
-            );
-            pin_streams(&mut p, g0 * cfg.post_runs as usize);
-            plan.extend(p);
+                g0 * cfg.post_runs as usize,
+            ));
         }
         slots.push(slot);
     }
@@ -616,7 +610,7 @@ pub fn post_and_test_of(
     }
     // test: every champion, random starts and inside the plume, one batch
     let champ_genomes = genomes_of(
-        ck.evolutions[active.clone()]
+        state.evolutions[active.clone()]
             .iter()
             .zip(&champions)
             .map(|(st, &(w, _))| &st.bests[w].genes),
@@ -632,17 +626,18 @@ pub fn post_and_test_of(
         .into_iter()
         .enumerate()
         {
-            let mut p = RunPlan::round_robin(
-                rng::derive_key(k, tag),
-                i as u32,
-                1,
-                &[0],
-                cfg.test_runs,
-                mode,
-                &test.setup().robot,
+            tplan.extend(
+                RunPlan::round_robin(
+                    rng::derive_key(k, tag),
+                    i as u32,
+                    1,
+                    &[0],
+                    cfg.test_runs,
+                    mode,
+                    &test.setup().robot,
+                )
+                .with_streams_from((2 * e + j) * per),
             );
-            pin_streams(&mut p, (2 * e + j) * per);
-            tplan.extend(p);
         }
     }
     let mut between = |done: usize, _: usize| {
@@ -652,7 +647,7 @@ pub fn post_and_test_of(
     let tres =
         eval::evaluate_in_chunks(test, &champ_genomes, &tplan, eval::CHUNK_RUNS, &mut between)?
             .ok_or_else(interrupted)?;
-    Ok(ck.evolutions[active.clone()]
+    Ok(state.evolutions[active.clone()]
         .iter()
         .enumerate()
         .map(|(i, st)| {
@@ -667,7 +662,6 @@ pub fn post_and_test_of(
                 post_runs: cfg.post_runs,
                 test_random: eval::summarize(&tres[base..base + per]),
                 test_plume: eval::summarize(&tres[base + per..base + 2 * per]),
-                genes: st.bests[w].genes.clone(),
             }
         })
         .collect())

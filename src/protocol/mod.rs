@@ -4,13 +4,33 @@
 //! ranks with `--features mpi`), the optimisation of the hand-coded
 //! strategies, the comparison with them, the reports (CSV, JSON lines,
 //! JSON, Markdown, PNG) and the merge of finished runs into one table.
+//!
+//! Files, in dependency order (each uses only those before it):
+//! * [`migration`] — the island model's schedule and topology;
+//! * [`run_config`] — a run's resolved configuration (defaults, file, flags);
+//! * [`state`] — the live state of a run between generations;
+//! * [`checkpoint`] — its file format;
+//! * [`transport`] — the collectives between ranks and their messages;
+//! * [`islands`] — migration and the exchange of islands between ranks;
+//! * [`evolve`] — generations, post-evaluation and test;
+//! * [`report`] — the contents of a run's output files, its typed results;
+//! * [`run_dir`] — a run folder: file names, create, resume, read, write;
+//! * [`job`] — a run from its state to its results (the `evolve` command);
+//! * [`merge`] — finished runs into one table;
+//! * [`optimize`] — the hand-coded strategies' parameters by the GA;
+//! * [`compare`] — the champion against the moth and the FSM.
 
 pub mod calibrate;
 pub mod checkpoint;
 pub mod compare;
-pub mod config;
 pub mod evolve;
 pub mod islands;
+pub mod job;
 pub mod merge;
+pub mod migration;
 pub mod optimize;
 pub mod report;
+pub mod run_config;
+pub mod run_dir;
+pub mod state;
+pub mod transport;

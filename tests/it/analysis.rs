@@ -1,14 +1,12 @@
 //! The analyses (`gpuevo::analysis`) on short configurations, checking
 //! numbers with scripted controllers whose answer is known.
 
-use gpuevo::analysis::{
-    self, gradient, grid, replace, simulate_all, trace, wind_angle, Agent, Env, World,
-};
+use gpuevo::analysis::{self, gradient, grid, replace, trace, wind_angle};
 use gpuevo::config::{Preset, PresetKind};
 use gpuevo::ctrnn::{random_genomes, Genome, N_HID, W_IN};
 use gpuevo::eval::{cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel};
-use gpuevo::strategies::{Act, Controller, Obs};
+use gpuevo::strategies::{run_all, Act, Controller, CtrnnController, Env, Obs, ReplaceOn, World};
 
 use crate::common::{assert_user_error, gpuevo};
 
@@ -66,14 +64,21 @@ fn probe_runner_equals_batch_backend() {
     let batch = CpuEvaluator::new(setup.clone())
         .evaluate(&genomes, &plan)
         .unwrap();
-    let make = |i: usize| Agent::ctrnn(&genomes[plan.runs[i].genome as usize], &setup, None);
-    let probe: Vec<_> = simulate_all(&setup, &plan.runs, &make, &Env::standard(), true)
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let make = |i: usize| {
+        Box::new(CtrnnController::new(
+            &genomes[plan.runs[i].genome as usize],
+            rs,
+            cf,
+        )) as Box<dyn Controller>
+    };
+    let probe: Vec<_> = run_all(&setup, &plan.runs, &make, &Env::standard(), true)
         .into_iter()
         .map(|r| r.0)
         .collect();
     assert_eq!(batch, probe);
     // the trace CSV has the documented columns, one row per step
-    let (_, steps) = &simulate_all(&setup, &plan.runs[..1], &make, &Env::standard(), true)[0];
+    let (_, steps) = &run_all(&setup, &plan.runs[..1], &make, &Env::standard(), true)[0];
     let csv = trace::csv(steps);
     let mut lines = csv.lines();
     assert_eq!(
@@ -88,7 +93,8 @@ fn probe_runner_equals_batch_backend() {
 fn wind_angle_histogram_peaks_at_the_held_angle() {
     let setup = setup_with(|_| {});
     for target_deg in [-50.0f32, 70.0] {
-        let make = |_: usize| Agent::Other(Box::new(HoldWindAngle(target_deg.to_radians())));
+        let make =
+            |_: usize| Box::new(HoldWindAngle(target_deg.to_radians())) as Box<dyn Controller>;
         let r = wind_angle::wind_angle(
             &setup,
             &make,
@@ -136,10 +142,10 @@ fn gradient_angle_of_a_ramp() {
         (std::f32::consts::FRAC_PI_2, 90.0),
     ] {
         let make = |_: usize| {
-            Agent::Other(Box::new(DriveAt {
+            Box::new(DriveAt {
                 heading: Some(heading),
                 v: 0.05,
-            }))
+            }) as Box<dyn Controller>
         };
         let g = gradient::gradient(
             &setup,
@@ -164,7 +170,7 @@ fn gradient_angle_of_a_ramp() {
 fn upwind_driver_succeeds_in_a_band_downwind_of_the_source() {
     let setup = setup_with(|_| {});
     let v = 0.1;
-    let make = |_: usize| Agent::Other(Box::new(DriveAt { heading: None, v }));
+    let make = |_: usize| Box::new(DriveAt { heading: None, v }) as Box<dyn Controller>;
     let g = grid::grid(
         &setup,
         &make,
@@ -233,6 +239,7 @@ fn replacing_an_ignored_input_changes_nothing() {
                 scenarios: vec![0],
                 inputs: vec![2, 3],
                 with,
+                on: ReplaceOn::Driving,
             },
         );
         assert_eq!(r.rows.len(), 3);
@@ -295,7 +302,7 @@ impl Controller for UpwindWhileOdor {
 fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
     use gpuevo::analysis::puffs;
     let setup = setup_with(|_| {});
-    let make = |_: usize| Agent::Other(Box::new(UpwindWhileOdor));
+    let make = |_: usize| Box::new(UpwindWhileOdor) as Box<dyn Controller>;
     let spec = gpuevo::eval::RunSpec {
         key: 1,
         genome: 0,
@@ -303,7 +310,7 @@ fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
         x0: 40.0,
         y0: 40.0,
         psi0: 0.0,
-        stream: None,
+        stream: 0,
     };
     let r = puffs::puffs(
         &setup,
@@ -358,4 +365,102 @@ fn trace_gif_animates_the_run() {
     }
     assert_eq!(frames, 24, "2400 steps, a frame every 100");
     assert_eq!((dec.width(), dec.height()), (480, 480));
+}
+
+/// The paper's replacement test: on the shadow network the replaced inputs
+/// change only the scored o4, never the robot's behaviour, so every
+/// trajectory and P stay as evolved while I/H moves; on the driving
+/// network the same replacement changes trajectories too.
+#[test]
+fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h() {
+    use gpuevo::analysis::replace::{PaperTest, With};
+    use gpuevo::strategies::Replace;
+    // starts around the source, so Q takes both values along a run
+    let mut p = Preset::builtin(PresetKind::Low).unwrap();
+    p.plume.frames = 400;
+    p.robot.steps = 400;
+    let [sx, sy] = p.plume.source;
+    p.robot.plume_box = [sx - 4.0, sx + 4.0, sy - 4.0, sy + 4.0];
+    let s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
+    let setup = EvalSetup::new(&p, vec![s]).unwrap();
+    let genomes = random_genomes(4, 23);
+    let mut moved = 0;
+    for genome in &genomes {
+        for with in [
+            With::Independent,
+            With::Constant(0.9),
+            With::Paper(PaperTest::S1Baseline),
+            With::Paper(PaperTest::S2Low),
+        ] {
+            let r = replace::replace(
+                &setup,
+                genome,
+                &replace::ReplaceOpts {
+                    runs: 8,
+                    key: 4,
+                    start: StartMode::Plume,
+                    scenarios: vec![0],
+                    inputs: vec![0, 1, 2, 3],
+                    with,
+                    on: ReplaceOn::Shadow,
+                },
+            );
+            let base = &r.rows[0];
+            for (row, d) in r.rows.iter().zip(&r.d_t).skip(1) {
+                assert_eq!(d, &r.d_t[0], "{with:?} {}: a trajectory changed", row.input);
+                assert_eq!(row.p_within_6m, base.p_within_6m);
+                moved += (row.mi_norm_mean != base.mi_norm_mean) as usize;
+            }
+        }
+    }
+    assert!(moved > 0, "I/H never moved: the test would prove nothing");
+    // every step of every run, shadow against the network as evolved
+    let plan = RunPlan::round_robin(4, 0, 1, &[0], 8, StartMode::Plume, &setup.robot);
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let g = &genomes[0];
+    let s2 = Replace::Const {
+        input: 1,
+        value: -1.0,
+    };
+    let run = |on: Option<ReplaceOn>| {
+        let make = |_: usize| {
+            let c = CtrnnController::new(g, rs, cf);
+            Box::new(match on {
+                Some(on) => c.replacing(s2.clone(), on),
+                None => c,
+            }) as Box<dyn Controller>
+        };
+        run_all(&setup, &plan.runs, &make, &Env::standard(), true)
+    };
+    let (plain, shadow, driving) = (
+        run(None),
+        run(Some(ReplaceOn::Shadow)),
+        run(Some(ReplaceOn::Driving)),
+    );
+    let path =
+        |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<Vec<[f32; 5]>> {
+            r.iter()
+                .map(|(_, st)| {
+                    st.iter()
+                        .map(|s| [s.x, s.y, s.psi, s.v, s.psi_dot])
+                        .collect()
+                })
+                .collect()
+        };
+    assert_eq!(
+        path(&shadow),
+        path(&plain),
+        "the shadow network moved the robot"
+    );
+    let o4 = |r: &[(gpuevo::cost::RunResult, Vec<gpuevo::strategies::Step>)]| -> Vec<bool> {
+        r.iter()
+            .flat_map(|(_, st)| st.iter().map(|s| s.o4))
+            .collect()
+    };
+    assert_ne!(o4(&shadow), o4(&plain), "s2 = -1 changed no o4");
+    assert_ne!(
+        path(&driving),
+        path(&plain),
+        "the driving network must move the robot"
+    );
 }

@@ -1,6 +1,6 @@
 //! `gpuevo merge`: finished runs into one table; bad input exits 2.
 
-use gpuevo::protocol::config::Overrides;
+use gpuevo::protocol::run_config::Overrides;
 
 use super::common::assert_user_error;
 use super::evolve::{bin, evolve, ok, read, start_paused};
@@ -70,7 +70,7 @@ fn merge_tables_finished_runs_and_refuses_bad_ones() {
     assert_eq!(doc["format"], "gpuevo-merge");
     assert_eq!(doc["version"], 1);
     assert_eq!(doc["rows"].as_array().unwrap().len(), 5);
-    gpuevo::protocol::report::verify_manifest(&out, &|_, _| false).unwrap();
+    gpuevo::protocol::run_dir::verify_manifest(&out, &|_, _| false).unwrap();
     // again into the same folder: replaced
     ok(&bin()
         .args(["merge"])
@@ -87,6 +87,9 @@ fn merge_tables_finished_runs_and_refuses_bad_ones() {
     };
     bad(&[&isl, &tmp.path().join("nothing")], "not a folder");
     bad(&[&cache], "not a gpuevo evolve run folder");
+    // the same run twice (by another path) would count its evolutions twice
+    let again = tmp.path().join(".").join("isl");
+    bad(&[&isl, &evo, &again], "are the same run folder");
     // an unfinished run (killed after generation 6)
     let half = tmp.path().join("half");
     let mut child = start_paused(&cfg, &half, &cache, 6);
