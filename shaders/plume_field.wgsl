@@ -69,12 +69,18 @@ fn field_release(@builtin(global_invocation_id) gid: vec3<u32>) {
     cur[e.idx] = cur[e.idx] + e.amount;
 }
 
+// Values below FIELD_FLUSH (generated from plume::field::FIELD_FLUSH) are
+// set to zero after each sub-step.
+fn flush(v: f32) -> f32 {
+    return select(v, 0.0, v < FIELD_FLUSH);
+}
+
 // ---- donor-cell upwind (scheme 0) ----
 
 fn field_update(c0: f32, cw: f32, ce: f32, cs: f32, cn: f32, inw: f32, ine: f32, ins: f32, inn: f32, out: f32) -> f32 {
     let adv = (inw * cw + ine * ce) + (ins * cs + inn * cn) - out * c0;
     let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
-    return max(c0 + fs.hoc * adv + dif, 0.0) * fs.decay;
+    return flush(max(c0 + fs.hoc * adv + dif, 0.0) * fs.decay);
 }
 
 fn upwind_step(n: u32) -> f32 {
@@ -185,7 +191,7 @@ fn mc_face_y(i: i32, f: i32) -> f32 {
 fn mc_update(c0: f32, fw: f32, fe: f32, fsouth: f32, fnorth: f32, cw: f32, ce: f32, cs: f32, cn: f32) -> f32 {
     let adv = (fw - fe) + (fsouth - fnorth);
     let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
-    return max(c0 + adv + dif, 0.0) * fs.decay;
+    return flush(max(c0 + adv + dif, 0.0) * fs.decay);
 }
 
 fn mc_step(n: u32) -> f32 {

@@ -17,6 +17,8 @@ pub struct BenchRow {
     pub backend: String,
     pub adapter: String,
     pub preset: String,
+    /// The plume model (`filaments` or `field`).
+    pub model: String,
     pub frames: u32,
     pub seconds: f64,
     pub frames_per_s: f64,
@@ -24,8 +26,9 @@ pub struct BenchRow {
     /// Device seconds in the plume kernels' passes (GPU timestamp queries;
     /// null on the CPU or without timestamps).
     pub kernel_seconds: Option<f64>,
-    /// The GPU raster kernel: "all" (every slot per word) or "tile-cull";
-    /// null on the CPU (whose raster always bins filaments by tile).
+    /// The GPU raster kernel of the filament model: "all" (every slot per
+    /// word) or "tile-cull"; null on the CPU (whose raster always bins
+    /// filaments by tile) and for the field model.
     pub raster: Option<String>,
 }
 
@@ -61,12 +64,14 @@ pub fn plume_generation(
         backend: backend.name().into(),
         adapter: backend.describe(),
         preset: preset.name.clone(),
+        model: preset.plume.model.to_string(),
         frames,
         seconds: secs,
         frames_per_s: frames as f64 / secs,
         cell_updates_per_s: frames as f64 * model.cells_per_frame() as f64 / secs,
         kernel_seconds,
         raster: match backend {
+            _ if model.field.is_some() => None,
             Backend::Cpu => None,
             Backend::Gpu(_) => Some(
                 match raster {

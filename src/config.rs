@@ -13,6 +13,10 @@ use crate::error::{Error, Result};
 /// The built-in preset texts, compiled in from `configs/`.
 pub const PRESET_LOW: &str = include_str!("../configs/low.toml");
 pub const PRESET_HIGH: &str = include_str!("../configs/high.toml");
+/// The presets with the other plume model (`configs/<preset>-filaments.toml`),
+/// compiled in too so that benches and tests can compare the two models.
+pub const PRESET_LOW_FILAMENTS: &str = include_str!("../configs/low-filaments.toml");
+pub const PRESET_HIGH_FILAMENTS: &str = include_str!("../configs/high-filaments.toml");
 
 /// The built-in presets (`--preset`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -240,6 +244,15 @@ pub struct PlumeParams {
     pub field: Option<FieldParams>,
 }
 
+/// Concentrations below this (u8 units) are set to zero after each
+/// sub-step (WGSL: `FIELD_FLUSH`, generated from this constant; `plume::field` uses it). Without it
+/// both schemes spread non-zero values one cell per sub-step until the
+/// whole world holds tiny (eventually subnormal) values; with it the field
+/// is exactly zero away from the plume, which the CPU sub-steps skip. The
+/// mass it removes is below 1e-9 x the cells at the plume's edge per
+/// sub-step (about 1e-5 of a release per step).
+pub const FIELD_FLUSH: f32 = 1e-9;
+
 /// The plume model (`[plume] model`).
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
@@ -437,6 +450,26 @@ impl Preset {
     /// Loads a built-in preset.
     pub fn builtin(kind: PresetKind) -> Result<Preset> {
         Preset::from_toml(kind.text(), &format!("built-in preset '{kind}'"))
+    }
+
+    /// The built-in preset `kind` with plume model `model`: the default
+    /// preset, or its twin with the other model (`configs/<preset>-filaments.toml`).
+    pub fn builtin_with_model(kind: PresetKind, model: PlumeModelKind) -> Result<Preset> {
+        let p = Preset::builtin(kind)?;
+        if p.plume.model == model {
+            return Ok(p);
+        }
+        let (text, file) = match kind {
+            PresetKind::Low => (PRESET_LOW_FILAMENTS, "low-filaments"),
+            PresetKind::High => (PRESET_HIGH_FILAMENTS, "high-filaments"),
+        };
+        let q = Preset::from_toml(text, &format!("built-in preset configs/{file}.toml"))?;
+        if q.plume.model != model {
+            return Err(Error::Config(format!(
+                "no built-in {kind} preset with the {model} model"
+            )));
+        }
+        Ok(q)
     }
 
     /// The seeds of a scenario set: the three training scenarios or the test one.

@@ -501,6 +501,10 @@ pub struct BenchArgs {
     /// with "raster": "tile-cull").
     #[arg(long)]
     pub raster_cull: bool,
+    /// With --what plume|all: the plume model to measure (default: both,
+    /// the preset's own and its twin with the other model).
+    #[arg(long, value_enum)]
+    pub model: Option<crate::config::PlumeModelKind>,
 }
 
 /// Which FSM.

@@ -43,26 +43,36 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     }
     let mut rows: Vec<serde_json::Value> = Vec::new();
     if a.what != BenchWhat::Robots {
+        use crate::config::PlumeModelKind;
         use crate::plume::gpu::Raster;
-        for b in &backends {
-            let rasters: &[Raster] = match b {
-                Backend::Gpu(_) if a.raster_cull => &[Raster::All, Raster::TileCull],
-                _ => &[Raster::All],
-            };
-            for &raster in rasters {
-                eprintln!(
-                    "measuring plume generation on {} ({raster:?}) ...",
-                    b.describe()
-                );
-                let row = bench::plume_generation(b, &preset, a.frames, 12345, raster)
-                    .context("plume bench")?;
-                if !a.json {
-                    let kernel = row
-                        .kernel_seconds
-                        .map(|k| format!("; kernels {k:.2} s"))
-                        .unwrap_or_default();
-                    outln!(
-                        "plume   {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s{kernel}{})",
+        let models: Vec<PlumeModelKind> = match a.model {
+            Some(m) => vec![m],
+            None => vec![PlumeModelKind::Field, PlumeModelKind::Filaments],
+        };
+        for model in models {
+            let mp = Preset::builtin_with_model(a.preset, model)?;
+            for b in &backends {
+                let rasters: &[Raster] = match b {
+                    Backend::Gpu(_) if a.raster_cull && model == PlumeModelKind::Filaments => {
+                        &[Raster::All, Raster::TileCull]
+                    }
+                    _ => &[Raster::All],
+                };
+                for &raster in rasters {
+                    eprintln!(
+                        "measuring plume generation ({model} model) on {} ({raster:?}) ...",
+                        b.describe()
+                    );
+                    let row = bench::plume_generation(b, &mp, a.frames, 12345, raster)
+                        .context("plume bench")?;
+                    if !a.json {
+                        let kernel = row
+                            .kernel_seconds
+                            .map(|k| format!("; kernels {k:.2} s"))
+                            .unwrap_or_default();
+                        outln!(
+                        "plume   {:<9} {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s{kernel}{})",
+                        row.model,
                         row.backend,
                         row.adapter,
                         row.frames_per_s,
@@ -71,8 +81,9 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                         row.seconds,
                         row.raster.as_ref().map(|r| format!(", raster {r}")).unwrap_or_default()
                     );
+                    }
+                    rows.push(serde_json::to_value(row)?);
                 }
-                rows.push(serde_json::to_value(row)?);
             }
         }
     }

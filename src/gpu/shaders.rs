@@ -18,6 +18,7 @@
 //! | `rng_test` | rng | `rng::rand_u32` and friends |
 
 use crate::{ctrnn, fastmath, rng};
+// (and crate::config::FIELD_FLUSH, a leaf constant)
 
 /// Workgroup size of every kernel (WGSL: `WORKGROUP_SIZE`).
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -74,6 +75,7 @@ pub fn constants() -> String {
         s += &format!("const P_{name}: u32 = {v}u;\n");
     }
     for (name, v) in [
+        ("FIELD_FLUSH", crate::config::FIELD_FLUSH),
         ("PI_F", fastmath::PI),
         ("FRAC_PI_2_F", fastmath::FRAC_PI_2),
         ("FRAC_PI_4_F", fastmath::FRAC_PI_4),

@@ -29,6 +29,8 @@
 //!    along each axis on top of D; a blob in a constant wind moves its
 //!    centroid at exactly the wind speed, and with no wind its variance
 //!    grows by exactly 2 D h per sub-step.
+//!    Values below [`FIELD_FLUSH`] (1e-9) are set to zero, so the field is
+//!    exactly zero away from the plume.
 //! 4. `field_record` (recorded steps): the plume-area cells rounded to u8
 //!    (saturating at 255) into the frame; the border always reads 0 for the
 //!    robots (the random toroid), whatever the field holds there.
@@ -91,7 +93,19 @@ pub fn field_update(
     let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
     // the coefficients are non-negative (the stability limit); the max only
     // removes rounding below zero where terms cancel
-    (c0 + fs.hoc * adv + dif).max(0.0) * fs.decay
+    flush((c0 + fs.hoc * adv + dif).max(0.0) * fs.decay)
+}
+
+pub use crate::config::FIELD_FLUSH;
+
+/// Twin of WGSL `flush`.
+#[inline(always)]
+pub fn flush(v: f32) -> f32 {
+    if v < FIELD_FLUSH {
+        0.0
+    } else {
+        v
+    }
 }
 
 /// Twin of `field_step` for cell `n` (any cell, edges included).
@@ -235,7 +249,7 @@ pub fn mc_update(
 ) -> f32 {
     let adv = (fw - fe) + (fsouth - fnorth);
     let dif = fs.kx * ((cw + ce) - 2.0 * c0) + fs.ky * ((cs + cn) - 2.0 * c0);
-    (c0 + adv + dif).max(0.0) * fs.decay
+    flush((c0 + adv + dif).max(0.0) * fs.decay)
 }
 
 /// Twin of `field_step` with `scheme = 1` (MC advection) for cell `n`:
@@ -316,20 +330,18 @@ simd_dispatch! {
 }
 
 simd_dispatch! {
-    /// Interior cells 1..nx - 1 of an interior row of the MC scheme.
-    fn mc_cells_inner(fs: &FieldStatic, r: &[f32], rs: &[f32], rn: &[f32], fxr: &[f32], fys: &[f32], fyn: &[f32], row: &mut [f32]) {
-        let nx = row.len();
-        for i in 1..nx - 1 {
+    /// Cells i0..i1 (within 1..nx - 1) of an interior row of the MC scheme.
+    fn mc_cells_inner(fs: &FieldStatic, r: &[f32], rs: &[f32], rn: &[f32], fxr: &[f32], fys: &[f32], fyn: &[f32], row: &mut [f32], i0: usize, i1: usize) {
+        for i in i0..i1 {
             row[i] = mc_update(fs, r[i], fxr[i], fxr[i + 1], fys[i], fyn[i], r[i - 1], r[i + 1], rs[i], rn[i]);
         }
     }
 }
 
 simd_dispatch! {
-    /// Interior cells 1..nx - 1 of an interior row of the upwind scheme.
-    fn upwind_cells_inner(fs: &FieldStatic, rs: &[f32], r0: &[f32], rn: &[f32], vs: &[[f32; 2]], v0: &[[f32; 2]], vn: &[[f32; 2]], row: &mut [f32]) {
-        let nx = row.len();
-        for i in 1..nx - 1 {
+    /// Cells i0..i1 (within 1..nx - 1) of an interior row of the upwind scheme.
+    fn upwind_cells_inner(fs: &FieldStatic, rs: &[f32], r0: &[f32], rn: &[f32], vs: &[[f32; 2]], v0: &[[f32; 2]], vn: &[[f32; 2]], row: &mut [f32], i0: usize, i1: usize) {
+        for i in i0..i1 {
             let u = v0[i];
             row[i] = field_update(
                 fs,
@@ -346,6 +358,41 @@ simd_dispatch! {
             );
         }
     }
+}
+
+/// Columns that can change in a sub-step: for each row, the span of cells
+/// within `reach` cells (rows and columns) of a non-zero cell, as a half-open
+/// range (empty when there is none). Every cell, face flux and update outside
+/// it is exactly zero (every term of the schemes is a product with a zero),
+/// so the sub-steps compute only these spans and write zeros elsewhere: the
+/// same bits as computing everything.
+fn active_spans(fs: &FieldStatic, c: &[f32], reach: usize) -> Vec<(usize, usize)> {
+    let (nx, ny) = (fs.fnx as usize, fs.fny as usize);
+    let ext: Vec<Option<(usize, usize)>> = c
+        .par_chunks(nx)
+        .map(|row| {
+            let lo = row.iter().position(|&v| v != 0.0)?;
+            let hi = row.iter().rposition(|&v| v != 0.0)?;
+            Some((lo, hi))
+        })
+        .collect();
+    (0..ny)
+        .map(|j| {
+            let (mut a, mut b) = (usize::MAX, 0usize);
+            for e in ext[j.saturating_sub(reach)..(j + reach + 1).min(ny)]
+                .iter()
+                .flatten()
+            {
+                a = a.min(e.0.saturating_sub(reach));
+                b = b.max((e.1 + reach + 1).min(nx));
+            }
+            if a >= b {
+                (0, 0)
+            } else {
+                (a, b)
+            }
+        })
+        .collect()
 }
 
 /// The MC sub-step over the whole field, each face's flux computed once
@@ -365,33 +412,66 @@ fn substep_mc(
 ) {
     let (nx, ny) = (fs.fnx as usize, fs.fny as usize);
     let hoc = fs.hoc;
+    // faces and cells reach 2 cells, the flux rows above and below one more
+    let spans = active_spans(fs, c, 3);
     fx.resize((nx + 1) * ny, 0.0);
     fy.resize(nx * (ny + 1), 0.0);
     fx.par_chunks_mut(nx + 1).enumerate().for_each(|(j, row)| {
-        let cr = &c[j * nx..(j + 1) * nx];
-        let ur = &u[j * nx..(j + 1) * nx];
-        for f in [0, 1, nx - 1, nx] {
-            row[f] = mc_face_x(fs, c, vel, f as i64, j as i64);
+        let (a, b) = spans[j];
+        row.fill(0.0);
+        if a >= b {
+            return;
         }
-        mc_fx_inner(hoc, cr, ur, &mut row[2..nx - 1]);
+        // faces a..=b
+        for f in [0, 1, nx - 1, nx] {
+            if f >= a && f <= b {
+                row[f] = mc_face_x(fs, c, vel, f as i64, j as i64);
+            }
+        }
+        let (f0, f1) = (a.max(2), (b + 1).min(nx - 1));
+        if f0 < f1 {
+            let cr = &c[j * nx + f0 - 2..(j + 1) * nx];
+            let ur = &u[j * nx + f0 - 2..(j + 1) * nx];
+            mc_fx_inner(hoc, cr, ur, &mut row[f0..f1]);
+        }
     });
     fy.par_chunks_mut(nx).enumerate().for_each(|(f, row)| {
+        row.fill(0.0);
+        let (mut a, mut b) = spans[f.min(ny - 1)];
+        if f > 0 {
+            let s2 = spans[f - 1];
+            if s2.0 < s2.1 {
+                (a, b) = if a < b {
+                    (a.min(s2.0), b.max(s2.1))
+                } else {
+                    s2
+                };
+            }
+        }
+        if a >= b {
+            return;
+        }
         if f >= 2 && f + 2 <= ny {
-            let r0 = &c[(f - 2) * nx..(f - 1) * nx];
-            let r1 = &c[(f - 1) * nx..f * nx];
-            let r2 = &c[f * nx..(f + 1) * nx];
-            let r3 = &c[(f + 1) * nx..(f + 2) * nx];
-            let v1 = &v[(f - 1) * nx..f * nx];
-            let v2 = &v[f * nx..(f + 1) * nx];
-            mc_fy_inner(hoc, r0, r1, r2, r3, v1, v2, row);
+            let r0 = &c[(f - 2) * nx + a..(f - 2) * nx + b];
+            let r1 = &c[(f - 1) * nx + a..(f - 1) * nx + b];
+            let r2 = &c[f * nx + a..f * nx + b];
+            let r3 = &c[(f + 1) * nx + a..(f + 1) * nx + b];
+            let v1 = &v[(f - 1) * nx + a..(f - 1) * nx + b];
+            let v2 = &v[f * nx + a..f * nx + b];
+            mc_fy_inner(hoc, r0, r1, r2, r3, v1, v2, &mut row[a..b]);
         } else {
-            for (i, o) in row.iter_mut().enumerate() {
+            for (i, o) in row.iter_mut().enumerate().take(b).skip(a) {
                 *o = mc_face_y(fs, c, vel, i as i64, f as i64);
             }
         }
     });
     let (fx, fy) = (&*fx, &*fy);
     out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        let (a, b) = spans[j];
+        row.fill(0.0);
+        if a >= b {
+            return;
+        }
         let cell = |i: usize| {
             let n = j * nx + i;
             let c0 = c[n];
@@ -414,20 +494,24 @@ fn substep_mc(
             )
         };
         if j == 0 || j + 1 == ny {
-            for (i, o) in row.iter_mut().enumerate() {
+            for (i, o) in row.iter_mut().enumerate().take(b).skip(a) {
                 *o = cell(i);
             }
             return;
         }
-        row[0] = cell(0);
-        row[nx - 1] = cell(nx - 1);
+        if a == 0 {
+            row[0] = cell(0);
+        }
+        if b == nx {
+            row[nx - 1] = cell(nx - 1);
+        }
         let r = &c[j * nx..(j + 1) * nx];
         let rs = &c[(j - 1) * nx..j * nx];
         let rn = &c[(j + 1) * nx..(j + 2) * nx];
         let fxr = &fx[j * (nx + 1)..(j + 1) * (nx + 1)];
         let fys = &fy[j * nx..(j + 1) * nx];
         let fyn = &fy[(j + 1) * nx..(j + 2) * nx];
-        mc_cells_inner(fs, r, rs, rn, fxr, fys, fyn, row);
+        mc_cells_inner(fs, r, rs, rn, fxr, fys, fyn, row, a.max(1), b.min(nx - 1));
     });
 }
 
@@ -575,10 +659,15 @@ pub fn substep(
 fn substep_upwind(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]) {
     let nx = fs.fnx as usize;
     let ny = fs.fny as usize;
-
+    let spans = active_spans(fs, c, 1);
     out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        let (a, b) = spans[j];
+        row.fill(0.0);
+        if a >= b {
+            return;
+        }
         if j == 0 || j + 1 == ny || nx < 3 {
-            for (i, o) in row.iter_mut().enumerate() {
+            for (i, o) in row.iter_mut().enumerate().take(b).skip(a) {
                 *o = field_step(fs, c, vel, (j * nx + i) as u32);
             }
             return;
@@ -593,9 +682,13 @@ fn substep_upwind(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]
             &vel[j * nx..(j + 1) * nx],
             &vel[(j + 1) * nx..(j + 2) * nx],
         );
-        upwind_cells_inner(fs, rs, r0, rn, vs, v0, vn, row);
-        row[0] = field_step(fs, c, vel, (j * nx) as u32);
-        row[nx - 1] = field_step(fs, c, vel, (j * nx + nx - 1) as u32);
+        upwind_cells_inner(fs, rs, r0, rn, vs, v0, vn, row, a.max(1), b.min(nx - 1));
+        if a == 0 {
+            row[0] = field_step(fs, c, vel, (j * nx) as u32);
+        }
+        if b == nx {
+            row[nx - 1] = field_step(fs, c, vel, (j * nx + nx - 1) as u32);
+        }
     });
 }
 
@@ -653,8 +746,10 @@ mod tests {
     }
 
     /// The whole-field sub-steps (rows in parallel, interior fast paths,
-    /// face fluxes computed once) give exactly the per-cell twins of the
-    /// WGSL kernel, edges included, for both schemes and boundaries.
+    /// face fluxes computed once, only the spans that can change) give
+    /// exactly the per-cell twins of the WGSL kernel, edges included, for
+    /// both schemes and boundaries, on a rough field and on one that is zero
+    /// but for two patches (one touching the edge).
     #[test]
     fn fast_substep_equals_per_cell_twin() {
         for adv in [FieldAdvection::Upwind, FieldAdvection::Mc] {
@@ -663,14 +758,26 @@ mod tests {
                 let fm = m.field.as_ref().unwrap();
                 let fs = fm.stat;
                 let n = fm.cells();
-                // a rough field (also at the edges) and a varied velocity
-                let c: Vec<f32> = (0..n)
+                let nx = fs.fnx as usize;
+                let rough: Vec<f32> = (0..n)
                     .map(|k| {
                         let h = crate::rng::uniform(7, k as u32, 0, 1);
                         if h < 0.3 {
                             0.0
                         } else {
                             200.0 * h * h
+                        }
+                    })
+                    .collect();
+                let patches: Vec<f32> = (0..n)
+                    .map(|k| {
+                        let (i, j) = (k % nx, k / nx);
+                        let inside = (60..75).contains(&i) && (100..112).contains(&j)
+                            || (i < 4 && (30..40).contains(&j));
+                        if inside {
+                            50.0 + (k % 7) as f32
+                        } else {
+                            0.0
                         }
                     })
                     .collect();
@@ -685,20 +792,23 @@ mod tests {
                     vel.iter().map(|v| v[0]).collect::<Vec<_>>(),
                     vel.iter().map(|v| v[1]).collect::<Vec<_>>(),
                 );
-                let mut out = vec![0f32; n];
-                let (mut fx, mut fy) = (Vec::new(), Vec::new());
-                substep(&fs, &c, &vel, &uv, &mut out, &mut fx, &mut fy);
-                for (k, o) in out.iter().enumerate() {
-                    let want = if fs.scheme == 1 {
-                        field_step_mc(&fs, &c, &vel, k as u32)
-                    } else {
-                        field_step(&fs, &c, &vel, k as u32)
-                    };
-                    assert_eq!(
-                        o.to_bits(),
-                        want.to_bits(),
-                        "{adv:?} {b:?} cell {k}: {o} vs {want}"
-                    );
+                for c in [rough, patches] {
+                    // stale values in the output: every cell must be written
+                    let mut out = vec![7f32; n];
+                    let (mut fx, mut fy) = (vec![3f32; 10], Vec::new());
+                    substep(&fs, &c, &vel, &uv, &mut out, &mut fx, &mut fy);
+                    for (k, o) in out.iter().enumerate() {
+                        let want = if fs.scheme == 1 {
+                            field_step_mc(&fs, &c, &vel, k as u32)
+                        } else {
+                            field_step(&fs, &c, &vel, k as u32)
+                        };
+                        assert_eq!(
+                            o.to_bits(),
+                            want.to_bits(),
+                            "{adv:?} {b:?} cell {k}: {o} vs {want}"
+                        );
+                    }
                 }
             }
         }

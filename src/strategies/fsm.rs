@@ -27,9 +27,14 @@
 //! `circle_rate (1 - drift cos a)`, a the angle between heading and upwind,
 //! so the robot turns more slowly while it heads upwind and each loop ends
 //! upwind of where it began. Any hit during the crossing turn or the
-//! circles restarts the circles there ("If during this time the plume is
-//! detected again the circular motion is restarted"); when they end without
-//! one, back to `Search`. `search_side` (not a GA gene) picks the side:
+//! circles restarts the manoeuvre ("If during this time the plume is
+//! detected again the circular motion is restarted"): a hit during the
+//! circles turns to the crossing heading again, then two new circles, so
+//! each hit places the circles anew relative to the wind (with a crossing
+//! heading near cross-wind, upwind of the hit: the loops move toward the
+//! source, and keep coming back just downwind of it, where hits are
+//! likely); a hit during the turn starts the circles at once. When the
+//! circles end without a hit, back to `Search`. `search_side` (not a GA gene) picks the side:
 //! `right` (the default, the paper's robot: upwind on its right, i.e. with
 //! the wind toward +x it heads obliquely cross-wind toward the bottom left;
 //! paper 4.2 measures a mean wind angle of -59 deg while searching), `left`,
@@ -365,9 +370,12 @@ impl Controller for FsmHigh {
         self.state = match self.state {
             HighState::Search { left } if hit => HighState::Cross { left },
             // a hit during the crossing turn or the circles restarts the circles
-            HighState::Cross { left } | HighState::Circle { left, .. } if hit => {
-                HighState::Circle { left, turned: 0.0 }
-            }
+            // a hit restarts the manoeuvre: during the circles, the turn to
+            // the crossing heading again (so the new circles sit where the
+            // wind and the new hit put them); during the turn, the circles
+            // from here
+            HighState::Circle { left, .. } if hit => HighState::Cross { left },
+            HighState::Cross { left } if hit => HighState::Circle { left, turned: 0.0 },
             HighState::Cross { left }
                 if wrap(side(left, p.cross_deg) - a).abs() < 10f32.to_radians() =>
             {
@@ -554,8 +562,10 @@ mod tests {
             f.step(&obs(2.0 + i as f32, 0.0, psi), 0.5);
         }
         assert!(matches!(f.state, HighState::Circle { .. }));
-        // a new hit restarts the circles
+        // a new hit restarts the manoeuvre: the crossing turn, then new circles
         f.step(&obs(500.0, 5.0, psi), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: true });
+        f.step(&obs(500.5, 0.0, psi), 0.5);
         assert!(
             matches!(f.state, HighState::Circle { turned, .. } if turned <= p.circle_rate * 0.5 + 1e-6)
         );
@@ -594,7 +604,12 @@ mod tests {
             panic!("still circling expected: {:?}", f.state)
         };
         assert!(before > 1.0);
+        // a hit during the circles: the turn again, then circles counted anew
         f.step(&obs(20.0, 40.0, psi), 0.5);
+        assert_eq!(f.state, HighState::Cross { left: false });
+        // reaching the crossing heading (the default: upwind 59 deg on the left)
+        let psi2 = std::f32::consts::PI - p.search_deg.to_radians();
+        f.step(&obs(20.5, 0.0, psi2), 0.5);
         assert!(matches!(f.state, HighState::Circle { turned, .. } if turned < 0.5));
     }
 
