@@ -63,6 +63,9 @@ pub struct Opts {
     pub backend: BackendChoice,
     /// The scenario cache.
     pub cache: PathBuf,
+    /// The plume model (`None`: the built-in presets' own, the field model;
+    /// `filaments`: the presets of `configs/<preset>-filaments.toml`).
+    pub model: Option<crate::config::PlumeModelKind>,
 }
 
 /// How a reproduction shows its progress (every method may do nothing).
@@ -370,7 +373,10 @@ fn one_preset(
     let name = kind.name();
     let pdir = o.out.join(name);
     std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
-    let preset = Preset::builtin(kind)?;
+    let preset = match o.model {
+        Some(m) => Preset::builtin_with_model(kind, m)?,
+        None => Preset::builtin(kind)?,
+    };
     let p = paper(kind);
 
     // 1. evolve

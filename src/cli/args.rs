@@ -434,6 +434,10 @@ pub struct ReproduceArgs {
     /// Presets to reproduce (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "low,high")]
     pub presets: Vec<PresetKind>,
+    /// Plume model of the presets: field (the built-in presets) or
+    /// filaments (configs/<preset>-filaments.toml). Default: the presets' own.
+    #[arg(long, value_enum)]
+    pub model: Option<crate::config::PlumeModelKind>,
     /// Evolutions per preset, stepped in one batch (the paper ran 6).
     #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub evolutions: u32,

@@ -92,6 +92,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         out: a.out,
         backend: a.backend,
         cache: a.cache.unwrap_or_else(crate::plume::cache::default_dir),
+        model: a.model,
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

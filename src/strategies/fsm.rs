@@ -87,24 +87,24 @@ pub struct FsmLowParams {
 }
 
 impl Default for FsmLowParams {
-    /// Tuned with the GA on the low training scenarios of the recalibrated
-    /// plume (random starts, post-evaluation mean d_T 3.21 m):
-    /// `gpuevo fsm optimize --preset low` (400 generations, 6 runs, seed 1),
-    /// rounded. `gpuevo fsm eval --preset low`, 1000 random starts:
-    /// P(d_T <= 6 m) 0.852 on the training scenarios, 0.702 on the test one.
+    /// Tuned with the GA on the low training scenarios (seeds 101-103) of
+    /// the field-model preset, for P(d_T <= 6 m) from random starts:
+    /// `gpuevo fsm optimize --preset low --runs 30 --post-runs 300` (400
+    /// generations, seed 1; post-evaluation P 0.99), rounded.
+    /// docs/CALIBRATION.md has what it measures on other scenarios.
     fn default() -> Self {
         FsmLowParams {
-            v: 0.394,
-            search_deg: 115.2,
-            turn_right: 0.134,
-            turn_left: 0.483,
+            v: 0.399,
+            search_deg: -82.7,
+            turn_right: 0.174,
+            turn_left: 0.5,
             turn_max: 0.5,
-            downwind_deg: 134.1,
-            upwind_deg: 14.6,
-            lost_s: 59.2,
+            downwind_deg: 90.6,
+            upwind_deg: 13.4,
+            lost_s: 8.05,
             source_c: 250.0,
-            cf_alpha: 0.575,
-            margin: 0.207,
+            cf_alpha: 0.881,
+            margin: 0.43,
         }
     }
 }
@@ -274,18 +274,21 @@ pub struct FsmHighParams {
 }
 
 impl Default for FsmHighParams {
-    /// The paper's search (one side, 59 deg from upwind toward the bottom
-    /// left) and its two circles; `circle_rate` and `drift` tuned (see
-    /// `configs/` and docs/REPRODUCTION.md for what they measure).
+    /// The paper's search side (toward the bottom left) and its two
+    /// circles; the rest tuned with the GA on the high training scenarios
+    /// (seeds 201-203) of the field-model preset, for P(d_T <= 6 m) from
+    /// random starts: `gpuevo fsm optimize --preset high --runs 30
+    /// --post-runs 300` (400 generations, seed 1; post-evaluation P 0.56),
+    /// rounded. docs/CALIBRATION.md has what it measures on other scenarios.
     fn default() -> Self {
         FsmHighParams {
-            v: 0.4,
-            search_deg: 59.0,
-            cross_deg: -59.0,
+            v: 0.366,
+            search_deg: 99.6,
+            cross_deg: 64.4,
             turn_max: 0.5,
-            circle_rate: 0.3,
+            circle_rate: 0.129,
             circles: 2.0,
-            drift: 0.3,
+            drift: 0.0,
             source_c: 250.0,
             search_side: SearchSide::Right,
         }
@@ -294,13 +297,16 @@ impl Default for FsmHighParams {
 
 impl FsmHighParams {
     /// Gene order for the GA: v, search_deg, cross_deg, circle_rate, drift
-    /// (the two circles, turn_max and source_c stay fixed).
+    /// (the two circles, turn_max and source_c stay fixed). The search stays
+    /// across wind, 30 to 100 deg from upwind (the paper's robot: 59): left
+    /// free up to 150 deg the GA heads obliquely downwind, for the random
+    /// toroid to bring the robot in upwind of the source (see FSM-low).
     pub const NAMES: [&'static str; 5] = ["v", "search_deg", "cross_deg", "circle_rate", "drift"];
     pub const BOUNDS: [(f32, f32); 5] = [
         (0.1, 0.4),
-        (30.0, 150.0),
+        (30.0, 100.0),
         (-150.0, 150.0),
-        (0.05, 0.5),
+        (0.03, 0.5),
         (0.0, 0.9),
     ];
     pub fn from_genes(g: &[f32]) -> Self {
@@ -421,6 +427,19 @@ impl Controller for FsmHigh {
 mod tests {
     use super::*;
 
+    /// FSM-high with the paper's search angle, crossing across wind the
+    /// other way, independent of the tuned defaults.
+    fn paper_high() -> FsmHighParams {
+        FsmHighParams {
+            v: 0.4,
+            search_deg: 59.0,
+            cross_deg: -59.0,
+            circle_rate: 0.3,
+            drift: 0.3,
+            ..FsmHighParams::default()
+        }
+    }
+
     /// Observation with heading angle `psi` and wind toward +x (upwind = -x).
     fn obs(t: f32, c: f32, psi: f32) -> Obs {
         Obs {
@@ -507,7 +526,7 @@ mod tests {
     /// after the crossing and the circles.
     #[test]
     fn fsm_high_searches_on_one_side() {
-        let p = FsmHighParams::default();
+        let p = paper_high();
         assert_eq!(p.search_side, SearchSide::Right);
         let mut f = FsmHigh::new(p);
         // heading west (upwind): search steers left, toward the south-west
@@ -538,7 +557,7 @@ mod tests {
             cross_deg: -80.0,
             search_side: SearchSide::Alternate,
             drift: 0.0,
-            ..FsmHighParams::default()
+            ..paper_high()
         };
         let mut f = FsmHigh::new(p);
         let north = std::f32::consts::FRAC_PI_2;
@@ -580,7 +599,7 @@ mod tests {
     /// motion is restarted"), and so does one during the circles.
     #[test]
     fn fsm_high_restarts_circles_on_a_hit_during_the_turn() {
-        let p = FsmHighParams::default();
+        let p = paper_high();
         let mut f = FsmHigh::new(p);
         let psi = -std::f32::consts::PI + p.search_deg.to_radians();
         f.step(&obs(0.0, 0.0, psi), 0.5);
@@ -622,7 +641,7 @@ mod tests {
         let run = |drift: f32| -> (f32, f32) {
             let p = FsmHighParams {
                 drift,
-                ..FsmHighParams::default()
+                ..paper_high()
             };
             let mut f = FsmHigh::new(p);
             let (mut x, mut y, mut psi) = (0f32, 0f32, -2.0f32);

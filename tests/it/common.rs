@@ -2,7 +2,7 @@
 
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-use gpuevo::config::Preset;
+use gpuevo::config::{PlumeModelKind, Preset};
 use gpuevo::gpu::GpuContext;
 use gpuevo::plume::PlumeModel;
 
@@ -54,6 +54,23 @@ pub fn short_model(preset: &str, seed: u64, frames: u32) -> PlumeModel {
     p.plume.frames = frames;
     PlumeModel::new(&p, seed)
 }
+
+/// The built-in preset `preset` with plume model `model` (the default, or
+/// its twin in `configs/<preset>-filaments.toml`).
+pub fn preset_with(preset: &str, model: PlumeModelKind) -> Preset {
+    let kind = gpuevo::config::PresetKind::from_name(preset).expect("a built-in preset");
+    Preset::builtin_with_model(kind, model).unwrap()
+}
+
+/// [`short_model`] with plume model `model`.
+pub fn short_model_with(preset: &str, model: PlumeModelKind, seed: u64, frames: u32) -> PlumeModel {
+    let mut p = preset_with(preset, model);
+    p.plume.frames = frames;
+    PlumeModel::new(&p, seed)
+}
+
+/// Both plume models.
+pub const MODELS: [PlumeModelKind; 2] = [PlumeModelKind::Field, PlumeModelKind::Filaments];
 
 /// Runs the binary on the CPU backend.
 pub fn gpuevo(args: &[&str]) -> std::process::Output {

@@ -1,6 +1,8 @@
-//! CPU twin vs WGSL kernels on the same seed, and determinism per backend.
+//! CPU twin vs WGSL kernels on the same seed, and determinism per backend,
+//! for both plume models (the built-in presets use the field model, their
+//! twins in `configs/*-filaments.toml` the filaments).
 //!
-//! Tolerances: the wind grid must agree within 1e-4 m/s (its kernel only
+//! Filament tolerances: the wind grid must agree within 1e-4 m/s (its kernel only
 //! interpolates host-made noise and adds exactly reproducible RNG draws, so
 //! differences are rounding, e.g. fused multiply-adds on the GPU). Filament
 //! positions then differ by rounding too, and exp/log differ by an ulp or two
@@ -10,7 +12,9 @@
 
 use gpuevo::plume::{self, PlumeModel, Scenario};
 
-use crate::common::{gpu, short_model};
+use gpuevo::config::PlumeModelKind;
+
+use crate::common::{gpu, short_model_with, MODELS};
 
 fn run_gpu(model: &PlumeModel) -> Scenario {
     let ctx = gpu();
@@ -23,7 +27,7 @@ fn run_gpu(model: &PlumeModel) -> Scenario {
 }
 
 fn compare(preset: &str, seed: u64, frames: u32) {
-    let model = short_model(preset, seed, frames);
+    let model = short_model_with(preset, PlumeModelKind::Filaments, seed, frames);
     let cpu = plume::cpu::generate(&model, |_| {});
     let gpu = run_gpu(&model);
     assert_eq!(cpu.conc.len(), gpu.conc.len());
@@ -55,35 +59,75 @@ fn compare(preset: &str, seed: u64, frames: u32) {
 }
 
 #[test]
-fn gpu_matches_cpu_low() {
+fn filaments_gpu_matches_cpu_low() {
     compare("low", 101, 240);
 }
 
 #[test]
-fn gpu_matches_cpu_high() {
+fn filaments_gpu_matches_cpu_high() {
     compare("high", 201, 240);
+}
+
+/// The field kernels of the built-in presets (upwind low, MC high) give the
+/// CPU twin's frames on the software adapter: >= 99.99% of the u8 cells
+/// equal, none off by more than 1 (see `field_gpu_matches_cpu`).
+#[test]
+fn field_presets_gpu_matches_cpu() {
+    for (preset, seed) in [("low", 101u64), ("high", 201)] {
+        let model = short_model_with(preset, PlumeModelKind::Field, seed, 120);
+        let cpu = plume::cpu::generate(&model, |_| {});
+        let gpu = run_gpu(&model);
+        let n = cpu.conc.len() as f64;
+        let (mut exact, mut max_diff) = (0usize, 0i32);
+        for (a, b) in cpu.conc.iter().zip(&gpu.conc) {
+            let d = (*a as i32 - *b as i32).abs();
+            exact += (d == 0) as usize;
+            max_diff = max_diff.max(d);
+        }
+        let nonzero = cpu
+            .conc
+            .iter()
+            .filter(|&&c| c >= 20 || (preset == "low" && c > 0))
+            .count() as f64
+            / n;
+        eprintln!(
+            "field {preset}: {:.6} exact, max |diff| {max_diff}, {nonzero:.4} sensed",
+            exact as f64 / n
+        );
+        assert!(nonzero > 0.005, "{preset}: plume nearly empty ({nonzero})");
+        assert!(
+            exact as f64 / n >= 0.9999,
+            "{preset}: only {} exact",
+            exact as f64 / n
+        );
+        assert!(max_diff <= 1, "{preset}: max u8 difference {max_diff}");
+    }
 }
 
 #[test]
 fn cpu_is_deterministic() {
-    let m = short_model("high", 7, 120);
-    let a = plume::cpu::generate(&m, |_| {}).to_bytes();
-    let b = plume::cpu::generate(&m, |_| {}).to_bytes();
-    assert!(a == b, "two CPU runs with the same seed differ");
-    let other = plume::cpu::generate(&short_model("high", 8, 120), |_| {});
-    assert_ne!(
-        other.conc,
-        plume::cpu::generate(&m, |_| {}).conc,
-        "different seeds gave the same plume"
-    );
+    for model in MODELS {
+        let m = short_model_with("high", model, 7, 120);
+        let a = plume::cpu::generate(&m, |_| {}).to_bytes();
+        let b = plume::cpu::generate(&m, |_| {}).to_bytes();
+        assert!(a == b, "{model}: two CPU runs with the same seed differ");
+        let other = plume::cpu::generate(&short_model_with("high", model, 8, 120), |_| {});
+        assert_ne!(
+            other.conc,
+            plume::cpu::generate(&m, |_| {}).conc,
+            "{model}: different seeds gave the same plume"
+        );
+    }
 }
 
 #[test]
 fn gpu_is_deterministic() {
-    let m = short_model("low", 9, 60);
-    let a = run_gpu(&m).to_bytes();
-    let b = run_gpu(&m).to_bytes();
-    assert!(a == b, "two GPU runs with the same seed differ");
+    for model in MODELS {
+        let m = short_model_with("low", model, 9, 60);
+        let a = run_gpu(&m).to_bytes();
+        let b = run_gpu(&m).to_bytes();
+        assert!(a == b, "{model}: two GPU runs with the same seed differ");
+    }
 }
 
 /// The tile-culling raster (`Raster::TileCull`) writes exactly the frames of
@@ -95,7 +139,7 @@ fn tile_cull_raster_equals_plain_raster() {
     use gpuevo::plume::gpu::{generate_with, Raster};
     let ctx = gpu();
     for (preset, seed) in [("low", 5u64), ("high", 6)] {
-        let model = short_model(preset, seed, 40);
+        let model = short_model_with(preset, PlumeModelKind::Filaments, seed, 40);
         let all = generate_with(&ctx, &model, Raster::All, |_| {})
             .unwrap()
             .download(&ctx)
