@@ -652,8 +652,8 @@ mod tests {
                 if start.is_none() && matches!(f.state, HighState::Circle { .. }) {
                     start = Some(x);
                 }
-                if start.is_some() && matches!(f.state, HighState::Search { .. }) {
-                    return (start.unwrap(), x);
+                if let (Some(s0), HighState::Search { .. }) = (start, &f.state) {
+                    return (s0, x);
                 }
                 x += a.v * 0.5 * psi.cos();
                 y += a.v * 0.5 * psi.sin();
