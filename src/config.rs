@@ -50,6 +50,19 @@ impl PresetKind {
             PresetKind::High => PRESET_HIGH,
         }
     }
+
+    /// The TOML text of the built-in preset of this name with the plume
+    /// model named `model` (`configs/<preset>.toml` for the field model or
+    /// none, `configs/<preset>-filaments.toml` for "filaments"): the base a
+    /// preset file is laid over, so a file that names its model inherits
+    /// that model's parameters, not the other's.
+    pub fn text_for_model(self, model: Option<&str>) -> &'static str {
+        match (self, model) {
+            (PresetKind::Low, Some("filaments")) => PRESET_LOW_FILAMENTS,
+            (PresetKind::High, Some("filaments")) => PRESET_HIGH_FILAMENTS,
+            _ => self.text(),
+        }
+    }
 }
 
 impl std::fmt::Display for PresetKind {

@@ -139,8 +139,9 @@ pub struct StatsArgs {
     #[arg(long, value_name = "R")]
     pub near: Option<f32>,
     /// Also, downwind of the source, per 4 m cross-wind band the fraction of
-    /// time c >= C_thr, the mean reading and the temporal coefficient of
-    /// variation, with the centre's and the border's CV (JSON key `edge`),
+    /// time c >= C_thr, the mean reading, the temporal coefficient of
+    /// variation and the temporal std, with the centre's and the border's
+    /// CV and std (JSON key `edge`),
     /// and the sensed fraction just upwind and just downwind of the source
     /// (JSON key `source_sides`).
     #[arg(long)]

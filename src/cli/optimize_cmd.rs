@@ -11,7 +11,7 @@ use super::common::{bar, check_writable, load_preset, scenarios};
 use crate::config::Preset;
 use crate::eval::EvalSetup;
 use crate::gpu::Backend;
-use crate::protocol::optimize::{self, OptimizeSettings};
+use crate::protocol::optimize::{self, Objective, OptimizeSettings};
 use crate::strategies::params::{FsmBody, FsmFile, MothFile};
 use crate::strategies::StrategyKind;
 
@@ -141,11 +141,16 @@ pub fn fsm(a: OptimizeArgs) -> Result<()> {
         .zip(&f.body.genes)
         .map(|(n, g)| format!("{n} = {g:.3}"))
         .collect();
+    // the objective is minimised; for P it is 1 - P(d_T <= 6 m) + mean d_T / 1000 m
+    let score = match objective {
+        Objective::P => format!("P(d_T <= 6 m) {:.3}", 1.0 - (r.objective - d / 1000.0)),
+        Objective::Cost => format!("mean cost {:.2}", r.objective),
+        Objective::DT => format!("mean d_T {:.2} m", r.objective),
+    };
     eprintln!(
-        "{kind} ({}): {} (training post-evaluation: mean {objective:?} {:.2}, mean d_T {d:.2} m)",
+        "{kind} ({}): {} (training post-evaluation: {score}, mean d_T {d:.2} m)",
         preset.name,
         pairs.join(", "),
-        r.objective
     );
     eprintln!("wrote {}", out.display());
     Ok(())

@@ -65,6 +65,10 @@ pub struct YBand {
     /// temporal coefficient of variation (std / mean over frames) of the
     /// reading; null when no cell qualifies.
     pub cv: Option<f64>,
+    /// Mean over the band's cells of the temporal standard deviation of the
+    /// reading (zeros included): the paper's "variance" of section 3.2, in
+    /// reading units.
+    pub std: f64,
 }
 
 /// The cross-wind profile (`--edge`): bands of `band_m` in y over the
@@ -81,6 +85,9 @@ pub struct Edge {
     pub centre_cv: Option<f64>,
     /// Mean CV of the border bands (null when there are none).
     pub border_cv: Option<f64>,
+    /// Temporal std of the centre band and mean std of the border bands.
+    pub centre_std: f64,
+    pub border_std: Option<f64>,
     /// Mean sensed fraction of the border bands.
     pub border_sensed_fraction: Option<f64>,
 }
@@ -238,6 +245,7 @@ pub fn edge(s: &Scenario, threshold: u8, band_m: f32) -> Edge {
             yc >= y_lo && yc < y_hi
         });
         let (mut sf, mut mr, mut cvs, mut n, mut ncv) = (0f64, 0f64, 0f64, 0usize, 0usize);
+        let mut sds = 0f64;
         for y in rows {
             for x in 0..w {
                 let c = y * w + x;
@@ -245,9 +253,10 @@ pub fn edge(s: &Scenario, threshold: u8, band_m: f32) -> Edge {
                 sf += hits[c] as f64 / frames as f64;
                 mr += m;
                 n += 1;
+                let sd = (sq[c] / frames as f64 - m * m).max(0.0).sqrt();
+                sds += sd;
                 if m >= 0.5 {
-                    let var = (sq[c] / frames as f64 - m * m).max(0.0);
-                    cvs += var.sqrt() / m;
+                    cvs += sd / m;
                     ncv += 1;
                 }
             }
@@ -259,6 +268,7 @@ pub fn edge(s: &Scenario, threshold: u8, band_m: f32) -> Edge {
             sensed_fraction: sf / n,
             mean_reading: mr / n,
             cv: (ncv > 0).then(|| cvs / ncv as f64),
+            std: sds / n,
         });
     }
     let centre = bands
@@ -279,6 +289,8 @@ pub fn edge(s: &Scenario, threshold: u8, band_m: f32) -> Edge {
         centre_y: 0.5 * (bands[centre].y_lo + bands[centre].y_hi),
         centre_cv: bands[centre].cv,
         border_cv: mean(border.iter().filter_map(|b| b.cv).collect()),
+        centre_std: bands[centre].std,
+        border_std: mean(border.iter().map(|b| b.std).collect()),
         border_sensed_fraction: mean(border.iter().map(|b| b.sensed_fraction).collect()),
         bands,
     }
@@ -452,17 +464,18 @@ impl PlumeStats {
         if let Some(e) = &self.edge {
             let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
             out.push_str(&format!(
-                "edge (x >= {:.0} m) y band (m), sensed fraction, mean reading, temporal CV\n",
+                "edge (x >= {:.0} m) y band (m), sensed fraction, mean reading, temporal CV, temporal std\n",
                 e.x_lo
             ));
             for b in &e.bands {
                 out.push_str(&format!(
-                    "  {:>4.0}-{:<4.0}        {:.4}  {:7.2}  {}\n",
+                    "  {:>4.0}-{:<4.0}        {:.4}  {:7.2}  {}  {:7.2}\n",
                     b.y_lo,
                     b.y_hi,
                     b.sensed_fraction,
                     b.mean_reading,
-                    f(b.cv)
+                    f(b.cv),
+                    b.std
                 ));
             }
             out.push_str(&format!(
@@ -471,6 +484,11 @@ impl PlumeStats {
                 f(e.centre_cv),
                 f(e.border_cv),
                 f(e.border_sensed_fraction)
+            ));
+            out.push_str(&format!(
+                "edge std          centre {:.2}, border {}\n",
+                e.centre_std,
+                f(e.border_std)
             ));
         }
         if let Some(d) = &self.source_sides {

@@ -30,6 +30,9 @@ pub struct SeedRow {
     pub near_mean_reading_downwind: f64,
     pub centre_cv: Option<f64>,
     pub border_cv: Option<f64>,
+    /// Temporal std of the reading in the centre band and the border bands.
+    pub centre_std: f64,
+    pub border_std: Option<f64>,
     /// Sensed fraction just upwind / just downwind of the source.
     pub upwind_sensed: f64,
     pub downwind_sensed: f64,
@@ -103,6 +106,8 @@ pub fn seed_row(
         near_mean_reading_downwind: near.mean_reading_downwind,
         centre_cv: edge.centre_cv,
         border_cv: edge.border_cv,
+        centre_std: edge.centre_std,
+        border_std: edge.border_std,
         upwind_sensed: sides.upwind,
         downwind_sensed: sides.downwind,
         moth_p: m.p_within_6m,
@@ -115,13 +120,15 @@ pub fn seed_row(
 
 /// The table's columns, in print order, with how to read them from a row.
 #[allow(clippy::type_complexity)]
-pub const COLUMNS: [(&str, fn(&SeedRow) -> Option<f64>); 13] = [
+pub const COLUMNS: [(&str, fn(&SeedRow) -> Option<f64>); 15] = [
     ("sensed_area", |r| Some(r.sensed_fraction_area)),
     ("sensed_world", |r| Some(r.sensed_fraction_world)),
     ("near6", |r| Some(r.near_mean_reading)),
     ("near6_down", |r| Some(r.near_mean_reading_downwind)),
     ("cv_centre", |r| r.centre_cv),
     ("cv_border", |r| r.border_cv),
+    ("std_centre", |r| Some(r.centre_std)),
+    ("std_border", |r| r.border_std),
     ("upwind", |r| Some(r.upwind_sensed)),
     ("downwind", |r| Some(r.downwind_sensed)),
     ("moth_P", |r| Some(r.moth_p)),

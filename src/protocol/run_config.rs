@@ -379,8 +379,10 @@ impl RunConfig {
     }
 
     /// Reads a config file. Its `[preset]` table may hold any subset of a
-    /// preset: it is laid over the built-in preset it names (`name`), or
-    /// over `low`. Every error names the file.
+    /// preset: it is laid over the built-in preset it names (`name`, else
+    /// `low`) with the plume model it names (`plume.model`, else the
+    /// built-in's: [`PresetKind::text_for_model`]). Every error names the
+    /// file.
     pub fn from_file(path: &std::path::Path) -> Result<RunConfigFile> {
         Self::read_file(path, false)
     }
@@ -417,8 +419,12 @@ impl RunConfig {
         if let Some(toml::Value::Table(p)) = doc.get("preset") {
             let base_name = p.get("name").and_then(|n| n.as_str()).unwrap_or("low");
             let kind = PresetKind::from_name(base_name).unwrap_or(PresetKind::Low);
+            let model = p
+                .get("plume")
+                .and_then(|t| t.get("model"))
+                .and_then(|m| m.as_str());
             let mut base: toml::Table =
-                toml::from_str(kind.text()).expect("built-in preset parses");
+                toml::from_str(kind.text_for_model(model)).expect("built-in preset parses");
             merge(&mut base, p.clone());
             doc.insert("preset".into(), toml::Value::Table(base));
         }

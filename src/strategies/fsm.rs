@@ -279,7 +279,10 @@ impl Default for FsmHighParams {
     /// (seeds 201-203) of the field-model preset, for P(d_T <= 6 m) from
     /// random starts: `gpuevo fsm optimize --preset high --runs 30
     /// --post-runs 300` (400 generations, seed 1; post-evaluation P 0.56),
-    /// rounded. docs/CALIBRATION.md has what it measures on other scenarios.
+    /// rounded; tuned on the preset with `release_mass` 600, kept for the
+    /// current 900 (a GA rerun there found worse parameters: P 0.23 on
+    /// seeds 301-308 against these 0.54). docs/CALIBRATION.md has what it
+    /// measures on other scenarios.
     fn default() -> Self {
         FsmHighParams {
             v: 0.366,

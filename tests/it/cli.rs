@@ -397,6 +397,55 @@ fn config_accepts_preset_files_and_run_configs() {
     );
 }
 
+/// Every preset file in configs/, read as `--config` reads it (laid over the
+/// built-in preset it names), is the compiled-in preset of its name and
+/// model: a filaments file that did not name its model would silently run
+/// the field model with the filaments' parameters.
+#[test]
+fn every_shipped_preset_file_reads_as_its_built_in_twin() {
+    use gpuevo::config::{PlumeModelKind, Preset, PresetKind};
+    use gpuevo::protocol::run_config::preset_from_file;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let mut seen = 0;
+    for (file, kind, model) in [
+        ("low.toml", PresetKind::Low, PlumeModelKind::Field),
+        ("high.toml", PresetKind::High, PlumeModelKind::Field),
+        (
+            "low-filaments.toml",
+            PresetKind::Low,
+            PlumeModelKind::Filaments,
+        ),
+        (
+            "high-filaments.toml",
+            PresetKind::High,
+            PlumeModelKind::Filaments,
+        ),
+    ] {
+        let p = preset_from_file(&dir.join(file)).unwrap();
+        assert_eq!(p.plume.model, model, "{file}");
+        assert_eq!(
+            p,
+            Preset::builtin_with_model(kind, model).unwrap(),
+            "{file}"
+        );
+        seen += 1;
+    }
+    let all = std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(
+        seen, all,
+        "a preset file in configs/ that this test does not read"
+    );
+    // a file that names only the preset and the model gets that model's
+    // built-in parameters (not the field table of the default preset)
+    let tmp = tempfile::tempdir().unwrap();
+    let f = tmp.path().join("mine.toml");
+    std::fs::write(&f, "name = \"high\"\n[plume]\nmodel = \"filaments\"\n").unwrap();
+    assert_eq!(
+        preset_from_file(&f).unwrap(),
+        Preset::builtin_with_model(PresetKind::High, PlumeModelKind::Filaments).unwrap()
+    );
+}
+
 /// A preset file with only a name and scenario seeds (every other value
 /// from the built-in preset it names) works with every `--config`: the
 /// preset-file commands and `evolve`; a file that mixes run keys with

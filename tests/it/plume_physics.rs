@@ -18,7 +18,7 @@ fn scenario(preset: &str, seed: u64, frames: u32) -> Scenario {
 }
 
 /// The sensed fraction of the plume area over 600 frames (measured: field
-/// low 0.28, high 0.019; filaments low 0.24, high 0.017; paper 0.220 and
+/// low 0.28, high 0.026; filaments low 0.24, high 0.017; paper 0.220 and
 /// 0.0199 "of the environment", see docs/CALIBRATION.md for the reading).
 #[test]
 fn calibration_sensed_fraction() {
