@@ -249,8 +249,10 @@ pub struct PlumeParams {
     /// `filaments_per_puff` on) or `field` (advection-diffusion of a
     /// concentration field on the cell grid; the `[plume.field]` table).
     /// Absent means `filaments`, the model of every file written before the
-    /// field model existed.
-    #[serde(default, skip_serializing_if = "PlumeModelKind::is_filaments")]
+    /// field model existed (a preset file laid over a built-in preset
+    /// takes the built-in's model instead, unless it sets a filament-only
+    /// parameter: `protocol::run_config`). Always written.
+    #[serde(default)]
     pub model: PlumeModelKind,
     /// Parameters of the field model (`model = "field"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -286,9 +288,6 @@ impl PlumeModelKind {
             PlumeModelKind::Filaments => "filaments",
             PlumeModelKind::Field => "field",
         }
-    }
-    pub fn is_filaments(&self) -> bool {
-        *self == PlumeModelKind::Filaments
     }
 }
 

@@ -161,6 +161,8 @@ pub struct PresetReport {
     pub p_value_ctrnn_vs_moth: f64,
     pub wind_angle_mean_deg: Option<f64>,
     pub grid_p_mean: f64,
+    /// The plume model of the preset (`field` or `filaments`).
+    pub model: String,
     pub paper: PaperNumbers,
 }
 
@@ -268,7 +270,7 @@ fn evolve_stage(
         cfg.backend = o.backend;
         cfg
     } else {
-        RunConfig::resolve(
+        let mut cfg = RunConfig::resolve(
             None,
             &Overrides {
                 preset: preset.kind(),
@@ -279,7 +281,12 @@ fn evolve_stage(
                 backend: Some(o.backend),
                 ..Default::default()
             },
-        )?
+        )?;
+        // the preset of this reproduction, plume model included (the
+        // overrides name only its kind, which resolves to the built-in)
+        cfg.preset = preset.clone();
+        cfg.validate()?;
+        cfg
     };
     crate::resources::check("this run", cfg.memory_estimate())?;
     let start = if resume {
@@ -553,6 +560,7 @@ fn one_preset(
         p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
         wind_angle_mean_deg: w.mean_deg,
         grid_p_mean: g.p_mean,
+        model: preset.plume.model.to_string(),
         paper: PaperNumbers {
             cost: p.cost,
             d_t_mean: p.random.d_t_mean,
@@ -593,7 +601,7 @@ pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
         row.map_or((nan, nan, nan), |w| (w.d_t_mean, w.d_t_std, w.p_within_6m))
     };
     let (b, bp) = (&r.best, &r.best_plume);
-    let mut s = format!("\n## Preset {name}\n\n");
+    let mut s = format!("\n## Preset {name} ({} model)\n\n", r.model);
     s += "| | ours | paper |\n|---|---|---|\n";
     let _ = writeln!(
         s,

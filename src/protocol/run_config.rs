@@ -187,10 +187,27 @@ pub enum Legacy {
 /// One table for both files ([`fill_legacy_keys`] for config.toml,
 /// [`fill_legacy_json`] for the checkpoint); a key inside a table
 /// (`ga.variant`) is filled only where that table exists.
-pub const LEGACY_DEFAULTS: [(&str, Legacy); 3] = [
+pub const LEGACY_DEFAULTS: [(&str, Legacy); 4] = [
     ("crn", Legacy::Bool(false)),
     ("ga.variant", Legacy::Str("paper-text")),
     ("ga.selection", Legacy::Str("roulette")),
+    // every run before the field model existed had filament plumes
+    ("preset.plume.model", Legacy::Str("filaments")),
+];
+
+/// Parameters only the filament model reads: a `[plume]` table that sets
+/// one of them and names no `model` is a filament plume (a file written
+/// before the field model existed, or by a version that left the filament
+/// model's name out).
+pub const FILAMENT_ONLY_KEYS: [&str; 8] = [
+    "filaments_per_puff",
+    "puff_lifetime_s",
+    "peak0",
+    "r0",
+    "growth",
+    "eddy_diffusivity",
+    "init_spread",
+    "cutoff",
 ];
 
 /// Fills the [`LEGACY_DEFAULTS`] a run's `config.toml` lacks.
@@ -415,6 +432,15 @@ impl RunConfig {
                 )));
             }
             doc = toml::Table::from_iter([("preset".to_string(), toml::Value::Table(doc))]);
+        }
+        if let Some(toml::Value::Table(p)) = doc.get_mut("preset") {
+            if let Some(toml::Value::Table(pl)) = p.get_mut("plume") {
+                if !pl.contains_key("model")
+                    && FILAMENT_ONLY_KEYS.iter().any(|k| pl.contains_key(*k))
+                {
+                    pl.insert("model".into(), toml::Value::String("filaments".into()));
+                }
+            }
         }
         if let Some(toml::Value::Table(p)) = doc.get("preset") {
             let base_name = p.get("name").and_then(|n| n.as_str()).unwrap_or("low");

@@ -444,6 +444,24 @@ fn every_shipped_preset_file_reads_as_its_built_in_twin() {
         preset_from_file(&f).unwrap(),
         Preset::builtin_with_model(PresetKind::High, PlumeModelKind::Filaments).unwrap()
     );
+    // a filament-only parameter without a model name means filaments (files
+    // written before the field model, or a run's config.toml that left the
+    // filament model's name out)
+    std::fs::write(&f, "name = \"low\"\n[plume]\nfilaments_per_puff = 31\n").unwrap();
+    let mut want = Preset::builtin_with_model(PresetKind::Low, PlumeModelKind::Filaments).unwrap();
+    want.plume.filaments_per_puff = 31;
+    assert_eq!(preset_from_file(&f).unwrap(), want);
+    // a run's config.toml names its model, filaments included
+    let text = toml::to_string(
+        &gpuevo::protocol::run_config::RunConfig::resolve(None, &Default::default())
+            .map(|mut c| {
+                c.preset = want.clone();
+                c
+            })
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(text.contains("model = \"filaments\""), "{text}");
 }
 
 /// A preset file with only a name and scenario seeds (every other value

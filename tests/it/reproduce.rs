@@ -89,3 +89,49 @@ fn reproduce_writes_the_report_and_resumes() {
     );
     assert_eq!(again["presets"]["low"]["best"], low["best"], "same numbers");
 }
+
+/// `--model filaments` runs every stage, the evolution included, on the
+/// filament presets (the evolution once ran on the built-in field preset
+/// while the moth and the FSM ran on the filaments).
+#[test]
+fn reproduce_with_the_filament_model_evolves_on_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rep");
+    let cache = tmp.path().join("cache");
+    ok(&bin()
+        .args(["reproduce", "--presets", "high", "--model", "filaments"])
+        .args([
+            "--evolutions",
+            "1",
+            "--generations",
+            "1",
+            "--test-runs",
+            "10",
+        ])
+        .args([
+            "--out",
+            out.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap());
+    let cfg = gpuevo::protocol::run_config::preset_from_file(&out.join("high/evolve/config.toml"))
+        .unwrap();
+    let want = gpuevo::config::Preset::builtin_with_model(
+        gpuevo::config::PresetKind::High,
+        gpuevo::config::PlumeModelKind::Filaments,
+    )
+    .unwrap();
+    assert_eq!(cfg, want, "the evolution's preset");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(r["presets"]["high"]["model"], "filaments");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("## Preset high (filaments model)"), "{md}");
+    // the cache holds filament scenarios only
+    for e in std::fs::read_dir(&cache).unwrap() {
+        let n = e.unwrap().file_name().into_string().unwrap();
+        assert!(!n.contains("-field-"), "{n}");
+    }
+}
