@@ -51,6 +51,78 @@ pub fn csv(steps: &[Step]) -> String {
     s
 }
 
+/// The columns of [`csv`] (names of [`CSV_HEADER`], in order), one value
+/// per step; NaN where the CSV leaves a cell empty.
+pub fn columns(steps: &[Step]) -> Vec<(&'static str, Vec<f32>)> {
+    let names: Vec<&'static str> = CSV_HEADER.split(',').collect();
+    let mut cols: Vec<Vec<f32>> = vec![Vec::with_capacity(steps.len()); names.len()];
+    for st in steps {
+        let mut row = vec![st.t, st.x, st.y, st.psi, st.c, st.c_f];
+        let opt = |row: &mut Vec<f32>, v: Option<&[f32]>, n: usize| match v {
+            Some(v) => row.extend_from_slice(&v[..n]),
+            None => row.extend(std::iter::repeat_n(f32::NAN, n)),
+        };
+        opt(&mut row, st.s.as_ref().map(|v| &v[..]), 4);
+        opt(&mut row, st.h.as_ref().map(|v| &v[..]), N_HID);
+        opt(&mut row, st.o.as_ref().map(|v| &v[..]), 4);
+        row.extend([st.v, st.psi_dot, st.d]);
+        for (c, v) in cols.iter_mut().zip(row) {
+            c.push(v);
+        }
+    }
+    names.into_iter().zip(cols).collect()
+}
+
+/// The run `gpuevo trace` records: from `start` (x, y, psi; it must lie in
+/// the world [-border, area + border]) with the toroid draws of
+/// `key_from_seed(seed)`, else from the start drawn by `start_seed`
+/// (default 1) in the `mode` box, on scenario `scenario_index` of the setup.
+pub fn spec(
+    setup: &EvalSetup,
+    scenario_index: u32,
+    start: Option<[f32; 3]>,
+    start_seed: Option<u64>,
+    mode: crate::eval::StartMode,
+    seed: u64,
+) -> Result<RunSpec> {
+    let n = setup.scenarios.len() as u32;
+    if scenario_index >= n {
+        return Err(crate::Error::Input(format!(
+            "--scenario-index {scenario_index} but the set has {n} scenario(s)"
+        )));
+    }
+    Ok(match start {
+        Some([x, y, psi]) => {
+            check_start(&setup.scenarios[0].info.params, x, y)?;
+            RunSpec {
+                key: crate::rng::key_from_seed(seed),
+                genome: 0,
+                scenario: scenario_index,
+                x0: x,
+                y0: y,
+                psi0: psi,
+                stream: 0,
+            }
+        }
+        None => {
+            let key = crate::rng::key_from_seed(start_seed.unwrap_or(1));
+            crate::eval::RunPlan::round_robin(key, 0, 1, &[scenario_index], 1, mode, &setup.robot)
+                .runs[0]
+        }
+    })
+}
+
+/// `--start`'s check: (x, y) must lie in the world [-border, area + border].
+pub fn check_start(p: &crate::config::PlumeParams, x: f32, y: f32) -> Result<()> {
+    let (lo, hi) = (-p.border, p.area + p.border);
+    if !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y) {
+        return Err(crate::Error::Input(format!(
+            "--start: ({x}, {y}) lies outside the world [{lo}, {hi}] m x [{lo}, {hi}] m"
+        )));
+    }
+    Ok(())
+}
+
 #[derive(Serialize)]
 struct Summary<'a> {
     strategy: StrategyKind,

@@ -16,7 +16,7 @@ use crate::analysis::{gradient, grid, puffs, replace, trace, wind_angle};
 use crate::config::{Preset, PresetKind};
 use crate::ctrnn::Genome;
 use crate::error::Error;
-use crate::eval::{EvalSetup, RunPlan, RunSpec};
+use crate::eval::{EvalSetup, RunPlan};
 use crate::gpu::Backend;
 use crate::protocol::run_dir;
 use crate::rng;
@@ -116,50 +116,18 @@ fn parse_start(s: &str) -> Result<[f32; 3]> {
 
 pub fn trace(a: TraceArgs) -> Result<()> {
     let start = a.start.as_deref().map(parse_start).transpose()?;
-    let r = resolve_checked(&a.strategy, |p| {
-        if let Some([x, y, _]) = start {
-            let (lo, hi) = (-p.plume.border, p.plume.area + p.plume.border);
-            if !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y) {
-                return Err(Error::Input(format!(
-                    "--start: ({x}, {y}) lies outside the world [{lo}, {hi}] m x [{lo}, {hi}] m"
-                ))
-                .into());
-            }
-        }
-        Ok(())
+    let r = resolve_checked(&a.strategy, |p| match start {
+        Some([x, y, _]) => Ok(trace::check_start(&p.plume, x, y)?),
+        None => Ok(()),
     })?;
-    let n = r.setup.scenarios.len() as u32;
-    if a.scenario_index >= n {
-        return Err(Error::Input(format!(
-            "--scenario-index {} but the set has {n} scenario(s)",
-            a.scenario_index
-        ))
-        .into());
-    }
-    let spec = match (start, a.start_seed) {
-        (Some([x, y, psi]), _) => RunSpec {
-            key: r.key,
-            genome: 0,
-            scenario: a.scenario_index,
-            x0: x,
-            y0: y,
-            psi0: psi,
-            stream: 0,
-        },
-        (None, seed) => {
-            let key = rng::key_from_seed(seed.unwrap_or(1));
-            let plan = RunPlan::round_robin(
-                key,
-                0,
-                1,
-                &[a.scenario_index],
-                1,
-                a.start_mode,
-                &r.setup.robot,
-            );
-            plan.runs[0]
-        }
-    };
+    let spec = trace::spec(
+        &r.setup,
+        a.scenario_index,
+        start,
+        a.start_seed,
+        a.start_mode,
+        a.strategy.seed,
+    )?;
     let mut ctrl = r.strategy.controller(&r.setup);
     let (res, steps) = run_one(&r.setup, &spec, ctrl.as_mut(), &Env::standard(), true);
     trace::write(

@@ -40,17 +40,15 @@ pub fn run(a: EvalArgs) -> Result<()> {
         if seeds.len() > 1 { "s" } else { "" },
         a.runs
     );
-    let ids: Vec<u32> = (0..seeds.len() as u32).collect();
-    let per = a.runs.div_ceil(seeds.len() as u32);
-    let mut plan = RunPlan::build(
+    let plan = RunPlan::eval(
         crate::rng::key_from_seed(a.seed),
         1,
-        &ids,
-        per,
+        seeds.len() as u32,
+        a.runs,
         a.start,
         &setup.robot,
+        true,
     );
-    plan.runs.truncate(a.runs as usize);
     if let Some(p) = &a.save_runs {
         super::common::check_writable(p)?;
     }

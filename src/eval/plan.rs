@@ -174,6 +174,47 @@ impl RunPlan {
         RunPlan { runs: out }
     }
 
+    /// The plan of `gpuevo eval` (and of the Python package's
+    /// `Evaluator.evaluate`): `runs` runs per genome spread evenly over
+    /// `n_scenarios` scenarios, scenario-major: genome 0 gets the first
+    /// `runs` runs of [`RunPlan::build`] with `ceil(runs / n_scenarios)`
+    /// per scenario. With `crn` every genome gets genome 0's runs (same
+    /// starts, scenarios and toroid streams); without, genome g gets its
+    /// own runs of that `build` plan over all genomes (its first `runs`),
+    /// so genome 0 has the same runs either way.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval(
+        key: u32,
+        n_genomes: u32,
+        n_scenarios: u32,
+        runs: u32,
+        mode: StartMode,
+        robot: &RobotParams,
+        crn: bool,
+    ) -> RunPlan {
+        let ids: Vec<u32> = (0..n_scenarios).collect();
+        let per = runs.div_ceil(n_scenarios.max(1));
+        let take = runs as usize;
+        if crn {
+            let mut one = RunPlan::build(key, 1, &ids, per, mode, robot);
+            one.runs.truncate(take);
+            let mut out = Vec::with_capacity(n_genomes as usize * take);
+            for g in 0..n_genomes {
+                out.extend(one.runs.iter().map(|r| RunSpec { genome: g, ..*r }));
+            }
+            RunPlan { runs: out }
+        } else {
+            let all = RunPlan::build(key, n_genomes, &ids, per, mode, robot);
+            let each = per as usize * ids.len();
+            let runs = all
+                .runs
+                .chunks(each.max(1))
+                .flat_map(|c| c[..take.min(c.len())].iter().copied())
+                .collect();
+            RunPlan { runs }
+        }
+    }
+
     /// Appends another plan's runs (their keys and streams travel with them).
     pub fn extend(&mut self, other: RunPlan) {
         self.runs.extend(other.runs);
@@ -253,6 +294,19 @@ mod tests {
             RunPlan::round_robin(5, 0, 3, &[0], 4, StartMode::Random, &r).with_streams_from(8190);
         let streams: Vec<u32> = w.runs.iter().map(|s| s.stream).collect();
         assert_eq!(streams, [8190, 8191, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
+        // eval's plan: genome 0 is build's first `runs`; CRN copies it
+        let mut one = RunPlan::build(5, 1, &[0, 1, 2], 2, StartMode::Random, &r);
+        one.runs.truncate(5);
+        let e = RunPlan::eval(5, 3, 3, 5, StartMode::Random, &r, true);
+        assert_eq!(e.len(), 15);
+        for (i, s) in e.runs.iter().enumerate() {
+            assert_eq!(*s, RunSpec { genome: i as u32 / 5, ..one.runs[i % 5] });
+        }
+        let f = RunPlan::eval(5, 3, 3, 5, StartMode::Random, &r, false);
+        assert_eq!(f.len(), 15);
+        assert_eq!(f.runs[..5], one.runs[..]);
+        assert!(f.runs[5..10].iter().all(|s| s.genome == 1));
+        assert_ne!(f.runs[5].x0, f.runs[0].x0);
         let q = RunPlan::build(5, 4, &[3], 250, StartMode::Plume, &r);
         for s in &q.runs {
             assert!((40.0..=60.0).contains(&s.x0) && (25.0..=55.0).contains(&s.y0));
