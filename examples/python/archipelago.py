@@ -16,7 +16,7 @@ import pygmo as pg
 
 import gpuevo
 from gpuevo.pygmo import OdorProblem
-from common import paper_sga, test_champion
+from common import paper_sga, post_evaluate, test_champion
 
 
 def main():
@@ -43,9 +43,12 @@ def main():
     ev = gpuevo.Evaluator(preset=a.preset)
     print(f"{a.islands} islands x {a.gen} generations (ring, migration every "
           f"{a.migrate_every}): {time.time() - t0:.0f} s")
-    for i, (x, f) in enumerate(zip(archi.get_champions_x(), archi.get_champions_f())):
+    # pygmo keeps no champion of a stochastic problem: each island's final
+    # population is post-evaluated (30 training runs) and its best tested
+    for i, isl in enumerate(archi):
+        x, post = post_evaluate(ev, list(isl.get_population().get_x()))
         p, ih = test_champion(ev, x)
-        print(f"island {i}: champion cost {f[0]:.2f}; test P(d_T <= 6 m) = {p:.3f}, I/H = {ih:.3f}")
+        print(f"island {i}: post-evaluation cost {post:.2f}; test P(d_T <= 6 m) = {p:.3f}, I/H = {ih:.3f}")
     pg.mp_island.shutdown_pool()
 
 

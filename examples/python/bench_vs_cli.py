@@ -30,7 +30,7 @@ def main():
     ev = gpuevo.Evaluator(preset="low", backend="cpu", cache=a.cache)
     lo, hi = ev.bounds
     g = lo + (hi - lo) * np.random.default_rng(99).random((a.batch, ev.n_genes))
-    ev.evaluate(g[:16], runs=1)  # scenarios loaded, caches warm
+    ev.evaluate(g, runs=1)  # scenarios loaded, memory warm
     cli_args = [a.bin, "bench", "--backend", "cpu", "--json", "--batches", str(a.batch)]
     if a.cache:
         cli_args += ["--cache", a.cache]

@@ -36,10 +36,10 @@ def main():
     uda.set_bfe(b)
     pop = pg.algorithm(uda).evolve(pop)
     ev = prob.extract(OdorProblem)._evaluator()
-    champ, post = post_evaluate(ev, list(pop.get_x()) + [pop.champion_x])
+    champ, post = post_evaluate(ev, list(pop.get_x()))
     p, ih = test_champion(ev, champ)
     print(f"{a.algo} with member_bfe, {a.gen} generations, pop {a.pop}: "
-          f"{prob.get_fevals()} evaluations, {time.time() - t0:.0f} s")
+          f"{pop.problem.get_fevals()} evaluations, {time.time() - t0:.0f} s")
     print(f"champion: post-evaluation cost {post:.2f}; test P(d_T <= 6 m) = {p:.3f}, I/H = {ih:.3f}")
 
 

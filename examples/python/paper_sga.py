@@ -1,7 +1,8 @@
 """The paper's protocol with pygmo 2's `sga` on `OdorProblem`: population
 30, 6 runs per individual on the three training scenarios (a new seed every
-generation), 400 generations; the champion is post-evaluated against the
-final population and tested on the test scenario (1000 random starts).
+generation), 400 generations; then the final population is post-evaluated
+(30 training runs; pygmo keeps no champion of a stochastic problem) and its
+best is tested on the test scenario (1000 random starts).
 
     python examples/python/paper_sga.py [--gen 400] [--seed 1] [--preset low]
 
@@ -33,10 +34,10 @@ def main():
     pop = pg.population(prob, size=a.pop, seed=a.seed, b=pg.bfe())  # the first population in one batch
     pop = paper_sga(a.gen, a.seed).evolve(pop)
     ev = prob.extract(OdorProblem)._evaluator()
-    champ, post = post_evaluate(ev, list(pop.get_x()) + [pop.champion_x])
+    champ, post = post_evaluate(ev, list(pop.get_x()))
     p, ih = test_champion(ev, champ)
     print(f"sga {a.gen} generations, pop {a.pop}, {a.runs} runs, seed {a.seed}: "
-          f"{prob.get_fevals()} fitness calls, {time.time() - t0:.0f} s")
+          f"{pop.problem.get_fevals()} fitness calls, {time.time() - t0:.0f} s")
     print(f"champion: post-evaluation cost {post:.2f}; test P(d_T <= 6 m) = {p:.3f}, I/H = {ih:.3f}")
 
 

@@ -6,7 +6,8 @@ P(d_T <= 6 m) and I/H per evolution.
 
 * pygmo: `common.paper_sga` (the paper's operators in pygmo 2's sga), the
   problem re-seeded by sga every generation; afterwards the final
-  population and the best ever are post-evaluated with 30 training runs
+  population (pygmo keeps no champion of a stochastic problem) is
+  post-evaluated with 30 training runs
   and the lowest mean cost is tested (`gpuevo evolve` post-evaluates every
   generation's best instead). The 6 evolutions run in parallel processes,
   one CPU thread each.
@@ -42,9 +43,9 @@ def one_sga(args):
     pop = pg.population(prob, size=pop_size, seed=seed, b=pg.bfe())
     pop = paper_sga(gen, seed).evolve(pop)
     ev = prob.extract(OdorProblem)._evaluator()
-    champ, post = post_evaluate(ev, list(pop.get_x()) + [pop.champion_x], seed=seed)
+    champ, post = post_evaluate(ev, list(pop.get_x()), seed=seed)
     p, ih = test_champion(ev, champ, seed=seed)
-    return dict(seed=seed, p=p, ih=ih, post=post, fevals=prob.get_fevals(), secs=time.time() - t0)
+    return dict(seed=seed, p=p, ih=ih, post=post, fevals=pop.problem.get_fevals(), secs=time.time() - t0)
 
 
 def main():

@@ -56,7 +56,9 @@ def test_sga_three_generations(udp):
     # the population: 10 initial + 3 x (10 re-evaluations + 10 children)
     assert pop.problem.get_fevals() == 10 + 3 * 20
     assert pop.problem.extract(OdorProblem).seed != udp.seed
-    assert np.isfinite(pop.champion_f[0]) and not np.array_equal(pop.get_f(), f0)
+    # (pygmo keeps no champion of a stochastic problem: the population's best)
+    assert np.all(np.isfinite(pop.get_f())) and not np.array_equal(pop.get_f(), f0)
+    assert pop.get_f()[pop.best_idx()][0] <= np.median(f0)
 
 
 def test_bfe_algorithm_three_generations(udp):
@@ -68,6 +70,6 @@ def test_bfe_algorithm_three_generations(udp):
     algo = pg.algorithm(uda)
     pop = algo.evolve(pop)
     assert pop.problem.get_fevals() >= 10 + 3 * 10
-    assert np.isfinite(pop.champion_f[0])
+    assert np.all(np.isfinite(pop.get_f()))
     lo, hi = prob.get_bounds()
     assert np.all((pop.get_x() >= lo) & (pop.get_x() <= hi))
