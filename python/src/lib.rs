@@ -182,10 +182,7 @@ impl Evaluator {
 fn genomes_from(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<Genome>, bool)> {
     let (flat, shape): (Vec<f32>, Vec<usize>) = if let Ok(a) = obj.cast::<PyArrayDyn<f32>>() {
         let r = a.readonly();
-        (
-            r.as_array().iter().copied().collect(),
-            r.shape().to_vec(),
-        )
+        (r.as_array().iter().copied().collect(), r.shape().to_vec())
     } else if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
         let r = a.readonly();
         (
@@ -307,7 +304,10 @@ impl Evaluator {
 
     /// (lower, upper): float64 arrays of the genes' bounds.
     #[getter]
-    fn bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
         let (lo, hi): (Vec<f64>, Vec<f64>) = (0..N_GENES)
             .map(|g| {
                 let (a, b) = ctrnn::bounds(g);
@@ -333,8 +333,15 @@ impl Evaluator {
     #[getter]
     fn adapter(&self, py: Python<'_>) -> PyResult<String> {
         let d = py
-            .detach(|| self.inner.lock().map(|i| i.backend.describe()).map_err(|_| ()))
-            .map_err(|_| PyRuntimeError::new_err("a previous call panicked inside the evaluator"))?;
+            .detach(|| {
+                self.inner
+                    .lock()
+                    .map(|i| i.backend.describe())
+                    .map_err(|_| ())
+            })
+            .map_err(|_| {
+                PyRuntimeError::new_err("a previous call panicked inside the evaluator")
+            })?;
         Ok(match d.strip_prefix("cpu (native, ") {
             Some(_) => format!("cpu (native, {} threads)", self.pool.current_num_threads()),
             None => d,
@@ -457,15 +464,9 @@ impl Evaluator {
         let strategy = gpuevo::strategies::Strategy::Ctrnn(genomes.remove(0));
         let cols = self.with_eval(py, set, |ev| {
             let setup = ev.setup();
-            let spec = gpuevo::analysis::trace::spec(
-                setup,
-                scenario_index,
-                start,
-                start_seed,
-                mode,
-                seed,
-            )
-            .map_err(py_err)?;
+            let spec =
+                gpuevo::analysis::trace::spec(setup, scenario_index, start, start_seed, mode, seed)
+                    .map_err(py_err)?;
             let mut ctrl = strategy.controller(setup);
             let (_, steps) = gpuevo::strategies::run_one(
                 setup,

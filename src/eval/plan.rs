@@ -300,7 +300,13 @@ mod tests {
         let e = RunPlan::eval(5, 3, 3, 5, StartMode::Random, &r, true);
         assert_eq!(e.len(), 15);
         for (i, s) in e.runs.iter().enumerate() {
-            assert_eq!(*s, RunSpec { genome: i as u32 / 5, ..one.runs[i % 5] });
+            assert_eq!(
+                *s,
+                RunSpec {
+                    genome: i as u32 / 5,
+                    ..one.runs[i % 5]
+                }
+            );
         }
         let f = RunPlan::eval(5, 3, 3, 5, StartMode::Random, &r, false);
         assert_eq!(f.len(), 15);
