@@ -129,19 +129,25 @@ def test_bad_options_raise_value_error(ev, genomes, cache_dir):
 
 
 def test_ctrl_c_stops_between_chunks(ev, genomes):
-    # 3 chunks of CHUNK_RUNS runs; Ctrl-C (SIGINT's flag) arrives during the first
-    n = 3 * gpuevo.CHUNK_RUNS // 2
+    # 8 chunks of CHUNK_RUNS runs; Ctrl-C (SIGINT's flag) arrives half-way
+    # through the first, timed on a warm chunk (the first call of a process
+    # may include one-time costs), so it lands well before the last check
+    chunks = 8
+    n = chunks * gpuevo.CHUNK_RUNS // 2
     big = np.repeat(genomes[:1], n, axis=0)
+    one = big[: gpuevo.CHUNK_RUNS // 2]
+    ev.evaluate(one, runs=2)
     t0 = time.perf_counter()
-    ev.evaluate(big[: gpuevo.CHUNK_RUNS // 2], runs=2)
+    ev.evaluate(one, runs=2)
     one_chunk = time.perf_counter() - t0
-    timer = threading.Timer(min(0.3, one_chunk / 2), _thread.interrupt_main)
+    timer = threading.Timer(one_chunk / 2, _thread.interrupt_main)
     t0 = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
         ev.evaluate(big, runs=2)
     took = time.perf_counter() - t0
     timer.join()
-    assert took < 2.5 * one_chunk, (took, one_chunk)
+    # stopped after one or two chunks, not after all eight
+    assert took < 0.5 * chunks * one_chunk, (took, one_chunk)
     # the evaluator is still usable afterwards
     assert ev.evaluate(genomes[0], runs=2)["cost"].shape == (1,)
