@@ -52,15 +52,15 @@ impl PresetKind {
     }
 
     /// The TOML text of the built-in preset of this name with the plume
-    /// model named `model` (`configs/<preset>.toml` for the field model or
-    /// none, `configs/<preset>-filaments.toml` for "filaments"): the base a
-    /// preset file is laid over, so a file that names its model inherits
-    /// that model's parameters, not the other's.
-    pub fn text_for_model(self, model: Option<&str>) -> &'static str {
+    /// model `model` (`configs/<preset>.toml` for the field model,
+    /// `configs/<preset>-filaments.toml` for the filaments): also the base
+    /// a preset file that names its model is laid over, so it inherits that
+    /// model's parameters, not the other's.
+    pub fn text_for_model(self, model: PlumeModelKind) -> &'static str {
         match (self, model) {
-            (PresetKind::Low, Some("filaments")) => PRESET_LOW_FILAMENTS,
-            (PresetKind::High, Some("filaments")) => PRESET_HIGH_FILAMENTS,
-            _ => self.text(),
+            (PresetKind::Low, PlumeModelKind::Filaments) => PRESET_LOW_FILAMENTS,
+            (PresetKind::High, PlumeModelKind::Filaments) => PRESET_HIGH_FILAMENTS,
+            (_, PlumeModelKind::Field) => self.text(),
         }
     }
 }
@@ -467,15 +467,10 @@ impl Preset {
     /// The built-in preset `kind` with plume model `model`: the default
     /// preset, or its twin with the other model (`configs/<preset>-filaments.toml`).
     pub fn builtin_with_model(kind: PresetKind, model: PlumeModelKind) -> Result<Preset> {
-        let p = Preset::builtin(kind)?;
-        if p.plume.model == model {
-            return Ok(p);
-        }
-        let (text, file) = match kind {
-            PresetKind::Low => (PRESET_LOW_FILAMENTS, "low-filaments"),
-            PresetKind::High => (PRESET_HIGH_FILAMENTS, "high-filaments"),
-        };
-        let q = Preset::from_toml(text, &format!("built-in preset configs/{file}.toml"))?;
+        let q = Preset::from_toml(
+            kind.text_for_model(model),
+            &format!("built-in {kind} preset with the {model} model"),
+        )?;
         if q.plume.model != model {
             return Err(Error::Config(format!(
                 "no built-in {kind} preset with the {model} model"

@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::migration::{Migration, Topology, DEFAULT_MIGRATION};
-use crate::config::{Preset, PresetKind};
+use crate::config::{PlumeModelKind, Preset, PresetKind};
 use crate::error::{Error, Result};
 use crate::ga::{GaParams, Selection, Variant};
 use crate::gpu::BackendChoice;
@@ -445,12 +445,14 @@ impl RunConfig {
         if let Some(toml::Value::Table(p)) = doc.get("preset") {
             let base_name = p.get("name").and_then(|n| n.as_str()).unwrap_or("low");
             let kind = PresetKind::from_name(base_name).unwrap_or(PresetKind::Low);
+            // the built-in of the model the file names (an unknown name is
+            // reported by the parse below), else the built-in's own
             let model = p
                 .get("plume")
                 .and_then(|t| t.get("model"))
-                .and_then(|m| m.as_str());
-            let mut base: toml::Table =
-                toml::from_str(kind.text_for_model(model)).expect("built-in preset parses");
+                .and_then(|m| m.clone().try_into::<PlumeModelKind>().ok());
+            let text = model.map_or(kind.text(), |m| kind.text_for_model(m));
+            let mut base: toml::Table = toml::from_str(text).expect("built-in preset parses");
             merge(&mut base, p.clone());
             doc.insert("preset".into(), toml::Value::Table(base));
         }
