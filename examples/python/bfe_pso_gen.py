@@ -14,7 +14,7 @@ import time
 import pygmo as pg
 
 from gpuevo.pygmo import OdorProblem
-from common import post_evaluate, test_champion
+from common import champion_of
 
 
 def main():
@@ -35,9 +35,7 @@ def main():
         pg.cmaes(gen=a.gen, seed=a.seed, force_bounds=True)
     uda.set_bfe(b)
     pop = pg.algorithm(uda).evolve(pop)
-    ev = prob.extract(OdorProblem)._evaluator()
-    champ, post = post_evaluate(ev, list(pop.get_x()))
-    p, ih = test_champion(ev, champ)
+    post, p, ih = champion_of(prob, pop)
     print(f"{a.algo} with member_bfe, {a.gen} generations, pop {a.pop}: "
           f"{pop.problem.get_fevals()} evaluations, {time.time() - t0:.0f} s")
     print(f"champion: post-evaluation cost {post:.2f}; test P(d_T <= 6 m) = {p:.3f}, I/H = {ih:.3f}")

@@ -56,3 +56,16 @@ def post_evaluate(ev, candidates, runs=30, seed=1):
 
 
 __all__ = ["paper_sga", "test_champion", "post_evaluate", "gpuevo"]
+
+
+def champion_of(prob, pop, seed=1):
+    """The final population's champion as the examples report it: every
+    member post-evaluated on 30 training runs (pygmo keeps no champion of a
+    stochastic problem), the best tested from 1000 random starts.
+    Returns (post-evaluation cost, test P(d_T <= 6 m), test I/H)."""
+    from gpuevo.pygmo import OdorProblem
+
+    ev = prob.extract(OdorProblem)._evaluator()
+    champ, post = post_evaluate(ev, list(pop.get_x()), seed=seed)
+    p, ih = test_champion(ev, champ, seed=seed)
+    return post, p, ih

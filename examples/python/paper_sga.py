@@ -17,7 +17,7 @@ import pygmo as pg
 
 import gpuevo
 from gpuevo.pygmo import OdorProblem
-from common import paper_sga, post_evaluate, test_champion
+from common import champion_of, paper_sga
 
 
 def main():
@@ -33,9 +33,7 @@ def main():
     prob = pg.problem(OdorProblem(preset=a.preset, runs=a.runs, backend=a.backend, seed=a.seed))
     pop = pg.population(prob, size=a.pop, seed=a.seed, b=pg.bfe())  # the first population in one batch
     pop = paper_sga(a.gen, a.seed).evolve(pop)
-    ev = prob.extract(OdorProblem)._evaluator()
-    champ, post = post_evaluate(ev, list(pop.get_x()))
-    p, ih = test_champion(ev, champ)
+    post, p, ih = champion_of(prob, pop)
     print(f"sga {a.gen} generations, pop {a.pop}, {a.runs} runs, seed {a.seed}: "
           f"{pop.problem.get_fevals()} fitness calls, {time.time() - t0:.0f} s")
     print(f"champion: post-evaluation cost {post:.2f}; test P(d_T <= 6 m) = {p:.3f}, I/H = {ih:.3f}")

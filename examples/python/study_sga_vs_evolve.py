@@ -36,15 +36,13 @@ def one_sga(args):
     import pygmo as pg
 
     from gpuevo.pygmo import OdorProblem
-    from common import paper_sga, post_evaluate, test_champion
+    from common import champion_of, paper_sga
 
     t0 = time.time()
     prob = pg.problem(OdorProblem(preset="low", runs=runs, seed=seed, threads=threads, cache=cache))
     pop = pg.population(prob, size=pop_size, seed=seed, b=pg.bfe())
     pop = paper_sga(gen, seed).evolve(pop)
-    ev = prob.extract(OdorProblem)._evaluator()
-    champ, post = post_evaluate(ev, list(pop.get_x()), seed=seed)
-    p, ih = test_champion(ev, champ, seed=seed)
+    post, p, ih = champion_of(prob, pop, seed=seed)
     return dict(seed=seed, p=p, ih=ih, post=post, fevals=pop.problem.get_fevals(), secs=time.time() - t0)
 
 
