@@ -78,6 +78,48 @@ pub fn cost(p: &CostParams, d_t: f64, c_mean: f64, passed: bool, ended: bool, mi
         - p.w_s as f64 * mi_norm
 }
 
+/// The terms of Eq. 12 averaged over runs (Eq. 11), in cost points: what
+/// each component adds to the mean cost. Eq. 11-12 are linear in the
+/// components, so `total()` is the mean cost of the runs up to rounding.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Balance {
+    /// w_d * mean d_T.
+    pub distance: f64,
+    /// -w_c * mean c.
+    pub concentration: f64,
+    /// -B1 * share of runs that passed within the radius.
+    pub passed: f64,
+    /// -B2 * share of runs that ended within it.
+    pub ended: f64,
+    /// -w_s * mean I(Q;O4)/H(Q).
+    pub identification: f64,
+}
+
+impl Balance {
+    /// The terms from the components' means.
+    pub fn of(
+        p: &CostParams,
+        d_t_mean: f64,
+        c_mean_mean: f64,
+        p_passed: f64,
+        p_ended: f64,
+        mi_norm_mean: f64,
+    ) -> Balance {
+        Balance {
+            distance: p.w_d as f64 * d_t_mean,
+            concentration: -(p.w_c as f64) * c_mean_mean,
+            passed: -(p.b1 as f64) * p_passed,
+            ended: -(p.b2 as f64) * p_ended,
+            identification: -(p.w_s as f64) * mi_norm_mean,
+        }
+    }
+
+    /// Their sum: the mean cost.
+    pub fn total(&self) -> f64 {
+        self.distance + self.concentration + self.passed + self.ended + self.identification
+    }
+}
+
 /// Mean and sample standard deviation.
 pub fn mean_std(v: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     let n = v.clone().count() as f64;

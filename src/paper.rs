@@ -105,3 +105,142 @@ pub fn paper(kind: PresetKind) -> Paper {
         },
     }
 }
+
+/// One row of the paper's Table 1 (low) or Table 2 (high): an evolution's
+/// champion on the test scenario (R = 1000, random starts), mean (+-std).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TableRow {
+    /// The paper's evolution number (1-6).
+    pub evolution: u32,
+    pub cost: f64,
+    pub cost_std: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+    pub mi_norm_mean: f64,
+    pub mi_norm_std: f64,
+}
+
+const fn row(
+    evolution: u32,
+    cost: f64,
+    cost_std: f64,
+    d_t_mean: f64,
+    d_t_std: f64,
+    p_within_6m: f64,
+    mi_norm_mean: f64,
+    mi_norm_std: f64,
+) -> TableRow {
+    TableRow {
+        evolution,
+        cost,
+        cost_std,
+        d_t_mean,
+        d_t_std,
+        p_within_6m,
+        mi_norm_mean,
+        mi_norm_std,
+    }
+}
+
+/// The paper's Table 1 (low, C_thr 0) and Table 2 (high, C_thr 20) as printed.
+pub fn table(kind: PresetKind) -> [TableRow; 6] {
+    match kind {
+        PresetKind::Low => [
+            row(1, -262.0, 60.2, 1.36, 4.96, 0.985, 0.558, 0.166),
+            row(2, -289.0, 75.8, 2.60, 8.68, 0.974, 0.731, 0.158),
+            row(3, -198.0, 96.6, 5.15, 11.8, 0.889, 0.577, 0.253),
+            row(4, -272.0, 42.0, 3.19, 12.3, 0.953, 0.693, 0.198),
+            row(5, -262.0, 83.2, 3.22, 9.46, 0.958, 0.631, 0.180),
+            row(6, -283.0, 80.8, 2.52, 8.59, 0.968, 0.674, 0.159),
+        ],
+        PresetKind::High => [
+            row(1, -137.0, 103.0, 7.85, 17.3, 0.843, 0.439, 0.268),
+            row(2, -69.0, 66.1, 10.1, 19.5, 0.774, 0.0, 0.0),
+            row(3, -35.8, 62.3, 12.3, 19.1, 0.706, 0.057, 0.079),
+            row(4, -1.31, 60.0, 15.6, 20.4, 0.407, 0.016, 0.030),
+            row(5, -30.8, 64.6, 13.4, 22.8, 0.746, 0.05, 0.073),
+            row(6, -71.5, 124.0, 22.0, 29.4, 0.523, 0.308, 0.333),
+        ],
+    }
+}
+
+/// The mean sensed concentration that Eq. 12 implies for a row, given the
+/// share of runs that passed within 6 m (B1), which the paper does not
+/// report: c = (w_d d_T - C - B1 passed - B2 P - w_s I/H) / w_c, with the
+/// means of a row (Eq. 11-12 are linear in the components).
+pub fn implied_c_mean(r: &TableRow, p_passed: f64, w: &crate::config::CostParams) -> f64 {
+    (w.w_d as f64 * r.d_t_mean
+        - r.cost
+        - w.b1 as f64 * p_passed
+        - w.b2 as f64 * r.p_within_6m
+        - w.w_s as f64 * r.mi_norm_mean)
+        / w.w_c as f64
+}
+
+/// What Eq. 12 says of a row's mean concentration: its value if every run
+/// passed within 6 m (`passed_all`, the largest B1 and so the smallest c),
+/// and if only the runs that ended there did (`passed_ended`: passed = P,
+/// the largest c). A row whose `passed_ended` is negative cannot satisfy
+/// Eq. 12 with a non-negative concentration under any share passed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ImpliedConcentration {
+    pub evolution: u32,
+    pub passed_all: f64,
+    pub passed_ended: f64,
+    pub consistent: bool,
+}
+
+/// [`ImpliedConcentration`] of every row of the preset's table.
+pub fn implied_concentrations(kind: PresetKind) -> Vec<ImpliedConcentration> {
+    let w = crate::config::CostParams::default();
+    table(kind)
+        .iter()
+        .map(|r| {
+            let passed_all = implied_c_mean(r, 1.0, &w);
+            let passed_ended = implied_c_mean(r, r.p_within_6m, &w);
+            ImpliedConcentration {
+                evolution: r.evolution,
+                passed_all,
+                passed_ended,
+                consistent: passed_ended >= 0.0,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_one_implies_the_concentrations_of_spec() {
+        // SPEC.md: about 40, 42, 11, 37, 36, 43 (every run passed)
+        let want = [40.0, 42.0, 11.0, 37.0, 36.0, 43.0];
+        for (c, w) in implied_concentrations(PresetKind::Low).iter().zip(want) {
+            assert!((c.passed_all - w).abs() < 1.0, "{c:?} against {w}");
+            assert!(c.consistent);
+        }
+        // the best row of each table is the paper's robot
+        assert_eq!(table(PresetKind::Low)[1].cost, paper(PresetKind::Low).cost);
+        assert_eq!(
+            table(PresetKind::High)[0].cost,
+            paper(PresetKind::High).cost
+        );
+    }
+
+    #[test]
+    fn table_two_rows_that_cannot_satisfy_eq_12() {
+        let c = implied_concentrations(PresetKind::High);
+        let bad: Vec<u32> = c
+            .iter()
+            .filter(|c| !c.consistent)
+            .map(|c| c.evolution)
+            .collect();
+        // robot 1: 7.85 + 137 - 50 * 0.843 - 50 * 0.843 - 150 * 0.439 < 0
+        assert_eq!(bad, vec![1, 3, 4, 5, 6]);
+        assert!(c[1].passed_ended >= 0.0 && c[1].passed_all < 0.0);
+    }
+}

@@ -28,10 +28,11 @@ use serde::Serialize;
 
 use crate::analysis::{grid, trace, wind_angle, write_json};
 use crate::config::{Preset, PresetKind};
+use crate::cost;
 use crate::error::{Error, Result};
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::gpu::{Backend, BackendChoice};
-use crate::paper::{paper, Distances};
+use crate::paper::{implied_concentrations, paper, Distances, ImpliedConcentration};
 use crate::plume::cache;
 use crate::protocol::compare::{self, Comparison};
 use crate::protocol::job::{self, GenerationDone, Hooks};
@@ -109,7 +110,9 @@ pub struct Best {
     pub mi_norm_mean: f64,
 }
 
-/// One evolution's test results.
+/// One evolution's test results (random starts unless named `plume_`),
+/// with every component of its cost (Eq. 12) and the post-evaluation
+/// cost on the training scenarios that chose its champion.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct EvolutionRow {
     pub evolution: u32,
@@ -117,6 +120,15 @@ pub struct EvolutionRow {
     pub mi_norm_mean: f64,
     pub cost_mean: f64,
     pub plume_p_within_6m: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    pub c_mean_mean: f64,
+    pub p_passed: f64,
+    /// The terms of Eq. 12 that add up to `cost_mean`.
+    pub balance: cost::Balance,
+    /// Mean cost of the champion's post-evaluation (training scenarios).
+    pub post_cost_mean: f64,
+    pub plume_c_mean_mean: f64,
 }
 
 /// The moth with the paper's parameters, from plume starts.
@@ -164,6 +176,9 @@ pub struct PresetReport {
     /// The plume model of the preset (`field` or `filaments`).
     pub model: String,
     pub paper: PaperNumbers,
+    /// The mean concentration Eq. 12 implies for each row of the paper's
+    /// table (`paper::implied_concentrations`).
+    pub paper_implied_c_mean: Vec<ImpliedConcentration>,
 }
 
 /// How long a stage took, and whether its outputs were there already.
@@ -543,6 +558,12 @@ fn one_preset(
                 mi_norm_mean: e.test_random.mi_norm_mean,
                 cost_mean: e.test_random.cost_mean,
                 plume_p_within_6m: e.test_plume.p_within_6m,
+                d_t_mean: e.test_random.d_t_mean,
+                c_mean_mean: e.test_random.c_mean_mean,
+                p_passed: e.test_random.p_passed,
+                balance: e.test_random.balance(&preset.cost),
+                post_cost_mean: e.post_cost_mean,
+                plume_c_mean_mean: e.test_plume.c_mean_mean,
             })
             .collect(),
         moth: row(&c, StrategyKind::Moth, StartMode::Plume),
@@ -571,6 +592,7 @@ fn one_preset(
             moth: p.moth,
             fsm_p_within_6m: p.fsm_p_within_6m,
         },
+        paper_implied_c_mean: implied_concentrations(kind),
     })
 }
 
@@ -708,10 +730,66 @@ pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
             f3(e.plume_p_within_6m)
         );
     }
+    s += &balance_markdown(kind, r);
     s += &format!(
         "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png), [activations]({name}/analyses/trace/activations.png), \
          [wind angle]({name}/analyses/wind-angle/wind_angle.png), [generalisation map]({name}/analyses/grid/grid.png), \
          [fitness]({name}/evolve/fitness.png), [d_T of every strategy]({name}/compare_cdf.png).\n"
     );
+    s
+}
+
+/// The cost balance of every evolution (test scenario, random starts):
+/// each term of Eq. 12 in cost points, the components behind them, the
+/// training cost that chose the champion; then the concentration that
+/// Eq. 12 implies for each row of the paper's table.
+pub fn balance_markdown(kind: PresetKind, r: &PresetReport) -> String {
+    let mut s = String::from(
+        "\nCost balance (Eq. 12, test scenario, random starts; terms in cost points, they add up to C): \
+         `c` is the mean reading over a run, `passed` the share of runs that came within 6 m, \
+         `post C` the champion's mean cost in post-evaluation on the training scenarios.\n\n\
+         | evolution | C | d_T | -2 c | -50 passed | -50 P | -150 I/H | c | passed | P | I/H | post C | c, plume starts |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for e in &r.evolutions {
+        let b = &e.balance;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            e.evolution,
+            f2(e.cost_mean),
+            f2(b.distance),
+            f2(b.concentration),
+            f2(b.passed),
+            f2(b.ended),
+            f2(b.identification),
+            f2(e.c_mean_mean),
+            f3(e.p_passed),
+            f3(e.p_within_6m),
+            f3(e.mi_norm_mean),
+            f2(e.post_cost_mean),
+            f2(e.plume_c_mean_mean),
+        );
+    }
+    s += "\nThe paper's table inverted (c = (d_T - C - 50 passed - 50 P - 150 I/H) / 2; the paper does not \
+          report the share passed: `all` assumes every run passed, `ended` only those that ended within 6 m):\n\n\
+          | paper evolution | C | d_T | P | I/H | c (all passed) | c (passed = P) | c >= 0 possible |\n|---|---|---|---|---|---|---|---|\n";
+    for (row, c) in crate::paper::table(kind)
+        .iter()
+        .zip(&r.paper_implied_c_mean)
+    {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            row.evolution,
+            row.cost,
+            row.d_t_mean,
+            row.p_within_6m,
+            row.mi_norm_mean,
+            f2(c.passed_all),
+            f2(c.passed_ended),
+            if c.consistent { "yes" } else { "no" }
+        );
+    }
     s
 }

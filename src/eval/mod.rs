@@ -285,6 +285,18 @@ pub fn summarize(r: &[RunResult]) -> Summary {
 }
 
 impl Summary {
+    /// The terms of Eq. 12 that make up `cost_mean` (`cost::Balance`).
+    pub fn balance(&self, p: &CostParams) -> cost::Balance {
+        cost::Balance::of(
+            p,
+            self.d_t_mean,
+            self.c_mean_mean,
+            self.p_passed,
+            self.p_within_6m,
+            self.mi_norm_mean,
+        )
+    }
+
     pub fn to_text(&self) -> String {
         format!(
             "runs              {}\ncost              {:.2} +- {:.2}\nd_T               {:.2} +- {:.2} m\nP(d_T <= 6 m)     {:.3}\nP(ever <= 6 m)    {:.3}\nc_mean            {:.2} +- {:.2}\nI(Q;O4)/H(Q)      {:.3} +- {:.3}\n",

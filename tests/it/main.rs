@@ -5,6 +5,7 @@
 mod analysis;
 mod cli;
 mod common;
+mod cost_balance;
 mod evolve;
 mod field;
 mod files;
