@@ -127,6 +127,11 @@ pub struct Near {
     pub mean_nonzero_reading: f64,
     /// Fraction of the disk's cell-frames with a non-zero reading.
     pub sensed_fraction: f64,
+    /// The largest temporal mean reading of a cell in the disk: what a
+    /// robot parked on the best spot near the source senses on average.
+    pub peak_mean_reading: f64,
+    /// Where that cell lies relative to the source (m, x downwind).
+    pub peak_offset_m: [f32; 2],
 }
 
 /// Sensed fraction and mean reading per `band_m`-wide band along x.
@@ -184,11 +189,13 @@ pub fn near(s: &Scenario, threshold: u8, radius_m: f32) -> Near {
         }
     }
     let (mut sum, mut sum_dw, mut hits) = (0u64, 0u64, 0u64);
+    let mut per_cell = vec![0u64; disk.len()];
     for k in 0..i.frames {
         let f = s.frame(k);
-        for &c in &disk {
+        for (j, &c) in disk.iter().enumerate() {
             let r = reading(f[c], threshold) as u64;
             sum += r;
+            per_cell[j] += r;
             hits += (r != 0) as u64;
         }
         for &c in &downwind {
@@ -197,7 +204,21 @@ pub fn near(s: &Scenario, threshold: u8, radius_m: f32) -> Near {
     }
     let n = i.frames.max(1) as f64;
     let cells = disk.len().max(1) as f64;
+    let (mut peak, mut at) = (0u64, None);
+    for (j, &v) in per_cell.iter().enumerate() {
+        if v > peak {
+            (peak, at) = (v, Some(disk[j]));
+        }
+    }
+    let peak_offset_m = at.map_or([0.0; 2], |c| {
+        [
+            ((c % nx) as f32 + 0.5) * i.cell - i.source[0],
+            ((c / nx) as f32 + 0.5) * i.cell - i.source[1],
+        ]
+    });
     Near {
+        peak_mean_reading: peak as f64 / n,
+        peak_offset_m,
         radius_m,
         cells: disk.len(),
         mean_reading: sum as f64 / (cells * n),
@@ -499,8 +520,9 @@ impl PlumeStats {
         }
         if let Some(n) = &self.near {
             out.push_str(&format!(
-                "near source       within {} m ({} cells): mean reading {:.2} (downwind half {:.2}), mean non-zero reading {:.2}, sensed {:.4}\n",
-                n.radius_m, n.cells, n.mean_reading, n.mean_reading_downwind, n.mean_nonzero_reading, n.sensed_fraction
+                "near source       within {} m ({} cells): mean reading {:.2} (downwind half {:.2}), mean non-zero reading {:.2}, sensed {:.4}; best spot's mean reading {:.2} at ({:+.2}, {:+.2}) m from the source\n",
+                n.radius_m, n.cells, n.mean_reading, n.mean_reading_downwind, n.mean_nonzero_reading, n.sensed_fraction,
+                n.peak_mean_reading, n.peak_offset_m[0], n.peak_offset_m[1]
             ));
         }
         out
@@ -548,5 +570,33 @@ mod tests {
         assert!((n.mean_reading - 100.0 / (2.0 * n.cells as f64)).abs() < 1e-9);
         assert_eq!(n.mean_nonzero_reading, 100.0);
         assert!(n.mean_reading_downwind > n.mean_reading);
+        // the one cell that read 100 in one of two frames
+        assert_eq!(n.peak_mean_reading, 50.0);
+        assert!(n.peak_offset_m[0] >= 0.0 && n.peak_offset_m[0].hypot(n.peak_offset_m[1]) <= 1.0);
+        // columns x = 40.25 (10 in every frame) and 40.75 (0)
+        assert!((box_mean_reading(&s, 0, [40.0, 41.0, 0.0, 80.0]) - 5.0).abs() < 1e-12);
+        assert_eq!(box_mean_reading(&s, 20, [40.0, 41.0, 0.0, 80.0]), 0.0);
     }
+}
+
+/// Mean reading (zeros included) over the cells whose centres lie in the
+/// box `[x0, x1] x [y0, y1]` (m) and all frames: e.g. the plume-start box
+/// where the paper's moth test begins.
+pub fn box_mean_reading(s: &Scenario, threshold: u8, b: [f32; 4]) -> f64 {
+    let i = &s.info;
+    let nx = i.nx as usize;
+    let cells: Vec<usize> = (0..i.ny as usize)
+        .flat_map(|y| (0..nx).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let (cx, cy) = ((x as f32 + 0.5) * i.cell, (y as f32 + 0.5) * i.cell);
+            cx >= b[0] && cx <= b[1] && cy >= b[2] && cy <= b[3]
+        })
+        .map(|(x, y)| y * nx + x)
+        .collect();
+    let mut sum = 0u64;
+    for k in 0..i.frames {
+        let f = s.frame(k);
+        sum += cells.iter().map(|&c| reading(f[c], threshold) as u64).sum::<u64>();
+    }
+    sum as f64 / (cells.len().max(1) as f64 * i.frames.max(1) as f64)
 }

@@ -28,6 +28,11 @@ pub struct SeedRow {
     pub near_mean_reading: f64,
     /// Its downwind half.
     pub near_mean_reading_downwind: f64,
+    /// The largest temporal mean reading of a cell within 6 m of the
+    /// source (where a robot parked on the best spot would read, on
+    /// average), and the mean reading over the plume-start box.
+    pub near_peak_mean_reading: f64,
+    pub plume_box_mean_reading: f64,
     pub centre_cv: Option<f64>,
     pub border_cv: Option<f64>,
     /// Temporal std of the reading in the centre band and the border bands.
@@ -90,6 +95,7 @@ pub fn seed_row(
     let near = stats::near(&scenario, thr, preset.robot.near_radius);
     let edge = stats::edge(&scenario, thr, 4.0);
     let sides = stats::source_sides(&scenario, thr);
+    let box_mean = stats::box_mean_reading(&scenario, thr, preset.robot.plume_box);
     let setup = EvalSetup::new(preset, vec![scenario])?;
     let key = rng::key_from_seed(key_seed);
     let moth = Strategy::Moth(paper_moth(preset));
@@ -104,6 +110,8 @@ pub fn seed_row(
         sensed_fraction_world: st.sensed_fraction_world,
         near_mean_reading: near.mean_reading,
         near_mean_reading_downwind: near.mean_reading_downwind,
+        near_peak_mean_reading: near.peak_mean_reading,
+        plume_box_mean_reading: box_mean,
         centre_cv: edge.centre_cv,
         border_cv: edge.border_cv,
         centre_std: edge.centre_std,
@@ -120,11 +128,13 @@ pub fn seed_row(
 
 /// The table's columns, in print order, with how to read them from a row.
 #[allow(clippy::type_complexity)]
-pub const COLUMNS: [(&str, fn(&SeedRow) -> Option<f64>); 15] = [
+pub const COLUMNS: [(&str, fn(&SeedRow) -> Option<f64>); 17] = [
     ("sensed_area", |r| Some(r.sensed_fraction_area)),
     ("sensed_world", |r| Some(r.sensed_fraction_world)),
     ("near6", |r| Some(r.near_mean_reading)),
     ("near6_down", |r| Some(r.near_mean_reading_downwind)),
+    ("near6_peak", |r| Some(r.near_peak_mean_reading)),
+    ("box", |r| Some(r.plume_box_mean_reading)),
     ("cv_centre", |r| r.centre_cv),
     ("cv_border", |r| r.border_cv),
     ("std_centre", |r| Some(r.centre_std)),
