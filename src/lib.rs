@@ -57,6 +57,8 @@
 //!   4.2): traces, wind-angle and gradient histograms, generalisation maps,
 //!   input replacement on a shadow network, artificial puffs.
 //! * [`reproduce`] — the paper's whole protocol per preset, as one call.
+//! * [`robustness`] — the protocol once per master seed and one table over
+//!   the seeds (`reproduce --seeds`).
 //! * [`bench`](mod@bench) — throughput measurements behind `gpuevo bench`.
 //! * `cluster` — (`--features mpi`) the MPI transport of the island model
 //!   (`protocol::transport::Transport`): rsmpi's world communicator.
@@ -100,6 +102,7 @@ pub mod reproduce;
 pub mod resources;
 pub mod rng;
 pub mod robot;
+pub mod robustness;
 pub mod strategies;
 
 pub use error::{Error, Result};

@@ -445,6 +445,12 @@ pub struct ReproduceArgs {
     /// Master seed (evolution e uses seed + e; also the test starts and the bootstrap).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Several master seeds (comma-separated): the whole protocol once per
+    /// seed into OUT/seed-<S>/, then one table over the seeds
+    /// (OUT/seeds.md, seeds.json, seeds.csv). The moth is optimised once
+    /// (it does not depend on the seed) and reused.
+    #[arg(long, value_delimiter = ',', conflicts_with = "seed")]
+    pub seeds: Vec<u64>,
     /// Generations of the evolutions and of the moth's optimisation (default: the paper's 400).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100000))]
     pub generations: Option<u64>,

@@ -111,6 +111,19 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         post: None,
         moth: None,
     };
+    if !a.seeds.is_empty() {
+        let (report, md) = crate::robustness::run(&o, &a.seeds, &stop, &mut bars)?;
+        bars.clear();
+        outln!("{md}");
+        eprintln!(
+            "reproduction of {} seeds done in {:.0} s: {} and {}",
+            report.seeds.len(),
+            report.wall_s.values().sum::<f64>(),
+            o.out.join("seeds.md").display(),
+            o.out.join("seeds.json").display()
+        );
+        return Ok(());
+    }
     let (report, md) = reproduce::run(&o, &stop, &mut bars)?;
     bars.clear();
     outln!("{md}");

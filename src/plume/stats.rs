@@ -596,7 +596,10 @@ pub fn box_mean_reading(s: &Scenario, threshold: u8, b: [f32; 4]) -> f64 {
     let mut sum = 0u64;
     for k in 0..i.frames {
         let f = s.frame(k);
-        sum += cells.iter().map(|&c| reading(f[c], threshold) as u64).sum::<u64>();
+        sum += cells
+            .iter()
+            .map(|&c| reading(f[c], threshold) as u64)
+            .sum::<u64>();
     }
     sum as f64 / (cells.len().max(1) as f64 * i.frames.max(1) as f64)
 }

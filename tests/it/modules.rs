@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 23] = [
+const ORDER: [&str; 24] = [
     "error",
     "rng",
     "fastmath",
@@ -35,6 +35,7 @@ const ORDER: [&str; 23] = [
     "protocol",
     "analysis",
     "reproduce",
+    "robustness",
     "bench",
     "cluster",
     "cli",

@@ -88,6 +88,70 @@ fn reproduce_writes_the_report_and_resumes() {
         before
     );
     assert_eq!(again["presets"]["low"]["best"], low["best"], "same numbers");
+
+    // the cost balance of every evolution adds up to its test cost
+    for e in low["evolutions"].as_array().unwrap() {
+        let b = &e["balance"];
+        let sum: f64 = [
+            "distance",
+            "concentration",
+            "passed",
+            "ended",
+            "identification",
+        ]
+        .iter()
+        .map(|k| b[k].as_f64().unwrap())
+        .sum();
+        assert!((sum - e["cost_mean"].as_f64().unwrap()).abs() < 1e-6, "{e}");
+        assert!(
+            (b["concentration"].as_f64().unwrap() + 2.0 * e["c_mean_mean"].as_f64().unwrap()).abs()
+                < 1e-9
+        );
+    }
+    assert_eq!(low["paper_implied_c_mean"].as_array().unwrap().len(), 6);
+    assert!(md.contains("Cost balance (Eq. 12"), "{md}");
+
+    // over seeds (the same cache): one folder per seed, one table, the
+    // moth optimised once; seed 3 gives the numbers of the run above
+    let multi = tmp.path().join("seeds");
+    let seeds = |list: &str| {
+        bin()
+            .args(["reproduce", "--presets", "low", "--evolutions", "2"])
+            .args(["--generations", "2", "--test-runs", "20", "--seeds", list])
+            .args([
+                "--out",
+                multi.to_str().unwrap(),
+                "--cache",
+                cache.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let dup = seeds("3,3");
+    assert_eq!(dup.status.code(), Some(2), "{dup:?}");
+    assert!(
+        String::from_utf8_lossy(&dup.stderr).contains("twice"),
+        "{dup:?}"
+    );
+    ok(&seeds("3,4"));
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(multi.join("seeds.json")).unwrap()).unwrap();
+    assert_eq!(t["format"], "gpuevo-seeds");
+    let rows = t["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["seed"], 3);
+    assert_eq!(rows[0]["champion_p"], low["best"]["p_within_6m"]);
+    assert_eq!(rows[1]["p"].as_array().unwrap().len(), 2);
+    assert_eq!(t["spread"][0]["seeds"], 2);
+    assert_eq!(
+        std::fs::read(multi.join("seed-3/low/moth.json")).unwrap(),
+        std::fs::read(multi.join("seed-4/low/moth.json")).unwrap(),
+        "the moth is optimised once"
+    );
+    let csv = std::fs::read_to_string(multi.join("seeds.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 2, "{csv}");
+    let md = std::fs::read_to_string(multi.join("seeds.md")).unwrap();
+    assert!(md.contains("## Preset low") && md.contains("| 4 |"), "{md}");
 }
 
 /// `--model filaments` runs every stage, the evolution included, on the
