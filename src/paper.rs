@@ -123,6 +123,7 @@ pub struct TableRow {
     pub mi_norm_std: f64,
 }
 
+#[allow(clippy::too_many_arguments)]
 const fn row(
     evolution: u32,
     cost: f64,

@@ -529,6 +529,31 @@ impl PlumeStats {
     }
 }
 
+/// Mean reading (zeros included) over the cells whose centres lie in the
+/// box `[x0, x1] x [y0, y1]` (m) and all frames: e.g. the plume-start box
+/// where the paper's moth test begins.
+pub fn box_mean_reading(s: &Scenario, threshold: u8, b: [f32; 4]) -> f64 {
+    let i = &s.info;
+    let nx = i.nx as usize;
+    let cells: Vec<usize> = (0..i.ny as usize)
+        .flat_map(|y| (0..nx).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let (cx, cy) = ((x as f32 + 0.5) * i.cell, (y as f32 + 0.5) * i.cell);
+            cx >= b[0] && cx <= b[1] && cy >= b[2] && cy <= b[3]
+        })
+        .map(|(x, y)| y * nx + x)
+        .collect();
+    let mut sum = 0u64;
+    for k in 0..i.frames {
+        let f = s.frame(k);
+        sum += cells
+            .iter()
+            .map(|&c| reading(f[c], threshold) as u64)
+            .sum::<u64>();
+    }
+    sum as f64 / (cells.len().max(1) as f64 * i.frames.max(1) as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -577,29 +602,4 @@ mod tests {
         assert!((box_mean_reading(&s, 0, [40.0, 41.0, 0.0, 80.0]) - 5.0).abs() < 1e-12);
         assert_eq!(box_mean_reading(&s, 20, [40.0, 41.0, 0.0, 80.0]), 0.0);
     }
-}
-
-/// Mean reading (zeros included) over the cells whose centres lie in the
-/// box `[x0, x1] x [y0, y1]` (m) and all frames: e.g. the plume-start box
-/// where the paper's moth test begins.
-pub fn box_mean_reading(s: &Scenario, threshold: u8, b: [f32; 4]) -> f64 {
-    let i = &s.info;
-    let nx = i.nx as usize;
-    let cells: Vec<usize> = (0..i.ny as usize)
-        .flat_map(|y| (0..nx).map(move |x| (x, y)))
-        .filter(|&(x, y)| {
-            let (cx, cy) = ((x as f32 + 0.5) * i.cell, (y as f32 + 0.5) * i.cell);
-            cx >= b[0] && cx <= b[1] && cy >= b[2] && cy <= b[3]
-        })
-        .map(|(x, y)| y * nx + x)
-        .collect();
-    let mut sum = 0u64;
-    for k in 0..i.frames {
-        let f = s.frame(k);
-        sum += cells
-            .iter()
-            .map(|&c| reading(f[c], threshold) as u64)
-            .sum::<u64>();
-    }
-    sum as f64 / (cells.len().max(1) as f64 * i.frames.max(1) as f64)
 }

@@ -38,7 +38,7 @@ fn plan(setup: &EvalSetup, genomes: u32) -> RunPlan {
                 scenario: 0,
                 x0: src[0] + 1.0 + r as f32 * 1.5,
                 y0: src[1] + (r as f32 - 3.5) * 0.8,
-                psi0: (i as f32 * 0.7) % 6.28 - 3.14,
+                psi0: (i as f32 * 0.7) % std::f32::consts::TAU - std::f32::consts::PI,
                 stream: i,
             });
         }
