@@ -54,6 +54,7 @@ const TAG_POST: u32 = 0x1000_0004;
 const TAG_TEST_RANDOM: u32 = 0x1000_0005;
 const TAG_TEST_PLUME: u32 = 0x1000_0006;
 const TAG_CHILDREN: u32 = 0x1000_0007;
+const TAG_RERANK: u32 = 0x1000_0008;
 
 /// Key of evolution e.
 pub fn evo_key(cfg: &RunConfig, e: u32) -> u32 {
@@ -516,6 +517,12 @@ pub struct EvoResult {
     /// Its mean cost over the post-evaluation runs.
     pub post_cost_mean: f64,
     pub post_runs: u32,
+    /// With re-ranking (`post_rerank` > 0): the mean cost over
+    /// `post_rerank_runs` fresh training runs that chose the champion among
+    /// the best post-evaluated candidates (an unbiased estimate of its
+    /// training cost); absent under the paper's rule.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection_cost_mean: Option<f64>,
     pub test_random: Summary,
     pub test_plume: Summary,
 }
@@ -586,7 +593,9 @@ pub fn post_and_test_of(
         }
         slots.push(slot);
     }
-    let total_runs = plan.len() + 2 * active.len() * cfg.test_runs as usize;
+    let test_total = 2 * active.len() * cfg.test_runs as usize;
+    let rerank_total = active.len() * cfg.post_rerank as usize * cfg.post_rerank_runs as usize;
+    let total_runs = plan.len() + rerank_total + test_total;
     let interrupted = || {
         Error::Interrupted(
             "Ctrl-C during post-evaluation; the evolution itself is complete and checkpointed: \
@@ -600,20 +609,76 @@ pub fn post_and_test_of(
     };
     let res = eval::evaluate_in_chunks(ev, &genomes, &plan, eval::CHUNK_RUNS, &mut between)?
         .ok_or_else(interrupted)?;
-    let post_done = res.len();
+    let mut post_done = res.len();
     let comp = per_genome(&res, &plan, genomes.len());
     let mut champions = Vec::new();
     for slot in &slots[active.clone()] {
         let costs: Vec<f64> = slot.iter().map(|&i| comp[i][0]).collect();
         let w = ga::best_index(&costs);
-        champions.push((w, costs[w]));
+        champions.push((w, costs[w], None));
+    }
+    // re-ranking: the best `post_rerank` distinct candidates of each
+    // evolution run again on `post_rerank_runs` fresh training runs, and
+    // the lowest of those costs picks the champion (the lowest of hundreds
+    // of 30-run means is biased low by the noise: the winner's curse)
+    if cfg.post_rerank > 0 {
+        let (k, rr) = (cfg.post_rerank as usize, cfg.post_rerank_runs);
+        let mut rgenomes = Vec::new();
+        let mut rplan = RunPlan { runs: Vec::new() };
+        let mut picks: Vec<Vec<usize>> = Vec::new();
+        for e in active.clone() {
+            let slot = &slots[e];
+            let mut order: Vec<usize> = (0..slot.len()).collect();
+            order.sort_by(|&a, &b| {
+                comp[slot[a]][0]
+                    .total_cmp(&comp[slot[b]][0])
+                    .then(a.cmp(&b))
+            });
+            let mut seen = std::collections::HashSet::new();
+            let pick: Vec<usize> = order
+                .into_iter()
+                .filter(|&w| seen.insert(slot[w]))
+                .take(k)
+                .collect();
+            let g0 = rgenomes.len();
+            rgenomes.extend(pick.iter().map(|&w| genomes[slot[w]].clone()));
+            rplan.extend(plan_for(
+                cfg.crn,
+                rng::derive_key(evo_key(cfg, e as u32), TAG_RERANK),
+                g0 as u32,
+                pick.len() as u32,
+                &scen,
+                rr,
+                StartMode::Random,
+                &ev.setup().robot,
+                e * k * rr as usize,
+            ));
+            picks.push(pick);
+        }
+        let total_rerank = rplan.len();
+        let mut between = |done: usize, _: usize| {
+            progress(post_done + done, post_done + total_rerank + test_total);
+            !stop.load(Ordering::SeqCst)
+        };
+        let rres = eval::evaluate_in_chunks(ev, &rgenomes, &rplan, eval::CHUNK_RUNS, &mut between)?
+            .ok_or_else(interrupted)?;
+        post_done += rres.len();
+        let rcomp = per_genome(&rres, &rplan, rgenomes.len());
+        let mut g0 = 0;
+        for (i, pick) in picks.iter().enumerate() {
+            let costs: Vec<f64> = (0..pick.len()).map(|j| rcomp[g0 + j][0]).collect();
+            let j = ga::best_index(&costs);
+            let w = pick[j];
+            champions[i] = (w, comp[slots[active.start + i][w]][0], Some(costs[j]));
+            g0 += pick.len();
+        }
     }
     // test: every champion, random starts and inside the plume, one batch
     let champ_genomes = genomes_of(
         state.evolutions[active.clone()]
             .iter()
             .zip(&champions)
-            .map(|(st, &(w, _))| &st.bests[w].genes),
+            .map(|(st, &(w, _, _))| &st.bests[w].genes),
     )?;
     let mut tplan = RunPlan { runs: Vec::new() };
     let per = cfg.test_runs as usize;
@@ -641,7 +706,7 @@ pub fn post_and_test_of(
         }
     }
     let mut between = |done: usize, _: usize| {
-        progress(post_done + done, total_runs);
+        progress(post_done + done, post_done + test_total);
         !stop.load(Ordering::SeqCst)
     };
     let tres =
@@ -652,7 +717,7 @@ pub fn post_and_test_of(
         .enumerate()
         .map(|(i, st)| {
             let e = active.start + i;
-            let (w, c) = champions[i];
+            let (w, c, sel) = champions[i];
             let base = i * 2 * per;
             EvoResult {
                 evolution: e as u32,
@@ -660,6 +725,7 @@ pub fn post_and_test_of(
                 champion_generation: st.bests[w].generation,
                 post_cost_mean: c,
                 post_runs: cfg.post_runs,
+                selection_cost_mean: sel,
                 test_random: eval::summarize(&tres[base..base + per]),
                 test_plume: eval::summarize(&tres[base + per..base + 2 * per]),
             }

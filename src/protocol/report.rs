@@ -195,11 +195,13 @@ pub struct Timing {
     pub post_and_test: f64,
 }
 
-/// The evolution with the lowest post-evaluation cost (the first of equals).
+/// The evolution with the lowest selection cost (the first of equals): the
+/// re-ranked cost where re-ranking ran, else the post-evaluation cost.
 pub fn best_evolution(res: &[EvoResult]) -> usize {
+    let cost = |r: &EvoResult| r.selection_cost_mean.unwrap_or(r.post_cost_mean);
     let mut b = 0;
     for (i, r) in res.iter().enumerate() {
-        if r.post_cost_mean < res[b].post_cost_mean {
+        if cost(r) < cost(&res[b]) {
             b = i;
         }
     }

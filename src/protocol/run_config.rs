@@ -25,6 +25,15 @@ pub struct RunConfig {
     pub runs: u32,
     /// Post-evaluation runs of each generation's best.
     pub post_runs: u32,
+    /// Re-ranking after post-evaluation: the best `post_rerank` distinct
+    /// candidates of each evolution run again on `post_rerank_runs` fresh
+    /// training runs, and the lowest of those costs picks the champion.
+    /// 0: the paper's rule (the lowest post-evaluation cost), as in every
+    /// run made before the option existed.
+    #[serde(default)]
+    pub post_rerank: u32,
+    #[serde(default = "default_rerank_runs")]
+    pub post_rerank_runs: u32,
     /// Test runs of the champion, from random starts and from inside the plume.
     pub test_runs: u32,
     /// Checkpoint every this many generations.
@@ -46,6 +55,10 @@ pub struct RunConfig {
     pub preset: Preset,
 }
 
+fn default_rerank_runs() -> u32 {
+    DEFAULTS.post_rerank_runs
+}
+
 /// A config file: any subset of the fields.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -54,6 +67,8 @@ pub struct RunConfigFile {
     pub evolutions: Option<u32>,
     pub runs: Option<u32>,
     pub post_runs: Option<u32>,
+    pub post_rerank: Option<u32>,
+    pub post_rerank_runs: Option<u32>,
     pub test_runs: Option<u32>,
     pub checkpoint_every: Option<u32>,
     pub backend: Option<BackendChoice>,
@@ -97,6 +112,10 @@ pub struct Overrides {
     pub topology: Option<Topology>,
     #[arg(long, help = with_default("Post-evaluation runs of every generation's best", DEFAULTS.post_runs))]
     pub post_runs: Option<u32>,
+    #[arg(long, value_name = "K", help = with_default("After post-evaluation, re-run the K best candidates of each evolution on --post-rerank-runs fresh training runs and pick the champion by that cost (0: the paper's rule, the lowest post-evaluation cost)", DEFAULTS.post_rerank))]
+    pub post_rerank: Option<u32>,
+    #[arg(long, value_name = "R", help = with_default("Fresh training runs per re-ranked candidate", DEFAULTS.post_rerank_runs))]
+    pub post_rerank_runs: Option<u32>,
     #[arg(long, help = with_default("Test runs of the champion, from random starts and from inside the plume, each", DEFAULTS.test_runs))]
     pub test_runs: Option<u32>,
     #[arg(long, help = with_default("Checkpoint every K generations", DEFAULTS.checkpoint_every))]
@@ -157,6 +176,8 @@ pub struct Defaults {
     pub evolutions: u32,
     pub runs: u32,
     pub post_runs: u32,
+    pub post_rerank: u32,
+    pub post_rerank_runs: u32,
     pub test_runs: u32,
     pub checkpoint_every: u32,
     pub backend: BackendChoice,
@@ -168,6 +189,8 @@ pub const DEFAULTS: Defaults = Defaults {
     evolutions: 1,
     runs: 6,
     post_runs: 30,
+    post_rerank: 10,
+    post_rerank_runs: 300,
     test_runs: 1000,
     checkpoint_every: 10,
     backend: BackendChoice::Auto,
@@ -179,6 +202,7 @@ pub const DEFAULTS: Defaults = Defaults {
 pub enum Legacy {
     Bool(bool),
     Str(&'static str),
+    Int(i64),
 }
 
 /// Keys added to a run's configuration after its first version, with the
@@ -187,8 +211,9 @@ pub enum Legacy {
 /// One table for both files ([`fill_legacy_keys`] for config.toml,
 /// [`fill_legacy_json`] for the checkpoint); a key inside a table
 /// (`ga.variant`) is filled only where that table exists.
-pub const LEGACY_DEFAULTS: [(&str, Legacy); 4] = [
+pub const LEGACY_DEFAULTS: [(&str, Legacy); 5] = [
     ("crn", Legacy::Bool(false)),
+    ("post_rerank", Legacy::Int(0)),
     ("ga.variant", Legacy::Str("paper-text")),
     ("ga.selection", Legacy::Str("roulette")),
     // every run before the field model existed had filament plumes
@@ -218,6 +243,7 @@ pub fn fill_legacy_keys(doc: &mut toml::Table) {
                 t.entry(*last).or_insert(match v {
                     Legacy::Bool(b) => toml::Value::Boolean(b),
                     Legacy::Str(s) => toml::Value::String(s.into()),
+                    Legacy::Int(i) => toml::Value::Integer(i),
                 });
             }
             [first, rest @ ..] => {
@@ -245,6 +271,7 @@ pub fn fill_legacy_json(config: &mut serde_json::Value) {
                 o.entry(*last).or_insert(match v {
                     Legacy::Bool(b) => b.into(),
                     Legacy::Str(s) => s.into(),
+                    Legacy::Int(i) => i.into(),
                 });
             }
             [first, rest @ ..] => {
@@ -335,6 +362,11 @@ impl RunConfig {
                 .unwrap_or(d.evolutions),
             runs: o.runs.or(f.runs).unwrap_or(d.runs),
             post_runs: o.post_runs.or(f.post_runs).unwrap_or(d.post_runs),
+            post_rerank: o.post_rerank.or(f.post_rerank).unwrap_or(d.post_rerank),
+            post_rerank_runs: o
+                .post_rerank_runs
+                .or(f.post_rerank_runs)
+                .unwrap_or(d.post_rerank_runs),
             test_runs: o.test_runs.or(f.test_runs).unwrap_or(d.test_runs),
             checkpoint_every: o
                 .checkpoint_every
@@ -356,6 +388,7 @@ impl RunConfig {
             ("runs", self.runs),
             ("evolutions", self.evolutions),
             ("post_runs", self.post_runs),
+            ("post_rerank_runs", self.post_rerank_runs),
             ("test_runs", self.test_runs),
             ("checkpoint_every", self.checkpoint_every),
         ] {
@@ -389,7 +422,9 @@ impl RunConfig {
         let history = e * self.ga.generations as f64 * g * 4.0;
         let batch = e * pop * self.runs as f64 * crate::resources::PER_RUN_BYTES as f64;
         let post = e
-            * (self.ga.generations as f64 * self.post_runs as f64 + 2.0 * self.test_runs as f64)
+            * (self.ga.generations as f64 * self.post_runs as f64
+                + self.post_rerank as f64 * self.post_rerank_runs as f64
+                + 2.0 * self.test_runs as f64)
             * crate::resources::PER_RUN_BYTES as f64;
         let scen = 4.0 * crate::resources::scenario_bytes(&self.preset.plume) as f64;
         (scen + genomes + history + batch.max(post)) as u64

@@ -508,3 +508,58 @@ fn off_a_terminal_a_line_at_least_every_five_seconds() {
         assert!(*g <= 5.0, "{g:.2} s between two progress lines: {gaps:?}");
     }
 }
+
+/// Re-ranking: `--post-rerank 0` is the paper's rule (no selection cost),
+/// `--post-rerank 1` re-runs the paper's champion only (the same champion,
+/// now with its cost on fresh runs), and a larger K picks among the K best
+/// post-evaluated candidates (never one with a lower post-evaluation cost
+/// than the paper's champion, which has the lowest). A run folder whose
+/// config.toml predates the option resumes with the paper's rule.
+#[test]
+fn post_rerank_picks_among_the_best_post_evaluated() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let cfg = small_config(tmp.path(), 6, 2);
+    let results = |name: &str, extra: &[&str]| -> serde_json::Value {
+        let out = tmp.path().join(name);
+        ok(&evolve(&cfg, &out, &cache, extra));
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
+    };
+    let paper = results("k0", &["--post-rerank", "0"]);
+    let one = results("k1", &["--post-rerank", "1", "--post-rerank-runs", "9"]);
+    let four = results("k4", &["--post-rerank", "4", "--post-rerank-runs", "9"]);
+    let cfg_text = std::fs::read_to_string(tmp.path().join("k4/config.toml")).unwrap();
+    assert!(cfg_text.contains("post_rerank = 4") && cfg_text.contains("post_rerank_runs = 9"));
+    for e in 0..2 {
+        let (p, o, f) = (
+            &paper["evolutions"][e],
+            &one["evolutions"][e],
+            &four["evolutions"][e],
+        );
+        assert!(p.get("selection_cost_mean").is_none(), "{p}");
+        assert_eq!(o["champion_generation"], p["champion_generation"]);
+        assert_eq!(o["post_cost_mean"], p["post_cost_mean"]);
+        assert!(o["selection_cost_mean"].as_f64().unwrap().is_finite());
+        assert!(f["post_cost_mean"].as_f64().unwrap() >= p["post_cost_mean"].as_f64().unwrap());
+        assert!(f["selection_cost_mean"].as_f64().unwrap().is_finite());
+    }
+    // a config.toml written before the option: the paper's rule on resume
+    let out = tmp.path().join("k4");
+    let text = cfg_text
+        .lines()
+        .filter(|l| !l.starts_with("post_rerank"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let legacy = tmp.path().join("legacy.toml");
+    std::fs::write(&legacy, &text).unwrap();
+    let c = RunConfig::from_run_file(&legacy).unwrap();
+    assert_eq!(c.post_rerank, Some(0));
+    let c = RunConfig::from_file(&legacy).unwrap();
+    assert_eq!(
+        c.post_rerank, None,
+        "a --config file without it takes the default"
+    );
+    let resolved = RunConfig::resolve(Some(c), &Overrides::default()).unwrap();
+    assert_eq!(resolved.post_rerank, 10);
+    assert!(out.join("results.json").exists());
+}
