@@ -483,6 +483,7 @@ mod tests {
             champion_generation: 1,
             post_cost_mean: -1.0,
             post_runs: 1,
+            selection_cost_mean: None,
             test_random: s.clone(),
             test_plume: s,
         };
