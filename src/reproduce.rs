@@ -128,6 +128,9 @@ pub struct EvolutionRow {
     pub balance: cost::Balance,
     /// Mean cost of the champion's post-evaluation (training scenarios).
     pub post_cost_mean: f64,
+    /// Its cost on the re-ranking's fresh training runs, where re-ranking
+    /// chose it (`--post-rerank`).
+    pub selection_cost_mean: Option<f64>,
     pub plume_c_mean_mean: f64,
 }
 
@@ -563,6 +566,7 @@ fn one_preset(
                 p_passed: e.test_random.p_passed,
                 balance: e.test_random.balance(&preset.cost),
                 post_cost_mean: e.post_cost_mean,
+                selection_cost_mean: e.selection_cost_mean,
                 plume_c_mean_mean: e.test_plume.c_mean_mean,
             })
             .collect(),
@@ -747,15 +751,16 @@ pub fn balance_markdown(kind: PresetKind, r: &PresetReport) -> String {
     let mut s = String::from(
         "\nCost balance (Eq. 12, test scenario, random starts; terms in cost points, they add up to C): \
          `c` is the mean reading over a run, `passed` the share of runs that came within 6 m, \
-         `post C` the champion's mean cost in post-evaluation on the training scenarios.\n\n\
-         | evolution | C | d_T | -2 c | -50 passed | -50 P | -150 I/H | c | passed | P | I/H | post C | c, plume starts |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         `post C` the champion's mean cost in post-evaluation on the training scenarios, \
+         `rerank C` its cost on the fresh training runs of the re-ranking that chose it.\n\n\
+         | evolution | C | d_T | -2 c | -50 passed | -50 P | -150 I/H | c | passed | P | I/H | post C | rerank C | c, plume starts |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for e in &r.evolutions {
         let b = &e.balance;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             e.evolution,
             f2(e.cost_mean),
             f2(b.distance),
@@ -768,6 +773,7 @@ pub fn balance_markdown(kind: PresetKind, r: &PresetReport) -> String {
             f3(e.p_within_6m),
             f3(e.mi_norm_mean),
             f2(e.post_cost_mean),
+            f2(e.selection_cost_mean.unwrap_or(f64::NAN)),
             f2(e.plume_c_mean_mean),
         );
     }
