@@ -18,14 +18,14 @@ fn scenario(preset: &str, seed: u64, frames: u32) -> Scenario {
 }
 
 /// The sensed fraction of the plume area over 600 frames (measured: field
-/// low 0.28, high 0.026; filaments low 0.24, high 0.017; paper 0.220 and
+/// low 0.33, high 0.026; filaments low 0.24, high 0.017; paper 0.220 and
 /// 0.0199 "of the environment", see docs/CALIBRATION.md for the reading).
 #[test]
 fn calibration_sensed_fraction() {
     for model in MODELS {
         for (preset, seed, thr, lo, hi) in [
-            ("low", 101, 0u8, 0.16, 0.33),
-            ("low", 102, 0, 0.16, 0.33),
+            ("low", 101, 0u8, 0.16, 0.36),
+            ("low", 102, 0, 0.16, 0.36),
             ("high", 201, 20, 0.01, 0.03),
             ("high", 202, 20, 0.01, 0.03),
         ] {
@@ -40,18 +40,31 @@ fn calibration_sensed_fraction() {
     }
 }
 
-/// Paper Table 1 implies a mean reading of about 40-60 where a robot stays
-/// within 6 m of the source (the low preset, C_thr 0). The field model's
-/// low preset holds that over the whole 6 m disk (measured over 2400 frames
-/// of seeds 301-308: 42.0 +- 1.2); the filament model only over its
-/// downwind half (43 there, 24 over the disk).
+/// Paper Table 1, inverted through Eq. 12, implies that its low champions
+/// sensed a mean concentration of about 40 over a run (11-43), most of
+/// which they spent parked near the source: where the field model's low
+/// preset is read best within 6 m of the source, a parked robot reads
+/// 55-100 on average (seeds 301-308 over 2400 frames: 75.9; before the
+/// re-calibration about 195, saturated half the time, and the champions
+/// sensed c ~130), and the disk as a whole much less (14 here). The
+/// filament model: 40-60 over the downwind half (43 there, 24 over the disk).
 #[test]
 fn calibration_low_near_source() {
     let s = scenario("low", 104, 600);
     let n = stats::near(&s, 0, 6.0);
     eprintln!("field low seed 104, 600 frames, within 6 m: {n:?}");
     assert!(
-        (35.0..=60.0).contains(&n.mean_reading),
+        (55.0..=100.0).contains(&n.peak_mean_reading),
+        "best spot's mean reading within 6 m {}",
+        n.peak_mean_reading
+    );
+    assert!(
+        n.peak_offset_m[0] >= 0.0 && n.peak_offset_m[0] <= 4.0,
+        "the best spot lies just downwind of the source: {:?}",
+        n.peak_offset_m
+    );
+    assert!(
+        (8.0..=25.0).contains(&n.mean_reading),
         "mean reading within 6 m {}",
         n.mean_reading
     );
