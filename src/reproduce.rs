@@ -471,7 +471,16 @@ fn one_preset(
     let spec = RunPlan::round_robin(akey, 0, 1, &[0], 1, StartMode::Random, &setup.robot).runs[0];
     let mut ctrl = subject.controller(&setup);
     let (res, steps) = run_one(&setup, &spec, ctrl.as_mut(), &Env::standard(), true);
-    trace::write(&tdir, &setup, &spec, subject.kind(), &res, &steps, &label)?;
+    trace::write(
+        &tdir,
+        &setup,
+        &spec,
+        subject.kind(),
+        &res,
+        &steps,
+        &label,
+        None,
+    )?;
     // wind angle
     let wdir = adir.join("wind-angle");
     std::fs::create_dir_all(&wdir).map_err(|e| Error::io(&wdir, e))?;
@@ -490,7 +499,7 @@ fn one_preset(
         &wdir,
         &w,
         &format!("{label}: wind angle during plume search"),
-        Some(p.wind_angle_deg),
+        Some((p.wind_angle_deg, p.analyses.wind_angle_sd_deg)),
     )?;
     // generalisation map on the toroid
     let gdir = adir.join("grid");

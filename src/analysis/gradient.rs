@@ -3,15 +3,18 @@
 //! than 0.01 m/s, the up-gradient direction psi'_c of the concentration
 //! frame at its position (central differences over +-`h` m of the raw
 //! frame) relative to the heading: psi_c = psi'_c - psi in (-180, 180] deg.
-//! 0 deg = following the gradient. Paper (low): a peak at ~80-110 deg.
+//! 0 deg = following the gradient. Paper (low): a peak at ~80-110 deg;
+//! (high, Fig. 19, "over the entire run"): close to uniform. Both samples
+//! are kept: the steps in odor and every step of the run.
 
 use std::path::Path;
 
 use serde::Serialize;
 
-use super::{angle_histogram, circular_stats_deg, finite, histogram_csv, wrap_pi, write_json};
+use super::{angle_histogram, circular_stats_deg, finite, wrap_pi, write_json};
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
+use crate::figures::{HistSample, PALETTE};
 use crate::strategies::{run_all, Env, MakeController};
 
 #[derive(Clone, Debug)]
@@ -26,29 +29,78 @@ pub struct GradientOpts {
     pub scenarios: Vec<u32>,
 }
 
-#[derive(Clone, Debug, Serialize)]
-pub struct Gradient {
+/// One sample of psi_c.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct GradientSample {
     /// Circular mean of psi_c (deg).
     pub mean_deg: Option<f64>,
     pub std_deg: Option<f64>,
+    /// Mean resultant length R of psi_c (0: uniform, 1: one direction).
+    pub resultant_length: Option<f64>,
     /// Fraction of samples within +-45 deg of up-gradient.
     pub frac_within_45deg: Option<f64>,
     /// Fraction within 90 +- 45 deg of it on either side (isoline following).
     pub frac_perpendicular: Option<f64>,
+    /// Centre of the fullest bin of |psi_c| in 10 deg bins over [0, 180]
+    /// (paper Fig. 9, low: a peak at ~80-110 deg).
+    pub peak_abs_deg: Option<f64>,
     pub samples: usize,
+    pub counts: Vec<f64>,
+}
+
+/// The paper's two histograms: over the steps in odor (Fig. 9's reading of
+/// "at each location of its trajectory", as before) and over the entire
+/// run (Fig. 19: every step at v > 0.01 m/s where the raw frame's gradient
+/// is not zero, whether or not the robot senses odor there).
+#[derive(Clone, Debug, Serialize)]
+pub struct Gradient {
+    /// The in-odor sample (its keys at the top level).
+    #[serde(flatten)]
+    pub in_odor: GradientSample,
+    pub entire_run: GradientSample,
     pub runs: u32,
     pub bin_deg: f64,
-    pub counts: Vec<f64>,
+}
+
+fn sample(angles: &[f64], bins: usize) -> GradientSample {
+    let (m, sd) = circular_stats_deg(angles);
+    let n = angles.len().max(1) as f64;
+    let frac = |f: &dyn Fn(f64) -> bool| {
+        (!angles.is_empty())
+            .then(|| angles.iter().filter(|a| f(a.abs().to_degrees())).count() as f64 / n)
+    };
+    let mut abs = [0usize; 18];
+    for a in angles {
+        abs[((a.abs().to_degrees() / 10.0) as usize).min(17)] += 1;
+    }
+    let peak = (!angles.is_empty()).then(|| {
+        let (i, _) = abs
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(&a.0)))
+            .expect("18 bins");
+        10.0 * i as f64 + 5.0
+    });
+    GradientSample {
+        mean_deg: finite(m),
+        std_deg: finite(sd),
+        resultant_length: finite(sd).map(|s| (-(s.to_radians().powi(2)) / 2.0).exp()),
+        frac_within_45deg: frac(&|d| d <= 45.0),
+        frac_perpendicular: frac(&|d| (45.0..=135.0).contains(&d)),
+        peak_abs_deg: peak,
+        samples: angles.len(),
+        counts: angle_histogram(angles, bins),
+    }
 }
 
 pub fn gradient(setup: &EvalSetup, make: MakeController, o: &GradientOpts) -> Gradient {
     let plan = RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot);
     let runs = run_all(setup, &plan.runs, make, &Env::standard(), true);
-    let mut angles = Vec::new();
+    let (mut odor, mut all) = (Vec::new(), Vec::new());
     for ((_, steps), spec) in runs.iter().zip(&plan.runs) {
         let scen = &setup.scenarios[spec.scenario as usize];
         for (k, s) in steps.iter().enumerate() {
-            if s.c <= 0.0 || s.v <= 0.01 {
+            if s.v <= 0.01 {
                 continue;
             }
             let c = |x: f32, y: f32| scen.conc_at(k as u32, x, y) as f64;
@@ -57,47 +109,62 @@ pub fn gradient(setup: &EvalSetup, make: MakeController, o: &GradientOpts) -> Gr
             if gx == 0.0 && gy == 0.0 {
                 continue;
             }
-            angles.push(wrap_pi(gy.atan2(gx) - s.psi as f64));
+            let a = wrap_pi(gy.atan2(gx) - s.psi as f64);
+            all.push(a);
+            if s.c > 0.0 {
+                odor.push(a);
+            }
         }
     }
-    let (m, sd) = circular_stats_deg(&angles);
-    let n = angles.len().max(1) as f64;
-    let frac = |f: &dyn Fn(f64) -> bool| {
-        (!angles.is_empty())
-            .then(|| angles.iter().filter(|a| f(a.abs().to_degrees())).count() as f64 / n)
-    };
     Gradient {
-        mean_deg: finite(m),
-        std_deg: finite(sd),
-        frac_within_45deg: frac(&|d| d <= 45.0),
-        frac_perpendicular: frac(&|d| (45.0..=135.0).contains(&d)),
-        samples: angles.len(),
+        in_odor: sample(&odor, o.bins),
+        entire_run: sample(&all, o.bins),
         runs: o.runs,
         bin_deg: 360.0 / o.bins as f64,
-        counts: angle_histogram(&angles, o.bins),
     }
 }
 
-/// `gradient.png`, `gradient.csv`, `gradient.json` in `dir`.
+/// `gradient.png` (both samples as fractions), `gradient.csv` (counts of
+/// both), `gradient.json` in `dir`.
 pub fn write(dir: &Path, r: &Gradient, title: &str) -> Result<()> {
-    let marks: Vec<(f64, String)> = r
-        .mean_deg
-        .map(|m| (m, format!("circular mean {m:.1} deg")))
-        .into_iter()
-        .collect();
-    crate::figures::histogram(
+    let mut marks = Vec::new();
+    if let Some(m) = r.in_odor.mean_deg {
+        marks.push((m, format!("circular mean in odor {m:.1} deg")));
+    }
+    if let Some(m) = r.entire_run.mean_deg {
+        marks.push((m, format!("circular mean, entire run {m:.1} deg")));
+    }
+    crate::figures::overlaid_histograms(
         title,
         "up-gradient direction relative to heading (deg; 0 = following the gradient)",
-        "samples (steps in odor, v > 0.01 m/s)",
         -180.0,
         r.bin_deg,
-        &r.counts,
+        &[
+            HistSample {
+                label: format!("steps in odor ({})", r.in_odor.samples),
+                color: PALETTE[0],
+                counts: r.in_odor.counts.clone(),
+            },
+            HistSample {
+                label: format!("entire run ({} steps, v > 0.01 m/s)", r.entire_run.samples),
+                color: PALETTE[1],
+                counts: r.entire_run.counts.clone(),
+            },
+        ],
         &marks,
         &dir.join("gradient.png"),
     )?;
-    crate::io::write_atomic(
-        &dir.join("gradient.csv"),
-        histogram_csv(&r.counts).as_bytes(),
-    )?;
+    let mut csv = String::from("bin_lo_deg,bin_hi_deg,count,count_entire_run\n");
+    for (i, (a, b)) in r
+        .in_odor
+        .counts
+        .iter()
+        .zip(&r.entire_run.counts)
+        .enumerate()
+    {
+        let lo = -180.0 + r.bin_deg * i as f64;
+        csv.push_str(&format!("{lo},{},{a},{b}\n", lo + r.bin_deg));
+    }
+    crate::io::write_atomic(&dir.join("gradient.csv"), csv.as_bytes())?;
     write_json(&dir.join("gradient.json"), r)
 }

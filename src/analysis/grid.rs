@@ -1,7 +1,13 @@
-//! Generalisation maps: runs from the centre of every `cell` x `cell` m
-//! cell of the plume area (`runs_per_cell` runs each, random headings), on
-//! the random toroid or with the plume alone in an infinite world; the map
-//! of P(d_T <= 6 m) per start cell.
+//! Generalisation maps (paper Figs. 7, 18): runs from the centre of every
+//! `cell` x `cell` m cell of the plume area (`runs_per_cell` runs each,
+//! random headings), on the random toroid or with the plume alone in an
+//! infinite world. Three maps: P(d_T <= 6 m) per start cell, the final
+//! distance d_T (the paper's left panels: white 0 to black at the largest
+//! d_T; paper low: 13.8 m on the toroid, 484 m in the infinite world; high
+//! 52 m) and each start's class (the paper's right panels): ends at the
+//! source (white), passes within 6 m but does not end there (grey), never
+//! passes (black); paper low toroid: all but 2 of the 6400 starts end at
+//! the source.
 
 use std::path::Path;
 
@@ -34,8 +40,21 @@ pub struct GridCell {
     pub x: f32,
     pub y: f32,
     pub p_within_6m: f64,
+    /// Fraction of the cell's runs that came within 6 m at some time
+    /// (ended runs included).
+    pub p_passed: f64,
     #[serde(rename = "d_T_mean")]
     pub d_t_mean: f64,
+    #[serde(rename = "d_T_max")]
+    pub d_t_max: f64,
+}
+
+impl GridCell {
+    /// The cell's class value: 1 ends at the source, 0.5 passes within
+    /// 6 m without ending there, 0 never passes (the mean over its runs).
+    pub fn class(&self) -> f64 {
+        0.5 * (self.p_within_6m + self.p_passed)
+    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -46,6 +65,14 @@ pub struct Grid {
     pub n: usize,
     /// Mean of P(d_T <= 6 m) over the cells.
     pub p_mean: f64,
+    /// Runs that end within 6 m, that pass within 6 m without ending there,
+    /// that never pass.
+    pub ends: usize,
+    pub passes_only: usize,
+    pub never: usize,
+    /// The largest final distance of any run (m).
+    #[serde(rename = "d_T_max")]
+    pub d_t_max: f64,
     pub cells: Vec<GridCell>,
 }
 
@@ -90,56 +117,101 @@ pub fn grid(setup: &EvalSetup, make: MakeController, o: &GridOpts) -> Result<Gri
             x: sp[0].x0,
             y: sp[0].y0,
             p_within_6m: rs.iter().filter(|x| x.0.ended).count() as f64 / r as f64,
+            p_passed: rs.iter().filter(|x| x.0.passed).count() as f64 / r as f64,
             d_t_mean: rs.iter().map(|x| x.0.d_t).sum::<f64>() / r as f64,
+            d_t_max: rs.iter().map(|x| x.0.d_t).fold(0.0, f64::max),
         })
         .collect();
     let p_mean = cells.iter().map(|c| c.p_within_6m).sum::<f64>() / cells.len() as f64;
+    let ends = res.iter().filter(|x| x.0.ended).count();
+    let passed = res.iter().filter(|x| x.0.passed).count();
     Ok(Grid {
         world: o.world,
         cell_m: o.cell,
         runs_per_cell: o.runs_per_cell,
         n,
         p_mean,
+        ends,
+        passes_only: passed - ends,
+        never: res.len() - passed,
+        d_t_max: res.iter().map(|x| x.0.d_t).fold(0.0, f64::max),
         cells,
     })
 }
 
-/// `grid.png`, `grid.csv`, `grid.json` in `dir`.
+/// `grid.png` (P per start cell), `grid_d_T.png` (mean d_T per cell, white
+/// 0 to black at the largest), `grid_class.png` (ends / passes / never),
+/// `grid.csv`, `grid.json` in `dir`; `title` names the controller and world.
 pub fn write(dir: &Path, g: &Grid, setup: &EvalSetup, title: &str) -> Result<()> {
-    let mut csv = String::from("x,y,p_within_6m,d_T_mean\n");
+    let mut csv = String::from("x,y,p_within_6m,p_passed,class,d_T_mean,d_T_max\n");
     for c in &g.cells {
         csv.push_str(&format!(
-            "{},{},{},{}\n",
-            c.x, c.y, c.p_within_6m, c.d_t_mean
+            "{},{},{},{},{},{},{}\n",
+            c.x,
+            c.y,
+            c.p_within_6m,
+            c.p_passed,
+            c.class(),
+            c.d_t_mean,
+            c.d_t_max
         ));
     }
     crate::io::write_atomic(&dir.join("grid.csv"), csv.as_bytes())?;
     write_json(&dir.join("grid.json"), g)?;
     let info = &setup.scenarios[0].info;
-    let values: Vec<f64> = g.cells.iter().map(|c| c.p_within_6m).collect();
-    figures::map(
-        &Map {
-            title: format!("{title} (mean {:.3})", g.p_mean),
-            extent: [0.0, info.area as f64, 0.0, info.area as f64],
-            raster: Some(Raster {
-                nx: g.n,
-                ny: g.n,
-                x0: 0.0,
-                y0: 0.0,
-                cell: g.cell_m as f64,
-                values: &values,
-                vmin: 0.0,
-                vmax: 1.0,
-                label: "P(d_T <= 6 m) from this start cell".into(),
-                cmap: Colormap::Viridis,
-            }),
-            paths: vec![],
-            dots: vec![],
-            source: [info.source[0] as f64, info.source[1] as f64],
-            radius: setup.robot.near_radius as f64,
-            wind: [1.0, 0.0],
-            area: info.area as f64,
-        },
-        &dir.join("grid.png"),
+    let runs = g.ends + g.passes_only + g.never;
+    let panel = |file: &str, what: String, values: Vec<f64>, vmax: f64, label: String, cmap| {
+        figures::map(
+            &Map {
+                title: format!("{title}: {what}"),
+                extent: [0.0, info.area as f64, 0.0, info.area as f64],
+                raster: Some(Raster {
+                    nx: g.n,
+                    ny: g.n,
+                    x0: 0.0,
+                    y0: 0.0,
+                    cell: g.cell_m as f64,
+                    values: &values,
+                    vmin: 0.0,
+                    vmax,
+                    label,
+                    cmap,
+                }),
+                paths: vec![],
+                dots: vec![],
+                source: [info.source[0] as f64, info.source[1] as f64],
+                radius: setup.robot.near_radius as f64,
+                wind: [1.0, 0.0],
+                area: info.area as f64,
+            },
+            &dir.join(file),
+        )
+    };
+    panel(
+        "grid.png",
+        format!("P(d_T <= 6 m) per start (mean {:.3})", g.p_mean),
+        g.cells.iter().map(|c| c.p_within_6m).collect(),
+        1.0,
+        "P(d_T <= 6 m) from this start cell".into(),
+        Colormap::Viridis,
+    )?;
+    panel(
+        "grid_d_T.png",
+        format!("final distance (max {:.1} m)", g.d_t_max),
+        g.cells.iter().map(|c| c.d_t_mean).collect(),
+        g.d_t_max.max(1e-9),
+        "mean d_T from this start cell (m)".into(),
+        Colormap::GreyReversed,
+    )?;
+    panel(
+        "grid_class.png",
+        format!(
+            "{} of {runs} end at the source, {} pass only, {} never pass",
+            g.ends, g.passes_only, g.never
+        ),
+        g.cells.iter().map(GridCell::class).collect(),
+        1.0,
+        "ends at source 1, passes within 6 m 0.5, never 0".into(),
+        Colormap::Grey,
     )
 }

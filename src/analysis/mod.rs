@@ -10,14 +10,31 @@
 //! * [`wind_angle`] — heading relative to the wind without odor (Fig. 8).
 //! * [`gradient`] — heading relative to the concentration gradient (Figs. 9, 19).
 //! * [`grid`] — generalisation map: P(d_T <= 6 m) per start cell.
+//! * [`typical`] — the stated rule that picks the typical successful run
+//!   and the pool of successful runs the single-run tests also use.
 //! * [`replace`] — sensory inputs replaced on a shadow network (3.2.3, 4.2.3).
-//! * [`puffs`] — artificial puffs without a plume (Fig. 21).
+//! * [`interval_replace`] — the same for a time interval only (3.3, 4.2.3).
+//! * [`puffs`] — artificial puffs without a plume: at fixed times (Fig. 20)
+//!   and around an artificial source (Fig. 21).
+//! * [`correlations`] — inputs against outputs at the same step (3.2.2).
+//! * [`static_plume`] — runs on a plume held still (Fig. 10).
+//! * [`o4_hist`] — o4 inside and outside 6 m of the source (Figs. 15, 24).
+//! * [`animate`] — a run as an animated GIF over the moving plume.
+//! * [`suite`] — every analysis of one champion with the defaults, as
+//!   `gpuevo reproduce` runs them, and the numbers the paper check reads.
 
+pub mod animate;
+pub mod correlations;
 pub mod gradient;
 pub mod grid;
+pub mod interval_replace;
+pub mod o4_hist;
 pub mod puffs;
 pub mod replace;
+pub mod static_plume;
+pub mod suite;
 pub mod trace;
+pub mod typical;
 pub mod wind_angle;
 
 use std::path::Path;
@@ -95,4 +112,18 @@ pub fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
 /// NaN as JSON null.
 pub fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
+}
+
+/// The `q` quantile (0..=1, linear interpolation) of the finite values of
+/// `v`; `None` when there are none.
+pub fn quantile(v: &[f64], q: f64) -> Option<f64> {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return None;
+    }
+    s.sort_by(|a, b| a.total_cmp(b));
+    let x = q.clamp(0.0, 1.0) * (s.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    let j = (i + 1).min(s.len() - 1);
+    Some(s[i] + (s[j] - s[i]) * f)
 }

@@ -20,7 +20,7 @@ use serde::Serialize;
 use super::write_json;
 use crate::ctrnn::Genome;
 use crate::error::Result;
-use crate::eval::{self, EvalSetup, RunPlan, StartMode};
+use crate::eval::{self, EvalSetup, RunPlan, RunSpec, StartMode};
 use crate::figures::{self, Series, PALETTE};
 use crate::rng;
 use crate::strategies::{run_all, Controller, CtrnnController, Env, Replace, ReplaceOn};
@@ -40,7 +40,23 @@ pub enum PaperTest {
 }
 
 impl PaperTest {
-    fn label(self) -> &'static str {
+    /// The three tests, in the paper's order.
+    pub const ALL: [PaperTest; 3] = [
+        PaperTest::S1Baseline,
+        PaperTest::S2Low,
+        PaperTest::WindDelayed,
+    ];
+
+    /// The CLI's name of the test.
+    pub fn name(self) -> &'static str {
+        match self {
+            PaperTest::S1Baseline => "s1-baseline",
+            PaperTest::S2Low => "s2-low",
+            PaperTest::WindDelayed => "wind-delayed",
+        }
+    }
+
+    pub fn label(self) -> &'static str {
         match self {
             PaperTest::S1Baseline => "s1 = -1 where s1 < 1.5",
             PaperTest::S2Low => "s2 = -1",
@@ -48,7 +64,7 @@ impl PaperTest {
         }
     }
 
-    fn replace(self) -> Replace {
+    pub fn replace(self) -> Replace {
         match self {
             PaperTest::S1Baseline => Replace::Below {
                 input: 0,
@@ -78,6 +94,8 @@ pub enum With {
     Constant(f32),
     /// One of the paper's tests (the inputs it names; `inputs` is unused).
     Paper(PaperTest),
+    /// The paper's three tests, one row each (`inputs` is unused).
+    Papers,
 }
 
 #[derive(Clone, Debug)]
@@ -91,6 +109,10 @@ pub struct ReplaceOpts {
     pub with: With,
     /// Which network sees the replaced inputs.
     pub on: ReplaceOn,
+    /// The runs to replace on (the typical successful run, the pool of
+    /// successes: `analysis::typical`); `None`: `runs` starts of `start`
+    /// cycling through `scenarios`.
+    pub specs: Option<Vec<RunSpec>>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -126,7 +148,13 @@ fn row(input: String, r: &[crate::cost::RunResult]) -> Row {
 }
 
 pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceReport {
-    let plan = RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot);
+    let plan = match &o.specs {
+        Some(specs) => RunPlan {
+            runs: specs.clone(),
+        },
+        None => RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot),
+    };
+    let n_runs = plan.runs.len() as u32;
     let env = Env::standard();
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
     let plain = |_: usize| Box::new(CtrnnController::new(genome, rs, cf)) as Box<dyn Controller>;
@@ -143,7 +171,7 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
             0,
             1,
             &o.scenarios,
-            o.runs,
+            n_runs,
             o.start,
             &setup.robot,
         );
@@ -156,6 +184,11 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
     let mut cases: Vec<Case> = Vec::new();
     match o.with {
         With::Paper(t) => cases.push((t.label().into(), Box::new(move |_| t.replace()))),
+        With::Papers => {
+            for t in PaperTest::ALL {
+                cases.push((t.label().into(), Box::new(move |_| t.replace())));
+            }
+        }
         With::Constant(value) => {
             for &input in &o.inputs {
                 cases.push((
@@ -195,7 +228,7 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
     ReplaceReport {
         with: o.with,
         network: o.on,
-        runs: o.runs,
+        runs: n_runs,
         rows,
         d_t,
     }

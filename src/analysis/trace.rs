@@ -3,13 +3,15 @@
 //! white where o4 >= 0 and black where o4 < 0, the dashed 6 m circle, the
 //! source and the wind), `activations.png` (outputs with psi_dot, hidden
 //! neurons, inputs, concentration over time, stacked as Fig. 26) and
-//! `trace.json` (the run's start and cost components).
+//! `trace.json` (the run's start, cost components, the times it first
+//! smelled odor and first came within 6 m, and how it was chosen).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use serde::Serialize;
 
+use super::typical::Successes;
 use super::write_json;
 use crate::cost::RunResult;
 use crate::ctrnn::N_HID;
@@ -131,9 +133,33 @@ struct Summary<'a> {
     start: [f32; 3],
     steps: usize,
     result: RunResult,
+    /// First reading above 0 and first entry into the near-source circle (s).
+    first_odor_s: Option<f32>,
+    first_near_s: Option<f32>,
+    /// How the run was chosen, when by the typical-run rule.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    typical: Option<Typical<'a>>,
 }
 
-/// Writes the trace's files into `dir`; `label` names the controller in titles.
+#[derive(Serialize)]
+struct Typical<'a> {
+    rule: &'static str,
+    #[serde(flatten)]
+    successes: &'a Successes,
+}
+
+/// The first time a reading is above 0, and the first time the robot is
+/// within `radius` of the source (s).
+pub fn first_times(steps: &[Step], radius: f32) -> (Option<f32>, Option<f32>) {
+    (
+        steps.iter().find(|s| s.c > 0.0).map(|s| s.t),
+        steps.iter().find(|s| s.d <= radius).map(|s| s.t),
+    )
+}
+
+/// Writes the trace's files into `dir`; `label` names the controller in
+/// titles; `typical`: the rule's choice the run is (recorded in trace.json).
+#[allow(clippy::too_many_arguments)]
 pub fn write(
     dir: &Path,
     setup: &EvalSetup,
@@ -142,7 +168,9 @@ pub fn write(
     result: &RunResult,
     steps: &[Step],
     label: &str,
+    typical: Option<&Successes>,
 ) -> Result<()> {
+    let (first_odor_s, first_near_s) = first_times(steps, setup.robot.near_radius);
     let scen = &setup.scenarios[spec.scenario as usize];
     let info = &scen.info;
     crate::io::write_atomic(&dir.join("trace.csv"), csv(steps).as_bytes())?;
@@ -155,6 +183,12 @@ pub fn write(
             start: [spec.x0, spec.y0, spec.psi0],
             steps: steps.len(),
             result: *result,
+            first_odor_s,
+            first_near_s,
+            typical: typical.map(|t| Typical {
+                rule: super::typical::RULE,
+                successes: t,
+            }),
         },
     )?;
     // trajectory over the last frame
@@ -207,7 +241,7 @@ pub fn write(
                     fill: [255, 255, 255],
                     stroke: [255, 255, 255],
                     size: 2,
-                    label: "o4 >= 0 (source here)".into(),
+                    label: "o4 >= 0".into(),
                 },
                 Dots {
                     points: pts(false),

@@ -3,7 +3,8 @@
 //! runs from random starts and headings; the wind direction with respect to
 //! the heading (the signed angle from the heading to upwind, positive: upwind
 //! to the left) is kept for t > `t_min`. Paper: circular mean -51.9 deg
-//! (low), -59.0 deg (high).
+//! with a standard deviation of 5.0 deg (low), -59.0 (+-15.7) deg (high).
+//! [`all_evolutions`] runs the test on every evolution's champion.
 
 use std::path::Path;
 
@@ -54,6 +55,7 @@ pub fn wind_angle(setup: &EvalSetup, make: MakeController, o: &WindAngleOpts) ->
         odor: Odor::Off,
         wind: Some([o.wind, 0.0]),
         world: World::Toroid,
+        frame: None,
     };
     let runs = run_all(setup, &plan.runs, make, &env, true);
     let angles: Vec<f64> = runs
@@ -75,15 +77,16 @@ pub fn wind_angle(setup: &EvalSetup, make: MakeController, o: &WindAngleOpts) ->
     }
 }
 
-/// `wind_angle.png`, `wind_angle.csv`, `wind_angle.json` in `dir`;
-/// `paper_deg` is marked when given.
-pub fn write(dir: &Path, r: &WindAngle, title: &str, paper_deg: Option<f64>) -> Result<()> {
+/// `wind_angle.png`, `wind_angle.csv`, `wind_angle.json` in `dir`; the
+/// paper's (mean, sd) is marked when given.
+pub fn write(dir: &Path, r: &WindAngle, title: &str, paper: Option<(f64, f64)>) -> Result<()> {
     let mut marks = Vec::new();
     if let Some(m) = r.mean_deg {
-        marks.push((m, format!("circular mean {m:.1} deg")));
+        let sd = r.std_deg.map_or("-".into(), |s| format!("{s:.1}"));
+        marks.push((m, format!("circular mean {m:.1} deg (sd {sd})")));
     }
-    if let Some(p) = paper_deg {
-        marks.push((p, format!("paper {p:.1} deg")));
+    if let Some((p, sd)) = paper {
+        marks.push((p, format!("paper {p:.1} deg (sd {sd:.1})")));
     }
     crate::figures::histogram(
         title,
@@ -100,4 +103,133 @@ pub fn write(dir: &Path, r: &WindAngle, title: &str, paper_deg: Option<f64>) -> 
         histogram_csv(&r.counts).as_bytes(),
     )?;
     write_json(&dir.join("wind_angle.json"), r)
+}
+
+/// One evolution's champion in the plume-search test.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EvolutionAngle {
+    pub evolution: u32,
+    pub mean_deg: Option<f64>,
+    pub std_deg: Option<f64>,
+    /// |circular mean| (deg): the side of the wind does not matter to the
+    /// strategy (our robots search on either side; the paper's on the right).
+    pub abs_mean_deg: Option<f64>,
+}
+
+/// The test on every evolution's champion of a run folder (paper 3.2.1:
+/// "the other evolved controllers ... also move with fixed, albeit
+/// different, angles to the wind").
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct AllEvolutions {
+    pub rows: Vec<EvolutionAngle>,
+    /// Mean, smallest and largest |circular mean| over the evolutions (deg).
+    pub abs_mean_deg_mean: Option<f64>,
+    pub abs_mean_deg_min: Option<f64>,
+    pub abs_mean_deg_max: Option<f64>,
+    /// Mean of the evolutions' circular standard deviations (deg).
+    pub std_deg_mean: Option<f64>,
+}
+
+/// The test on each `(evolution, controller maker)`.
+pub fn all_evolutions(
+    setup: &EvalSetup,
+    makers: &[(u32, MakeController)],
+    o: &WindAngleOpts,
+) -> AllEvolutions {
+    let rows: Vec<EvolutionAngle> = makers
+        .iter()
+        .map(|(e, make)| {
+            let w = wind_angle(setup, *make, o);
+            EvolutionAngle {
+                evolution: *e,
+                mean_deg: w.mean_deg,
+                std_deg: w.std_deg,
+                abs_mean_deg: w.mean_deg.map(f64::abs),
+            }
+        })
+        .collect();
+    let abs: Vec<f64> = rows.iter().filter_map(|r| r.abs_mean_deg).collect();
+    let sds: Vec<f64> = rows.iter().filter_map(|r| r.std_deg).collect();
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    AllEvolutions {
+        abs_mean_deg_mean: mean(&abs),
+        abs_mean_deg_min: abs.iter().copied().reduce(f64::min),
+        abs_mean_deg_max: abs.iter().copied().reduce(f64::max),
+        std_deg_mean: mean(&sds),
+        rows,
+    }
+}
+
+/// `wind_angle_evolutions.csv`, `.json` and `.png` (each evolution's
+/// circular mean with +- its standard deviation, beside the paper's) in `dir`.
+pub fn write_all(
+    dir: &Path,
+    r: &AllEvolutions,
+    title: &str,
+    paper: Option<(f64, f64)>,
+) -> Result<()> {
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let mut csv = String::from("evolution,mean_deg,std_deg,abs_mean_deg\n");
+    for w in &r.rows {
+        csv.push_str(&format!(
+            "{},{},{},{}\n",
+            w.evolution,
+            opt(w.mean_deg),
+            opt(w.std_deg),
+            opt(w.abs_mean_deg)
+        ));
+    }
+    crate::io::write_atomic(&dir.join("wind_angle_evolutions.csv"), csv.as_bytes())?;
+    write_json(&dir.join("wind_angle_evolutions.json"), r)?;
+    let mut cats: Vec<String> = r
+        .rows
+        .iter()
+        .map(|w| format!("evolution {}", w.evolution))
+        .collect();
+    let n = cats.len();
+    let whisk = |m: Option<f64>, s: Option<f64>| m.zip(s).map(|(m, s)| (m - s, m + s));
+    let mut ours: Vec<Option<f64>> = r.rows.iter().map(|w| w.mean_deg).collect();
+    let mut ours_w: Vec<Option<(f64, f64)>> = r
+        .rows
+        .iter()
+        .map(|w| whisk(w.mean_deg, w.std_deg))
+        .collect();
+    let mut groups = Vec::new();
+    if let Some((pm, ps)) = paper {
+        cats.push("paper (best robot)".into());
+        ours.push(None);
+        ours_w.push(None);
+        let mut v = vec![None; n];
+        v.push(Some(pm));
+        let mut w = vec![None; n];
+        w.push(Some((pm - ps, pm + ps)));
+        groups.push(crate::figures::BarGroup {
+            label: "circular mean +- sd (ours)".into(),
+            values: ours,
+            whiskers: Some(ours_w),
+        });
+        groups.push(crate::figures::BarGroup {
+            label: "paper: mean +- sd".into(),
+            values: v,
+            whiskers: Some(w),
+        });
+    } else {
+        groups.push(crate::figures::BarGroup {
+            label: "circular mean +- sd".into(),
+            values: ours,
+            whiskers: Some(ours_w),
+        });
+    }
+    crate::figures::bars(
+        &format!(
+            "{title} (|mean| {} deg on average)",
+            r.abs_mean_deg_mean
+                .map_or("-".into(), |v| format!("{v:.1}"))
+        ),
+        "wind angle while searching (deg; + = upwind on the left)",
+        &cats,
+        &groups,
+        Some((-180.0, 180.0)),
+        &dir.join("wind_angle_evolutions.png"),
+    )
 }

@@ -576,20 +576,53 @@ pub struct TraceArgs {
     )]
     pub start: Option<String>,
     /// Draw the start from this seed (in the --start-mode box) instead of --start.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", conflicts_with = "typical")]
     pub start_seed: Option<u64>,
+    /// Trace the typical successful run instead: of the first 200 random
+    /// starts of --seed on the test scenario, the success (d_T <= 6 m)
+    /// whose d_T is closest to the successes' median d_T.
+    #[arg(long, conflicts_with = "start")]
+    pub typical: bool,
     /// Box of drawn starts: random (x in [56, 80]) or plume (x in [40, 60], y in [25, 55]).
     #[arg(long, value_enum, default_value_t = StartMode::Random)]
     pub start_mode: StartMode,
     /// Which scenario of the set (0-based; test has one, train three).
     #[arg(long, default_value_t = 0)]
     pub scenario_index: u32,
-    /// Also write trajectory.gif: the robot's track over the moving plume.
+    /// Also write the run as an animated GIF to FILE: the plume's frames
+    /// under the path so far (white o4 >= 0, black o4 < 0), the source and
+    /// its 6 m circle, the wind the robot reads, the time.
+    #[arg(long, value_name = "FILE.gif")]
+    pub animate: Option<PathBuf>,
+    /// The same as --animate OUT/trajectory.gif.
     #[arg(long)]
     pub gif: bool,
-    /// With --gif: one animation frame every K steps (0.5 s each).
-    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..))]
-    pub gif_every: u32,
+    /// With --animate: one frame every K steps (0.5 s each; 8: 300 frames
+    /// for a 1200 s run).
+    #[arg(long, alias = "gif-every", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..))]
+    pub every: u32,
+    /// With --animate: frames per second of the animation.
+    #[arg(long, default_value_t = 15.0, value_parser = parse_fps)]
+    pub fps: f32,
+}
+
+fn parse_fps(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.5..=50.0).contains(&v) => Ok(v),
+        Ok(v) => Err(format!("{v} is outside 0.5..=50 frames per second")),
+        Err(_) => Err(format!("{s} is not a number")),
+    }
+}
+
+/// Which runs a single-run test uses (`analysis::typical`).
+#[derive(Args, Debug, Clone, Copy)]
+pub struct SampleArgs {
+    /// Random starts the typical run and the pool are chosen from.
+    #[arg(long, default_value_t = crate::analysis::typical::CANDIDATES, value_parser = clap::value_parser!(u32).range(1..))]
+    pub candidates: u32,
+    /// Successful runs of the distribution (the first successes).
+    #[arg(long, default_value_t = crate::analysis::typical::POOL as u32, value_parser = clap::value_parser!(u32).range(1..))]
+    pub pool: u32,
 }
 
 #[derive(Subcommand, Debug)]
@@ -602,8 +635,73 @@ pub enum AnalyzeCmd {
     Gradient(GradientArgs),
     /// Replace CTRNN inputs on a shadow network (the robot drives on the normal one, the copy's o4 is scored): by an independent run's value, a constant, or the paper's tests (3.2.3, 4.2.3).
     Replace(ReplaceArgs),
-    /// Artificial puffs without a plume, c = 30 and c = 75 (paper Fig. 21).
+    /// Artificial puffs without a plume: at t = 200, 350, 380, 456 s with c_f held at 0 and s2 clamped as variants (Fig. 20), and around an artificial source, c = 30 and 75 (Fig. 21).
     Puffs(PuffsArgs),
+    /// The paper's sensor replacements for an interval only, on a shadow network: how short a replacement still moves o4 (3.3, 4.2.3).
+    IntervalReplace(IntervalArgs),
+    /// Correlations of the inputs s1..s4 with the outputs o1..o4 and psi_dot at the same step (3.2.2).
+    Correlations(CorrelationsArgs),
+    /// Runs on a plume held still, a snapshot frame and an artificial Gaussian plume: the isoline level followed (Fig. 10).
+    StaticPlume(StaticArgs),
+    /// Histograms of o4 within 6 m of the source and farther away (Figs. 15, 24).
+    O4Histogram(O4Args),
+}
+
+#[derive(Args, Debug)]
+pub struct IntervalArgs {
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
+    #[command(flatten)]
+    pub sample: SampleArgs,
+    /// The replacements, each for an interval (default all three).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub test: Vec<crate::analysis::replace::PaperTest>,
+    /// Durations of the interval (s, comma-separated).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.5,1,1.5,2,2.5,3,4,5,10,20"
+    )]
+    pub durations: Vec<f32>,
+    /// Onsets per run (inside 6 m, o4 in the source state, 10 s apart).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    pub onsets: u32,
+}
+
+#[derive(Args, Debug)]
+pub struct CorrelationsArgs {
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
+    #[command(flatten)]
+    pub sample: SampleArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct O4Args {
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
+    #[command(flatten)]
+    pub sample: SampleArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct StaticArgs {
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
+    /// Which static plumes (comma-separated).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "snapshot,artificial"
+    )]
+    pub plume: Vec<crate::analysis::static_plume::PlumeKind>,
+    /// The snapshot's frame (0.5 s each; default t = 600 s).
+    #[arg(long, default_value_t = crate::analysis::static_plume::SNAPSHOT_FRAME)]
+    pub frame: u32,
+    /// Runs of the pool from the plume box (x in [40, 60], y in [25, 55]).
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
 }
 
 #[derive(Args, Debug)]
@@ -616,6 +714,10 @@ pub struct WindAngleArgs {
     /// Keep samples at t > this (s; paper 200).
     #[arg(long, default_value_t = crate::analysis::wind_angle::PAPER_T_MIN_S)]
     pub t_min: f32,
+    /// With --run: also every evolution's champion (champion_e<K>.json):
+    /// wind_angle_evolutions.{csv,json,png}.
+    #[arg(long, requires = "run")]
+    pub all_evolutions: bool,
 }
 
 #[derive(Args, Debug)]
@@ -654,6 +756,23 @@ pub enum InputName {
     S4,
 }
 
+/// `analyze replace --paper`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PaperChoice {
+    S1Baseline,
+    S2Low,
+    WindDelayed,
+    All,
+}
+
+/// Which runs `analyze replace` replaces on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RunSample {
+    Random,
+    Typical,
+    Pool,
+}
+
 #[derive(Args, Debug)]
 pub struct ReplaceArgs {
     #[command(flatten)]
@@ -665,9 +784,16 @@ pub struct ReplaceArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub constant: Option<f32>,
     /// One of the paper's tests instead: s1-baseline (s1 = -1 where s1 < 1.5),
-    /// s2-low (s2 = -1), wind-delayed (s3, s4 after 700 s from 500 s earlier).
+    /// s2-low (s2 = -1), wind-delayed (s3, s4 after 700 s from 500 s earlier),
+    /// or all (the three, one row each).
     #[arg(long, value_enum, conflicts_with_all = ["input", "constant"])]
-    pub paper: Option<crate::analysis::replace::PaperTest>,
+    pub paper: Option<PaperChoice>,
+    /// Which runs: random (--runs random starts), typical (the typical
+    /// successful run) or pool (the first --pool successes).
+    #[arg(long, value_enum, default_value_t = RunSample::Random)]
+    pub sample: RunSample,
+    #[command(flatten)]
+    pub pool: SampleArgs,
     /// Which network sees the replaced inputs: shadow (the paper's test: a
     /// copy whose o4 alone is scored; trajectories and P unchanged) or
     /// driving (the replaced network drives the robot).
@@ -688,7 +814,16 @@ pub struct PuffsArgs {
     /// Puff concentrations, one run each.
     #[arg(long, value_delimiter = ',', default_value = "30,75")]
     pub levels: Vec<f32>,
-    /// Time of the first puff (s).
+    /// Time of the first puff of the artificial-source test (s).
     #[arg(long, default_value_t = 200.0)]
     pub t_first: f32,
+    /// Onsets of the timed puffs (s; the paper's Fig. 20; at most 16).
+    #[arg(long, value_delimiter = ',', default_value = "200,350,380,456")]
+    pub onsets: Vec<f32>,
+    /// Concentration of the timed puffs.
+    #[arg(long, default_value_t = crate::analysis::puffs::PAPER_LEVEL)]
+    pub onset_level: f32,
+    /// Random starts of the distributions.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..))]
+    pub pool: u32,
 }

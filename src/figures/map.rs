@@ -17,6 +17,10 @@ pub enum Colormap {
     Plume,
     /// A viridis-like ramp for probabilities and means.
     Viridis,
+    /// Black at 0 to white at 1 (the paper's class maps, Fig. 7 right).
+    Grey,
+    /// White at 0 to black at 1 (the paper's distance maps, Fig. 7 left).
+    GreyReversed,
 }
 
 impl Colormap {
@@ -30,6 +34,8 @@ impl Colormap {
                 [200.0, 200.0, 50.0],
                 [250.0, 130.0, 40.0],
             ],
+            Colormap::Grey => &[[0.0; 3], [255.0; 3]],
+            Colormap::GreyReversed => &[[255.0; 3], [0.0; 3]],
             Colormap::Viridis => &[
                 [68.0, 1.0, 84.0],
                 [59.0, 82.0, 139.0],
@@ -88,8 +94,9 @@ pub struct Map<'a> {
     pub raster: Option<Raster<'a>>,
     pub paths: Vec<Series>,
     pub dots: Vec<Dots>,
+    /// The source (NaN: none drawn).
     pub source: [f64; 2],
-    /// Near-source radius (m), drawn dashed.
+    /// Near-source radius (m), drawn dashed (0: none).
     pub radius: f64,
     /// Mean wind (the direction it blows toward; any length).
     pub wind: [f64; 2],
@@ -184,8 +191,9 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
                 });
             }
         }
-        // the near-source circle, dashed
+        // the near-source circle, dashed, and the source (a NaN source: none)
         let red = RGBColor(200, 20, 20);
+        let has_source = m.source[0].is_finite() && m.source[1].is_finite();
         let n = 48;
         let ring: Vec<PathElement<(f64, f64)>> = (0..n)
             .step_by(2)
@@ -200,17 +208,23 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
                 PathElement::new(vec![p(i), p(i + 1)], red.stroke_width(2))
             })
             .collect();
-        chart
-            .draw_series(ring)?
-            .label(format!("{} m around the source", m.radius))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at((m.source[0], m.source[1]))
-                    + Cross::new((0, 0), 7, red.stroke_width(3)),
-            ))?
-            .label("source")
-            .legend(move |(x, y)| Cross::new((x + 8, y), 5, red.stroke_width(2)));
+        if has_source && m.radius > 0.0 {
+            chart
+                .draw_series(ring)?
+                .label(format!("{} m around the source", m.radius))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2))
+                });
+        }
+        if has_source {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at((m.source[0], m.source[1]))
+                        + Cross::new((0, 0), 7, red.stroke_width(3)),
+                ))?
+                .label("source")
+                .legend(move |(x, y)| Cross::new((x + 8, y), 5, red.stroke_width(2)));
+        }
         // wind arrow in the top-left corner, 12% of the width long
         let (wx, wy) = (m.wind[0], m.wind[1]);
         let wl = wx.hypot(wy);

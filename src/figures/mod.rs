@@ -7,10 +7,13 @@
 //! * [`line_plot`] — series over a common x/y range with a legend.
 //! * [`histogram`] — bars with marked values (e.g. a circular mean).
 //! * [`stacked`] — panels sharing the time axis (paper Fig. 26).
+//! * [`bars`] — grouped bars over named categories, with whiskers;
+//!   [`overlaid_histograms`] — several samples' histograms on one axis.
 //! * [`map`] — the 80 m x 80 m world: a raster (plume frame or heat map)
 //!   with a colour bar, dots and paths, the 6 m circle, the source and a
 //!   wind arrow (paper Figs. 6, 12, 17).
 
+mod bars;
 mod map;
 
 use std::path::Path;
@@ -21,6 +24,7 @@ use plotters::prelude::*;
 
 use crate::error::{Error, Result};
 
+pub use bars::{bars, overlaid_histograms, BarGroup, HistSample};
 pub use map::{map, Colormap, Dots, Map, Raster};
 
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE`).

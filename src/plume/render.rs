@@ -97,17 +97,30 @@ pub fn write_png(s: &Scenario, k: u32, threshold: u8, scale: u32, path: &Path) -
     crate::io::write_atomic(path, &buf)
 }
 
-/// The GIF palette of the animations: 0..=251 a grey ramp, 252 red (the
-/// 6 m circle, the robot), 253 blue (the source; a track with o4 < 0), 254
-/// orange (a track with o4 >= 0), 255 black.
+/// A GIF palette: `ramp` colours at indices 0.. followed by `fixed`
+/// (at most 256 in all), as the encoder wants it (RGB triples).
+pub fn palette(ramp: &[[u8; 3]], fixed: &[[u8; 3]]) -> Vec<u8> {
+    assert!(
+        ramp.len() + fixed.len() <= 256,
+        "a GIF palette has 256 colours"
+    );
+    ramp.iter().chain(fixed).flatten().copied().collect()
+}
+
+/// The GIF palette of the plume animations: 0..=251 a grey ramp, 252 red
+/// (the 6 m circle, the robot), 253 blue (the source; a track with o4 < 0),
+/// 254 orange (a track with o4 >= 0), 255 black.
 fn gif_palette() -> Vec<u8> {
-    let mut palette = Vec::with_capacity(256 * 3);
-    for g in 0..252u32 {
-        let v = (g * 255 / 251) as u8;
-        palette.extend_from_slice(&[v, v, v]);
-    }
-    palette.extend_from_slice(&[220, 30, 30, 40, 90, 220, 255, 140, 0, 0, 0, 0]);
-    palette
+    let ramp: Vec<[u8; 3]> = (0..252u32)
+        .map(|g| {
+            let v = (g * 255 / 251) as u8;
+            [v, v, v]
+        })
+        .collect();
+    palette(
+        &ramp,
+        &[[220, 30, 30], [40, 90, 220], [255, 140, 0], [0, 0, 0]],
+    )
 }
 
 /// [`frame_rgb`]'s pixels as indices into [`gif_palette`].
@@ -121,8 +134,57 @@ fn indexed(px: &[u8]) -> Vec<u8> {
         .collect()
 }
 
+/// An animated GIF being encoded in memory: frames of palette indices,
+/// looping forever, written atomically by [`GifAnim::finish`].
+pub struct GifAnim {
+    enc: gif::Encoder<Vec<u8>>,
+    w: u16,
+    h: u16,
+    /// Delay of a frame (1/100 s).
+    pub delay_cs: u16,
+}
+
+fn gerr(e: gif::EncodingError) -> Error {
+    Error::Input(format!("GIF: {e}"))
+}
+
+impl GifAnim {
+    /// A `w` x `h` animation with `palette` (RGB triples) playing at `fps`
+    /// frames per second (GIF delays are in 1/100 s: 100 / fps, at least 2).
+    pub fn new(w: u32, h: u32, palette: &[u8], fps: f32) -> Result<GifAnim> {
+        if w > u16::MAX as u32 || h > u16::MAX as u32 {
+            return Err(Error::Input("image too large for GIF".into()));
+        }
+        let mut enc = gif::Encoder::new(Vec::new(), w as u16, h as u16, palette).map_err(gerr)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gerr)?;
+        Ok(GifAnim {
+            enc,
+            w: w as u16,
+            h: h as u16,
+            delay_cs: (100.0 / fps.max(0.01)).round().clamp(2.0, 65535.0) as u16,
+        })
+    }
+
+    /// Appends a frame of `w * h` palette indices shown for `delay_cs`
+    /// (`None`: the animation's delay).
+    pub fn frame(&mut self, idx: Vec<u8>, delay_cs: Option<u16>) -> Result<()> {
+        let mut f = gif::Frame::from_indexed_pixels(self.w, self.h, idx, None);
+        f.delay = delay_cs.unwrap_or(self.delay_cs);
+        self.enc.write_frame(&f).map_err(gerr)
+    }
+
+    /// Ends the animation and writes it to `path` (atomically).
+    pub fn finish(self, path: &Path) -> Result<()> {
+        let bytes = self
+            .enc
+            .into_inner()
+            .map_err(|e| Error::Input(format!("GIF: {e}")))?;
+        crate::io::write_atomic(path, &bytes)
+    }
+}
+
 /// Writes an animation of frames `start, start+every, ...` (at most `max`) as a GIF
-/// playing at `fps`.
+/// playing at 10 frames per second.
 pub fn write_gif(
     s: &Scenario,
     start: u32,
@@ -135,78 +197,14 @@ pub fn write_gif(
     check_frame(s, start)?;
     let every = every.max(1);
     let (w, h, _) = frame_rgb(s, start, threshold, scale);
-    if w > u16::MAX as u32 || h > u16::MAX as u32 {
-        return Err(Error::Input("image too large for GIF".into()));
+    let mut anim = GifAnim::new(w, h, &gif_palette(), 10.0)?;
+    let mut k = start;
+    let mut n = 0;
+    while k < s.info.frames && n < max {
+        let (_, _, px) = frame_rgb(s, k, threshold, scale);
+        anim.frame(indexed(&px), None)?;
+        k += every;
+        n += 1;
     }
-    let palette = gif_palette();
-    let mut buf = Vec::new();
-    {
-        let gerr = |e: gif::EncodingError| Error::Input(format!("GIF: {e}"));
-        let mut enc = gif::Encoder::new(&mut buf, w as u16, h as u16, &palette).map_err(gerr)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(gerr)?;
-        let mut k = start;
-        let mut n = 0;
-        while k < s.info.frames && n < max {
-            let (_, _, px) = frame_rgb(s, k, threshold, scale);
-            let idx = indexed(&px);
-            let mut frame = gif::Frame::from_indexed_pixels(w as u16, h as u16, idx, None);
-            frame.delay = 10; // 1/100 s units: 10 fps
-            enc.write_frame(&frame).map_err(gerr)?;
-            k += every;
-            n += 1;
-        }
-    }
-    crate::io::write_atomic(path, &buf)
-}
-
-/// A robot's track drawn over the moving plume as an animated GIF: frame
-/// `k * every` of `s` with the positions `track[..=k * every]` (orange where
-/// o4 >= 0, blue where o4 < 0, the current position red, the 6 m circle and
-/// the source as in [`frame_rgb`]); positions in the border are not shown.
-pub fn write_track_gif(
-    s: &Scenario,
-    track: &[(f32, f32, bool)],
-    every: u32,
-    scale: u32,
-    path: &Path,
-) -> Result<()> {
-    let every = every.max(1) as usize;
-    let (w, h, _) = frame_rgb(s, 0, 0, scale);
-    if w > u16::MAX as u32 || h > u16::MAX as u32 {
-        return Err(Error::Input("image too large for GIF".into()));
-    }
-    let palette = gif_palette();
-    let ppm = scale as f32 / s.info.cell;
-    let pixel = |x: f32, y: f32| -> Option<usize> {
-        let px = (x * ppm) as i64;
-        let py = h as i64 - 1 - (y * ppm) as i64;
-        (px >= 0 && py >= 0 && px < w as i64 && py < h as i64)
-            .then(|| (py as u32 * w + px as u32) as usize)
-    };
-    let mut buf = Vec::new();
-    {
-        let gerr = |e: gif::EncodingError| Error::Input(format!("GIF: {e}"));
-        let mut enc = gif::Encoder::new(&mut buf, w as u16, h as u16, &palette).map_err(gerr)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(gerr)?;
-        let last = track.len().min(s.info.frames as usize);
-        for k in (0..last).step_by(every) {
-            let (_, _, px) = frame_rgb(s, k as u32, 0, scale);
-            let mut idx = indexed(&px);
-            for &(x, y, o4) in &track[..=k] {
-                if let Some(i) = pixel(x, y) {
-                    idx[i] = if o4 { 254 } else { 253 };
-                }
-            }
-            let (x, y, _) = track[k];
-            for (dx, dy) in [(0.0, 0.0), (0.5, 0.0), (-0.5, 0.0), (0.0, 0.5), (0.0, -0.5)] {
-                if let Some(i) = pixel(x + dx, y + dy) {
-                    idx[i] = 252;
-                }
-            }
-            let mut frame = gif::Frame::from_indexed_pixels(w as u16, h as u16, idx, None);
-            frame.delay = 10;
-            enc.write_frame(&frame).map_err(gerr)?;
-        }
-    }
-    crate::io::write_atomic(path, &buf)
+    anim.finish(path)
 }

@@ -118,6 +118,9 @@ pub struct Internals {
     pub h: [f32; N_HID],
     /// Outputs o1..o4.
     pub o: [f32; N_OUT],
+    /// The o4 that is scored: the shadow network's when inputs are
+    /// replaced on a shadow copy, else o4 of `o`.
+    pub o4_scored: f32,
 }
 
 /// Antennae of the moth (paper 2.5): +-30 degrees, 0.75 m from the centre.

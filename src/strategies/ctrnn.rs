@@ -59,6 +59,29 @@ pub enum Replace {
         after_s: f32,
         lag_s: f32,
     },
+    /// s1 and s2 as they would be with c_f held at 0 (paper 4.2.2: "setting
+    /// the sensory input c_f to zero"): c_f is the filter's floor
+    /// (`robot::CF_FLOOR`, the guard of s1's division), so s2 = -1 and
+    /// s1 = (c - c_f) / c_f is -1 without odor and very large with it.
+    CfZero,
+    /// `inner` only while `from_s <= t < to_s` (paper 3.3: "replacing the
+    /// sensory inputs only in a given time interval").
+    Window {
+        inner: Box<Replace>,
+        from_s: f32,
+        to_s: f32,
+    },
+}
+
+impl Replace {
+    /// Whether the replacement reads the normal inputs of earlier steps.
+    fn needs_history(&self) -> bool {
+        match self {
+            Replace::Delayed { .. } => true,
+            Replace::Window { inner, .. } => inner.needs_history(),
+            _ => false,
+        }
+    }
 }
 
 /// Which network sees the replaced inputs.
@@ -111,10 +134,33 @@ impl CtrnnController {
         self
     }
 
-    /// `s` with the replacement applied at step `k`, time `t`, step length `dt`.
-    fn replaced(&self, r: &Replace, s: [f32; N_IN], k: usize, t: f32, dt: f32) -> [f32; N_IN] {
+    /// `s` with the replacement applied at step `k`, time `t`, step length
+    /// `dt`, reading `c`.
+    fn replaced(
+        &self,
+        r: &Replace,
+        s: [f32; N_IN],
+        c: f32,
+        k: usize,
+        t: f32,
+        dt: f32,
+    ) -> [f32; N_IN] {
         let mut out = s;
         match r {
+            Replace::CfZero => {
+                let f = self.k.cf_floor;
+                out[0] = (c - f) / f;
+                out[1] = 2.0 * f / self.k.c_max - 1.0;
+            }
+            Replace::Window {
+                inner,
+                from_s,
+                to_s,
+            } => {
+                if t >= *from_s && t < *to_s {
+                    out = self.replaced(inner, s, c, k, t, dt);
+                }
+            }
             Replace::Const { input, value } => out[*input] = *value,
             Replace::Below {
                 input,
@@ -149,7 +195,11 @@ impl Controller for CtrnnController {
         let s = step::inputs(&k, o.c, &mut self.cf, o.up, o.hx, o.hy);
         let step_k = self.steps;
         self.steps += 1;
-        if matches!(self.replace, Some((Replace::Delayed { .. }, _))) {
+        if self
+            .replace
+            .as_ref()
+            .is_some_and(|(r, _)| r.needs_history())
+        {
             self.history.push(s);
         }
         let (seen, out, o4) = match &self.replace {
@@ -158,12 +208,12 @@ impl Controller for CtrnnController {
                 (s, out, out[3])
             }
             Some((r, ReplaceOn::Driving)) => {
-                let s2 = self.replaced(r, s, step_k, o.t, dt);
+                let s2 = self.replaced(r, s, o.c, step_k, o.t, dt);
                 let out = self.net.think(&k, &s2);
                 (s2, out, out[3])
             }
             Some((r, ReplaceOn::Shadow)) => {
-                let s2 = self.replaced(r, s, step_k, o.t, dt);
+                let s2 = self.replaced(r, s, o.c, step_k, o.t, dt);
                 let out = self.net.think(&k, &s);
                 let shadow = self.shadow.as_mut().expect("a shadow network");
                 (s, out, shadow.think(&k, &s2)[3])
@@ -173,6 +223,7 @@ impl Controller for CtrnnController {
             s: seen,
             h: self.net.a,
             o: out,
+            o4_scored: o4,
         });
         let (v, psi_dot) = step::motors(&k, &out);
         Act {

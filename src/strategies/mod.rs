@@ -32,5 +32,7 @@ pub mod strategy;
 
 pub use controller::{Act, Controller, Internals, Obs, StrategyKind, SIDE_ANGLE_DEG, SIDE_DIST};
 pub use ctrnn::{CtrnnController, Replace, ReplaceOn};
-pub use runner::{run_all, run_one, run_plan, Env, MakeController, Odor, Puffs, Step, World};
+pub use runner::{
+    run_all, run_one, run_plan, Env, MakeController, Odor, PuffSchedule, Puffs, Step, World,
+};
 pub use strategy::Strategy;

@@ -6,8 +6,11 @@
 //! commands run the moth and the FSMs here, and the analyses run every
 //! controller here with the switches they need:
 //! * odor: the scenario's plume, none (every reading 0: plume search), or
-//!   artificial puffs ([`Puffs`]);
+//!   artificial puffs ([`Puffs`] around an artificial source, or
+//!   [`PuffSchedule`] at fixed times);
 //! * wind: the scenario's field or a constant vector;
+//! * time: the scenario's frames in turn, or one frame held for the whole
+//!   run (a static plume: `Env::frame`);
 //! * world: the random toroid, or an infinite plane (no wrap; outside the
 //!   plume area the reading is 0 and the wind field's edge values continue);
 //! * a record of every step ([`Step`]: sensors, c_f, the network's inputs,
@@ -85,12 +88,61 @@ impl PuffState {
     }
 }
 
+/// The most puffs a [`PuffSchedule`] holds.
+pub const MAX_SCHEDULED_PUFFS: usize = 16;
+
+/// Artificial puffs at fixed times (paper 4.2.2, Fig. 20: no plume, puffs
+/// of c = 30 for 5 s at t = 200, 350, 380 and 456 s): the reading is
+/// `level` while `onset <= t < onset + duration_s` for one of the onsets,
+/// else 0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PuffSchedule {
+    pub level: f32,
+    pub duration_s: f32,
+    onsets: [f32; MAX_SCHEDULED_PUFFS],
+    n: usize,
+}
+
+impl PuffSchedule {
+    /// At most [`MAX_SCHEDULED_PUFFS`] onsets (s); `None` for more.
+    pub fn new(level: f32, duration_s: f32, onsets: &[f32]) -> Option<PuffSchedule> {
+        if onsets.len() > MAX_SCHEDULED_PUFFS {
+            return None;
+        }
+        let mut o = [f32::INFINITY; MAX_SCHEDULED_PUFFS];
+        o[..onsets.len()].copy_from_slice(onsets);
+        Some(PuffSchedule {
+            level,
+            duration_s,
+            onsets: o,
+            n: onsets.len(),
+        })
+    }
+
+    pub fn onsets(&self) -> &[f32] {
+        &self.onsets[..self.n]
+    }
+
+    fn reading(&self, t: f32) -> u32 {
+        if self
+            .onsets()
+            .iter()
+            .any(|&a| t >= a && t < a + self.duration_s)
+        {
+            self.level.round().max(0.0) as u32
+        } else {
+            0
+        }
+    }
+}
+
 /// What the robot smells.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Odor {
     Plume,
     Off,
     Puffs(Puffs),
+    Schedule(PuffSchedule),
 }
 
 /// The world a run sees.
@@ -100,6 +152,9 @@ pub struct Env {
     /// Constant wind vector u (m/s) instead of the scenario's field.
     pub wind: Option<[f32; 2]>,
     pub world: World,
+    /// Every step reads this frame of the scenario (concentration and wind
+    /// field) instead of frame `step`: a static plume.
+    pub frame: Option<u32>,
 }
 
 impl Env {
@@ -109,6 +164,7 @@ impl Env {
             odor: Odor::Plume,
             wind: None,
             world: World::Toroid,
+            frame: None,
         }
     }
 }
@@ -129,6 +185,9 @@ pub struct Step {
     /// Hidden activations tanh(y + theta) after the step.
     pub h: Option<[f32; N_HID]>,
     pub o: Option<[f32; 4]>,
+    /// The scored o4 value (a shadow network's when one runs; `o4` is
+    /// `o4_scored >= 0`); `None` for controllers without a network.
+    pub o4_scored: Option<f32>,
     pub o4: bool,
     pub v: f32,
     pub psi_dot: f32,
@@ -185,19 +244,21 @@ pub fn run_one(
     let mut puff = PuffState::default();
     for step in 0..setup.robot.steps {
         let t = step as f32 * rs.dt;
-        let conc = scen.frame(step);
+        let fk = env.frame.unwrap_or(step);
+        let conc = scen.frame(fk);
         let read = |x: f32, y: f32| match env.odor {
             Odor::Plume => sense_reading(&rs, conc, x, y),
-            Odor::Off | Odor::Puffs(_) => 0,
+            Odor::Off | Odor::Puffs(_) | Odor::Schedule(_) => 0,
         };
         let r = match env.odor {
             Odor::Puffs(pf) => puff.reading(&pf, t, p.x, p.y),
+            Odor::Schedule(s) => s.reading(t),
             _ => read(p.x, p.y),
         };
         st.c_sum += r;
         let up = match env.wind {
             Some(u) => [-u[0], -u[1]],
-            None => sense_upwind(&rs, scen.wind_frame(step), p.x, p.y),
+            None => sense_upwind(&rs, scen.wind_frame(fk), p.x, p.y),
         };
         let mut o = Obs {
             t,
@@ -230,6 +291,7 @@ pub fn run_one(
                 s: inside.map(|i| i.s),
                 h: inside.map(|i| i.h),
                 o: inside.map(|i| i.o),
+                o4_scored: inside.map(|i| i.o4_scored),
                 o4: a.o4,
                 v: a.v,
                 psi_dot: a.psi_dot,

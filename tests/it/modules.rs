@@ -43,7 +43,7 @@ const ORDER: [&str; 23] = [
 /// The files of every folder module, each allowed to use only those before
 /// it (`mod`: the items `mod.rs` defines itself).
 const FOLDERS: &[(&str, &[&str])] = &[
-    ("figures", &["mod", "map"]),
+    ("figures", &["mod", "bars", "map"]),
     ("gpu", &["mod", "shaders"]),
     (
         "plume",
@@ -104,12 +104,19 @@ const FOLDERS: &[(&str, &[&str])] = &[
         "analysis",
         &[
             "mod",
+            "typical",
             "trace",
             "wind_angle",
             "gradient",
             "grid",
             "replace",
+            "interval_replace",
+            "static_plume",
             "puffs",
+            "correlations",
+            "o4_hist",
+            "animate",
+            "suite",
         ],
     ),
     (
