@@ -54,8 +54,13 @@
 //!   evolve with post-evaluation and test; islands and their transport; the
 //!   strategies' optimisation; the comparison; reports and the merge of runs.
 //! * [`analysis`] — the paper's analyses of a controller (sections 3.2,
-//!   4.2): traces, wind-angle and gradient histograms, generalisation maps,
-//!   input replacement on a shadow network, artificial puffs.
+//!   3.3, 4.2): traces and their animation, the typical-run rule,
+//!   wind-angle and gradient histograms, generalisation maps, input
+//!   replacement on a shadow network (whole runs and intervals), artificial
+//!   puffs, correlations, static plumes, o4 histograms; the suite of them
+//!   all that `reproduce` runs.
+//! * [`paper_check`] — every quantitative result of the paper beside ours,
+//!   with its tolerance and verdict.
 //! * [`reproduce`] — the paper's whole protocol per preset, as one call.
 //! * [`bench`](mod@bench) — throughput measurements behind `gpuevo bench`.
 //! * `cluster` — (`--features mpi`) the MPI transport of the island model
@@ -93,6 +98,7 @@ pub mod ga;
 pub mod gpu;
 pub mod io;
 pub mod paper;
+pub mod paper_check;
 pub mod plume;
 pub mod protocol;
 pub mod provenance;

@@ -39,6 +39,7 @@ pub struct TableRow {
     pub mi_norm_std: f64,
 }
 
+#[allow(clippy::too_many_arguments)]
 const fn row(
     robot: u32,
     cost: f64,

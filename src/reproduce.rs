@@ -8,11 +8,18 @@
 //!    the preset's FSM, same starts, single-sided bootstrap; plus the moth
 //!    with the paper's own parameters (`DIR/<preset>/compare.json`,
 //!    `compare_runs.csv`, `compare_cdf.png`);
-//! 4. the analyses of the champion with the commands' defaults: trace,
-//!    wind angle, generalisation map (`DIR/<preset>/analyses/`).
+//! 4. every analysis of the champion with the commands' defaults
+//!    (`analysis::suite`: the typical successful run's trace and
+//!    animation, wind angle of the champion and of every evolution,
+//!    gradient, generalisation maps on the toroid and in an infinite world,
+//!    the paper's replacements on the typical run and the pool of
+//!    successes, interval replacements, puffs, correlations, static
+//!    plumes, o4 histograms; `DIR/<preset>/analyses/`).
 //!
 //! The typed [`Report`] (`DIR/report.json`) and its Markdown
-//! (`DIR/report.md`) put every number beside the paper's (`crate::paper`).
+//! (`DIR/report.md`) put every number beside the paper's (`crate::paper`),
+//! and the paper check (`crate::paper_check`) lists every quantitative
+//! result of the paper with ours, its tolerance and the verdict.
 //! A stage whose outputs are there and verify is skipped (a finished
 //! evolution, a readable moth file), so an interrupted reproduction
 //! continues where it stopped.
@@ -26,12 +33,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::analysis::{grid, trace, wind_angle, write_json};
+use crate::analysis::suite::{self, Numbers, SuiteOpts};
+use crate::analysis::write_json;
 use crate::config::{Preset, PresetKind};
 use crate::error::{Error, Result};
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::gpu::{Backend, BackendChoice};
 use crate::paper::{paper, Distances};
+use crate::paper_check::{self, Check, EvoNumbers, Ours};
 use crate::plume::cache;
 use crate::protocol::compare::{self, Comparison};
 use crate::protocol::job::{self, GenerationDone, Hooks};
@@ -44,7 +53,7 @@ use crate::provenance::Provenance;
 use crate::rng;
 use crate::strategies::moth::{Moth, MothParams};
 use crate::strategies::params::MothFile;
-use crate::strategies::{run_one, run_plan, Controller, Env, Strategy, StrategyKind, World};
+use crate::strategies::{run_plan, Controller, StrategyKind};
 
 /// What to reproduce.
 #[derive(Clone, Debug)]
@@ -115,7 +124,13 @@ pub struct EvolutionRow {
     pub evolution: u32,
     pub p_within_6m: f64,
     pub mi_norm_mean: f64,
+    pub mi_norm_std: f64,
     pub cost_mean: f64,
+    pub cost_std: f64,
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
     pub plume_p_within_6m: f64,
 }
 
@@ -144,6 +159,8 @@ pub struct PaperNumbers {
     pub plume: Distances,
     pub moth: Distances,
     pub fsm_p_within_6m: f64,
+    /// The bootstrap's bound as printed: p < this.
+    pub p_value_below: f64,
 }
 
 /// One preset's reproduction beside the paper.
@@ -160,10 +177,22 @@ pub struct PresetReport {
     pub fsm_plume: Option<CompareRow>,
     pub p_value_ctrnn_vs_moth: f64,
     pub wind_angle_mean_deg: Option<f64>,
+    pub wind_angle_std_deg: Option<f64>,
     pub grid_p_mean: f64,
+    /// Sensed fraction of the test scenario at the preset's threshold, over
+    /// the plume area and over the world (border included).
+    pub sensed_fraction: f64,
+    pub sensed_fraction_world: f64,
     /// The plume model of the preset (`field` or `filaments`).
     pub model: String,
     pub paper: PaperNumbers,
+    /// Every analysis's numbers (`analysis::suite`).
+    pub analyses: Numbers,
+    /// Every quantitative result of the paper beside ours.
+    pub paper_check: Vec<Check>,
+    pub paper_check_matched: usize,
+    pub paper_check_differs: usize,
+    pub paper_check_missing: usize,
 }
 
 /// How long a stage took, and whether its outputs were there already.
@@ -217,6 +246,13 @@ pub fn run(o: &Opts, stop: &AtomicBool, obs: &mut dyn Observer) -> Result<(Repor
         md += &preset_markdown(kind, &rep);
         presets.insert(kind.name().to_string(), rep);
     }
+    let (m, n) = presets.values().fold((0, 0), |(m, n), r: &PresetReport| {
+        (m + r.paper_check_matched, n + r.paper_check.len())
+    });
+    md += &format!(
+        "\nPaper check over every preset: {m} of {n} quantitative results of the paper matched \
+         (tolerances in `src/paper_check.rs`).\n"
+    );
     let wall = t0.elapsed().as_secs_f64();
     let prov = Provenance::now(backend.name(), &backend.describe());
     md += &format!(
@@ -457,71 +493,30 @@ fn one_preset(
         skipped: false,
     });
 
-    // 4. analyses of the champion, with the analysis commands' defaults
+    // 4. every analysis of the champion, with the analysis commands' defaults
     let t = Instant::now();
-    obs.stage(&format!("analyses ({name}): trace, wind angle, grid ..."));
+    obs.stage(&format!("analyses ({name}): the typical run, wind angle, gradient, grids, replacements, puffs, correlations, static plumes, o4 ..."));
     let adir = pdir.join("analyses");
-    let subject = Strategy::Ctrnn(champion);
-    let label = format!("{} ({name}, champion)", subject.kind());
-    let akey = rng::key_from_seed(ANALYSIS_SEED);
-    let make = |_: usize| subject.controller(&setup);
-    // trace: the start drawn from seed 1 in the random box
-    let tdir = adir.join("trace");
-    std::fs::create_dir_all(&tdir).map_err(|e| Error::io(&tdir, e))?;
-    let spec = RunPlan::round_robin(akey, 0, 1, &[0], 1, StartMode::Random, &setup.robot).runs[0];
-    let mut ctrl = subject.controller(&setup);
-    let (res, steps) = run_one(&setup, &spec, ctrl.as_mut(), &Env::standard(), true);
-    trace::write(
-        &tdir,
+    let label = format!("ctrnn ({name}, champion)");
+    let evolutions = results
+        .evolutions
+        .iter()
+        .map(|e| Ok((e.evolution, run_dir::champion(&edir, Some(e.evolution))?.0)))
+        .collect::<Result<Vec<_>>>()?;
+    let numbers = suite::run(
         &setup,
-        &spec,
-        subject.kind(),
-        &res,
-        &steps,
-        &label,
-        None,
-    )?;
-    // wind angle
-    let wdir = adir.join("wind-angle");
-    std::fs::create_dir_all(&wdir).map_err(|e| Error::io(&wdir, e))?;
-    let w = wind_angle::wind_angle(
-        &setup,
-        &make,
-        &wind_angle::WindAngleOpts {
-            runs: wind_angle::PAPER_RUNS,
-            key: akey,
-            t_min: wind_angle::PAPER_T_MIN_S,
+        &champion,
+        &adir,
+        &SuiteOpts {
+            kind: Some(kind),
+            label: &label,
+            key: rng::key_from_seed(ANALYSIS_SEED),
             wind: preset.plume.wind_mean,
-            bins: wind_angle::BINS,
+            evolutions,
         },
-    );
-    wind_angle::write(
-        &wdir,
-        &w,
-        &format!("{label}: wind angle during plume search"),
-        Some((p.wind_angle_deg, p.analyses.wind_angle_sd_deg)),
+        &mut |what| obs.stage(&format!("analyses ({name}): {what}")),
     )?;
-    // generalisation map on the toroid
-    let gdir = adir.join("grid");
-    std::fs::create_dir_all(&gdir).map_err(|e| Error::io(&gdir, e))?;
-    let g = grid::grid(
-        &setup,
-        &make,
-        &grid::GridOpts {
-            cell: grid::PAPER_CELL_M,
-            runs_per_cell: grid::PAPER_RUNS_PER_CELL,
-            key: akey,
-            world: World::Toroid,
-            wind: None,
-            scenario: 0,
-        },
-    )?;
-    grid::write(
-        &gdir,
-        &g,
-        &setup,
-        &format!("{label}: P(d_T <= 6 m) per start, random toroid"),
-    )?;
+    let stats = crate::plume::stats::compute(&setup.scenarios[0], setup.c_thr);
     stages.push(Stage {
         name: format!("{name}: analyses"),
         seconds: t.elapsed().as_secs_f64(),
@@ -550,7 +545,11 @@ fn one_preset(
                 evolution: e.evolution,
                 p_within_6m: e.test_random.p_within_6m,
                 mi_norm_mean: e.test_random.mi_norm_mean,
+                mi_norm_std: e.test_random.mi_norm_std,
                 cost_mean: e.test_random.cost_mean,
+                cost_std: e.test_random.cost_std,
+                d_t_mean: e.test_random.d_t_mean,
+                d_t_std: e.test_random.d_t_std,
                 plume_p_within_6m: e.test_plume.p_within_6m,
             })
             .collect(),
@@ -567,8 +566,11 @@ fn one_preset(
         fsm: row(&c, fsm, StartMode::Random),
         fsm_plume: row(&c, fsm, StartMode::Plume),
         p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
-        wind_angle_mean_deg: w.mean_deg,
-        grid_p_mean: g.p_mean,
+        wind_angle_mean_deg: numbers.wind_angle_mean_deg,
+        wind_angle_std_deg: numbers.wind_angle_std_deg,
+        grid_p_mean: numbers.grid_toroid.p_mean,
+        sensed_fraction: stats.sensed_fraction,
+        sensed_fraction_world: stats.sensed_fraction_world,
         model: preset.plume.model.to_string(),
         paper: PaperNumbers {
             cost: p.cost,
@@ -579,8 +581,70 @@ fn one_preset(
             plume: p.plume,
             moth: p.moth,
             fsm_p_within_6m: p.fsm_p_within_6m,
+            p_value_below: p.p_value_below,
         },
-    })
+        analyses: numbers,
+        paper_check: Vec::new(),
+        paper_check_matched: 0,
+        paper_check_differs: 0,
+        paper_check_missing: 0,
+    }
+    .checked(kind))
+}
+
+impl PresetReport {
+    /// The report with its paper check filled in.
+    pub fn checked(mut self, kind: PresetKind) -> PresetReport {
+        let dist = |r: &CompareRow| Distances {
+            d_t_mean: r.d_t_mean,
+            d_t_std: r.d_t_std,
+            p_within_6m: r.p_within_6m,
+        };
+        let champion = self
+            .evolutions
+            .iter()
+            .position(|e| e.evolution == self.best.evolution)
+            .unwrap_or(0);
+        let rows = paper_check::checks(
+            kind,
+            &Ours {
+                evolutions: self
+                    .evolutions
+                    .iter()
+                    .map(|e| EvoNumbers {
+                        evolution: e.evolution,
+                        cost: e.cost_mean,
+                        cost_std: e.cost_std,
+                        d_t: e.d_t_mean,
+                        d_t_std: e.d_t_std,
+                        p: e.p_within_6m,
+                        mi: e.mi_norm_mean,
+                        mi_std: e.mi_norm_std,
+                    })
+                    .collect(),
+                champion,
+                plume: self.best_plume,
+                moth_paper_params: Distances {
+                    d_t_mean: self.moth_paper_params.d_t_mean,
+                    d_t_std: self.moth_paper_params.d_t_std,
+                    p_within_6m: self.moth_paper_params.p_within_6m,
+                },
+                moth_optimised: self.moth.as_ref().map(dist),
+                fsm_p: self.fsm.map(|f| f.p_within_6m),
+                p_value: self.p_value_ctrnn_vs_moth,
+                sensed_area: Some(self.sensed_fraction),
+                sensed_world: Some(self.sensed_fraction_world),
+                analyses: Some(&self.analyses),
+            },
+        );
+        (
+            self.paper_check_matched,
+            self.paper_check_differs,
+            self.paper_check_missing,
+        ) = paper_check::counts(&rows);
+        self.paper_check = rows;
+        self
+    }
 }
 
 /// A number with 3 decimals, `-` when there is none (not finite).
@@ -683,18 +747,21 @@ pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
     let pv = r.p_value_ctrnn_vs_moth;
     let _ = writeln!(
         s,
-        "| bootstrap p (CTRNN closer than moth, plume starts) | {} | < 0.05 |",
+        "| bootstrap p (CTRNN closer than moth, plume starts) | {} | < {} |",
         if pv.is_finite() {
             format!("{pv:.4}")
         } else {
             "-".into()
-        }
+        },
+        p.p_value_below
     );
     let _ = writeln!(
         s,
-        "| wind angle while searching (deg, circular mean) | {} | {:.1} |",
+        "| wind angle while searching (deg, circular mean +- sd) | {} (+-{}) | {:.1} (+-{:.1}) |",
         f2(r.wind_angle_mean_deg.unwrap_or(nan)),
-        paper(kind).wind_angle_deg
+        f2(r.wind_angle_std_deg.unwrap_or(nan)),
+        paper(kind).wind_angle_deg,
+        paper(kind).analyses.wind_angle_sd_deg
     );
     let _ = writeln!(
         s,
@@ -717,9 +784,49 @@ pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
             f3(e.plume_p_within_6m)
         );
     }
+    let a = &r.analyses;
+    let t = &a.typical;
+    let o = |x: Option<f64>| x.map_or("-".into(), f2);
+    let of = |x: Option<f32>| x.map_or("-".into(), |v| format!("{v:.1}"));
+    let _ = write!(
+        s,
+        "\nThe typical successful run ({}){}: start {} of {} ({} successes), d_T {} m, I/H {}, first odor at {} s, \
+         within 6 m from {} s; over the pool of {} successes: first odor {} s, within 6 m {} s (median).\n",
+        t.rule,
+        if t.fallback {
+            " - none succeeded, so the run that ends nearest the source"
+        } else {
+            ""
+        },
+        t.index.map_or("-".into(), |i| i.to_string()),
+        t.candidates,
+        t.successes,
+        o(t.d_t),
+        o(t.mi_norm),
+        of(t.first_odor_s),
+        of(t.first_near_s),
+        t.pool_runs,
+        o(t.pool_first_odor_s.median),
+        o(t.pool_first_near_s.median),
+    );
+    let _ = write!(
+        s,
+        "\n### Paper check ({name})\n\n{}",
+        paper_check::markdown(&r.paper_check)
+    );
     s += &format!(
-        "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png), [activations]({name}/analyses/trace/activations.png), \
-         [wind angle]({name}/analyses/wind-angle/wind_angle.png), [generalisation map]({name}/analyses/grid/grid.png), \
+        "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png) ([animation]({name}/analyses/trace/trajectory.gif)), \
+         [activations]({name}/analyses/trace/activations.png), \
+         [wind angle]({name}/analyses/wind-angle/wind_angle.png) ([every evolution]({name}/analyses/wind-angle/wind_angle_evolutions.png)), \
+         [gradient]({name}/analyses/gradient/gradient.png), \
+         generalisation maps: [P]({name}/analyses/grid/grid.png), [d_T]({name}/analyses/grid/grid_d_T.png), [classes]({name}/analyses/grid/grid_class.png), \
+         infinite world [P]({name}/analyses/grid-infinite/grid.png), [d_T]({name}/analyses/grid-infinite/grid_d_T.png), [classes]({name}/analyses/grid-infinite/grid_class.png), \
+         [replacements]({name}/analyses/replace/pool/replace.png), [interval replacements]({name}/analyses/interval-replace/interval_replace.png), \
+         [timed puffs]({name}/analyses/puffs/puffs_timed.png) ([turn rate]({name}/analyses/puffs/puffs_timed_turn.png)), \
+         [artificial source c = 30]({name}/analyses/puffs/puffs_c30.png), [c = 75]({name}/analyses/puffs/puffs_c75.png), \
+         [correlations]({name}/analyses/correlations/correlations.png), \
+         [static snapshot]({name}/analyses/static-plume/static_snapshot.png), [static artificial plume]({name}/analyses/static-plume/static_artificial.png), \
+         [o4 histogram]({name}/analyses/o4-histogram/o4_histogram.png) ([pool]({name}/analyses/o4-histogram/o4_histogram_pool.png)), \
          [fitness]({name}/evolve/fitness.png), [d_T of every strategy]({name}/compare_cdf.png).\n"
     );
     s

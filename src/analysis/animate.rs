@@ -1,9 +1,10 @@
 //! A recorded run as an animated GIF, after the paper's video: each frame
 //! is the plume's concentration at that time, the path so far on top of it
 //! (white markers where o4 >= 0, black where o4 < 0, as in the paper's
-//! figures), the robot (red), the source and its dashed 6 m circle, an
-//! arrow of the wind the robot reads, and a header with the time, the
-//! distance to the source and o4.
+//! figures), the robot (red), the source and its dashed 6 m circle, and a
+//! header with the time, the distance to the source, o4 and an arrow of
+//! the wind the robot reads (its length: the speed relative to the run's
+//! largest).
 //!
 //! Size: a frame every `every` steps (default 8: 4 s of the run, 300
 //! frames for 1200 s), the concentration in 24 levels of the figures'
@@ -222,6 +223,7 @@ pub fn animate(
             ("o4 < 0", 86, 42, 13),
             ("robot", 146, 42, 13),
             (&format!("{radius} m, source"), 210, 42, 13),
+            ("wind", w as i32 - 104, 24, 13),
         ],
     )?;
     let mut anim = GifAnim::new(w, h, &anim_palette(), o.fps)?;
@@ -269,8 +271,10 @@ pub fn animate(
                 cv.square(p.0.round() as i64, p.1.round() as i64, 0, IR);
             }
         }
-        cv.line((sx - 4.0, sy - 4.0), (sx + 4.0, sy + 4.0), 0, IR);
-        cv.line((sx - 4.0, sy + 4.0), (sx + 4.0, sy - 4.0), 0, IR);
+        for (r, c) in [(1, IB), (0, IR)] {
+            cv.line((sx - 5.0, sy - 5.0), (sx + 5.0, sy + 5.0), r, c);
+            cv.line((sx - 5.0, sy + 5.0), (sx + 5.0, sy - 5.0), r, c);
+        }
         // the path so far
         for s in &steps[..=k] {
             let (x, y) = to_px(s.x, s.y);
@@ -280,12 +284,14 @@ pub fn animate(
         let (x, y) = to_px(s.x, s.y);
         cv.disc(x as i64, y as i64, 4, IB);
         cv.disc(x as i64, y as i64, 3, IR);
-        // the wind the robot reads (downwind = -up), top-left of the map
-        let base = (22.0, HEADER as f64 + 26.0);
-        let l = 36.0 * (s.up[0].hypot(s.up[1]) / ws) as f64;
+        // the wind the robot reads (downwind = -up), in the header's
+        // right corner, its length the speed relative to the run's largest
+        let c = (w as f64 - 34.0, 31.0);
+        let l = 26.0 * (s.up[0].hypot(s.up[1]) / ws) as f64;
         let (ux, uy) = (-s.up[0] as f64, -s.up[1] as f64);
         let n = ux.hypot(uy).max(1e-12);
-        cv.arrow(base, (base.0 + l * ux / n, base.1 - l * uy / n));
+        let (hx, hy) = (0.5 * l * ux / n, -0.5 * l * uy / n);
+        cv.arrow((c.0 - hx, c.1 - hy), (c.0 + hx, c.1 + hy));
         // the header: fixed text, legend markers, the time
         let o4 = s
             .o4_scored

@@ -120,6 +120,16 @@ pub fn correlations(
     let env = Env::standard();
     let t = run_all(setup, typical, make, &env, true);
     let p = run_all(setup, pool, make, &env, true);
+    from_runs(&t, &p, paper)
+}
+
+/// [`correlations`] of recorded runs: the typical run (`typical[0]`) and
+/// the pool's.
+pub fn from_runs(
+    t: &[(crate::cost::RunResult, Vec<Step>)],
+    p: &[(crate::cost::RunResult, Vec<Step>)],
+    paper: bool,
+) -> Correlations {
     let mt = t.first().map(|(_, st)| matrix(st));
     let pooled: Vec<Step> = p.iter().flat_map(|(_, st)| st.iter().copied()).collect();
     let mp = matrix(&pooled);
@@ -145,7 +155,7 @@ pub fn correlations(
         }
     }
     Correlations {
-        pool_runs: pool.len(),
+        pool_runs: p.len(),
         pairs,
     }
 }
@@ -204,6 +214,7 @@ pub fn write(dir: &Path, c: &Correlations, title: &str) -> Result<()> {
     ];
     figures::bars(
         title,
+        "input, output",
         "Pearson r (same time step)",
         &shown
             .iter()

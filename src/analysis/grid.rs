@@ -205,13 +205,13 @@ pub fn write(dir: &Path, g: &Grid, setup: &EvalSetup, title: &str) -> Result<()>
     )?;
     panel(
         "grid_class.png",
-        format!(
-            "{} of {runs} end at the source, {} pass only, {} never pass",
-            g.ends, g.passes_only, g.never
-        ),
+        format!("{} of {runs} starts end at the source", g.ends),
         g.cells.iter().map(GridCell::class).collect(),
         1.0,
-        "ends at source 1, passes within 6 m 0.5, never 0".into(),
+        format!(
+            "white: ends at the source ({}), grey: passes within 6 m ({}), black: never ({})",
+            g.ends, g.passes_only, g.never
+        ),
         Colormap::Grey,
     )
 }

@@ -159,6 +159,7 @@ fn onsets(steps: &[Step], test: PaperTest, radius: f32, pos: bool, o: &IntervalO
 }
 
 /// One onset's result: flipped, peak change away from the source state.
+#[allow(clippy::too_many_arguments)]
 fn one(
     setup: &EvalSetup,
     genome: &Genome,

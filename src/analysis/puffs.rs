@@ -7,15 +7,20 @@
 //!   0.50)", then makes two loops, the turn rate going "from -0.22 at the
 //!   onset of the first loop to 0 when exiting the second loop", and
 //!   resumes its search after t = 325 s (the 5 s puff acts for 125 s).
-//!   Two variants drive the robot on replaced inputs: c_f held at 0 (the
-//!   paper: "completely removes the circling behavior ... but leaves intact
-//!   the initial steering to the left") and s2 clamped to 0 ("a negligible
-//!   effect on the looping behavior"). Measured after the first puff, until
-//!   the second: the largest turn rate in the first 10 s, the smallest
-//!   turn rate, the loops (the net heading rotation / 360 deg), and the
-//!   effect's duration: the time from the first puff's onset until the
-//!   wind angle is back within 15 deg of its search value (its circular
-//!   mean over the 100 s before the puff) and stays there for 10 s.
+//!   Two variants drive the robot on replaced inputs from the first puff
+//!   on (the first 200 s are the normal search in every variant): c_f
+//!   held at 0 (the paper: "completely removes the circling behavior ...
+//!   but leaves intact the initial steering to the left"; here c_f is the
+//!   filter's floor, `robot::CF_FLOOR`, the guard of s1's division, so
+//!   s2 = -1 and during a puff s1 = c / c_f is huge) and s2 clamped to 0
+//!   ("a negligible effect on the looping behavior"; s2 = 0 is what a
+//!   c_f of c_max / 2 gives). Measured after the first puff, until the
+//!   second: the largest turn rate in the first 10 s, the smallest turn
+//!   rate, the loops (the net heading rotation / 360 deg), the fraction of
+//!   steps the robot moves (v > 0.01 m/s), and the effect's duration: the
+//!   time from the first puff's onset until the wind angle is back within
+//!   15 deg of its search value (its circular mean over the 100 s before
+//!   the puff) and stays there for 10 s.
 //! * **artificial source** (Fig. 21): at `t_first` the robot gets a puff
 //!   and an artificial source is placed 4.5 m upwind of it; each time it
 //!   enters the 0.6 m band downwind of that source it gets another 5 s
@@ -77,7 +82,7 @@ pub struct PuffRun {
 }
 
 /// The artificial-source test over the pool, per level.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct SourcePool {
     pub level: f32,
     pub runs: usize,
@@ -97,6 +102,8 @@ pub struct TimedNumbers {
     /// Smallest turn rate (rad/s).
     pub turn_min: Option<f64>,
     pub loops: Option<f64>,
+    /// Fraction of the steps with v > 0.01 m/s.
+    pub moving: Option<f64>,
     /// Until the search resumes (s); None: not before the next puff.
     pub effect_s: Option<f64>,
 }
@@ -116,6 +123,7 @@ pub struct TimedVariant {
     pub loops_median: Option<f64>,
     pub loops_q25: Option<f64>,
     pub loops_q75: Option<f64>,
+    pub moving_median: Option<f64>,
     pub effect_s_median: Option<f64>,
     pub resumed: f64,
     #[serde(skip)]
@@ -236,21 +244,29 @@ pub fn timed_numbers(steps: &[Step], t1: f32, t2: f32) -> TimedNumbers {
         turn_max,
         turn_min,
         loops,
+        moving: (!span.is_empty())
+            .then(|| span.iter().filter(|s| s.v > 0.01).count() as f64 / span.len() as f64),
         effect_s,
     }
 }
 
-/// The timed test's variants: (name, replacement on the driving network).
-fn variants(with_genome: bool) -> Vec<(&'static str, Option<Replace>)> {
+/// The timed test's variants: (name, replacement on the driving network
+/// from `t1` on).
+fn variants(with_genome: bool, t1: f32) -> Vec<(&'static str, Option<Replace>)> {
+    let from = |r: Replace| Replace::Window {
+        inner: Box::new(r),
+        from_s: t1,
+        to_s: f32::INFINITY,
+    };
     let mut v = vec![("normal", None)];
     if with_genome {
-        v.push(("c_f held at 0", Some(Replace::CfZero)));
+        v.push(("c_f held at 0", Some(from(Replace::CfZero))));
         v.push((
             "s2 clamped to 0",
-            Some(Replace::Const {
+            Some(from(Replace::Const {
                 input: 1,
                 value: 0.0,
-            }),
+            })),
         ));
     }
     v
@@ -323,7 +339,7 @@ pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffRepor
     let timed = if sorted.is_empty() {
         Vec::new()
     } else {
-        variants(o.genome.is_some())
+        variants(o.genome.is_some(), t1)
             .into_iter()
             .map(|(name, rep)| {
                 let steps = timed_run(setup, make, &o.spec, o, &rep);
@@ -347,6 +363,7 @@ pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffRepor
                     loops_median: quantile(&loops, 0.5),
                     loops_q25: quantile(&loops, 0.25),
                     loops_q75: quantile(&loops, 0.75),
+                    moving_median: quantile(&col(&|n| n.moving), 0.5),
                     effect_s_median: quantile(&col(&|n| n.effect_s), 0.5),
                     resumed: pool.iter().filter(|n| n.effect_s.is_some()).count() as f64
                         / n.max(1) as f64,
@@ -365,7 +382,16 @@ pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffRepor
     }
 }
 
-/// The square extent around `pts` and `extra`, padded, at most 120 m wide.
+/// "200, 350, 380, 456".
+fn onsets_text(o: &[f32]) -> String {
+    o.iter()
+        .map(|t| t.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The square extent around `pts` and `extra`, padded (more below, for the
+/// legend), at most 120 m wide.
 fn around(pts: &[(f64, f64)], extra: (f64, f64)) -> [f64; 4] {
     let (mut x0, mut x1, mut y0, mut y1) = (extra.0, extra.0, extra.1, extra.1);
     for p in pts {
@@ -374,8 +400,9 @@ fn around(pts: &[(f64, f64)], extra: (f64, f64)) -> [f64; 4] {
         y0 = y0.min(p.1);
         y1 = y1.max(p.1);
     }
-    let half = ((x1 - x0).max(y1 - y0) / 2.0 + 3.0).min(60.0);
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    // a third more room below the path, where the legend sits
+    let half = (((x1 - x0).max((y1 - y0) * 1.35)) / 2.0 + 3.0).min(60.0);
+    let (cx, cy) = ((x0 + x1) / 2.0, y1 + 3.0 - half);
     [cx - half, cx + half, cy - half, cy + half]
 }
 
@@ -387,37 +414,39 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
     write_json(&dir.join("puffs.json"), r)?;
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
     let mut csv = String::from(
-        "test,variant_or_level,sample,turn_max,turn_min,loops,effect_s,final_distance,puffs,p_within_6m\n",
+        "test,variant_or_level,sample,turn_max,turn_min,loops,moving,effect_s,final_distance,puffs,p_within_6m\n",
     );
     for v in &r.timed {
         let n = &v.run;
         csv.push_str(&format!(
-            "timed,{},run,{},{},{},{},,,\n",
+            "timed,{},run,{},{},{},{},{},,,\n",
             v.variant,
             opt(n.turn_max),
             opt(n.turn_min),
             opt(n.loops),
+            opt(n.moving),
             opt(n.effect_s)
         ));
         csv.push_str(&format!(
-            "timed,{},pool_median,{},{},{},{},,,\n",
+            "timed,{},pool_median,{},{},{},{},{},,,\n",
             v.variant,
             opt(v.turn_max_median),
             opt(v.turn_min_median),
             opt(v.loops_median),
+            opt(v.moving_median),
             opt(v.effect_s_median)
         ));
     }
     for (run, pool) in r.runs.iter().zip(&r.source_pool) {
         csv.push_str(&format!(
-            "source,{},run,,,{},,{},{},\n",
+            "source,{},run,,,{},,,{},{},\n",
             run.level,
             run.loops,
             opt(run.final_distance),
             run.puffs
         ));
         csv.push_str(&format!(
-            "source,{},pool_median,,,,,{},{},{}\n",
+            "source,{},pool_median,,,,,,{},{},{}\n",
             pool.level,
             opt(pool.final_distance_median),
             opt(pool.puffs_median),
@@ -478,9 +507,10 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
             let n = &v.run;
             paths.push(Series {
                 label: format!(
-                    "{}: {:.1} loops, turn {} to {} rad/s",
+                    "{}: {:.1} loops, moving {:.0}%, turn {} to {} rad/s",
                     v.variant,
                     n.loops.unwrap_or(f64::NAN),
+                    100.0 * n.moving.unwrap_or(f64::NAN),
                     n.turn_max.map_or("-".into(), |x| format!("{x:.2}")),
                     n.turn_min.map_or("-".into(), |x| format!("{x:.2}"))
                 ),
@@ -504,8 +534,9 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
         figures::map(
             &Map {
                 title: format!(
-                    "{title}: puffs c = {} for {PUFF_S} s at t = {:?} s",
-                    r.onset_level, r.onsets_s
+                    "{title}: puffs c = {}, {PUFF_S} s, at {} s",
+                    r.onset_level,
+                    onsets_text(&r.onsets_s)
                 ),
                 extent: around(&all, c),
                 raster: None,
@@ -545,8 +576,9 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
         };
         figures::stacked(
             &format!(
-                "{title}: after puffs at t = {:?} s (c = {}, {PUFF_S} s)",
-                r.onsets_s, r.onset_level
+                "{title}: puffs c = {}, {PUFF_S} s, at {} s",
+                r.onset_level,
+                onsets_text(&r.onsets_s)
             ),
             "time t (s)",
             &[

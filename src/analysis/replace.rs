@@ -115,7 +115,7 @@ pub struct ReplaceOpts {
     pub specs: Option<Vec<RunSpec>>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Row {
     /// "none" (the network as evolved), s1..s4, or the paper's test.
     pub input: String,

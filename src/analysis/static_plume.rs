@@ -329,7 +329,11 @@ pub fn write(dir: &Path, r: &StaticReport, setup: &EvalSetup, title: &str) -> Re
         let kind = serde_json::to_value(p.kind).expect("serialises");
         let kind = kind.as_str().unwrap_or("plume");
         let values: Vec<f64> = p.frame.iter().map(|&v| v as f64).collect();
-        let vmax = values.iter().copied().fold(1.0, f64::max);
+        // the colour ramp up to the 98% quantile of the odor cells, so the
+        // plume's body (the isolines the robot follows) is not washed out
+        // by the peak at the source
+        let odor: Vec<f64> = values.iter().copied().filter(|&v| v > 0.0).collect();
+        let vmax = quantile(&odor, 0.98).unwrap_or(1.0).max(1.0);
         let mut dots = vec![Dots {
             points: isoline(&p.frame, nx, ny, cell, PAPER_LEVEL),
             fill: [255, 255, 255],
@@ -381,7 +385,7 @@ pub fn write(dir: &Path, r: &StaticReport, setup: &EvalSetup, title: &str) -> Re
                     values: &values,
                     vmin: 0.0,
                     vmax,
-                    label: "concentration (held still)".into(),
+                    label: format!("concentration (held still; {vmax:.0} and above: top colour)"),
                     cmap: Colormap::Plume,
                 }),
                 paths,

@@ -10,7 +10,9 @@
 //! the runs that end within 6 m of the source (d_T <= 6 m at t = T). The
 //! **typical run** is the success whose d_T is closest to the median d_T of
 //! all successes (ties: the earliest start). The **pool** is the first
-//! `max_pool` successes in start order.
+//! `max_pool` successes in start order. Where no candidate succeeds (a
+//! poor controller), [`Successes::nearest`] is the run that ends nearest
+//! the source, flagged as such, and the pool is empty.
 
 use serde::Serialize;
 
@@ -43,6 +45,10 @@ pub struct Successes {
     pub typical_spec: Option<RunSpec>,
     #[serde(skip)]
     pub typical_result: Option<RunResult>,
+    /// Index of the run that ends nearest the source (ties: the earliest).
+    pub nearest: Option<u32>,
+    #[serde(skip)]
+    pub nearest_spec: Option<RunSpec>,
     /// Candidate indices of the pool (the first successes).
     pub pool: Vec<u32>,
     #[serde(skip)]
@@ -76,6 +82,8 @@ pub fn choose(plan: &RunPlan, results: &[RunResult], max_pool: usize) -> Success
         })
     });
     let pool: Vec<usize> = ok.iter().copied().take(max_pool).collect();
+    let nearest = (0..results.len())
+        .min_by(|&a, &b| results[a].d_t.total_cmp(&results[b].d_t).then(a.cmp(&b)));
     Successes {
         candidates: results.len() as u32,
         successes: ok.len(),
@@ -83,6 +91,8 @@ pub fn choose(plan: &RunPlan, results: &[RunResult], max_pool: usize) -> Success
         typical: typical.map(|i| i as u32),
         typical_spec: typical.map(|i| plan.runs[i]),
         typical_result: typical.map(|i| results[i]),
+        nearest: nearest.map(|i| i as u32),
+        nearest_spec: nearest.map(|i| plan.runs[i]),
         pool: pool.iter().map(|&i| i as u32).collect(),
         pool_specs: pool.iter().map(|&i| plan.runs[i]).collect(),
     }
@@ -157,8 +167,11 @@ mod tests {
         assert_eq!(s.typical, Some(3));
         assert_eq!(s.typical_spec.unwrap().x0, 3.0);
         assert_eq!(s.pool, vec![0, 2, 3]);
-        let none = choose(&plan, &[r(9.0); 6], 3);
+        let none = choose(&plan, &[r(9.0), r(8.0), r(30.0), r(8.0), r(9.0), r(7.5)], 3);
         assert_eq!(none.typical, None);
         assert!(none.typical_or_err().is_err());
+        assert_eq!(none.nearest, Some(5));
+        assert!(none.pool.is_empty());
+        assert_eq!(s.nearest, Some(0));
     }
 }

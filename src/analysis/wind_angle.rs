@@ -11,9 +11,10 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::{angle_histogram, circular_stats_deg, finite, histogram_csv, write_json};
+use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
-use crate::strategies::{run_all, Env, MakeController, Odor, World};
+use crate::strategies::{run_all, Controller, CtrnnController, Env, MakeController, Odor, World};
 
 /// The paper's runs (10) and its time after which samples count (200 s).
 pub const PAPER_RUNS: u32 = 10;
@@ -130,16 +131,18 @@ pub struct AllEvolutions {
     pub std_deg_mean: Option<f64>,
 }
 
-/// The test on each `(evolution, controller maker)`.
+/// The test on every `(evolution, champion genome)`.
 pub fn all_evolutions(
     setup: &EvalSetup,
-    makers: &[(u32, MakeController)],
+    genomes: &[(u32, Genome)],
     o: &WindAngleOpts,
 ) -> AllEvolutions {
-    let rows: Vec<EvolutionAngle> = makers
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let rows: Vec<EvolutionAngle> = genomes
         .iter()
-        .map(|(e, make)| {
-            let w = wind_angle(setup, *make, o);
+        .map(|(e, g)| {
+            let make = |_: usize| Box::new(CtrnnController::new(g, rs, cf)) as Box<dyn Controller>;
+            let w = wind_angle(setup, &make, o);
             EvolutionAngle {
                 evolution: *e,
                 mean_deg: w.mean_deg,
@@ -226,6 +229,7 @@ pub fn write_all(
             r.abs_mean_deg_mean
                 .map_or("-".into(), |v| format!("{v:.1}"))
         ),
+        "champion of each evolution",
         "wind angle while searching (deg; + = upwind on the left)",
         &cats,
         &groups,

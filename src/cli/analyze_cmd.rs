@@ -26,7 +26,7 @@ use crate::gpu::Backend;
 use crate::protocol::run_dir;
 use crate::rng;
 use crate::strategies::params::MothFile;
-use crate::strategies::{run_one, Controller, CtrnnController, Env, Strategy, StrategyKind, World};
+use crate::strategies::{run_one, Env, Strategy, StrategyKind, World};
 
 /// A resolved strategy: its parameters, preset, setup and output folder.
 pub struct Resolved {
@@ -143,13 +143,17 @@ fn progress(text: &str) {
 }
 
 fn say_typical(t: &typical::Successes) {
+    let pool = if t.pool.is_empty() {
+        String::new()
+    } else {
+        format!("; pool: the first {} successes", t.pool.len())
+    };
     progress(&format!(
-        "typical run: start {} of {} ({} successes, median d_T {}); pool: {} runs",
+        "typical run: start {} of {} ({} successes, median d_T {}){pool}",
         t.typical.map_or("-".into(), |i| i.to_string()),
         t.candidates,
         t.successes,
         t.median_d_t.map_or("-".into(), |m| format!("{m:.2} m")),
-        t.pool.len()
     ));
 }
 
@@ -190,7 +194,7 @@ pub fn trace(a: TraceArgs) -> Result<()> {
             &r,
             &SampleArgs {
                 candidates: typical::CANDIDATES,
-                pool: 1,
+                pool: 0,
             },
             a.scenario_index.min(r.setup.scenarios.len() as u32 - 1),
         );
@@ -313,21 +317,7 @@ fn wind_angle_cmd(a: WindAngleArgs) -> Result<()> {
             .iter()
             .map(|e| Ok((e.evolution, run_dir::champion(dir, Some(e.evolution))?.0)))
             .collect::<crate::error::Result<_>>()?;
-        let (rs, cf) = (r.setup.robot_static(), r.setup.robot.cf_init);
-        let makers: Vec<Box<dyn Fn(usize) -> Box<dyn Controller> + Sync>> = genomes
-            .iter()
-            .map(|(_, g)| {
-                Box::new(move |_: usize| {
-                    Box::new(CtrnnController::new(g, rs, cf)) as Box<dyn Controller>
-                }) as Box<dyn Fn(usize) -> Box<dyn Controller> + Sync>
-            })
-            .collect();
-        let refs: Vec<(u32, crate::strategies::MakeController)> = genomes
-            .iter()
-            .zip(&makers)
-            .map(|((e, _), m)| (*e, m.as_ref() as crate::strategies::MakeController))
-            .collect();
-        let all = wind_angle::all_evolutions(&r.setup, &refs, &opts);
+        let all = wind_angle::all_evolutions(&r.setup, &genomes, &opts);
         wind_angle::write_all(
             &r.out,
             &all,

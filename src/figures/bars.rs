@@ -21,6 +21,7 @@ pub struct BarGroup {
 /// Grouped bars: one slot per category, the groups side by side in it.
 pub fn bars(
     title: &str,
+    xlabel: &str,
     ylabel: &str,
     categories: &[String],
     groups: &[BarGroup],
@@ -55,6 +56,7 @@ pub fn bars(
                     String::new()
                 }
             })
+            .x_desc(xlabel)
             .y_desc(ylabel)
             .label_style((FAMILY, 15))
             .axis_desc_style((FAMILY, 17))

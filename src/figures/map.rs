@@ -248,9 +248,23 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
                 PathElement::new(vec![a, b], k),
                 PathElement::new(vec![side(1.0), b, side(-1.0)], k),
             ])?;
+            // the label with a white halo, readable on dark rasters too
+            let at = (a.0, a.1 - 0.02 * (y1 - y0));
+            let (dx, dy) = (0.0015 * (x1 - x0), 0.0015 * (y1 - y0));
+            chart.draw_series(
+                [(-dx, 0.0), (dx, 0.0), (0.0, -dy), (0.0, dy)]
+                    .into_iter()
+                    .map(|(ox, oy)| {
+                        Text::new(
+                            "wind",
+                            (at.0 + ox, at.1 + oy),
+                            (FAMILY, 16).into_font().color(&WHITE),
+                        )
+                    }),
+            )?;
             chart.draw_series(std::iter::once(Text::new(
                 "wind",
-                (a.0, a.1 - 0.02 * (y1 - y0)),
+                at,
                 (FAMILY, 16).into_font().color(&BLACK),
             )))?;
         }

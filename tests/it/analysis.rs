@@ -159,6 +159,7 @@ fn gradient_angle_of_a_ramp() {
                 scenarios: vec![0],
             },
         );
+        let g = &g.in_odor;
         assert!(g.samples > 1000, "{} samples", g.samples);
         assert!((g.mean_deg.unwrap() - want).abs() < 1.0, "{:?}", g.mean_deg);
         let within = if want == 0.0 { 1.0 } else { 0.0 };
@@ -240,6 +241,7 @@ fn replacing_an_ignored_input_changes_nothing() {
                 inputs: vec![2, 3],
                 with,
                 on: ReplaceOn::Driving,
+                specs: None,
             },
         );
         assert_eq!(r.rows.len(), 3);
@@ -318,8 +320,12 @@ fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
         &puffs::PuffOpts {
             levels: vec![30.0, 75.0],
             spec,
+            pool: vec![],
             wind: 1.0,
             t_first: 20.0,
+            onsets: vec![],
+            onset_level: 30.0,
+            genome: None,
         },
     );
     for run in &r.runs {
@@ -336,7 +342,8 @@ fn artificial_puffs_pull_a_puff_follower_toward_the_source() {
     }
 }
 
-/// `trace --gif`: one animation frame per `--gif-every` steps of the run.
+/// `trace --gif` (the animation as OUT/trajectory.gif): one frame per
+/// `--gif-every` (`--every`) steps of the run, and the last.
 #[test]
 fn trace_gif_animates_the_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -363,8 +370,13 @@ fn trace_gif_animates_the_run() {
     while dec.read_next_frame().unwrap().is_some() {
         frames += 1;
     }
-    assert_eq!(frames, 24, "2400 steps, a frame every 100");
-    assert_eq!((dec.width(), dec.height()), (480, 480));
+    assert_eq!(frames, 25, "2400 steps, a frame every 100, and the last");
+    let w = dec.width();
+    assert!(
+        w == 320 || w == 480,
+        "{w}: 4 px per m of the area or of the world"
+    );
+    assert_eq!(dec.height(), w + 62, "the map and its header");
 }
 
 /// The paper's replacement test: on the shadow network the replaced inputs
@@ -403,6 +415,7 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
                     inputs: vec![0, 1, 2, 3],
                     with,
                     on: ReplaceOn::Shadow,
+                    specs: None,
                 },
             );
             let base = &r.rows[0];

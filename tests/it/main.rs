@@ -10,6 +10,7 @@ mod field;
 mod files;
 mod ga_fidelity;
 mod islands;
+mod mechanisms;
 mod merge;
 mod modules;
 #[cfg(feature = "mpi")]

@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 23] = [
+const ORDER: [&str; 24] = [
     "error",
     "rng",
     "fastmath",
@@ -34,6 +34,7 @@ const ORDER: [&str; 23] = [
     "ga",
     "protocol",
     "analysis",
+    "paper_check",
     "reproduce",
     "bench",
     "cluster",

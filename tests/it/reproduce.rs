@@ -64,11 +64,46 @@ fn reproduce_writes_the_report_and_resumes() {
     }
     for f in [
         "trace/trajectory.png",
+        "trace/trajectory.gif",
         "wind-angle/wind_angle.json",
+        "wind-angle/wind_angle_evolutions.csv",
+        "gradient/gradient.json",
         "grid/grid.json",
+        "grid/grid_class.png",
+        "grid-infinite/grid_d_T.png",
+        "replace/typical/replace.json",
+        "replace/pool/replace.csv",
+        "interval-replace/interval_replace.csv",
+        "puffs/puffs.json",
+        "puffs/puffs_timed.png",
+        "correlations/correlations.csv",
+        "static-plume/static_plume.json",
+        "o4-histogram/o4_histogram.png",
     ] {
         assert!(out.join("low/analyses").join(f).exists(), "{f}");
     }
+    // the paper check: every row has the paper's value, a tolerance and a
+    // verdict, and the counts add up
+    let rows = low["paper_check"].as_array().unwrap();
+    assert!(rows.len() > 50, "{} rows", rows.len());
+    for r in rows {
+        assert!(r["paper"].is_string() && r["tolerance"].is_string(), "{r}");
+        let v = r["verdict"].as_str().unwrap();
+        assert!(["matched", "differs", "missing"].contains(&v), "{r}");
+    }
+    let n = |k: &str| low[k].as_u64().unwrap() as usize;
+    assert_eq!(
+        n("paper_check_matched") + n("paper_check_differs") + n("paper_check_missing"),
+        rows.len()
+    );
+    let boot = rows
+        .iter()
+        .find(|r| r["quantity"].as_str().unwrap().starts_with("bootstrap"))
+        .unwrap();
+    assert_eq!(boot["paper"], "< 0.001");
+    assert!(md.contains("### Paper check (low)"), "{md}");
+    assert!(md.contains("| < 0.001 |"), "the paper's bound as printed");
+    assert!(low["analyses"]["typical"]["candidates"].as_u64() == Some(200));
     let before = std::fs::read(out.join("low/evolve/results.json")).unwrap();
     ok(&run());
     let again = report("report.json");
