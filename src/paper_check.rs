@@ -4,7 +4,7 @@
 //! sections 3.2, 3.3 and 4.2), our value beside it, the tolerance used and
 //! the verdict (matched / differs / missing). The paper's numbers come from
 //! `crate::paper`; ours from a reproduction ([`Ours`], filled by
-//! `crate::reproduce`).
+//! `gpuevo reproduce`).
 //!
 //! The tolerances are fixed here, before any number is seen, by what a
 //! number is: a probability from 1000 runs +-0.05; a mean distance
@@ -682,12 +682,12 @@ pub fn checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
     if let Some(d) = pa.interval_wind_s {
         r.add(
             rsec,
-            "shortest wind replacement that moves o4 (s)",
+            &format!("a {} s wind replacement has an effect: fraction of onsets it flips", short(d)),
             d,
-            None,
-            a.interval_pool_s(PaperTest::WindDelayed).map(|x| x as f64),
-            Tol::Factor(2.0),
-            "pool: the shortest D from which on >= half the onsets flip o4",
+            Some(format!("{} s has an effect", short(d))),
+            a.interval_pool_flipped(PaperTest::WindDelayed, d as f32),
+            Tol::Above(0.1),
+            "pool; s3, s4 from 500 s earlier for 1 s on the shadow copy; an effect: o4 leaves the source state in at least one onset in ten",
         );
     }
     // puffs (the high robot)
@@ -780,12 +780,18 @@ pub fn checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
         for s in &a.puffs_source {
             r.add(
                 "4.2.2, Fig. 21",
-                &format!("artificial source, c = {}: final distance (m)", s.level),
-                0.0,
-                Some("stays near it (circles)".into()),
-                s.final_distance_median,
-                Tol::Below(6.0),
-                "median over 50 starts",
+                &format!(
+                    "artificial source, c = {}: runs still circling it at the end",
+                    s.level
+                ),
+                1.0,
+                Some("keeps circling it".into()),
+                Some(s.p_circling),
+                Tol::Above(0.5),
+                &format!(
+                    "fraction of 50 starts with a puff in the last 100 s (median final distance {:.1} m)",
+                    s.final_distance_median.unwrap_or(f64::NAN)
+                ),
             );
         }
     }

@@ -223,7 +223,7 @@ pub fn animate(
             ("o4 < 0", 86, 42, 13),
             ("robot", 146, 42, 13),
             (&format!("{radius} m, source"), 210, 42, 13),
-            ("wind", w as i32 - 104, 24, 13),
+            ("wind", w as i32 - 76, 4, 13),
         ],
     )?;
     let mut anim = GifAnim::new(w, h, &anim_palette(), o.fps)?;
@@ -264,11 +264,13 @@ pub fn animate(
         // the 6 m circle, dashed, and the source
         let (sx, sy) = to_px(info.source[0], info.source[1]);
         let rp = (radius * PPM) as f64;
-        for i in 0..72 {
-            if i % 4 < 2 {
-                let t = std::f64::consts::TAU * i as f64 / 72.0;
-                let p = (sx + rp * t.cos(), sy - rp * t.sin());
-                cv.square(p.0.round() as i64, p.1.round() as i64, 0, IR);
+        for i in 0..360 {
+            if i % 20 < 12 {
+                let t = std::f64::consts::TAU * i as f64 / 360.0;
+                for r in [rp, rp + 1.0] {
+                    let p = (sx + r * t.cos(), sy - r * t.sin());
+                    cv.put(p.0.round() as i64, p.1.round() as i64, IR);
+                }
             }
         }
         for (r, c) in [(1, IB), (0, IR)] {
@@ -286,8 +288,8 @@ pub fn animate(
         cv.disc(x as i64, y as i64, 3, IR);
         // the wind the robot reads (downwind = -up), in the header's
         // right corner, its length the speed relative to the run's largest
-        let c = (w as f64 - 34.0, 31.0);
-        let l = 26.0 * (s.up[0].hypot(s.up[1]) / ws) as f64;
+        let c = (w as f64 - 24.0, 12.0);
+        let l = 20.0 * (s.up[0].hypot(s.up[1]) / ws) as f64;
         let (ux, uy) = (-s.up[0] as f64, -s.up[1] as f64);
         let n = ux.hypot(uy).max(1e-12);
         let (hx, hy) = (0.5 * l * ux / n, -0.5 * l * uy / n);

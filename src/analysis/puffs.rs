@@ -24,7 +24,9 @@
 //! * **artificial source** (Fig. 21): at `t_first` the robot gets a puff
 //!   and an artificial source is placed 4.5 m upwind of it; each time it
 //!   enters the 0.6 m band downwind of that source it gets another 5 s
-//!   puff; c = 30 and c = 75.
+//!   puff; c = 30 and c = 75. The paper: the robot keeps circling the
+//!   source; a run here still circles it at the end when it got a puff in
+//!   the last 100 s.
 //!
 //! Each test runs from one start (the figure) and from a pool of starts
 //! (the distribution: medians and quartiles).
@@ -75,11 +77,18 @@ pub struct PuffRun {
     pub final_distance: Option<f64>,
     /// Puff onsets received.
     pub puffs: usize,
+    /// The last puff's onset (s).
+    pub last_puff_s: Option<f32>,
     /// Full turns of the heading after the first puff (|net rotation| / 360 deg).
     pub loops: f64,
     #[serde(skip)]
     pub steps: Vec<Step>,
 }
+
+/// A run still circles the artificial source at the end when it got a
+/// puff in the last `CIRCLING_S` seconds (it passes the band downwind of
+/// the source again and again).
+pub const CIRCLING_S: f32 = 100.0;
 
 /// The artificial-source test over the pool, per level.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -91,6 +100,9 @@ pub struct SourcePool {
     pub final_distance_q75: Option<f64>,
     /// Fraction of runs ending within 6 m of the artificial source.
     pub p_within_6m: f64,
+    /// Fraction of runs still circling it at the end (a puff in the last
+    /// [`CIRCLING_S`] s).
+    pub p_circling: f64,
     pub puffs_median: Option<f64>,
 }
 
@@ -164,11 +176,19 @@ fn source_run(
     let (_, steps) = run_one(setup, spec, a.as_mut(), &env, true);
     let first = steps.iter().position(|s| s.t >= o.t_first);
     let source = first.map(|k| [steps[k].x - p.offset, steps[k].y]);
-    let puffs = steps
-        .windows(2)
-        .filter(|w| w[1].c > 0.0 && w[0].c == 0.0)
-        .count()
-        + usize::from(steps.first().is_some_and(|s| s.c > 0.0));
+    let onsets: Vec<f32> = steps
+        .first()
+        .filter(|s| s.c > 0.0)
+        .map(|s| s.t)
+        .into_iter()
+        .chain(
+            steps
+                .windows(2)
+                .filter(|w| w[1].c > 0.0 && w[0].c == 0.0)
+                .map(|w| w[1].t),
+        )
+        .collect();
+    let puffs = onsets.len();
     let final_distance = source.zip(steps.last()).map(|(s, l)| {
         let (dx, dy) = ((l.x - s[0]) as f64, (l.y - s[1]) as f64);
         dx.hypot(dy)
@@ -186,6 +206,7 @@ fn source_run(
         source,
         final_distance,
         puffs,
+        last_puff_s: onsets.last().copied(),
         loops: (turn.abs() / std::f64::consts::TAU * 100.0).round() / 100.0,
         steps,
     }
@@ -297,6 +318,7 @@ fn timed_run(
 }
 
 pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffReport {
+    let end = setup.robot.steps as f32 * setup.robot.dt;
     let runs = o
         .levels
         .iter()
@@ -324,6 +346,11 @@ pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffRepor
                 final_distance_q25: quantile(&d, 0.25),
                 final_distance_q75: quantile(&d, 0.75),
                 p_within_6m: d.iter().filter(|&&x| x <= 6.0).count() as f64
+                    / rs.len().max(1) as f64,
+                p_circling: rs
+                    .iter()
+                    .filter(|r| r.last_puff_s.is_some_and(|t| t >= end - CIRCLING_S))
+                    .count() as f64
                     / rs.len().max(1) as f64,
                 puffs_median: quantile(&p, 0.5),
             }
@@ -414,12 +441,12 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
     write_json(&dir.join("puffs.json"), r)?;
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
     let mut csv = String::from(
-        "test,variant_or_level,sample,turn_max,turn_min,loops,moving,effect_s,final_distance,puffs,p_within_6m\n",
+        "test,variant_or_level,sample,turn_max,turn_min,loops,moving,effect_s,final_distance,puffs,p_within_6m,p_circling\n",
     );
     for v in &r.timed {
         let n = &v.run;
         csv.push_str(&format!(
-            "timed,{},run,{},{},{},{},{},,,\n",
+            "timed,{},run,{},{},{},{},{},,,,\n",
             v.variant,
             opt(n.turn_max),
             opt(n.turn_min),
@@ -428,7 +455,7 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
             opt(n.effect_s)
         ));
         csv.push_str(&format!(
-            "timed,{},pool_median,{},{},{},{},{},,,\n",
+            "timed,{},pool_median,{},{},{},{},{},,,,\n",
             v.variant,
             opt(v.turn_max_median),
             opt(v.turn_min_median),
@@ -439,18 +466,19 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
     }
     for (run, pool) in r.runs.iter().zip(&r.source_pool) {
         csv.push_str(&format!(
-            "source,{},run,,,{},,,{},{},\n",
+            "source,{},run,,,{},,,{},{},,\n",
             run.level,
             run.loops,
             opt(run.final_distance),
             run.puffs
         ));
         csv.push_str(&format!(
-            "source,{},pool_median,,,,,,{},{},{}\n",
+            "source,{},pool_median,,,,,,{},{},{},{}\n",
             pool.level,
             opt(pool.final_distance_median),
             opt(pool.puffs_median),
-            pool.p_within_6m
+            pool.p_within_6m,
+            pool.p_circling
         ));
     }
     crate::io::write_atomic(&dir.join("puffs.csv"), csv.as_bytes())?;

@@ -8,6 +8,10 @@
 //! stay as evolved and only I/H can move. With [`ReplaceOn::Driving`] the
 //! network that sees the replaced inputs also drives the robot.
 //!
+//! `replace.png` shows I/H per row as bars for the shadow network (where
+//! every trajectory, and so d_T, is the same in every row) and the CDF of
+//! d_T per row for the driving network.
+//!
 //! What replaces an input ([`With`]): its value at the same step of an
 //! independent run (another start of the same controller), a constant, or
 //! one of the paper's three tests ([`PaperTest`]).
@@ -234,9 +238,47 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
     }
 }
 
-/// `replace.json`, `replace.csv` and `replace.png` (CDF of d_T per row).
+/// A row's short name for axes: "as evolved", s1..s4 or the paper test's name.
+fn short(input: &str) -> String {
+    if input == "none" {
+        return "as evolved".into();
+    }
+    PaperTest::ALL
+        .iter()
+        .find(|t| t.label() == input)
+        .map_or(input.to_string(), |t| t.name().to_string())
+}
+
+/// `replace.json`, `replace.csv` and `replace.png`: on the shadow network
+/// (every trajectory as evolved) the I/H of every row as bars, on the
+/// driving network the CDF of d_T per row.
 pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
-    write_json(&dir.join("replace.json"), r)?;
+    if r.network == ReplaceOn::Shadow {
+        write_json(&dir.join("replace.json"), r)?;
+        write_csv(dir, r)?;
+        return figures::bars(
+            &format!("{title}, {} runs", r.runs),
+            "inputs replaced on the copy whose o4 is scored",
+            "I(Q;O4)/H(Q), mean over the runs",
+            &r.rows.iter().map(|w| short(&w.input)).collect::<Vec<_>>(),
+            &[figures::BarGroup {
+                label: format!(
+                    "I/H (P = {:.3} in every row: the robot drives as evolved)",
+                    r.rows.first().map_or(f64::NAN, |w| w.p_within_6m)
+                ),
+                values: r.rows.iter().map(|w| Some(w.mi_norm_mean)).collect(),
+                whiskers: None,
+            }],
+            Some((0.0, 1.0)),
+            &dir.join("replace.png"),
+        );
+    }
+    write_csv(dir, r)?;
+    write_driving_png(dir, r, title)?;
+    write_json(&dir.join("replace.json"), r)
+}
+
+fn write_csv(dir: &Path, r: &ReplaceReport) -> Result<()> {
     let mut csv = String::from("input,p_within_6m,mi_norm_mean,d_T_mean\n");
     for w in &r.rows {
         csv.push_str(&format!(
@@ -244,7 +286,10 @@ pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
             w.input, w.p_within_6m, w.mi_norm_mean, w.d_t_mean
         ));
     }
-    crate::io::write_atomic(&dir.join("replace.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("replace.csv"), csv.as_bytes())
+}
+
+fn write_driving_png(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
     let series: Vec<Series> = r
         .rows
         .iter()

@@ -359,7 +359,8 @@ pub fn write(dir: &Path, r: &StaticReport, setup: &EvalSetup, title: &str) -> Re
             .map(|(i, (name, s))| Series {
                 label: format!(
                     "start {name}: level {}, d_T {:.1} m",
-                    s.level_median.map_or("-".into(), |v| format!("{v:.0}")),
+                    s.level_median
+                        .map_or("-".into(), |v| format!("{}", v.round())),
                     s.d_t
                 ),
                 color: [PALETTE[0], PALETTE[1]][i],
@@ -372,7 +373,7 @@ pub fn write(dir: &Path, r: &StaticReport, setup: &EvalSetup, title: &str) -> Re
                 title: format!(
                     "{title}: static {kind} plume (pool: median level {}, P {:.2})",
                     p.pool_level_median
-                        .map_or("-".into(), |v| format!("{v:.0}")),
+                        .map_or("-".into(), |v| format!("{}", v.round())),
                     p.pool_p_within_6m
                 ),
                 extent: [0.0, a, 0.0, a],

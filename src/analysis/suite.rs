@@ -211,6 +211,8 @@ pub struct Numbers {
     /// run and over the pool.
     pub interval_typical: Vec<(String, Option<f32>)>,
     pub interval_pool: Vec<(String, Option<f32>)>,
+    /// The pool's flipped fraction per test and duration.
+    pub interval_pool_cells: Vec<interval_replace::Cell>,
     pub puffs_timed: Vec<TimedNumbers>,
     pub puffs_source: Vec<puffs::SourcePool>,
     pub correlations: Vec<correlations::Pair>,
@@ -225,6 +227,14 @@ impl Numbers {
             .iter()
             .find(|(t, _)| t == test.name())
             .and_then(|(_, v)| *v)
+    }
+
+    /// The pool's flipped fraction of `test` at duration `d` (s).
+    pub fn interval_pool_flipped(&self, test: PaperTest, d: f32) -> Option<f64> {
+        self.interval_pool_cells
+            .iter()
+            .find(|c| c.test == test.name() && c.duration_s == d)
+            .and_then(|c| c.flipped_fraction)
     }
 
     pub fn timed(&self, variant: &str) -> Option<&TimedNumbers> {
@@ -492,6 +502,7 @@ pub fn run(
         replace_pool: rp,
         interval_typical: iv.typical.shortest_effective_s.clone(),
         interval_pool: iv.pool.shortest_effective_s.clone(),
+        interval_pool_cells: iv.pool.cells.clone(),
         puffs_timed: pf
             .timed
             .iter()

@@ -157,6 +157,22 @@ fn say_typical(t: &typical::Successes) {
     ));
 }
 
+/// An error before any work when the controller named is not a CTRNN.
+fn require_network(a: &StrategyArgs, what: &str) -> Result<()> {
+    if a.run.is_none() && a.genome.is_none() && (a.moth.is_some() || a.fsm.is_some()) {
+        let kind = if a.moth.is_some() {
+            "the moth"
+        } else {
+            "an FSM"
+        };
+        return Err(Error::Input(format!(
+            "{what} needs a CTRNN (--run or --genome); {kind} has no network inputs"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 /// The controller as a CTRNN genome, or an error naming the analysis.
 fn need_ctrnn<'a>(r: &'a Resolved, what: &str) -> Result<&'a Genome> {
     match &r.strategy {
@@ -396,6 +412,7 @@ fn gradient_cmd(a: GradientArgs) -> Result<()> {
 }
 
 fn replace_cmd(a: ReplaceArgs) -> Result<()> {
+    require_network(&a.strategy, "analyze replace")?;
     let r = resolve(&a.strategy)?;
     let genome = need_ctrnn(&r, "analyze replace")?;
     let inputs: Vec<usize> = if a.input.is_empty() {
@@ -488,6 +505,7 @@ fn puffs_cmd(a: PuffsArgs) -> Result<()> {
 }
 
 fn interval_cmd(a: IntervalArgs) -> Result<()> {
+    require_network(&a.strategy, "analyze interval-replace")?;
     if a.durations.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
         return Err(Error::Input(
             "--durations: every duration must be a positive number of seconds".into(),
@@ -524,6 +542,7 @@ fn interval_cmd(a: IntervalArgs) -> Result<()> {
 }
 
 fn correlations_cmd(a: CorrelationsArgs) -> Result<()> {
+    require_network(&a.strategy, "analyze correlations")?;
     let r = resolve(&a.strategy)?;
     need_ctrnn(&r, "analyze correlations")?;
     let make = |_: usize| r.strategy.controller(&r.setup);

@@ -281,6 +281,52 @@ fn analysis_commands_reject_bad_input() {
         &gpuevo(&["analyze", "grid", "--out", &out]),
         "name a controller",
     );
+    for cmd in ["interval-replace", "correlations", "replace"] {
+        assert_user_error(
+            &gpuevo(&["analyze", cmd, "--fsm", "low", "--out", &out]),
+            "needs a CTRNN",
+        );
+    }
+    assert_user_error(
+        &gpuevo(&[
+            "analyze",
+            "interval-replace",
+            "--run",
+            d,
+            "--durations",
+            "1,-2",
+            "--out",
+            &out,
+        ]),
+        "positive number of seconds",
+    );
+    let many = (0..17)
+        .map(|i| (10 * i).to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    assert_user_error(
+        &gpuevo(&[
+            "analyze", "puffs", "--fsm", "high", "--onsets", &many, "--out", &out,
+        ]),
+        "at most 16",
+    );
+    assert_user_error(
+        &gpuevo(&["trace", "--fsm", "low", "--fps", "0", "--out", &out]),
+        "outside 0.5..=50",
+    );
+    assert_user_error(
+        &gpuevo(&[
+            "trace",
+            "--fsm",
+            "low",
+            "--typical",
+            "--start",
+            "1,2,3",
+            "--out",
+            &out,
+        ]),
+        "cannot be used with",
+    );
 }
 
 /// Moves upwind only while it smells something (a puff lasts 5 s).
