@@ -66,7 +66,7 @@ pub enum Command {
     Bench(BenchArgs),
     /// Record one run of a controller: trace.csv, trajectory.png, activations.png, trace.json.
     Trace(TraceArgs),
-    /// The paper's analyses of a controller (sections 3.2, 4.2); PNG + CSV + JSON into --out.
+    /// The paper's analyses of a controller (sections 3.2, 3.3, 4.2); PNG + CSV + JSON into --out.
     #[command(subcommand)]
     Analyze(AnalyzeCmd),
 }
@@ -627,13 +627,13 @@ pub struct SampleArgs {
 
 #[derive(Subcommand, Debug)]
 pub enum AnalyzeCmd {
-    /// Plume search without odor: heading relative to the wind (paper Fig. 8; -51.9 deg low, -59.0 high).
+    /// Plume search without odor: heading relative to the wind, mean and sd (paper Fig. 8; -51.9 +- 5.0 deg low, -59.0 +- 15.7 high); --all-evolutions for every champion of a run.
     WindAngle(WindAngleArgs),
-    /// Generalisation map: P(d_T <= 6 m) from every start cell, on the toroid or in an infinite world.
+    /// Generalisation maps: P(d_T <= 6 m), final distance and class (ends / passes / never) from every start cell, on the toroid or in an infinite world (Figs. 7, 18).
     Grid(GridArgs),
-    /// Heading relative to the concentration gradient while in odor (paper Figs. 9, 19).
+    /// Heading relative to the concentration gradient, in odor and over the entire run (paper Figs. 9, 19).
     Gradient(GradientArgs),
-    /// Replace CTRNN inputs on a shadow network (the robot drives on the normal one, the copy's o4 is scored): by an independent run's value, a constant, or the paper's tests (3.2.3, 4.2.3).
+    /// Replace CTRNN inputs on a shadow network (the robot drives on the normal one, the copy's o4 is scored): by an independent run's value, a constant, or the paper's tests (3.3, 4.2.3), on random starts, the typical run or the pool of successes.
     Replace(ReplaceArgs),
     /// Artificial puffs without a plume: at t = 200, 350, 380, 456 s with c_f held at 0 and s2 clamped as variants (Fig. 20), and around an artificial source, c = 30 and 75 (Fig. 21).
     Puffs(PuffsArgs),
