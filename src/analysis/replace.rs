@@ -8,6 +8,10 @@
 //! stay as evolved and only I/H can move. With [`ReplaceOn::Driving`] the
 //! network that sees the replaced inputs also drives the robot.
 //!
+//! `replace.png` shows I/H per row as bars for the shadow network (where
+//! every trajectory, and so d_T, is the same in every row) and the CDF of
+//! d_T per row for the driving network.
+//!
 //! What replaces an input ([`With`]): its value at the same step of an
 //! independent run (another start of the same controller), a constant, or
 //! one of the paper's three tests ([`PaperTest`]).
@@ -20,7 +24,7 @@ use serde::Serialize;
 use super::write_json;
 use crate::ctrnn::Genome;
 use crate::error::Result;
-use crate::eval::{self, EvalSetup, RunPlan, StartMode};
+use crate::eval::{self, EvalSetup, RunPlan, RunSpec, StartMode};
 use crate::figures::{self, Series, PALETTE};
 use crate::rng;
 use crate::strategies::{run_all, Controller, CtrnnController, Env, Replace, ReplaceOn};
@@ -40,7 +44,23 @@ pub enum PaperTest {
 }
 
 impl PaperTest {
-    fn label(self) -> &'static str {
+    /// The three tests, in the paper's order.
+    pub const ALL: [PaperTest; 3] = [
+        PaperTest::S1Baseline,
+        PaperTest::S2Low,
+        PaperTest::WindDelayed,
+    ];
+
+    /// The CLI's name of the test.
+    pub fn name(self) -> &'static str {
+        match self {
+            PaperTest::S1Baseline => "s1-baseline",
+            PaperTest::S2Low => "s2-low",
+            PaperTest::WindDelayed => "wind-delayed",
+        }
+    }
+
+    pub fn label(self) -> &'static str {
         match self {
             PaperTest::S1Baseline => "s1 = -1 where s1 < 1.5",
             PaperTest::S2Low => "s2 = -1",
@@ -48,7 +68,7 @@ impl PaperTest {
         }
     }
 
-    fn replace(self) -> Replace {
+    pub fn replace(self) -> Replace {
         match self {
             PaperTest::S1Baseline => Replace::Below {
                 input: 0,
@@ -78,6 +98,8 @@ pub enum With {
     Constant(f32),
     /// One of the paper's tests (the inputs it names; `inputs` is unused).
     Paper(PaperTest),
+    /// The paper's three tests, one row each (`inputs` is unused).
+    Papers,
 }
 
 #[derive(Clone, Debug)]
@@ -91,9 +113,13 @@ pub struct ReplaceOpts {
     pub with: With,
     /// Which network sees the replaced inputs.
     pub on: ReplaceOn,
+    /// The runs to replace on (the typical successful run, the pool of
+    /// successes: `analysis::typical`); `None`: `runs` starts of `start`
+    /// cycling through `scenarios`.
+    pub specs: Option<Vec<RunSpec>>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Row {
     /// "none" (the network as evolved), s1..s4, or the paper's test.
     pub input: String,
@@ -126,7 +152,13 @@ fn row(input: String, r: &[crate::cost::RunResult]) -> Row {
 }
 
 pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceReport {
-    let plan = RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot);
+    let plan = match &o.specs {
+        Some(specs) => RunPlan {
+            runs: specs.clone(),
+        },
+        None => RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot),
+    };
+    let n_runs = plan.runs.len() as u32;
     let env = Env::standard();
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
     let plain = |_: usize| Box::new(CtrnnController::new(genome, rs, cf)) as Box<dyn Controller>;
@@ -143,7 +175,7 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
             0,
             1,
             &o.scenarios,
-            o.runs,
+            n_runs,
             o.start,
             &setup.robot,
         );
@@ -156,6 +188,11 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
     let mut cases: Vec<Case> = Vec::new();
     match o.with {
         With::Paper(t) => cases.push((t.label().into(), Box::new(move |_| t.replace()))),
+        With::Papers => {
+            for t in PaperTest::ALL {
+                cases.push((t.label().into(), Box::new(move |_| t.replace())));
+            }
+        }
         With::Constant(value) => {
             for &input in &o.inputs {
                 cases.push((
@@ -195,15 +232,53 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
     ReplaceReport {
         with: o.with,
         network: o.on,
-        runs: o.runs,
+        runs: n_runs,
         rows,
         d_t,
     }
 }
 
-/// `replace.json`, `replace.csv` and `replace.png` (CDF of d_T per row).
+/// A row's short name for axes: "as evolved", s1..s4 or the paper test's name.
+fn short(input: &str) -> String {
+    if input == "none" {
+        return "as evolved".into();
+    }
+    PaperTest::ALL
+        .iter()
+        .find(|t| t.label() == input)
+        .map_or(input.to_string(), |t| t.name().to_string())
+}
+
+/// `replace.json`, `replace.csv` and `replace.png`: on the shadow network
+/// (every trajectory as evolved) the I/H of every row as bars, on the
+/// driving network the CDF of d_T per row.
 pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
-    write_json(&dir.join("replace.json"), r)?;
+    if r.network == ReplaceOn::Shadow {
+        write_json(&dir.join("replace.json"), r)?;
+        write_csv(dir, r)?;
+        return figures::bars(
+            &format!("{title}, {} runs", r.runs),
+            "inputs replaced on the copy whose o4 is scored",
+            "I(Q;O4)/H(Q), mean over the runs",
+            &r.rows.iter().map(|w| short(&w.input)).collect::<Vec<_>>(),
+            &[figures::BarGroup {
+                label: format!(
+                    "I/H (P = {:.3} in every row: the robot drives as evolved)",
+                    r.rows.first().map_or(f64::NAN, |w| w.p_within_6m)
+                ),
+                values: r.rows.iter().map(|w| Some(w.mi_norm_mean)).collect(),
+                whiskers: None,
+            }],
+            Some((0.0, 1.0)),
+            &dir.join("replace.png"),
+        );
+    }
+    write_csv(dir, r)?;
+    write_driving_png(dir, r, title)?;
+    write_json(&dir.join("replace.json"), r)
+}
+
+fn write_csv(dir: &Path, r: &ReplaceReport) -> Result<()> {
     let mut csv = String::from("input,p_within_6m,mi_norm_mean,d_T_mean\n");
     for w in &r.rows {
         csv.push_str(&format!(
@@ -211,7 +286,10 @@ pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
             w.input, w.p_within_6m, w.mi_norm_mean, w.d_t_mean
         ));
     }
-    crate::io::write_atomic(&dir.join("replace.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("replace.csv"), csv.as_bytes())
+}
+
+fn write_driving_png(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
     let series: Vec<Series> = r
         .rows
         .iter()

@@ -34,6 +34,7 @@ const ORDER: [&str; 24] = [
     "ga",
     "protocol",
     "analysis",
+    "paper_check",
     "reproduce",
     "robustness",
     "bench",
@@ -44,7 +45,7 @@ const ORDER: [&str; 24] = [
 /// The files of every folder module, each allowed to use only those before
 /// it (`mod`: the items `mod.rs` defines itself).
 const FOLDERS: &[(&str, &[&str])] = &[
-    ("figures", &["mod", "map"]),
+    ("figures", &["mod", "bars", "map"]),
     ("gpu", &["mod", "shaders"]),
     (
         "plume",
@@ -105,12 +106,19 @@ const FOLDERS: &[(&str, &[&str])] = &[
         "analysis",
         &[
             "mod",
+            "typical",
             "trace",
             "wind_angle",
             "gradient",
             "grid",
             "replace",
+            "interval_replace",
+            "static_plume",
             "puffs",
+            "correlations",
+            "o4_hist",
+            "animate",
+            "suite",
         ],
     ),
     (
