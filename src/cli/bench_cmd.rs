@@ -13,7 +13,8 @@ pub fn adapters() -> Result<()> {
     if list.is_empty() {
         outln!("no wgpu adapters found");
     }
-    for i in &list {
+    for a in &list {
+        let i = &a.info;
         outln!(
             "{:<50} {:?} {:?} driver: {} {}",
             i.name,
@@ -22,6 +23,9 @@ pub fn adapters() -> Result<()> {
             i.driver,
             i.driver_info
         );
+        for (name, value) in a.limit_lines() {
+            outln!("    {name:<40} {value}");
+        }
     }
     let auto = Backend::resolve(BackendChoice::Auto)?;
     outln!("--backend auto -> {}", auto.describe());

@@ -84,6 +84,10 @@ pub struct GpuContext {
     /// Whether the device records timestamps of compute passes
     /// (`wgpu::Features::TIMESTAMP_QUERY`, requested when the adapter has it).
     pub timestamps: bool,
+    /// The first error the device reported outside an error scope, or its
+    /// loss: every later wait returns it as `Error::Gpu` (wgpu's default
+    /// handler would panic instead).
+    failure: Arc<std::sync::Mutex<Option<String>>>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -109,19 +113,67 @@ fn backend_rank(b: wgpu::Backend) -> u32 {
     }
 }
 
+/// An adapter as `gpuevo adapters` shows it: its description, the limits
+/// that size a robot batch, and whether it has timestamp queries.
+#[derive(Clone, Debug)]
+pub struct AdapterSummary {
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub timestamps: bool,
+}
+
+impl AdapterSummary {
+    /// The limits that bound a batch, one `name value` pair each.
+    pub fn limit_lines(&self) -> Vec<(&'static str, String)> {
+        let l = &self.limits;
+        let mib = |b: u64| format!("{b} ({:.0} MiB)", b as f64 / (1u64 << 20) as f64);
+        vec![
+            (
+                "max_storage_buffer_binding_size",
+                mib(l.max_storage_buffer_binding_size),
+            ),
+            ("max_buffer_size", mib(l.max_buffer_size)),
+            (
+                "max_compute_workgroups_per_dimension",
+                l.max_compute_workgroups_per_dimension.to_string(),
+            ),
+            (
+                "max_compute_workgroup_storage_size",
+                l.max_compute_workgroup_storage_size.to_string(),
+            ),
+            (
+                "max_compute_invocations_per_workgroup",
+                l.max_compute_invocations_per_workgroup.to_string(),
+            ),
+            (
+                "max_storage_buffers_per_shader_stage",
+                l.max_storage_buffers_per_shader_stage.to_string(),
+            ),
+            (
+                "timestamp_query",
+                if self.timestamps { "yes" } else { "no" }.to_string(),
+            ),
+        ]
+    }
+}
+
 /// Every adapter wgpu can see (after `WGPU_BACKEND` and `GPUEVO_ADAPTER`).
-pub fn list_adapters() -> Vec<wgpu::AdapterInfo> {
+pub fn list_adapters() -> Vec<AdapterSummary> {
     let inst = instance();
     let filter = std::env::var("GPUEVO_ADAPTER")
         .ok()
         .map(|s| s.to_lowercase());
     pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()))
         .into_iter()
-        .map(|a| a.get_info())
-        .filter(|i| {
+        .map(|a| AdapterSummary {
+            info: a.get_info(),
+            limits: a.limits(),
+            timestamps: a.features().contains(wgpu::Features::TIMESTAMP_QUERY),
+        })
+        .filter(|s| {
             filter
                 .as_ref()
-                .is_none_or(|f| i.name.to_lowercase().contains(f))
+                .is_none_or(|f| s.info.name.to_lowercase().contains(f))
         })
         .collect()
 }
@@ -182,6 +234,26 @@ impl GpuContext {
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))
             .map_err(|e| Error::Gpu(format!("could not open device on {}: {e}", info.name)))?;
+        let failure: Arc<std::sync::Mutex<Option<String>>> = Default::default();
+        let f = failure.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let what = match &e {
+                wgpu::Error::OutOfMemory { .. } => "the GPU ran out of memory",
+                _ => "the GPU reported an error",
+            };
+            f.lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .get_or_insert(format!("{what}: {e}"));
+        }));
+        let f = failure.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            // a device dropped at the end of a run is not a failure
+            if reason != wgpu::DeviceLostReason::Destroyed {
+                f.lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .get_or_insert(format!("the GPU device was lost ({reason:?}): {msg}"));
+            }
+        });
         Ok(GpuContext {
             adapter,
             device,
@@ -189,7 +261,53 @@ impl GpuContext {
             info,
             limits,
             timestamps: !features.is_empty(),
+            failure,
         })
+    }
+
+    /// `Err` once the device was lost or reported an error outside an
+    /// error scope (out of memory in a submission, say).
+    pub fn check_alive(&self) -> Result<()> {
+        match self
+            .failure
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .as_ref()
+        {
+            Some(m) => Err(Error::Gpu(m.clone())),
+            None => Ok(()),
+        }
+    }
+
+    /// The workgroup counts `(x, y)` of a 1-D range of `groups` workgroups
+    /// within the device's `max_compute_workgroups_per_dimension`: `(groups,
+    /// 1)` when it fits, else a 2-D grid of at least `groups` workgroups
+    /// (the kernel numbers them `y * x_count + x` and skips the excess).
+    /// An error names `what` when even a square grid cannot hold it.
+    pub fn workgroups_2d(&self, groups: u32, what: &str) -> Result<(u32, u32)> {
+        let max = self.limits.max_compute_workgroups_per_dimension.max(1);
+        if groups <= max {
+            return Ok((groups.max(1), 1));
+        }
+        let y = groups.div_ceil(max);
+        if y > max {
+            return Err(Error::Gpu(format!(
+                "{what}: {groups} workgroups exceed the adapter's {max} x {max} grid"
+            )));
+        }
+        Ok((max, y))
+    }
+
+    /// `groups` workgroups of a kernel that numbers them in x only, checked
+    /// against `max_compute_workgroups_per_dimension`.
+    pub fn workgroups_1d(&self, groups: u64, what: &str) -> Result<u32> {
+        let max = self.limits.max_compute_workgroups_per_dimension as u64;
+        if groups > max {
+            return Err(Error::Gpu(format!(
+                "{what}: {groups} workgroups exceed the adapter's limit of {max} per dimension"
+            )));
+        }
+        Ok(groups as u32)
     }
 
     pub fn describe(&self) -> String {
@@ -211,10 +329,30 @@ impl GpuContext {
         let out = f();
         let v = pollster::block_on(val.pop());
         let o = pollster::block_on(oom.pop());
-        if let Some(e) = v.or(o) {
+        if let Some(e) = v {
             return Err(Error::Gpu(format!("{what}: {e}")));
         }
+        if let Some(e) = o {
+            return Err(Error::Gpu(format!("{what}: the GPU ran out of memory: {e}")));
+        }
+        self.check_alive()?;
         Ok(out)
+    }
+
+    /// [`GpuContext::scoped`] for allocations: `Ok(None)` when the device
+    /// is out of memory (the caller may try a smaller size), `Err` for any
+    /// other error.
+    pub fn try_alloc<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<Option<T>> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let out = f();
+        let v = pollster::block_on(val.pop());
+        let o = pollster::block_on(oom.pop());
+        if let Some(e) = v {
+            return Err(Error::Gpu(format!("{what}: {e}")));
+        }
+        self.check_alive()?;
+        Ok(if o.is_some() { None } else { Some(out) })
     }
 
     /// Compiles a kernel assembled from WGSL parts into a compute pipeline
@@ -240,12 +378,29 @@ impl GpuContext {
         let layouts: Vec<Option<&wgpu::BindGroupLayout>> =
             layouts.iter().map(|l| Some(*l)).collect();
         self.scoped(&format!("compiling kernel {label}"), || {
-            let module = self
-                .device
-                .create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(label),
-                    source: wgpu::ShaderSource::Wgsl(source.into()),
-                });
+            let desc = wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            };
+            let module = if force_loop_bounding() {
+                self.device.create_shader_module(desc)
+            } else {
+                // SAFETY: every loop of every kernel is bounded (a `for`
+                // over a constant or a uniform count with a constant
+                // positive step, checked for every kernel by the test
+                // `every_kernel_loop_is_bounded`), which is the one
+                // obligation of turning off naga's forced loop bounding;
+                // bounds checks and every other runtime check stay on.
+                unsafe {
+                    self.device.create_shader_module_trusted(
+                        desc,
+                        wgpu::ShaderRuntimeChecks {
+                            force_loop_bounding: false,
+                            ..wgpu::ShaderRuntimeChecks::checked()
+                        },
+                    )
+                }
+            };
             let pl = self
                 .device
                 .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -270,35 +425,83 @@ impl GpuContext {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))
+            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+        self.check_alive()
     }
 
     /// Copies `size` bytes of `src` to the host (one staging buffer, one wait).
     pub fn download(&self, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("staging"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = self.device.create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
-        self.queue.submit([enc.finish()]);
+        Readback::new(self, "staging", size)?.read(self, src, 0, size)
+    }
+}
+
+/// Whether kernels are compiled with naga's forced loop bounding (wgpu's
+/// safe `create_shader_module`): only when `GPUEVO_FORCE_LOOP_BOUNDING=1`,
+/// to measure what it costs (`docs/PERFORMANCE.md`). By default the
+/// modules are created with `create_shader_module_trusted`, every check
+/// but the loop bounding on: on llvmpipe the robot kernel's unrolled
+/// CTRNN then compiles faster (the loops of every kernel are bounded).
+pub fn force_loop_bounding() -> bool {
+    std::env::var("GPUEVO_FORCE_LOOP_BOUNDING").is_ok_and(|v| v == "1")
+}
+
+/// A staging buffer for downloads, made once and reused (mapped, read,
+/// unmapped per download).
+pub struct Readback {
+    buf: wgpu::Buffer,
+    size: u64,
+}
+
+impl Readback {
+    pub fn new(ctx: &GpuContext, label: &str, size: u64) -> Result<Readback> {
+        let size = size.max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+        let buf = ctx.scoped("allocating a download buffer", || {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        })?;
+        Ok(Readback { buf, size })
+    }
+
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// Copies bytes `offset..offset + size` of `src` to the host: one
+    /// copy, one wait.
+    pub fn read(&self, ctx: &GpuContext, src: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>> {
+        if offset + size > src.size() || size > self.size {
+            return Err(Error::Gpu(format!(
+                "internal: a download of {size} bytes at {offset} from a {}-byte buffer through a {}-byte staging buffer",
+                src.size(),
+                self.size
+            )));
+        }
+        if size == 0 {
+            return Ok(Vec::new());
+        }
+        let copy = size.next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).min(self.size);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(src, offset, &self.buf, 0, copy);
+        ctx.queue.submit([enc.finish()]);
+        let slice = self.buf.slice(..copy);
         let (tx, rx) = std::sync::mpsc::channel();
-        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.wait()?;
+        ctx.wait()?;
         rx.recv()
             .map_err(|_| Error::Gpu("map callback lost".into()))?
             .map_err(|e| Error::Gpu(format!("mapping a buffer for download: {e}")))?;
-        let view = staging
-            .slice(..)
+        let view = slice
             .get_mapped_range()
             .map_err(|e| Error::Gpu(format!("reading a mapped buffer: {e}")))?;
-        let out = view.to_vec();
+        let out = view[..size as usize].to_vec();
         drop(view);
-        staging.unmap();
+        self.buf.unmap();
         Ok(out)
     }
 }
@@ -310,6 +513,7 @@ impl GpuContext {
 pub struct PassTimer {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
+    readback: Readback,
     n: u32,
 }
 
@@ -330,7 +534,18 @@ impl PassTimer {
             usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        Some(PassTimer { set, resolve, n })
+        let readback = Readback::new(ctx, "timestamps staging", 16 * n as u64).ok()?;
+        Some(PassTimer {
+            set,
+            resolve,
+            readback,
+            n,
+        })
+    }
+
+    /// How many passes it can time.
+    pub fn capacity(&self) -> u32 {
+        self.n
     }
 
     /// The timestamp writes of pass `i` (begin and end).
@@ -344,10 +559,20 @@ impl PassTimer {
 
     /// Total GPU seconds of the `n` passes (after they were submitted).
     pub fn seconds(&self, ctx: &GpuContext) -> Result<f64> {
+        self.seconds_of(ctx, self.n)
+    }
+
+    /// Total GPU seconds of passes `0..used` (after they were submitted);
+    /// the timer is reused for the next batch of passes.
+    pub fn seconds_of(&self, ctx: &GpuContext, used: u32) -> Result<f64> {
+        let used = used.min(self.n);
+        if used == 0 {
+            return Ok(0.0);
+        }
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        enc.resolve_query_set(&self.set, 0..2 * self.n, &self.resolve, 0);
+        enc.resolve_query_set(&self.set, 0..2 * used, &self.resolve, 0);
         ctx.queue.submit([enc.finish()]);
-        let raw = ctx.download(&self.resolve, 16 * self.n as u64)?;
+        let raw = self.readback.read(ctx, &self.resolve, 0, 16 * used as u64)?;
         let ticks: &[u64] = bytemuck::cast_slice(&raw);
         let period = ctx.queue.get_timestamp_period() as f64;
         Ok(ticks
