@@ -1,99 +1,97 @@
-// robots_step: advances robots [robot0, robot0 + count) of one scenario by
-// steps [k0, k1): sensors, CTRNN, cost accumulators, kinematics, random
-// toroid. One invocation per robot; each step of its loop is the CPU twin
-// robot::Lanes::robots_step (src/robot/robots_step.rs).
+// robots_step: advances the robots of workgroups [dp.wg0, dp.wg_end) of
+// one page by steps [dp.k0, dp.k1): sensors, CTRNN, cost accumulators,
+// kinematics, random toroid. One invocation per robot slot; each step of
+// its loop is the CPU twin robot::Lanes::robots_step
+// (src/robot/robots_step.rs). The CTRNN (load_weights, w_*, ctrnn_*) is
+// generated from Rust (gpu::shaders::ctrnn_wgsl), unrolled, in one of two
+// variants: weights in private memory or in workgroup memory.
 
-fn conc_lookup(k: u32, x: f32, y: f32) -> u32 {
+// The u8 reading of frame k at (x, y) of the scenario whose frames start at
+// word `base` of the page; 0 outside the plume area.
+fn conc_lookup(base: u32, k: u32, x: f32, y: f32) -> u32 {
     if (x >= 0.0 && y >= 0.0 && x < rs.area && y < rs.area) {
         let cx = min(u32(x / rs.cell), rs.nx - 1u);
         let cy = min(u32(y / rs.cell), rs.ny - 1u);
         let idx = k * (rs.nx * rs.ny) + cy * rs.nx + cx;
-        return (conc[idx >> 2u] >> (8u * (idx & 3u))) & 0xffu;
+        return (page[base + (idx >> 2u)] >> (8u * (idx & 3u))) & 0xffu;
     }
     return 0u;
 }
 
+// Wind node n (frame-major) of the scenario whose wind starts at word `base`.
+fn wind_node(base: u32, n: u32) -> vec2<f32> {
+    let i = base + 2u * n;
+    return vec2<f32>(bitcast<f32>(page[i]), bitcast<f32>(page[i + 1u]));
+}
+
 // Bilinear wind at (x, y) in frame k (common/wind.wgsl).
-fn wind_at(k: u32, x: f32, y: f32) -> vec2<f32> {
+fn wind_at(base: u32, k: u32, x: f32, y: f32) -> vec2<f32> {
     let c = wind_cell(x, y, rs.wx0, rs.wy0, rs.wdx, rs.wnx, rs.wny);
     let n = k * (rs.wnx * rs.wny) + c.n;
-    return wind_mix(c, wind[n], wind[n + 1u], wind[n + rs.wnx], wind[n + rs.wnx + 1u]);
+    return wind_mix(c, wind_node(base, n), wind_node(base, n + 1u), wind_node(base, n + rs.wnx),
+        wind_node(base, n + rs.wnx + 1u));
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= ch.count) {
+fn robots_step(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    // a 2-D grid where the workgroups exceed one dimension's limit
+    let wg = dp.wg0 + wid.y * nwg.x + wid.x;
+    if (wg >= dp.wg_end) {
         return;
     }
-    let r = ch.robot0 + gid.x;
-    var st = robots[r];
-    let g0 = st.genome * N_GENES;
-    var h: array<f32, N_HID>;
-    var a: array<f32, N_HID>;
-    for (var j = 0u; j < N_HID; j = j + 1u) {
-        h[j] = st.h[j];
-        a[j] = tanh_approx(h[j] + genomes[g0 + G_THETA_H + j]);
+    let r = wg * WORKGROUP_SIZE + lid;
+    let m = plan[dp.meta0 + r];
+    let empty = m == NO_ROBOT;
+    // every invocation of the workgroup takes part in staging the weights
+    load_weights(wg, lid, select(m & ROW_MASK, 0u, empty));
+    if (empty) {
+        return;
     }
+    let slot = dp.slots[m >> ROW_BITS];
+    let src_x = slot.src_x;
+    let src_y = slot.src_y;
+    var st = robots[r];
+    ctrnn_load(st.h);
     let lo = -rs.border;
     let hi = rs.area + rs.border;
     let span = hi - lo;
-    for (var k = ch.k0; k < ch.k1; k = k + 1u) {
+    for (var i = 0u; i < CHUNK_STEPS; i = i + 1u) {
+        let k = dp.k0 + i;
+        if (k >= dp.k1) {
+            break;
+        }
         // 1. sense
-        let raw = conc_lookup(k, st.x, st.y);
+        let raw = conc_lookup(slot.conc_base, k, st.x, st.y);
         let rd = select(0u, raw, raw >= rs.thr);
         st.c_sum = st.c_sum + rd;
         let c = f32(rd);
-        let u = wind_at(k, st.x, st.y);
+        let u = wind_at(slot.wind_base, k, st.x, st.y);
         let ux = -u.x;
         let uy = -u.y;
         let cf = max(rs.cf_alpha * st.cf + (1.0 - rs.cf_alpha) * c, rs.cf_floor);
         st.cf = cf;
-        var s: array<f32, N_IN>;
-        s[0] = (c - cf) / cf;
-        s[1] = 2.0 * cf / rs.c_max - 1.0;
+        let s0 = (c - cf) / cf;
+        let s1 = 2.0 * cf / rs.c_max - 1.0;
         let dotp = st.hx * ux + st.hy * uy;
         let cr = st.hx * uy - st.hy * ux;
-        s[2] = 2.0 * atan2_approx(abs(cr), dotp) / PI_F - 1.0;
-        s[3] = 2.0 * atan2_approx(abs(dotp), cr) / PI_F - 1.0;
+        let s2 = 2.0 * atan2_approx(abs(cr), dotp) / PI_F - 1.0;
+        let s3 = 2.0 * atan2_approx(abs(dotp), cr) / PI_F - 1.0;
         // 2. CTRNN
-        var acc: array<f32, N_HID>;
-        for (var i = 0u; i < N_HID; i = i + 1u) {
-            acc[i] = -h[i];
-        }
-        for (var j = 0u; j < N_HID; j = j + 1u) {
-            let aj = a[j];
-            for (var i = 0u; i < N_HID; i = i + 1u) {
-                acc[i] = acc[i] + genomes[g0 + G_W_HH + j * N_HID + i] * aj;
-            }
-        }
-        for (var kk = 0u; kk < N_IN; kk = kk + 1u) {
-            let sk = s[kk];
-            for (var i = 0u; i < N_HID; i = i + 1u) {
-                acc[i] = acc[i] + genomes[g0 + G_W_IN + kk * N_HID + i] * sk;
-            }
-        }
-        for (var i = 0u; i < N_HID; i = i + 1u) {
-            h[i] = h[i] + (rs.dt * genomes[g0 + G_INV_TAU + i]) * acc[i];
-            a[i] = tanh_approx(h[i] + genomes[g0 + G_THETA_H + i]);
-        }
-        var o: array<f32, N_OUT>;
-        for (var i = 0u; i < N_OUT; i = i + 1u) {
-            var z = genomes[g0 + G_THETA_O + i];
-            for (var j = 0u; j < N_HID; j = j + 1u) {
-                z = z + genomes[g0 + G_W_HO + j * N_OUT + i] * a[j];
-            }
-            o[i] = tanh_approx(z);
-        }
+        let o = ctrnn_step(s0, s1, s2, s3);
         // 3. accumulate
-        let dx = st.x - ch.src_x;
-        let dy = st.y - ch.src_y;
+        let dx = st.x - src_x;
+        let dy = st.y - src_y;
         let q = select(0u, 1u, dx * dx + dy * dy <= rs.near_r2);
-        let o4 = select(0u, 1u, o[3] >= 0.0);
+        let o4 = select(0u, 1u, o.w >= 0.0);
         st.n[q * 2u + o4] = st.n[q * 2u + o4] + 1u;
         st.passed = st.passed | q;
         // 4. act
-        let v = (o[2] + 1.0) * 0.5 * rs.v_max;
-        let wr = (o[1] - o[0]) * 0.5 * rs.psi_dot_max;
+        let v = (o.z + 1.0) * 0.5 * rs.v_max;
+        let wr = (o.y - o.x) * 0.5 * rs.psi_dot_max;
         st.x = st.x + v * st.hx * rs.dt;
         st.y = st.y + v * st.hy * rs.dt;
         let cs = sincos_small(wr * rs.dt);
@@ -112,8 +110,6 @@ fn robots_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             st.y = lo + span * rand_uniform(st.key, st.entity, k, P_TOROID_Y);
         }
     }
-    for (var j = 0u; j < N_HID; j = j + 1u) {
-        st.h[j] = h[j];
-    }
+    st.h = ctrnn_state();
     robots[r] = st;
 }

@@ -3,7 +3,8 @@
 //! run's cost components. Two backends behind one trait:
 //! [`cpu::CpuEvaluator`] (all cores, lane groups of `cpu::LANES` = 16
 //! robots in explicit vectors) and [`gpu::GpuEvaluator`] (WGSL, one
-//! invocation per robot, chunked time loop, accumulators on the device);
+//! invocation per robot, chunked time loop, accumulators on the device,
+//! buffers kept across evaluations);
 //! [`scalar::ScalarEvaluator`] is the one-thread baseline of the benches.
 //! A run's result depends on its spec only, so an evaluator may batch,
 //! sort or split the runs of a plan freely. Nothing here knows about the GA.
@@ -182,6 +183,20 @@ pub trait Evaluator {
         None
     }
 
+    /// The runs this evaluator takes in one call of a chunked evaluation
+    /// ([`evaluate_in_chunks`]): on the CPU [`CHUNK_RUNS`], so Ctrl-C and
+    /// progress are honoured within a second or two; on the GPU a whole
+    /// device-sized batch (a generation of every evolution, a
+    /// post-evaluation, a test), up to what its bindings and memory hold.
+    fn batch_runs(&self) -> usize {
+        CHUNK_RUNS
+    }
+
+    /// The kernel variant, for bench rows (`None` on the CPU).
+    fn kernel_variant(&self) -> Option<String> {
+        None
+    }
+
     /// Per-run cost components, in plan order.
     fn evaluate(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RunResult>> {
         let states = self.run_states(genomes, plan)?;
@@ -194,9 +209,10 @@ pub trait Evaluator {
     }
 }
 
-/// Runs per chunk of [`evaluate_in_chunks`]: about a second of work on a
-/// 2-core CPU, so Ctrl-C and progress are honoured within a second or two
-/// (the chunk size changes no result: streams are part of the plan).
+/// Runs per chunk of [`evaluate_in_chunks`] on the CPU (its
+/// [`Evaluator::batch_runs`]): about a second of work on a 2-core CPU, so
+/// Ctrl-C and progress are honoured within a second or two (the chunk
+/// size changes no result: streams are part of the plan).
 pub const CHUNK_RUNS: usize = 8192;
 
 /// Evaluates `plan` in chunks of at most `chunk` runs, calling

@@ -280,22 +280,14 @@ impl GpuContext {
     }
 
     /// The workgroup counts `(x, y)` of a 1-D range of `groups` workgroups
-    /// within the device's `max_compute_workgroups_per_dimension`: `(groups,
-    /// 1)` when it fits, else a 2-D grid of at least `groups` workgroups
-    /// (the kernel numbers them `y * x_count + x` and skips the excess).
-    /// An error names `what` when even a square grid cannot hold it.
+    /// within the device's `max_compute_workgroups_per_dimension` (see
+    /// [`grid_2d`]).
     pub fn workgroups_2d(&self, groups: u32, what: &str) -> Result<(u32, u32)> {
-        let max = self.limits.max_compute_workgroups_per_dimension.max(1);
-        if groups <= max {
-            return Ok((groups.max(1), 1));
-        }
-        let y = groups.div_ceil(max);
-        if y > max {
-            return Err(Error::Gpu(format!(
-                "{what}: {groups} workgroups exceed the adapter's {max} x {max} grid"
-            )));
-        }
-        Ok((max, y))
+        grid_2d(
+            groups,
+            self.limits.max_compute_workgroups_per_dimension,
+            what,
+        )
     }
 
     /// `groups` workgroups of a kernel that numbers them in x only, checked
@@ -333,7 +325,9 @@ impl GpuContext {
             return Err(Error::Gpu(format!("{what}: {e}")));
         }
         if let Some(e) = o {
-            return Err(Error::Gpu(format!("{what}: the GPU ran out of memory: {e}")));
+            return Err(Error::Gpu(format!(
+                "{what}: the GPU ran out of memory: {e}"
+            )));
         }
         self.check_alive()?;
         Ok(out)
@@ -435,6 +429,25 @@ impl GpuContext {
     }
 }
 
+/// The workgroup counts `(x, y)` of a 1-D range of `groups` workgroups with
+/// at most `max` per dimension: `(groups, 1)` when it fits, else a 2-D grid
+/// of at least `groups` workgroups (the kernel numbers them `y * x_count +
+/// x` and skips the excess). An error names `what` when even a square grid
+/// cannot hold it.
+pub fn grid_2d(groups: u32, max: u32, what: &str) -> Result<(u32, u32)> {
+    let max = max.max(1);
+    if groups <= max {
+        return Ok((groups.max(1), 1));
+    }
+    let y = groups.div_ceil(max);
+    if y > max {
+        return Err(Error::Gpu(format!(
+            "{what}: {groups} workgroups exceed a {max} x {max} grid"
+        )));
+    }
+    Ok((max, y))
+}
+
 /// Whether kernels are compiled with naga's forced loop bounding (wgpu's
 /// safe `create_shader_module`): only when `GPUEVO_FORCE_LOOP_BOUNDING=1`,
 /// to measure what it costs (`docs/PERFORMANCE.md`). By default the
@@ -472,7 +485,13 @@ impl Readback {
 
     /// Copies bytes `offset..offset + size` of `src` to the host: one
     /// copy, one wait.
-    pub fn read(&self, ctx: &GpuContext, src: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>> {
+    pub fn read(
+        &self,
+        ctx: &GpuContext,
+        src: &wgpu::Buffer,
+        offset: u64,
+        size: u64,
+    ) -> Result<Vec<u8>> {
         if offset + size > src.size() || size > self.size {
             return Err(Error::Gpu(format!(
                 "internal: a download of {size} bytes at {offset} from a {}-byte buffer through a {}-byte staging buffer",
@@ -483,7 +502,9 @@ impl Readback {
         if size == 0 {
             return Ok(Vec::new());
         }
-        let copy = size.next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).min(self.size);
+        let copy = size
+            .next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT)
+            .min(self.size);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(src, offset, &self.buf, 0, copy);
         ctx.queue.submit([enc.finish()]);
@@ -572,7 +593,9 @@ impl PassTimer {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         enc.resolve_query_set(&self.set, 0..2 * used, &self.resolve, 0);
         ctx.queue.submit([enc.finish()]);
-        let raw = self.readback.read(ctx, &self.resolve, 0, 16 * used as u64)?;
+        let raw = self
+            .readback
+            .read(ctx, &self.resolve, 0, 16 * used as u64)?;
         let ticks: &[u64] = bytemuck::cast_slice(&raw);
         let period = ctx.queue.get_timestamp_period() as f64;
         Ok(ticks

@@ -41,5 +41,7 @@ pub mod world;
 
 pub use robots_step::{Lanes, RobotsStepGpu};
 pub use step::StepConsts;
-pub use types::{FrameView, RobotChunk, RobotState, RobotStatic, CHUNK_STEPS};
+pub use types::{
+    FrameView, RobotChunk, RobotDispatch, RobotState, RobotStatic, ScenarioSlot, CHUNK_STEPS,
+};
 pub use world::{accumulate, conc_lookup, sense_reading, sense_upwind, toroid, Pose, CF_FLOOR};

@@ -1,16 +1,18 @@
 //! The structs both sides of the `robots_step` kernel share: the batch's
-//! uniform ([`RobotStatic`]), a dispatch's uniform ([`RobotChunk`]) and a
-//! robot's state between dispatches ([`RobotState`]); their layouts are
-//! checked against naga's reflection of `shaders/common/robot_types.wgsl`
-//! in a test. Also a scenario frame as the robots see it ([`FrameView`]).
+//! uniform ([`RobotStatic`]), a dispatch's uniform ([`RobotDispatch`] with
+//! its [`ScenarioSlot`]s) and a robot's state between dispatches
+//! ([`RobotState`]); their layouts are checked against naga's reflection of
+//! `shaders/common/robot_types.wgsl` in a test. Also the CPU twins' view of
+//! a chunk of steps ([`RobotChunk`]) and a scenario frame as the robots see
+//! it ([`FrameView`]).
 
 use bytemuck::{Pod, Zeroable};
 
 use crate::ctrnn::N_HID;
 use crate::plume::{Scenario, ScenarioInfo};
 
-/// Steps per dispatch.
-pub const CHUNK_STEPS: u32 = 100;
+/// Steps per dispatch (the WGSL time loop's constant bound).
+pub use crate::gpu::shaders::CHUNK_STEPS;
 
 /// Parameters of a whole batch (uniform binding 0).
 #[repr(C)]
@@ -38,9 +40,41 @@ pub struct RobotStatic {
     pub _pad1: u32,
 }
 
-/// Parameters of one dispatch (uniform binding 1, dynamic offset): steps
-/// `k0..k1` of robots `robot0..robot0 + count`, all of one scenario, whose
-/// source is at (`src_x`, `src_y`).
+/// Where a scenario of a page lies in the page buffer (u32 words), and its
+/// source.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
+pub struct ScenarioSlot {
+    pub src_x: f32,
+    pub src_y: f32,
+    /// First word of its u8 frames (4 cells a word).
+    pub conc_base: u32,
+    /// First word of its wind (the f32 bits of u and v per node).
+    pub wind_base: u32,
+}
+
+/// Parameters of one `robots_step` dispatch (uniform binding 1, dynamic
+/// offset): steps `k0..k1` (at most `CHUNK_STEPS`) of the robots of
+/// workgroups `wg0..wg_end`, all of one page, whose scenarios are `slots`;
+/// the robots' entries of the plan start at word `meta0`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
+pub struct RobotDispatch {
+    pub k0: u32,
+    pub k1: u32,
+    pub wg0: u32,
+    pub wg_end: u32,
+    pub meta0: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub slots: [ScenarioSlot; crate::gpu::shaders::PAGE_SCENARIOS],
+}
+
+/// A chunk of steps as the CPU twins see it: steps `k0..k1` of robots
+/// `robot0..robot0 + count`, all of one scenario, whose source is at
+/// (`src_x`, `src_y`). (The GPU kernel takes a [`RobotDispatch`], whose
+/// robots may belong to several scenarios.)
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
 pub struct RobotChunk {

@@ -117,7 +117,7 @@ fn generated_constants_carry_the_rust_values() {
         assert!(k.source.starts_with(&c), "{} lacks the constants", k.entry);
     }
     // and the values survive naga's parse: the workgroup size it reflects
-    let k = shaders::robots_step();
+    let k = shaders::robots_step(shaders::Weights::Workgroup);
     let m = parse(&k.source, k.entry);
     let ep = m.entry_points.iter().find(|e| e.name == k.entry).unwrap();
     assert_eq!(ep.workgroup_size, [shaders::WORKGROUP_SIZE, 1, 1]);
@@ -194,23 +194,30 @@ fn walk(dir: &str) -> Vec<String> {
 
 #[test]
 fn robot_struct_layouts_match_rust() {
-    use gpuevo::robot::{RobotChunk, RobotState, RobotStatic};
-    let k = shaders::robots_step();
-    let m = parse(&k.source, k.entry);
-    check(
-        &m,
-        "RobotStatic",
-        rust_layout!(RobotStatic; thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
-            v_max, psi_dot_max, cf_alpha, c_max, near_r2, cf_floor, _pad0, _pad1),
-    );
-    check(
-        &m,
-        "RobotChunk",
-        rust_layout!(RobotChunk; k0, k1, robot0, count, src_x, src_y, _pad0, _pad1),
-    );
-    check(
-        &m,
-        "RobotState",
-        rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, key),
-    );
+    use gpuevo::robot::{RobotDispatch, RobotState, RobotStatic, ScenarioSlot};
+    for weights in [shaders::Weights::Private, shaders::Weights::Workgroup] {
+        let k = shaders::robots_step(weights);
+        let m = parse(&k.source, k.entry);
+        check(
+            &m,
+            "RobotStatic",
+            rust_layout!(RobotStatic; thr, nx, ny, wnx, wny, cell, area, border, dt, wx0, wy0, wdx,
+                v_max, psi_dot_max, cf_alpha, c_max, near_r2, cf_floor, _pad0, _pad1),
+        );
+        check(
+            &m,
+            "ScenarioSlot",
+            rust_layout!(ScenarioSlot; src_x, src_y, conc_base, wind_base),
+        );
+        check(
+            &m,
+            "RobotDispatch",
+            rust_layout!(RobotDispatch; k0, k1, wg0, wg_end, meta0, _pad0, _pad1, _pad2, slots),
+        );
+        check(
+            &m,
+            "RobotState",
+            rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, key),
+        );
+    }
 }
