@@ -3,8 +3,9 @@
 //! The Rust crate stays the one implementation: this module converts numpy
 //! arrays to genomes and names to the library's enums, builds the plan of
 //! `gpuevo eval` ([`gpuevo::eval::RunPlan::eval`]) and evaluates it with the
-//! library's evaluator in chunks of [`gpuevo::eval::CHUNK_RUNS`] runs
-//! ([`gpuevo::eval::evaluate_in_chunks`]), without the GIL; between chunks
+//! library's evaluator in chunks of its `batch_runs()` (on the CPU
+//! [`gpuevo::eval::CHUNK_RUNS`] runs, on the GPU a device-sized batch;
+//! [`gpuevo::eval::evaluate_in_chunks`]), without the GIL; between chunks
 //! it takes the GIL to check for signals (Ctrl-C raises KeyboardInterrupt).
 //! The pure-Python package `gpuevo` (`pysrc/gpuevo`) re-exports it and adds
 //! `gpuevo.pygmo.OdorProblem`.
@@ -238,8 +239,8 @@ fn run_chunks(
             }
         }
     };
-    let res = eval::evaluate_in_chunks(ev, genomes, plan, eval::CHUNK_RUNS, &mut between)
-        .map_err(py_err)?;
+    let chunk = ev.batch_runs();
+    let res = eval::evaluate_in_chunks(ev, genomes, plan, chunk, &mut between).map_err(py_err)?;
     match (res, signal) {
         (Some(r), _) => Ok(r),
         (None, Some(e)) => Err(e),

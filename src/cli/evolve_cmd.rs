@@ -361,6 +361,14 @@ fn run_steps(
         .map_or(Path::new("DIR"), |d| d.path())
         .display()
         .to_string();
+    let outcome = match outcome {
+        // out of GPU memory or a lost device: the checkpoint is intact
+        Err(Error::Gpu(m)) if dir.is_some() => Err(Error::Gpu(format!(
+            "{m}\nthe run folder keeps its checkpoint (generation {} of {}); continue with: gpuevo evolve --resume {shown} (--backend cpu to continue on the CPU)",
+            state.next_generation, cfg.ga.generations
+        ))),
+        o => o,
+    };
     let res = match outcome? {
         job::Outcome::Done(res) => res,
         job::Outcome::Stopped => {

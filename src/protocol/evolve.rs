@@ -160,8 +160,10 @@ pub type SetCosts = (Vec<Vec<[f64; 6]>>, u64);
 /// Evaluates one genome set per evolution (`sets[e]` under `keys[e]`,
 /// `cfg.runs` runs each, CRN as `cfg.crn` says) in one batch; returns each
 /// set's per-genome `[cost, d_T, c_mean, P(passed), P(ended), I/H]` means
-/// and the robot-steps simulated. A huge batch runs in chunks
-/// (`eval::CHUNK_RUNS`) with progress lines, and stops between chunks when
+/// and the robot-steps simulated. The whole generation is one batch where
+/// the evaluator takes it (the GPU, up to its limits); a batch larger than
+/// the evaluator's [`Evaluator::batch_runs`] (the CPU's `eval::CHUNK_RUNS`)
+/// runs in chunks with progress lines, and stops between chunks when
 /// `stop` is raised: then `Ok(None)`.
 pub fn evaluate_sets(
     ev: &mut dyn Evaluator,
@@ -204,16 +206,15 @@ pub fn evaluate_sets_from(
         ));
         genomes.extend(genomes_of(set)?);
     }
-    let big = plan.len() > eval::CHUNK_RUNS;
+    let chunk = ev.batch_runs();
+    let big = plan.len() > chunk;
     let mut within = |done: usize, total: usize| {
         if big {
             eprintln!("  {done} of {total} runs of this generation");
         }
         !stop.load(Ordering::SeqCst)
     };
-    let Some(results) =
-        eval::evaluate_in_chunks(ev, &genomes, &plan, eval::CHUNK_RUNS, &mut within)?
-    else {
+    let Some(results) = eval::evaluate_in_chunks(ev, &genomes, &plan, chunk, &mut within)? else {
         return Ok(None);
     };
     let comp = per_genome(&results, &plan, genomes.len());
@@ -452,8 +453,21 @@ pub fn run_generations_on(
         let g = state.next_generation;
         let t0 = Instant::now();
         let done = match cfg.ga.variant {
-            Variant::PaperText => paper_text_generation(state, ev, g, eval_stop, active.clone())?,
-            Variant::Pygmo => pygmo_generation(state, ev, g, eval_stop, active.clone())?,
+            Variant::PaperText => paper_text_generation(state, ev, g, eval_stop, active.clone()),
+            Variant::Pygmo => pygmo_generation(state, ev, g, eval_stop, active.clone()),
+        };
+        // a generation changes the state only once all its evaluations
+        // succeeded: after a GPU failure (out of memory, a lost device) the
+        // state is that of the generations before, which one process
+        // checkpoints before it reports the failure
+        let done = match done {
+            Err(Error::Gpu(m)) if t.size() == 1 => {
+                save(state)?;
+                return Err(Error::Gpu(format!(
+                    "{m} (generation {g}; the checkpoint holds the {g} generations before it)"
+                )));
+            }
+            other => other?,
         };
         // stopped inside a huge generation: it is dropped, the checkpoint
         // keeps the state before it
@@ -598,7 +612,8 @@ pub fn post_and_test_of(
         progress(done, total_runs);
         !stop.load(Ordering::SeqCst)
     };
-    let res = eval::evaluate_in_chunks(ev, &genomes, &plan, eval::CHUNK_RUNS, &mut between)?
+    let chunk = ev.batch_runs();
+    let res = eval::evaluate_in_chunks(ev, &genomes, &plan, chunk, &mut between)?
         .ok_or_else(interrupted)?;
     let post_done = res.len();
     let comp = per_genome(&res, &plan, genomes.len());
@@ -644,9 +659,9 @@ pub fn post_and_test_of(
         progress(post_done + done, total_runs);
         !stop.load(Ordering::SeqCst)
     };
-    let tres =
-        eval::evaluate_in_chunks(test, &champ_genomes, &tplan, eval::CHUNK_RUNS, &mut between)?
-            .ok_or_else(interrupted)?;
+    let chunk = test.batch_runs();
+    let tres = eval::evaluate_in_chunks(test, &champ_genomes, &tplan, chunk, &mut between)?
+        .ok_or_else(interrupted)?;
     Ok(state.evolutions[active.clone()]
         .iter()
         .enumerate()

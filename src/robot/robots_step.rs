@@ -152,9 +152,10 @@ fn page_bytes(info: &ScenarioInfo) -> (u64, u64) {
     (conc, wind)
 }
 
-/// Scenarios packed in order into pages of at most `max` bytes and
-/// `PAGE_SCENARIOS` scenarios: per page its scenarios and their slots.
-fn pack_pages(infos: &[ScenarioInfo], max: u64) -> Result<Vec<(Vec<usize>, u64)>> {
+/// Scenarios packed in order into pages of at most `target` bytes (a
+/// larger scenario gets a page of its own, up to the device's `max`) and
+/// `PAGE_SCENARIOS` scenarios: per page its scenarios and its bytes.
+fn pack_pages(infos: &[ScenarioInfo], max: u64, target: u64) -> Result<Vec<(Vec<usize>, u64)>> {
     let mut pages: Vec<(Vec<usize>, u64)> = Vec::new();
     for (i, info) in infos.iter().enumerate() {
         let (c, w) = page_bytes(info);
@@ -166,7 +167,7 @@ fn pack_pages(infos: &[ScenarioInfo], max: u64) -> Result<Vec<(Vec<usize>, u64)>
             )));
         }
         match pages.last_mut() {
-            Some((sc, used)) if sc.len() < PAGE_SCENARIOS && *used + b <= max => {
+            Some((sc, used)) if sc.len() < PAGE_SCENARIOS && *used + b <= target.min(max) => {
                 sc.push(i);
                 *used += b;
             }
@@ -267,8 +268,8 @@ pub struct RobotsStepGpu {
 /// weights variant of the adapter's type).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StepOptions {
-    /// Largest page of scenarios (bytes); tests lower it to get one page
-    /// per scenario.
+    /// Bytes pages of scenarios are packed to (a larger scenario gets a
+    /// page of its own); tests lower it to get one page per scenario.
     pub page_bytes: Option<u64>,
     pub weights: Option<Weights>,
     /// Workgroups per grid dimension below the device's
@@ -281,7 +282,8 @@ impl RobotsStepGpu {
     /// Compiles the kernel and uploads the scenarios into pages.
     pub fn new(ctx: Arc<GpuContext>, scenarios: &[Scenario], opt: StepOptions) -> Result<Self> {
         let infos: Vec<ScenarioInfo> = scenarios.iter().map(|s| s.info.clone()).collect();
-        let packed = pack_pages(&infos, page_limit(&ctx, opt))?;
+        let (max, target) = page_limit(&ctx, opt);
+        let packed = pack_pages(&infos, max, target)?;
         let mut pages = Vec::new();
         for (members, bytes) in &packed {
             let buf = ctx
@@ -326,7 +328,8 @@ impl RobotsStepGpu {
         opt: StepOptions,
     ) -> Result<Self> {
         let infos: Vec<ScenarioInfo> = scenarios.iter().map(|s| s.info.clone()).collect();
-        let packed = pack_pages(&infos, page_limit(&ctx, opt))?;
+        let (max, target) = page_limit(&ctx, opt);
+        let packed = pack_pages(&infos, max, target)?;
         let mut pages = Vec::new();
         for (members, bytes) in &packed {
             let buf = ctx
@@ -890,13 +893,14 @@ fn page_ranges(wgs: &[Workgroup]) -> Vec<(usize, usize, usize)> {
     out
 }
 
-/// The largest page: the device's storage binding, or the option's.
-fn page_limit(ctx: &GpuContext, opt: StepOptions) -> u64 {
+/// The largest page (the device's storage binding) and the size pages are
+/// packed to (that, or the option's).
+fn page_limit(ctx: &GpuContext, opt: StepOptions) -> (u64, u64) {
     let dev = ctx
         .limits
         .max_storage_buffer_binding_size
         .min(ctx.limits.max_buffer_size);
-    opt.page_bytes.map_or(dev, |b| b.min(dev))
+    (dev, opt.page_bytes.unwrap_or(dev))
 }
 
 fn scenarios_oom(bytes: u64) -> Error {

@@ -9,6 +9,7 @@ mod evolve;
 mod field;
 mod files;
 mod ga_fidelity;
+mod gpu_batch;
 mod islands;
 mod merge;
 mod modules;

@@ -12,7 +12,14 @@
 //! grow until trajectories are unrelated — so over full 1200 s runs only the
 //! statistics are compared: for >= 1000 runs, the mean of every cost
 //! component agrees within max(3% of scale, 4 standard errors of the paired
-//! difference).
+//! difference), and the final-distance distributions agree (two-sample
+//! Kolmogorov-Smirnov distance within its 0.1% critical value).
+//!
+//! Which of these hold is chosen by the adapter's device type
+//! ([`Tolerance::of`], beside the tests): a software adapter (llvmpipe,
+//! lavapipe: `DeviceType::Cpu`) compiles without fused multiply-adds and
+//! must agree bit for bit everywhere; a hardware adapter is held to the
+//! tolerances above. No test is skipped on either.
 
 use std::sync::OnceLock;
 
@@ -23,7 +30,126 @@ use gpuevo::eval::{
 };
 use gpuevo::plume::{self, PlumeModel, Scenario};
 
+use gpuevo::cost::RunResult;
+
 use crate::common::gpu;
+
+/// What a CPU/GPU comparison of robots must meet on an adapter, by its
+/// device type.
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerance {
+    /// Every state and result bit-identical to the CPU path.
+    pub exact: bool,
+    /// Largest share of robots whose state over 100 steps deviates (a float
+    /// by more than 1e-3, or any integer accumulator).
+    pub deviating_100_steps: f64,
+    /// Critical value c(alpha) of the two-sample Kolmogorov-Smirnov
+    /// distance of final distances: D <= c sqrt(2 / n) for n paired runs.
+    pub ks_c: f64,
+}
+
+impl Tolerance {
+    /// Software adapters (`DeviceType::Cpu`: llvmpipe, lavapipe): exact.
+    /// Hardware adapters (discrete, integrated, virtual, other): a GPU
+    /// compiler may fuse multiply-adds, so 1% of robots may deviate within
+    /// 100 steps (none did on the software adapters) and full runs are
+    /// compared by their statistics, the final-distance distributions at
+    /// alpha = 0.001 (c = 1.95; the paired runs start alike, so their
+    /// distributions are closer than independent samples').
+    pub fn of(t: wgpu::DeviceType) -> Tolerance {
+        match t {
+            wgpu::DeviceType::Cpu => Tolerance {
+                exact: true,
+                deviating_100_steps: 0.0,
+                ks_c: 0.0,
+            },
+            wgpu::DeviceType::DiscreteGpu
+            | wgpu::DeviceType::IntegratedGpu
+            | wgpu::DeviceType::VirtualGpu
+            | wgpu::DeviceType::Other => Tolerance {
+                exact: false,
+                deviating_100_steps: 0.01,
+                ks_c: 1.95,
+            },
+        }
+    }
+}
+
+/// Two-sample Kolmogorov-Smirnov distance of two samples.
+pub fn ks_distance(a: &[f64], b: &[f64]) -> f64 {
+    let mut a = a.to_vec();
+    let mut b = b.to_vec();
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d) = (0usize, 0usize, 0f64);
+    while i < a.len() && j < b.len() {
+        let x = a[i].min(b[j]);
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+        d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    d
+}
+
+/// The runs of a GPU evaluation agree with the CPU path's as `tol` asks:
+/// bit for bit, or (hardware) every cost component's mean within max(3% of
+/// its scale, 4 standard errors of the paired difference) and the
+/// final-distance distributions within the Kolmogorov-Smirnov bound.
+pub fn assert_runs_agree(tol: Tolerance, adapter: &str, rc: &[RunResult], rg: &[RunResult]) {
+    assert_eq!(rc.len(), rg.len());
+    let identical = rc.iter().zip(rg).filter(|(a, b)| a == b).count();
+    eprintln!(
+        "runs with bit-identical results: {identical} of {} ({adapter})",
+        rc.len()
+    );
+    if tol.exact {
+        assert_eq!(
+            identical,
+            rc.len(),
+            "the software adapter {adapter} must agree bit for bit"
+        );
+        return;
+    }
+    type Component = (&'static str, fn(&RunResult) -> f64, f64);
+    let comps: [Component; 6] = [
+        ("cost", |r| r.cost, 100.0),
+        ("d_T", |r| r.d_t, 40.0),
+        ("c_mean", |r| r.c_mean, 20.0),
+        ("passed", |r| r.passed as u8 as f64, 1.0),
+        ("ended", |r| r.ended as u8 as f64, 1.0),
+        ("mi_norm", |r| r.mi_norm, 1.0),
+    ];
+    let n = rc.len() as f64;
+    for (name, f, scale) in comps {
+        let mc = rc.iter().map(f).sum::<f64>() / n;
+        let mg = rg.iter().map(f).sum::<f64>() / n;
+        let d: Vec<f64> = rc.iter().zip(rg).map(|(a, b)| f(a) - f(b)).collect();
+        let md = d.iter().sum::<f64>() / n;
+        let sd = (d.iter().map(|x| (x - md).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+        let tol_m = (0.03 * scale).max(4.0 * sd / n.sqrt());
+        eprintln!(
+            "{name:8} cpu {mc:10.4} gpu {mg:10.4} diff {:.4} tol {tol_m:.4}",
+            mc - mg
+        );
+        assert!(
+            (mc - mg).abs() <= tol_m,
+            "{name}: CPU mean {mc} vs GPU mean {mg} (tolerance {tol_m}) on {adapter}"
+        );
+    }
+    let dc: Vec<f64> = rc.iter().map(|r| r.d_t).collect();
+    let dg: Vec<f64> = rg.iter().map(|r| r.d_t).collect();
+    let ks = ks_distance(&dc, &dg);
+    let bound = tol.ks_c * (2.0 / n).sqrt();
+    eprintln!("d_T Kolmogorov-Smirnov distance {ks:.4} (bound {bound:.4})");
+    assert!(
+        ks <= bound,
+        "final-distance distributions differ on {adapter}: KS {ks} > {bound}"
+    );
+}
 
 /// Two full-length low-turbulence scenarios, generated once.
 fn scenarios() -> Vec<Scenario> {
@@ -93,13 +219,8 @@ fn states_agree_for_100_steps() {
         sensed as usize > a.len() / 4,
         "too few robots sensed odor ({sensed}): the test would prove little"
     );
-    assert!(
-        deviating.len() * 100 <= a.len(),
-        "{} of {} robots deviate",
-        deviating.len(),
-        a.len()
-    );
-    if ctx.is_software() {
+    let tol = Tolerance::of(ctx.info.device_type);
+    if tol.exact {
         assert_eq!(
             a,
             b,
@@ -107,6 +228,13 @@ fn states_agree_for_100_steps() {
             ctx.describe()
         );
     }
+    assert!(
+        deviating.len() as f64 <= tol.deviating_100_steps * a.len() as f64,
+        "{} of {} robots deviate on {}",
+        deviating.len(),
+        a.len(),
+        ctx.describe()
+    );
 }
 
 #[test]
@@ -120,49 +248,18 @@ fn full_runs_agree_statistically() {
     assert!(plan.len() >= 1000);
     let rc = cpu.evaluate(&genomes, &plan).unwrap();
     let rg = gpu.evaluate(&genomes, &plan).unwrap();
-    type Component = (&'static str, fn(&gpuevo::cost::RunResult) -> f64, f64);
-    let comps: [Component; 6] = [
-        ("cost", |r| r.cost, 100.0),
-        ("d_T", |r| r.d_t, 40.0),
-        ("c_mean", |r| r.c_mean, 20.0),
-        ("passed", |r| r.passed as u8 as f64, 1.0),
-        ("ended", |r| r.ended as u8 as f64, 1.0),
-        ("mi_norm", |r| r.mi_norm, 1.0),
-    ];
-    for (name, f, scale) in comps {
-        let n = rc.len() as f64;
-        let mc = rc.iter().map(f).sum::<f64>() / n;
-        let mg = rg.iter().map(f).sum::<f64>() / n;
-        let d: Vec<f64> = rc.iter().zip(&rg).map(|(a, b)| f(a) - f(b)).collect();
-        let md = d.iter().sum::<f64>() / n;
-        let sd = (d.iter().map(|x| (x - md).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let se = sd / n.sqrt();
-        let tol = (0.03 * scale).max(4.0 * se);
-        eprintln!(
-            "{name:8} cpu {mc:10.4} gpu {mg:10.4} diff {:.4} tol {tol:.4}",
-            mc - mg
-        );
-        assert!(
-            (mc - mg).abs() <= tol,
-            "{name}: CPU mean {mc} vs GPU mean {mg} (tolerance {tol})"
-        );
-    }
-    let identical = rc.iter().zip(&rg).filter(|(a, b)| a == b).count();
-    eprintln!(
-        "runs with bit-identical results: {identical} of {}",
-        rc.len()
+    // the statistics are printed (and, on hardware, asserted) on every adapter
+    let hardware = Tolerance {
+        exact: false,
+        ..Tolerance::of(wgpu::DeviceType::DiscreteGpu)
+    };
+    assert_runs_agree(hardware, &ctx.describe(), &rc, &rg);
+    assert_runs_agree(
+        Tolerance::of(ctx.info.device_type),
+        &ctx.describe(),
+        &rc,
+        &rg,
     );
-    // A software adapter (llvmpipe, lavapipe) compiles the kernel without
-    // fused multiply-adds, so it reproduces the CPU path bit for bit; a
-    // hardware GPU may fuse them, and is held to the statistics above.
-    if ctx.is_software() {
-        assert_eq!(
-            identical,
-            rc.len(),
-            "the software adapter {} must agree bit for bit",
-            ctx.describe()
-        );
-    }
 }
 
 /// The CPU fast path (`eval::fast`) gives the CPU twin's bits with every
@@ -276,37 +373,6 @@ fn fast_path_equals_twin_for_every_vector_type() {
     }
 }
 
-/// A batch larger than the device's storage binding is split into
-/// sub-batches (here forced by a 16-genome limit), with the same results
-/// as one batch, on the software adapter.
-#[test]
-fn gpu_batch_split_by_binding_limit_changes_nothing() {
-    let setup = setup();
-    let ctx = gpu();
-    let genomes = random_genomes(40, 5);
-    let plan = RunPlan::build(8, 40, &[0, 1], 4, StartMode::Random, &setup.robot);
-    let mut one = GpuEvaluator::new(ctx.clone(), setup.clone()).unwrap();
-    let a = one.evaluate(&genomes, &plan).unwrap();
-    assert_eq!(one.last_batches(), 1);
-    let mut split = GpuEvaluator::new(ctx.clone(), setup.clone())
-        .unwrap()
-        .with_binding_limit(16 * 204 * 4);
-    let b = split.evaluate(&genomes, &plan).unwrap();
-    assert!(
-        split.last_batches() >= 10,
-        "{} sub-batches",
-        split.last_batches()
-    );
-    assert_eq!(a, b);
-    // and the CPU backend agrees with both (bit for bit on the software adapter)
-    let c = CpuEvaluator::new(setup.clone())
-        .evaluate(&genomes, &plan)
-        .unwrap();
-    if ctx.is_software() {
-        assert_eq!(a, c);
-    }
-}
-
 /// Scenarios generated on the GPU and adopted where they are
 /// (`GpuEvaluator::from_resident`, no host round trip) give the results of
 /// the same scenarios downloaded and uploaded again, and of the CPU backend
@@ -334,8 +400,6 @@ fn gpu_resident_scenarios_equal_the_round_trip() {
         .unwrap();
     assert_eq!(a, b);
     assert!(a.iter().any(|r| r.c_mean > 0.0), "no robot sensed odor");
-    if ctx.is_software() {
-        let c = CpuEvaluator::new(setup).evaluate(&genomes, &plan).unwrap();
-        assert_eq!(a, c);
-    }
+    let c = CpuEvaluator::new(setup).evaluate(&genomes, &plan).unwrap();
+    assert_runs_agree(Tolerance::of(ctx.info.device_type), &ctx.describe(), &c, &a);
 }
