@@ -98,6 +98,9 @@ pub struct RobotBenchRow {
     /// queries; null where the backend has none), and the rate they give.
     pub kernel_seconds: Option<f64>,
     pub kernel_robot_steps_per_s: Option<f64>,
+    /// How the GPU kernel was built (weights variant, loop bounding,
+    /// pipeline creation seconds); null on the CPU.
+    pub kernel: Option<crate::eval::KernelInfo>,
 }
 
 /// Robot-steps per second of `eval` on a batch of `batch` full-length runs:
@@ -135,5 +138,6 @@ pub fn robot_throughput(
             .kernel_seconds()
             .filter(|&k| k > 0.0)
             .map(|k| batch as f64 * steps as f64 / k),
+        kernel: eval.kernel_info(),
     })
 }

@@ -126,6 +126,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         }
         for b in &backends {
             let mut ev = crate::eval::evaluator(b, setup.clone())?;
+            if let (Some(k), false) = (ev.kernel_info(), a.json) {
+                outln!(
+                    "kernel  robots_step: weights {}, naga loop bounding {}, pipeline and warm-up {:.2} s",
+                    k.weights,
+                    if k.loop_bounding { "on" } else { "off" },
+                    k.pipeline_seconds
+                );
+            }
             for &batch in &a.batches {
                 let batch = batch as usize;
                 eprintln!(

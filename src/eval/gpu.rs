@@ -116,8 +116,12 @@ impl Evaluator for GpuEvaluator {
         self.kernel.capacity()
     }
 
-    fn kernel_variant(&self) -> Option<String> {
-        Some(format!("weights {}", self.kernel.weights().name()))
+    fn kernel_info(&self) -> Option<super::KernelInfo> {
+        Some(super::KernelInfo {
+            weights: self.kernel.weights().name().into(),
+            loop_bounding: crate::gpu::force_loop_bounding(),
+            pipeline_seconds: self.kernel.pipeline_seconds(),
+        })
     }
 
     fn run_states(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RobotState>> {

@@ -168,6 +168,18 @@ impl EvalSetup {
     }
 }
 
+/// How a GPU evaluator's kernel was built.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct KernelInfo {
+    /// Where the weights live: "private" or "workgroup".
+    pub weights: String,
+    /// Whether naga's forced loop bounding was on.
+    pub loop_bounding: bool,
+    /// Seconds to create the shader module and pipeline and run the
+    /// warm-up dispatch (which is where llvmpipe's GL compiles).
+    pub pipeline_seconds: f64,
+}
+
 /// A batch evaluator backend.
 pub trait Evaluator {
     /// Backend and adapter, for reports.
@@ -192,8 +204,8 @@ pub trait Evaluator {
         CHUNK_RUNS
     }
 
-    /// The kernel variant, for bench rows (`None` on the CPU).
-    fn kernel_variant(&self) -> Option<String> {
+    /// How the GPU kernel was built, for bench rows (`None` on the CPU).
+    fn kernel_info(&self) -> Option<KernelInfo> {
         None
     }
 

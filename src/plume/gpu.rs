@@ -294,15 +294,23 @@ pub fn generate_with(
     let align = step_slot_align(ctx, model)?;
     let bufs = PlumeBuffers::new(ctx, model, &pipes.layout, s.n_slots as usize, align)?;
     let (bind, steps_buf) = (&bufs.bind, &bufs.steps);
-    let groups = |n: u32| n.div_ceil(shaders::WORKGROUP_SIZE);
-    let g_wind = groups(model.wind_nodes() as u32);
-    let g_fil = groups(s.n_slots);
+    // every dispatch's workgroups, checked against the device's limit
+    let groups =
+        |n: u64, what: &str| ctx.workgroups_1d(n.div_ceil(shaders::WORKGROUP_SIZE as u64), what);
+    let g_wind = groups(model.wind_nodes() as u64, "plume_wind")?;
+    let g_fil = groups(s.n_slots as u64, "plume_filaments")?;
     let (raster_pipe, g_raster) = match raster {
-        Raster::All => (&pipes.raster, groups(s.nx / 4 * s.ny)),
+        Raster::All => (
+            &pipes.raster,
+            groups((s.nx / 4 * s.ny) as u64, "plume_raster")?,
+        ),
         Raster::TileCull => {
             let tile_h = shaders::WORKGROUP_SIZE / TILE_W;
-            let tiles = (s.nx / 4).div_ceil(TILE_W) * s.ny.div_ceil(tile_h);
-            (&pipes.raster_tiled, tiles)
+            let tiles = (s.nx / 4).div_ceil(TILE_W) as u64 * s.ny.div_ceil(tile_h) as u64;
+            (
+                &pipes.raster_tiled,
+                ctx.workgroups_1d(tiles, "plume_raster_tiled")?,
+            )
         }
     };
     let total = model.total_steps();
@@ -500,12 +508,14 @@ pub fn generate_field(
         };
         (bind0, [group1(&c_a, &c_b), group1(&c_b, &c_a)])
     })?;
-    let groups = |n: u64| n.div_ceil(shaders::WORKGROUP_SIZE as u64) as u32;
-    let g_wind = groups(model.wind_nodes() as u64);
-    let g_cells = groups(cells);
-    let g_stamp = groups(fm.stamp.len() as u64);
+    // every dispatch's workgroups, checked against the device's limit
+    let groups =
+        |n: u64, what: &str| ctx.workgroups_1d(n.div_ceil(shaders::WORKGROUP_SIZE as u64), what);
+    let g_wind = groups(model.wind_nodes() as u64, "plume_wind")?;
+    let g_cells = groups(cells, "field_velocity/field_step")?;
+    let g_stamp = groups(fm.stamp.len() as u64, "field_release")?;
     let s = &model.stat;
-    let g_words = groups((s.nx / 4 * s.ny) as u64);
+    let g_words = groups((s.nx / 4 * s.ny) as u64, "field_record")?;
     let total = model.total_steps();
     let mut step = 0;
     let mut slot_bytes = vec![0u8; (align * CHUNK as u64) as usize];

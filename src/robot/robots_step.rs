@@ -262,6 +262,8 @@ pub struct RobotsStepGpu {
     mem_slots: Option<u64>,
     last_batches: usize,
     kernel_seconds: Option<f64>,
+    /// Seconds to create the pipeline and run the warm-up dispatch.
+    pipeline_seconds: f64,
 }
 
 /// Options of [`RobotsStepGpu`] (defaults: the device's limits, the
@@ -378,8 +380,10 @@ impl RobotsStepGpu {
         {
             weights = Weights::Private;
         }
+        let t0 = std::time::Instant::now();
         let k = shaders::robots_step(weights);
         let pipeline = ctx.pipeline(k.entry, &k.source, k.entry, &layout)?;
+        let pipeline_seconds = t0.elapsed().as_secs_f64();
         let mut scen_page = vec![(0usize, 0u32); infos.len()];
         let mut pages = Vec::new();
         for (p, ((members, _), buf)) in packed.into_iter().zip(bufs).enumerate() {
@@ -441,8 +445,11 @@ impl RobotsStepGpu {
             mem_slots: None,
             last_batches: 0,
             kernel_seconds: None,
+            pipeline_seconds,
         };
+        let t0 = std::time::Instant::now();
         k.warm_up()?;
+        k.pipeline_seconds += t0.elapsed().as_secs_f64();
         Ok(k)
     }
 
@@ -491,6 +498,12 @@ impl RobotsStepGpu {
     /// Pages the scenarios were packed into (one dispatch each per chunk).
     pub fn pages(&self) -> usize {
         self.pages.len()
+    }
+
+    /// Seconds the kernel took to build: shader module, pipeline and the
+    /// warm-up dispatch (where drivers that compile late compile).
+    pub fn pipeline_seconds(&self) -> f64 {
+        self.pipeline_seconds
     }
 
     /// Sub-batches the last `advance` was split into (1 when it fit).

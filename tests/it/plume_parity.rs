@@ -9,6 +9,12 @@
 //! between libm and the GPU, so a cell's sum can land on the other side of a
 //! .5 rounding boundary: u8 frames must agree within +-1 on >= 99.9% of cells
 //! over >= 200 frames, and never differ by more than a few units.
+//!
+//! The field kernels use only +, -, *, / and min/max on the software
+//! adapters' IEEE arithmetic, so there the frames are held to >= 99.99%
+//! exact cells, none off by more than 1. What a hardware adapter must meet
+//! is chosen by its device type ([`FrameTolerance::of`], beside the tests):
+//! the share of cells within +-1. No test is skipped on either.
 
 use gpuevo::plume::{self, PlumeModel, Scenario};
 
@@ -16,42 +22,119 @@ use gpuevo::config::PlumeModelKind;
 
 use crate::common::{gpu, short_model_with, MODELS};
 
-fn run_gpu(model: &PlumeModel) -> Scenario {
+/// What the GPU's u8 frames must meet against the CPU twin's, by the
+/// adapter's device type.
+#[derive(Clone, Copy, Debug)]
+struct FrameTolerance {
+    /// Field model: least share of exactly equal cells (None: not asked).
+    field_exact: Option<f64>,
+    /// Least share of cells within +-1 (both models).
+    field_within1: f64,
+    filaments_within1: f64,
+    /// Largest |difference| of one cell.
+    field_max: i32,
+    filaments_max: i32,
+}
+
+impl FrameTolerance {
+    /// Software adapters (`DeviceType::Cpu`): the field model's frames at
+    /// least 99.99% exact and never off by more than 1 (its kernels are the
+    /// twin's expressions in the twin's order), the filaments' at least
+    /// 99.9% within +-1 (exp/log differ from libm by an ulp or two), at most 8
+    /// apart. Hardware adapters: fused multiply-adds and the GPU's own
+    /// exp/log move values across a .5 rounding boundary more often, and a
+    /// field's difference is carried to later frames (diffusion damps it,
+    /// it does not grow): >= 99.9% of the field's cells and >= 99.8% of the
+    /// filaments' within +-1, at most 4 (field) and 8 (filaments) apart.
+    fn of(t: wgpu::DeviceType) -> FrameTolerance {
+        match t {
+            wgpu::DeviceType::Cpu => FrameTolerance {
+                field_exact: Some(0.9999),
+                field_within1: 1.0,
+                filaments_within1: 0.999,
+                field_max: 1,
+                filaments_max: 8,
+            },
+            wgpu::DeviceType::DiscreteGpu
+            | wgpu::DeviceType::IntegratedGpu
+            | wgpu::DeviceType::VirtualGpu
+            | wgpu::DeviceType::Other => FrameTolerance {
+                field_exact: None,
+                field_within1: 0.999,
+                filaments_within1: 0.998,
+                field_max: 4,
+                filaments_max: 8,
+            },
+        }
+    }
+}
+
+/// (share of exactly equal cells, share within +-1, largest |difference|).
+fn frame_agreement(a: &[u8], b: &[u8]) -> (f64, f64, i32) {
+    assert_eq!(a.len(), b.len());
+    let (mut exact, mut within1, mut max_diff) = (0usize, 0usize, 0i32);
+    for (x, y) in a.iter().zip(b) {
+        let d = (*x as i32 - *y as i32).abs();
+        exact += (d == 0) as usize;
+        within1 += (d <= 1) as usize;
+        max_diff = max_diff.max(d);
+    }
+    let n = a.len() as f64;
+    (exact as f64 / n, within1 as f64 / n, max_diff)
+}
+
+/// The field model's frames on the GPU against the CPU twin's, as the
+/// adapter's tolerance asks.
+fn assert_field_frames(what: &str, tol: FrameTolerance, cpu: &[u8], gpu: &[u8]) {
+    let (exact, within1, max_diff) = frame_agreement(cpu, gpu);
+    eprintln!("field {what}: {exact:.6} exact, {within1:.6} within +-1, max |diff| {max_diff}");
+    if let Some(e) = tol.field_exact {
+        assert!(exact >= e, "{what}: only {exact} exact");
+    }
+    assert!(
+        within1 >= tol.field_within1,
+        "{what}: only {within1} within +-1"
+    );
+    assert!(
+        max_diff <= tol.field_max,
+        "{what}: max u8 difference {max_diff}"
+    );
+}
+
+fn run_gpu(model: &PlumeModel) -> (Scenario, FrameTolerance) {
     let ctx = gpu();
     let g = plume::gpu::generate(&ctx, model, |_| {}).expect("GPU plume generation");
     // the plume passes' device time is reported exactly when the device
     // has timestamp queries
     assert_eq!(g.kernel_seconds.is_some(), ctx.timestamps);
     assert!(g.kernel_seconds.is_none_or(|k| k > 0.0));
-    g.download(&ctx).expect("download")
+    (
+        g.download(&ctx).expect("download"),
+        FrameTolerance::of(ctx.info.device_type),
+    )
 }
 
 fn compare(preset: &str, seed: u64, frames: u32) {
     let model = short_model_with(preset, PlumeModelKind::Filaments, seed, frames);
     let cpu = plume::cpu::generate(&model, |_| {});
-    let gpu = run_gpu(&model);
-    assert_eq!(cpu.conc.len(), gpu.conc.len());
-    let mut within1 = 0usize;
-    let mut exact = 0usize;
-    let mut max_diff = 0i32;
-    for (a, b) in cpu.conc.iter().zip(&gpu.conc) {
-        let d = (*a as i32 - *b as i32).abs();
-        within1 += (d <= 1) as usize;
-        exact += (d == 0) as usize;
-        max_diff = max_diff.max(d);
-    }
+    let (gpu, tol) = run_gpu(&model);
+    let (exact, frac1, max_diff) = frame_agreement(&cpu.conc, &gpu.conc);
     let n = cpu.conc.len() as f64;
-    let frac1 = within1 as f64 / n;
     let mut wind_max = 0f32;
     for (a, b) in cpu.wind.iter().zip(&gpu.wind) {
         wind_max = wind_max.max((a[0] - b[0]).abs()).max((a[1] - b[1]).abs());
     }
     eprintln!(
-        "{preset} seed {seed}, {frames} frames: {:.5} exact, {frac1:.6} within +-1, max |diff| {max_diff}, wind max |diff| {wind_max:.2e}",
-        exact as f64 / n
+        "{preset} seed {seed}, {frames} frames: {exact:.5} exact, {frac1:.6} within +-1, max |diff| {max_diff}, wind max |diff| {wind_max:.2e}"
     );
-    assert!(frac1 >= 0.999, "{preset}: only {frac1} of cells within +-1");
-    assert!(max_diff <= 8, "{preset}: max u8 difference {max_diff}");
+    assert!(
+        frac1 >= tol.filaments_within1,
+        "{preset}: only {frac1} of cells within +-1"
+    );
+    assert!(
+        max_diff <= tol.filaments_max,
+        "{preset}: max u8 difference {max_diff}"
+    );
     assert!(wind_max <= 1e-4, "{preset}: wind differs by {wind_max}");
     // The plume is not empty: parity of two blank fields would prove nothing.
     let nonzero = cpu.conc.iter().filter(|&&c| c > 0).count() as f64 / n;
@@ -69,38 +152,25 @@ fn filaments_gpu_matches_cpu_high() {
 }
 
 /// The field kernels of the built-in presets (upwind low, MC high) give the
-/// CPU twin's frames on the software adapter: >= 99.99% of the u8 cells
-/// equal, none off by more than 1 (see `field_gpu_matches_cpu`).
+/// CPU twin's frames: on the software adapter >= 99.99% of the u8 cells
+/// equal, none off by more than 1 (see `field_gpu_matches_cpu`); on
+/// hardware as [`FrameTolerance`] says.
 #[test]
 fn field_presets_gpu_matches_cpu() {
     for (preset, seed) in [("low", 101u64), ("high", 201)] {
         let model = short_model_with(preset, PlumeModelKind::Field, seed, 120);
         let cpu = plume::cpu::generate(&model, |_| {});
-        let gpu = run_gpu(&model);
+        let (gpu, tol) = run_gpu(&model);
         let n = cpu.conc.len() as f64;
-        let (mut exact, mut max_diff) = (0usize, 0i32);
-        for (a, b) in cpu.conc.iter().zip(&gpu.conc) {
-            let d = (*a as i32 - *b as i32).abs();
-            exact += (d == 0) as usize;
-            max_diff = max_diff.max(d);
-        }
         let nonzero = cpu
             .conc
             .iter()
             .filter(|&&c| c >= 20 || (preset == "low" && c > 0))
             .count() as f64
             / n;
-        eprintln!(
-            "field {preset}: {:.6} exact, max |diff| {max_diff}, {nonzero:.4} sensed",
-            exact as f64 / n
-        );
+        eprintln!("field {preset}: {nonzero:.4} sensed");
         assert!(nonzero > 0.005, "{preset}: plume nearly empty ({nonzero})");
-        assert!(
-            exact as f64 / n >= 0.9999,
-            "{preset}: only {} exact",
-            exact as f64 / n
-        );
-        assert!(max_diff <= 1, "{preset}: max u8 difference {max_diff}");
+        assert_field_frames(preset, tol, &cpu.conc, &gpu.conc);
     }
 }
 
@@ -124,8 +194,8 @@ fn cpu_is_deterministic() {
 fn gpu_is_deterministic() {
     for model in MODELS {
         let m = short_model_with("low", model, 9, 60);
-        let a = run_gpu(&m).to_bytes();
-        let b = run_gpu(&m).to_bytes();
+        let a = run_gpu(&m).0.to_bytes();
+        let b = run_gpu(&m).0.to_bytes();
         assert!(a == b, "{model}: two GPU runs with the same seed differ");
     }
 }
@@ -190,40 +260,25 @@ fn field_model(adv: gpuevo::config::FieldAdvection, seed: u64, frames: u32) -> P
 /// only +, -, *, / and min/max/abs/select in the twin's order (no exp or
 /// log), so on the software adapter the u8 frames agree on >= 99.99% of the
 /// cells and never by more than 1 (the one source of difference is the wind
-/// grid's rounding, see above), for both advection schemes; the GPU is
-/// deterministic too.
+/// grid's rounding, see above), for both advection schemes (on hardware as
+/// [`FrameTolerance`] says); the GPU is deterministic too.
 #[test]
 fn field_gpu_matches_cpu() {
     use gpuevo::config::FieldAdvection;
     for adv in [FieldAdvection::Upwind, FieldAdvection::Mc] {
         let model = field_model(adv, 21, 80);
         let cpu = plume::cpu::generate(&model, |_| {});
-        let gpu = run_gpu(&model);
-        assert_eq!(cpu.conc.len(), gpu.conc.len());
+        let (gpu, tol) = run_gpu(&model);
         let n = cpu.conc.len() as f64;
-        let (mut exact, mut max_diff) = (0usize, 0i32);
-        for (a, b) in cpu.conc.iter().zip(&gpu.conc) {
-            let d = (*a as i32 - *b as i32).abs();
-            exact += (d == 0) as usize;
-            max_diff = max_diff.max(d);
-        }
         let nonzero = cpu.conc.iter().filter(|&&c| c > 0).count() as f64 / n;
-        eprintln!(
-            "field {adv:?}: {:.6} exact, max |diff| {max_diff}, {nonzero:.3} non-zero",
-            exact as f64 / n
-        );
+        eprintln!("field {adv:?}: {nonzero:.3} non-zero");
         assert!(nonzero > 0.05, "{adv:?}: plume nearly empty ({nonzero})");
-        assert!(
-            exact as f64 / n >= 0.9999,
-            "{adv:?}: only {} exact",
-            exact as f64 / n
-        );
-        assert!(max_diff <= 1, "{adv:?}: max u8 difference {max_diff}");
+        assert_field_frames(&format!("{adv:?}"), tol, &cpu.conc, &gpu.conc);
         assert_eq!(cpu.wind.len(), gpu.wind.len());
     }
     let m = field_model(FieldAdvection::Mc, 22, 20);
     assert!(
-        run_gpu(&m).to_bytes() == run_gpu(&m).to_bytes(),
+        run_gpu(&m).0.to_bytes() == run_gpu(&m).0.to_bytes(),
         "two GPU runs differ"
     );
 }

@@ -109,6 +109,16 @@ fn generated_constants_carry_the_rust_values() {
         ("N_GENES", gpuevo::ctrnn::N_GENES),
         ("G_INV_TAU", gpuevo::ctrnn::INV_TAU),
         ("WORKGROUP_SIZE", shaders::WORKGROUP_SIZE as usize),
+        ("CHUNK_STEPS", gpuevo::robot::CHUNK_STEPS as usize),
+        ("GENOME_SLOTS", shaders::GENOME_SLOTS as usize),
+        (
+            "WEIGHT_SLOTS",
+            shaders::GENOME_SLOTS as usize * gpuevo::ctrnn::N_GENES,
+        ),
+        ("PAGE_SCENARIOS", shaders::PAGE_SCENARIOS),
+        ("ROW_BITS", shaders::ROW_BITS as usize),
+        ("ROW_MASK", shaders::ROW_MASK as usize),
+        ("NO_ROBOT", shaders::NO_ROBOT as usize),
     ] {
         assert!(c.contains(&format!("const {name}: u32 = {v}u;")), "{name}");
     }
@@ -220,4 +230,123 @@ fn robot_struct_layouts_match_rust() {
             rust_layout!(RobotState; x, y, hx, hy, cf, c_sum, genome, passed, n, h, entity, key),
         );
     }
+}
+
+/// Every loop of every kernel is bounded, the one obligation of creating
+/// the modules without naga's forced loop bounding
+/// (`gpu::GpuContext::pipeline`): no `loop` or `while`, and every `for` is
+/// `for (var v = init; v < bound; v = v + step)` with a positive constant
+/// step (or `v = v * 2u` from a non-zero literal), a bound that is a
+/// constant, a uniform's field or an immutable `let`, and a body that never
+/// assigns `v`. With u32 arithmetic such a loop ends: a step of 1 never
+/// wraps before `v < bound` fails, and the other bounds (workgroup sizes,
+/// filament slots, genome-row sizes) are counts of buffer elements, far
+/// below 2^32 minus the step.
+#[test]
+fn every_kernel_loop_is_bounded() {
+    let generated: Vec<String> = shaders::constants()
+        .lines()
+        .filter_map(|l| l.strip_prefix("const "))
+        .map(|l| l.split(':').next().unwrap().trim().to_string())
+        .collect();
+    let mut loops = 0;
+    for k in shaders::all() {
+        // the code without comments
+        let src: String = k
+            .source
+            .lines()
+            .map(|l| l.split("//").next().unwrap())
+            .collect::<Vec<_>>()
+            .join("\n");
+        let words: Vec<&str> = src
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .collect();
+        assert!(
+            !words.contains(&"loop") && !words.contains(&"while"),
+            "{}: a loop or while loop",
+            k.entry
+        );
+        let lets: Vec<&str> = src
+            .lines()
+            .filter_map(|l| l.trim_start().strip_prefix("let "))
+            .map(|l| l.split([' ', ':', '=']).next().unwrap())
+            .collect();
+        let mut rest = src.as_str();
+        while let Some(p) = rest.find("for (") {
+            loops += 1;
+            let after = &rest[p + 5..];
+            let close = after.find(')').unwrap();
+            let header = &after[..close];
+            let parts: Vec<&str> = header.split(';').map(str::trim).collect();
+            assert_eq!(parts.len(), 3, "{}: for ({header})", k.entry);
+            let v = parts[0]
+                .strip_prefix("var ")
+                .and_then(|s| s.split('=').next())
+                .map(str::trim)
+                .unwrap_or_else(|| panic!("{}: for ({header}) declares no var", k.entry));
+            let init = parts[0].split('=').nth(1).unwrap().trim();
+            let bound = parts[1]
+                .strip_prefix(&format!("{v} < "))
+                .unwrap_or_else(|| panic!("{}: for ({header}): not `{v} < bound`", k.entry));
+            let is_const = |s: &str| {
+                s.trim_end_matches('u').parse::<u64>().is_ok() || generated.iter().any(|g| g == s)
+            };
+            let uniform_field = ["rs.", "dp.", "ps.", "st.", "fs."].iter().any(|u| {
+                bound.starts_with(u) && bound[3..].chars().all(|c| c.is_alphanumeric() || c == '_')
+            });
+            assert!(
+                is_const(bound) || uniform_field || lets.contains(&bound),
+                "{}: for ({header}): bound {bound} is not a constant, uniform field or let",
+                k.entry
+            );
+            let step = parts[2]
+                .strip_prefix(&format!("{v} = {v} "))
+                .unwrap_or_else(|| panic!("{}: for ({header}): not `{v} = {v} op step`", k.entry));
+            let ok = match step.split_once(' ') {
+                Some(("+", s)) => is_const(s) && s.trim_end_matches('u') != "0",
+                Some(("*", "2u")) => init
+                    .trim_end_matches('u')
+                    .parse::<u64>()
+                    .is_ok_and(|i| i > 0),
+                _ => false,
+            };
+            assert!(ok, "{}: for ({header}): step {step}", k.entry);
+            // the body, to its matching brace, never assigns v
+            let body_start = after[close..].find('{').unwrap() + close + 1;
+            let mut depth = 1;
+            let mut end = body_start;
+            for (i, c) in after[body_start..].char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' => depth -= 1,
+                    _ => {}
+                }
+                if depth == 0 {
+                    end = body_start + i;
+                    break;
+                }
+            }
+            let body = &after[body_start..end];
+            for op in ["=", "+=", "-=", "*=", "++", "--"] {
+                for (i, _) in body.match_indices(&format!("{v} {op}")) {
+                    let before = body[..i].chars().last();
+                    let next = body[i + v.len() + 1 + op.len()..].chars().next();
+                    // `v` itself (not the tail of a longer name or a field)
+                    let is_v = !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.');
+                    let compares = op == "=" && next == Some('=');
+                    let assigns = is_v && !compares;
+                    assert!(
+                        !assigns,
+                        "{}: the body of for ({header}) assigns {v}",
+                        k.entry
+                    );
+                }
+            }
+            rest = &after[close..];
+        }
+    }
+    assert!(
+        loops >= 8,
+        "only {loops} loops found: the scan would prove little"
+    );
 }
