@@ -112,7 +112,11 @@ if [ -z "$icd" ]; then
     export VK_DRIVER_FILES=$icd VK_ICD_FILENAMES=$icd
   fi
 fi
-say "Vulkan ICD: ${icd:-none found (wgpu may still find a GL or software adapter)}"
+if [ -n "$icd" ]; then
+  say "NVIDIA Vulkan ICD: $icd"
+else
+  say "no NVIDIA Vulkan ICD; the loader's own search finds: $(ls /usr/share/vulkan/icd.d /etc/vulkan/icd.d 2>/dev/null | grep json | tr '\n' ' ')"
+fi
 for f in /usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json; do
   if [ -e "$f" ] && [ ! -e /usr/share/glvnd/egl_vendor.d/10_nvidia.json ]; then
     export __EGL_VENDOR_LIBRARY_FILENAMES=$f

@@ -467,16 +467,22 @@ pub struct Readback {
 
 impl Readback {
     pub fn new(ctx: &GpuContext, label: &str, size: u64) -> Result<Readback> {
+        ctx.scoped("allocating a download buffer", || {
+            Readback::unscoped(ctx, label, size)
+        })
+    }
+
+    /// [`Readback::new`] inside the caller's error scope (an allocation
+    /// that may fail for memory: see [`GpuContext::try_alloc`]).
+    pub fn unscoped(ctx: &GpuContext, label: &str, size: u64) -> Readback {
         let size = size.max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
-        let buf = ctx.scoped("allocating a download buffer", || {
-            ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        })?;
-        Ok(Readback { buf, size })
+        let buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Readback { buf, size }
     }
 
     pub fn size(&self) -> u64 {

@@ -636,21 +636,17 @@ impl RobotsStepGpu {
                 mapped_at_creation: false,
             })
         };
-        let Some((robots, genomes, plan)) = ctx.try_alloc("allocating the robot batch", || {
-            (
-                storage("robots", slots * STATE_BYTES, wgpu::BufferUsages::COPY_SRC),
-                storage("genome rows", rows * ROW_BYTES, wgpu::BufferUsages::empty()),
-                storage("robot plan", plan_words * 4, wgpu::BufferUsages::empty()),
-            )
-        })?
+        let Some((robots, genomes, plan, readback)) =
+            ctx.try_alloc("allocating the robot batch", || {
+                (
+                    storage("robots", slots * STATE_BYTES, wgpu::BufferUsages::COPY_SRC),
+                    storage("genome rows", rows * ROW_BYTES, wgpu::BufferUsages::empty()),
+                    storage("robot plan", plan_words * 4, wgpu::BufferUsages::empty()),
+                    Readback::unscoped(&ctx, "robots staging", slots * STATE_BYTES),
+                )
+            })?
         else {
             return Ok(false);
-        };
-        let readback = match ctx.try_alloc("allocating the robot batch", || {
-            Readback::new(&ctx, "robots staging", slots * STATE_BYTES)
-        })? {
-            Some(r) => r?,
-            None => return Ok(false),
         };
         let binds = ctx.scoped("binding the robot batch", || {
             let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
