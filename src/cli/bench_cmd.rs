@@ -13,7 +13,8 @@ pub fn adapters() -> Result<()> {
     if list.is_empty() {
         outln!("no wgpu adapters found");
     }
-    for i in &list {
+    for a in &list {
+        let i = &a.info;
         outln!(
             "{:<50} {:?} {:?} driver: {} {}",
             i.name,
@@ -22,6 +23,9 @@ pub fn adapters() -> Result<()> {
             i.driver,
             i.driver_info
         );
+        for (name, value) in a.limit_lines() {
+            outln!("    {name:<40} {value}");
+        }
     }
     let auto = Backend::resolve(BackendChoice::Auto)?;
     outln!("--backend auto -> {}", auto.describe());
@@ -122,6 +126,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         }
         for b in &backends {
             let mut ev = crate::eval::evaluator(b, setup.clone())?;
+            if let (Some(k), false) = (ev.kernel_info(), a.json) {
+                outln!(
+                    "kernel  robots_step: weights {}, naga loop bounding {}, pipeline and warm-up {:.2} s",
+                    k.weights,
+                    if k.loop_bounding { "on" } else { "off" },
+                    k.pipeline_seconds
+                );
+            }
             for &batch in &a.batches {
                 let batch = batch as usize;
                 eprintln!(

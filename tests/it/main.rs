@@ -10,6 +10,7 @@ mod evolve;
 mod field;
 mod files;
 mod ga_fidelity;
+mod gpu_batch;
 mod islands;
 mod mechanisms;
 mod merge;
