@@ -50,20 +50,20 @@
 //!   the analyses' switches and records ([`strategies::run_one`]).
 //! * [`paper`] — the paper's numbers, which every comparison reads.
 //! * [`ga`] — the simple GA (genomes and costs only).
-//! * [`protocol`] — a run's configuration, state, checkpoint and folder;
-//!   evolve with post-evaluation and test; islands and their transport; the
-//!   strategies' optimisation; the comparison; reports and the merge of runs.
+//! * [`protocol`] — one evolution run: its configuration, state,
+//!   checkpoint and folder; evolve with post-evaluation and test; islands
+//!   and their transport; reports and the merge of runs.
 //! * [`analysis`] — the paper's analyses of a controller (sections 3.2,
 //!   3.3, 4.2): traces and their animation, the typical-run rule,
 //!   wind-angle and gradient histograms, generalisation maps, input
 //!   replacement on a shadow network (whole runs and intervals), artificial
 //!   puffs, correlations, static plumes, o4 histograms; the suite of them
 //!   all that `reproduce` runs.
-//! * [`paper_check`] — every quantitative result of the paper beside ours,
-//!   with its tolerance and verdict.
-//! * [`reproduce`] — the paper's whole protocol per preset, as one call.
-//! * [`robustness`] — the protocol once per master seed and one table over
-//!   the seeds (`reproduce --seeds`).
+//! * [`experiments`] — the paper's experiments above a run: the
+//!   strategies' optimisation, the comparison, plume calibration, the paper
+//!   check (every quantitative result of the paper beside ours), the whole
+//!   protocol per preset (`reproduce`) and once per master seed
+//!   (`robustness`, `reproduce --seeds`).
 //! * [`bench`](mod@bench) — throughput measurements behind `gpuevo bench`.
 //! * `cluster` — (`--features mpi`) the MPI transport of the island model
 //!   (`protocol::transport::Transport`): rsmpi's world communicator.
@@ -94,21 +94,19 @@ pub mod cost;
 pub mod ctrnn;
 pub mod error;
 pub mod eval;
+pub mod experiments;
 pub mod fastmath;
 pub mod figures;
 pub mod ga;
 pub mod gpu;
 pub mod io;
 pub mod paper;
-pub mod paper_check;
 pub mod plume;
 pub mod protocol;
 pub mod provenance;
-pub mod reproduce;
 pub mod resources;
 pub mod rng;
 pub mod robot;
-pub mod robustness;
 pub mod strategies;
 
 pub use error::{Error, Result};

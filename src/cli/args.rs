@@ -8,8 +8,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::config::{PresetKind, ScenarioSet};
 use crate::eval::StartMode;
+use crate::experiments::optimize::OPTIMIZE_DEFAULTS;
 use crate::gpu::BackendChoice;
-use crate::protocol::optimize::OPTIMIZE_DEFAULTS;
 use crate::protocol::run_config::Overrides;
 
 #[derive(Parser, Debug)]
@@ -360,7 +360,7 @@ pub struct OptimizeArgs {
     /// follows plumes), p (1 - P(d_T <= 6 m), ties broken by d_T; the FSMs'
     /// default) or cost (the paper's cost, Eq. 12, as the CTRNNs are evolved on).
     #[arg(long, value_enum)]
-    pub objective: Option<crate::protocol::optimize::Objective>,
+    pub objective: Option<crate::experiments::optimize::Objective>,
 }
 
 #[derive(Args, Debug)]

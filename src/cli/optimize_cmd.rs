@@ -1,5 +1,5 @@
 //! `gpuevo moth optimize` and `gpuevo fsm optimize`: the GA over a
-//! hand-coded strategy's parameters (`protocol::optimize`), written as a
+//! hand-coded strategy's parameters (`experiments::optimize`), written as a
 //! parameter file (`strategies::params`).
 
 use std::path::{Path, PathBuf};
@@ -10,8 +10,8 @@ use super::args::OptimizeArgs;
 use super::common::{bar, check_writable, load_preset, scenarios};
 use crate::config::Preset;
 use crate::eval::EvalSetup;
+use crate::experiments::optimize::{self, Objective, OptimizeSettings};
 use crate::gpu::Backend;
-use crate::protocol::optimize::{self, Objective, OptimizeSettings};
 use crate::strategies::params::{FsmBody, FsmFile, MothFile};
 use crate::strategies::StrategyKind;
 

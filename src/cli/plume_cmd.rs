@@ -140,7 +140,7 @@ pub fn parse_seeds(text: &str) -> std::result::Result<Vec<u64>, String> {
 }
 
 fn calibrate(a: CalibrateArgs) -> Result<()> {
-    use crate::protocol::calibrate::{seed_row, Calibration};
+    use crate::experiments::calibrate::{seed_row, Calibration};
     let preset = load_preset(&a.preset)?;
     let seeds = match &a.seeds {
         Some(t) => parse_seeds(t).map_err(Error::Input)?,

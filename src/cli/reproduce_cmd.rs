@@ -1,5 +1,5 @@
 //! `gpuevo reproduce`: the flags to `reproduce::Opts`, the reproduction
-//! (`crate::reproduce::run`, the library call) with progress bars and
+//! (`crate::experiments::reproduce::run`, the library call) with progress bars and
 //! Ctrl-C, then `DIR/report.md` on stdout.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,8 +10,8 @@ use indicatif::ProgressBar;
 
 use super::args::ReproduceArgs;
 use super::common::{bar, FramesBars};
+use crate::experiments::reproduce::{self, Observer, Opts};
 use crate::protocol::job::GenerationDone;
-use crate::reproduce::{self, Observer, Opts};
 
 /// Progress bars for the stages of a reproduction.
 struct Bars {
@@ -112,7 +112,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         moth: None,
     };
     if !a.seeds.is_empty() {
-        let (report, md) = crate::robustness::run(&o, &a.seeds, &stop, &mut bars)?;
+        let (report, md) = crate::experiments::robustness::run(&o, &a.seeds, &stop, &mut bars)?;
         bars.clear();
         outln!("{md}");
         eprintln!(

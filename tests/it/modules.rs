@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 25] = [
+const ORDER: [&str; 23] = [
     "error",
     "rng",
     "fastmath",
@@ -34,9 +34,7 @@ const ORDER: [&str; 25] = [
     "ga",
     "protocol",
     "analysis",
-    "paper_check",
-    "reproduce",
-    "robustness",
+    "experiments",
     "bench",
     "cluster",
     "cli",
@@ -86,7 +84,6 @@ const FOLDERS: &[(&str, &[&str])] = &[
         "protocol",
         &[
             "mod",
-            "calibrate",
             "migration",
             "run_config",
             "state",
@@ -98,8 +95,18 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "run_dir",
             "job",
             "merge",
+        ],
+    ),
+    (
+        "experiments",
+        &[
+            "mod",
             "optimize",
             "compare",
+            "calibrate",
+            "paper_check",
+            "reproduce",
+            "robustness",
         ],
     ),
     (

@@ -95,7 +95,7 @@ fn hand_coded_strategies_follow_the_plume() {
             ..Default::default()
         };
         let (mp, _) =
-            gpuevo::protocol::optimize::optimize_moth(&setup, &gp, 4, 6, 3, &mut |_, _| {});
+            gpuevo::experiments::optimize::optimize_moth(&setup, &gp, 4, 6, 3, &mut |_, _| {});
         let moth = mean(&setup, &|| Box::new(Moth::new(mp)));
         let (name, fsm) = if preset == "low" {
             (

@@ -1,5 +1,5 @@
 //! The comparison of paper 3.2 / 4.2: an evolved champion against the
-//! optimised silkworm moth (`protocol::optimize`) and the preset's FSM on the
+//! optimised silkworm moth (`experiments::optimize`) and the preset's FSM on the
 //! test scenario, with the same starts for every strategy, and a
 //! single-sided bootstrap test.
 

@@ -1,5 +1,5 @@
 //! Robustness over seeds (`gpuevo reproduce --seeds A,B,...`): the paper's
-//! whole protocol ([`crate::reproduce::run`]) once per master seed, each in
+//! whole protocol ([`crate::experiments::reproduce::run`]) once per master seed, each in
 //! `DIR/seed-<S>/`, then one table (`DIR/seeds.md`, `seeds.json`,
 //! `seeds.csv`): per seed and preset the six evolutions' P, I/H, mean
 //! concentration and plume-start P, the champion, its bootstrap p against
@@ -19,7 +19,7 @@ use std::sync::atomic::AtomicBool;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::reproduce::{self, Observer, Opts, PresetReport, Report};
+use crate::experiments::reproduce::{self, Observer, Opts, PresetReport, Report};
 
 /// The folder of seed `s` inside a multi-seed reproduction.
 pub fn seed_dir(out: &Path, s: u64) -> PathBuf {

@@ -18,7 +18,7 @@
 //!
 //! The typed [`Report`] (`DIR/report.json`) and its Markdown
 //! (`DIR/report.md`) put every number beside the paper's (`crate::paper`),
-//! and the paper check (`crate::paper_check`) lists every quantitative
+//! and the paper check (`crate::experiments::paper_check`) lists every quantitative
 //! result of the paper with ours, its tolerance and the verdict.
 //! A stage whose outputs are there and verify is skipped (a finished
 //! evolution, a readable moth file), so an interrupted reproduction
@@ -39,13 +39,13 @@ use crate::config::{Preset, PresetKind};
 use crate::cost;
 use crate::error::{Error, Result};
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
+use crate::experiments::compare::{self, Comparison};
+use crate::experiments::optimize::{self, OptimizeSettings, OPTIMIZE_DEFAULTS};
+use crate::experiments::paper_check::{self, Check, EvoNumbers, Ours};
 use crate::gpu::{Backend, BackendChoice};
 use crate::paper::{implied_concentrations, paper, Distances, ImpliedConcentration};
-use crate::paper_check::{self, Check, EvoNumbers, Ours};
 use crate::plume::cache;
-use crate::protocol::compare::{self, Comparison};
 use crate::protocol::job::{self, GenerationDone, Hooks};
-use crate::protocol::optimize::{self, OptimizeSettings, OPTIMIZE_DEFAULTS};
 use crate::protocol::report::Results;
 use crate::protocol::run_config::{Overrides, RunConfig};
 use crate::protocol::run_dir::{self, Resumed, RunDir};
@@ -267,7 +267,7 @@ pub fn run(o: &Opts, stop: &AtomicBool, obs: &mut dyn Observer) -> Result<(Repor
     });
     md += &format!(
         "\nPaper check over every preset: {m} of {n} quantitative results of the paper matched \
-         (tolerances in `src/paper_check.rs`).\n"
+         (tolerances in `src/experiments/paper_check.rs`).\n"
     );
     let wall = t0.elapsed().as_secs_f64();
     let prov = Provenance::now(backend.name(), &backend.describe());
