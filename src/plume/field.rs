@@ -43,7 +43,7 @@ use rayon::prelude::*;
 
 pub use super::field_model::{FieldModel, FieldStatic, StampEntry};
 use super::wind::advance_wind;
-use super::{wind_sample, PlumeModel, PlumeStatic, PlumeStep, Scenario};
+use super::{mix, wind_sample, PlumeModel, PlumeStatic, PlumeStep, Scenario};
 
 /// Twin of `field_velocity` for cell `n`: the wind at the cell centre from
 /// this step's grid, scaled so that |u| + |v| <= speed_cap.
@@ -360,22 +360,130 @@ simd_dispatch! {
     }
 }
 
+/// Where every field column and row samples the wind grid: the grid cell
+/// (`i0`, `j0`) and the fraction (`fx`, `fy`) that [`wind_sample`] computes
+/// at the cell centres of [`field_velocity`]. They depend on the geometry
+/// only, so the CPU generator computes them once.
+#[derive(Clone, Debug)]
+pub struct VelocityTables {
+    cols: Vec<(u32, f32)>,
+    rows: Vec<(u32, f32)>,
+    /// Scratch: the wind interpolated along x at every column, on every
+    /// wind-grid row (`wny * fnx` pairs).
+    along: Vec<[f32; 2]>,
+}
+
+impl VelocityTables {
+    pub fn new(ps: &PlumeStatic, fs: &FieldStatic) -> Self {
+        // the expressions of `wind_sample` at the centres of `field_velocity`
+        let axis = |n: u32, v0: f32, w0: f32, wn: u32| -> Vec<(u32, f32)> {
+            (0..n)
+                .map(|i| {
+                    let x = v0 + (i as f32 + 0.5) * fs.cell;
+                    let g = ((x - w0) / ps.wdx).clamp(0.0, (wn - 1) as f32);
+                    let i0 = (g.floor() as u32).min(wn - 2);
+                    (i0, g - i0 as f32)
+                })
+                .collect()
+        };
+        VelocityTables {
+            cols: axis(fs.fnx, fs.fx0, ps.wx0, ps.wnx),
+            rows: axis(fs.fny, fs.fy0, ps.wy0, ps.wny),
+            along: vec![[0.0; 2]; (ps.wny * fs.fnx) as usize],
+        }
+    }
+}
+
+simd_dispatch! {
+    /// One row of the velocity field from the x-interpolated wind of the
+    /// two wind-grid rows around it (`a` below, `b` above) and the row's
+    /// fraction `fy`: `field_velocity`'s bilinear sample and speed cap.
+    fn velocity_row(cap: f32, a: &[[f32; 2]], b: &[[f32; 2]], fy: f32, u: &mut [f32], v: &mut [f32]) {
+        let n = u.len();
+        let (a, b, v) = (&a[..n], &b[..n], &mut v[..n]);
+        for i in 0..n {
+            let w0 = mix(a[i][0], b[i][0], fy);
+            let w1 = mix(a[i][1], b[i][1], fy);
+            let s = w0.abs() + w1.abs();
+            let k = cap / s;
+            let over = s > cap;
+            u[i] = if over { w0 * k } else { w0 };
+            v[i] = if over { w1 * k } else { w1 };
+        }
+    }
+}
+
+/// [`field_velocity`] for every cell (`vel`, and its components in `u`,
+/// `v`), the same bits: the bilinear sample is interpolated along x first
+/// (per column, on each wind-grid row, as `wind_sample` does), then along
+/// y, with the sampling weights of `t`.
+pub fn velocity_field(
+    fs: &FieldStatic,
+    ps: &PlumeStatic,
+    wind_cur: &[[f32; 4]],
+    t: &mut VelocityTables,
+    vel: &mut [[f32; 2]],
+    u: &mut [f32],
+    v: &mut [f32],
+) {
+    let nx = fs.fnx as usize;
+    let wnx = ps.wnx as usize;
+    let cols = &t.cols;
+    for (jj, row) in t.along.chunks_mut(nx).enumerate() {
+        for (i, o) in row.iter_mut().enumerate() {
+            let (i0, fx) = cols[i];
+            let n = jj * wnx + i0 as usize;
+            let (w00, w10) = (wind_cur[n], wind_cur[n + 1]);
+            *o = [mix(w00[0], w10[0], fx), mix(w00[1], w10[1], fx)];
+        }
+    }
+    let (along, rows, cap) = (&t.along, &t.rows, fs.speed_cap);
+    vel.par_chunks_mut(nx)
+        .zip(u.par_chunks_mut(nx))
+        .zip(v.par_chunks_mut(nx))
+        .enumerate()
+        .for_each(|(j, ((vr, ur), wr))| {
+            let (j0, fy) = rows[j];
+            let j0 = j0 as usize;
+            let a = &along[j0 * nx..(j0 + 1) * nx];
+            let b = &along[(j0 + 1) * nx..(j0 + 2) * nx];
+            velocity_row(cap, a, b, fy, ur, wr);
+            for i in 0..nx {
+                vr[i] = [ur[i], wr[i]];
+            }
+        });
+}
+
+/// Rows per band of the sub-steps' parallel passes: each band of rows is
+/// one task that computes its face fluxes and cells and the extents of its
+/// output rows, so a sub-step is one parallel pass (the bands change no
+/// value: every flux and cell is the same expression wherever it runs).
+const BAND_ROWS: usize = 16;
+
+/// A row's first and last non-zero column (`None`: the row is all zero).
+pub type RowExtent = Option<(usize, usize)>;
+
+/// The extent of `row`, which is zero outside `a..b`.
+#[inline]
+fn row_extent(row: &[f32], a: usize, b: usize) -> RowExtent {
+    let lo = a + row[a..b].iter().position(|&v| v != 0.0)?;
+    let hi = a + row[a..b].iter().rposition(|&v| v != 0.0)?;
+    Some((lo, hi))
+}
+
+/// The extents of every row of `c`.
+fn row_extents(c: &[f32], nx: usize) -> Vec<RowExtent> {
+    c.par_chunks(nx).map(|row| row_extent(row, 0, nx)).collect()
+}
+
 /// Columns that can change in a sub-step: for each row, the span of cells
-/// within `reach` cells (rows and columns) of a non-zero cell, as a half-open
-/// range (empty when there is none). Every cell, face flux and update outside
-/// it is exactly zero (every term of the schemes is a product with a zero),
-/// so the sub-steps compute only these spans and write zeros elsewhere: the
-/// same bits as computing everything.
-fn active_spans(fs: &FieldStatic, c: &[f32], reach: usize) -> Vec<(usize, usize)> {
-    let (nx, ny) = (fs.fnx as usize, fs.fny as usize);
-    let ext: Vec<Option<(usize, usize)>> = c
-        .par_chunks(nx)
-        .map(|row| {
-            let lo = row.iter().position(|&v| v != 0.0)?;
-            let hi = row.iter().rposition(|&v| v != 0.0)?;
-            Some((lo, hi))
-        })
-        .collect();
+/// within `reach` cells (rows and columns) of a non-zero cell (`ext`: the
+/// rows' extents), as a half-open range (empty when there is none). Every
+/// cell, face flux and update outside it is exactly zero (every term of the
+/// schemes is a product with a zero), so the sub-steps compute only these
+/// spans and write zeros elsewhere: the same bits as computing everything.
+fn active_spans(ext: &[RowExtent], nx: usize, reach: usize) -> Vec<(usize, usize)> {
+    let ny = ext.len();
     (0..ny)
         .map(|j| {
             let (mut a, mut b) = (usize::MAX, 0usize);
@@ -396,9 +504,11 @@ fn active_spans(fs: &FieldStatic, c: &[f32], reach: usize) -> Vec<(usize, usize)
 }
 
 /// The MC sub-step over the whole field, each face's flux computed once
-/// (rows in parallel, interior faces and cells in branch-free loops over
-/// the velocity components `u`, `v` of `vel`): the same values, in the same
-/// expressions, as [`field_step_mc`] for every cell.
+/// per band of rows (bands in parallel; interior faces and cells in
+/// branch-free loops over the velocity components `u`, `v` of `vel`): the
+/// same values, in the same expressions, as [`field_step_mc`] for every
+/// cell. `ext` holds the extents of `c`'s rows; `ext_out` gets those of
+/// `out`'s.
 #[allow(clippy::too_many_arguments)]
 fn substep_mc(
     fs: &FieldStatic,
@@ -407,16 +517,22 @@ fn substep_mc(
     u: &[f32],
     v: &[f32],
     out: &mut [f32],
+    ext: &[RowExtent],
+    ext_out: &mut [RowExtent],
     fx: &mut Vec<f32>,
     fy: &mut Vec<f32>,
 ) {
     let (nx, ny) = (fs.fnx as usize, fs.fny as usize);
     let hoc = fs.hoc;
     // faces and cells reach 2 cells, the flux rows above and below one more
-    let spans = active_spans(fs, c, 3);
+    let spans = active_spans(ext, nx, 3);
+    let bands = ny.div_ceil(BAND_ROWS);
     fx.resize((nx + 1) * ny, 0.0);
-    fy.resize(nx * (ny + 1), 0.0);
-    fx.par_chunks_mut(nx + 1).enumerate().for_each(|(j, row)| {
+    // each band's y faces, its first row's lower face to its last row's upper
+    fy.resize(bands * (BAND_ROWS + 1) * nx, 0.0);
+    let spans = &spans;
+    // the x faces of row j
+    let fx_row = |j: usize, row: &mut [f32]| {
         let (a, b) = spans[j];
         row.fill(0.0);
         if a >= b {
@@ -434,8 +550,9 @@ fn substep_mc(
             let ur = &u[j * nx + f0 - 2..(j + 1) * nx];
             mc_fx_inner(hoc, cr, ur, &mut row[f0..f1]);
         }
-    });
-    fy.par_chunks_mut(nx).enumerate().for_each(|(f, row)| {
+    };
+    // the y face f (between rows f - 1 and f)
+    let fy_face = |f: usize, row: &mut [f32]| {
         row.fill(0.0);
         let (mut a, mut b) = spans[f.min(ny - 1)];
         if f > 0 {
@@ -464,9 +581,9 @@ fn substep_mc(
                 *o = mc_face_y(fs, c, vel, i as i64, f as i64);
             }
         }
-    });
-    let (fx, fy) = (&*fx, &*fy);
-    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+    };
+    // the cells of row j from its x faces `fxr` and its y faces below and above
+    let cells_row = |j: usize, row: &mut [f32], fxr: &[f32], fys: &[f32], fyn: &[f32]| {
         let (a, b) = spans[j];
         row.fill(0.0);
         if a >= b {
@@ -480,18 +597,7 @@ fn substep_mc(
             let ce = if i + 1 < nx { c[n + 1] } else { g };
             let cs = if j > 0 { c[n - nx] } else { g };
             let cn = if j + 1 < ny { c[n + nx] } else { g };
-            mc_update(
-                fs,
-                c0,
-                fx[j * (nx + 1) + i],
-                fx[j * (nx + 1) + i + 1],
-                fy[j * nx + i],
-                fy[(j + 1) * nx + i],
-                cw,
-                ce,
-                cs,
-                cn,
-            )
+            mc_update(fs, c0, fxr[i], fxr[i + 1], fys[i], fyn[i], cw, ce, cs, cn)
         };
         if j == 0 || j + 1 == ny {
             for (i, o) in row.iter_mut().enumerate().take(b).skip(a) {
@@ -508,11 +614,32 @@ fn substep_mc(
         let r = &c[j * nx..(j + 1) * nx];
         let rs = &c[(j - 1) * nx..j * nx];
         let rn = &c[(j + 1) * nx..(j + 2) * nx];
-        let fxr = &fx[j * (nx + 1)..(j + 1) * (nx + 1)];
-        let fys = &fy[j * nx..(j + 1) * nx];
-        let fyn = &fy[(j + 1) * nx..(j + 2) * nx];
         mc_cells_inner(fs, r, rs, rn, fxr, fys, fyn, row, a.max(1), b.min(nx - 1));
-    });
+    };
+    out.par_chunks_mut(nx * BAND_ROWS)
+        .zip(ext_out.par_chunks_mut(BAND_ROWS))
+        .zip(fx.par_chunks_mut((nx + 1) * BAND_ROWS))
+        .zip(fy.par_chunks_mut((BAND_ROWS + 1) * nx))
+        .enumerate()
+        .for_each(|(band, (((rows, eo), fxb), fyb))| {
+            let j0 = band * BAND_ROWS;
+            let n = eo.len();
+            for r in 0..n {
+                fx_row(j0 + r, &mut fxb[r * (nx + 1)..(r + 1) * (nx + 1)]);
+            }
+            for r in 0..=n {
+                fy_face(j0 + r, &mut fyb[r * nx..(r + 1) * nx]);
+            }
+            for (r, row) in rows.chunks_mut(nx).enumerate() {
+                let j = j0 + r;
+                let fxr = &fxb[r * (nx + 1)..(r + 1) * (nx + 1)];
+                let fys = &fyb[r * nx..(r + 1) * nx];
+                let fyn = &fyb[(r + 1) * nx..(r + 2) * nx];
+                cells_row(j, row, fxr, fys, fyn);
+                let (a, b) = spans[j];
+                eo[r] = if a < b { row_extent(row, a, b) } else { None };
+            }
+        });
 }
 
 /// Twin of `field_record` for word `w` of the frame (4 plume-area cells).
@@ -537,8 +664,12 @@ pub struct CpuField<'m> {
     /// The concentration, `fnx * fny` cells, row-major in y.
     pub c: Vec<f32>,
     next: Vec<f32>,
+    /// The extents of `c`'s rows (kept from each sub-step's output).
+    ext: Vec<RowExtent>,
+    ext_next: Vec<RowExtent>,
     pub vel: Vec<[f32; 2]>,
     uv: (Vec<f32>, Vec<f32>),
+    tables: VelocityTables,
     fx: Vec<f32>,
     fy: Vec<f32>,
     /// Per wind node `(u, v, psi_even, psi_odd)`, as the GPU's `wind_cur`.
@@ -553,13 +684,17 @@ impl<'m> CpuField<'m> {
             .as_ref()
             .expect("CpuField needs a field-model PlumeModel");
         let n = field.cells();
+        let ny = field.stat.fny as usize;
         CpuField {
             model,
             field,
             c: vec![0.0; n],
             next: vec![0.0; n],
+            ext: vec![None; ny],
+            ext_next: vec![None; ny],
             vel: vec![[0.0; 2]; n],
             uv: (vec![0.0; n], vec![0.0; n]),
+            tables: VelocityTables::new(&model.stat, &field.stat),
             fx: Vec::new(),
             fy: Vec::new(),
             wind_cur: vec![[0.0; 4]; model.wind_nodes()],
@@ -575,54 +710,59 @@ impl<'m> CpuField<'m> {
         let st = m.step_params(self.step);
         advance_wind(m, &st, &mut self.wind_cur);
         let fs = self.field.stat;
-        let (ps, wind) = (&m.stat, &self.wind_cur);
-        self.vel
-            .par_chunks_mut(fs.fnx as usize)
-            .enumerate()
-            .for_each(|(j, row)| {
-                for (i, v) in row.iter_mut().enumerate() {
-                    *v = field_velocity(ps, &fs, wind, j as u32 * fs.fnx + i as u32);
-                }
-            });
-        if fs.scheme == 1 {
-            for (k, w) in self.vel.iter().enumerate() {
-                self.uv.0[k] = w[0];
-                self.uv.1[k] = w[1];
-            }
-        }
+        // `field_velocity` of every cell (the same bits, tested)
+        velocity_field(
+            &fs,
+            &m.stat,
+            &self.wind_cur,
+            &mut self.tables,
+            &mut self.vel,
+            &mut self.uv.0,
+            &mut self.uv.1,
+        );
         if st.release == 1 {
+            let nx = fs.fnx as usize;
             for e in &self.field.stamp {
-                self.c[e.idx as usize] += e.amount;
+                let k = e.idx as usize;
+                self.c[k] += e.amount;
+                // (a conservative extent: a wider one changes no value)
+                let (j, i) = (k / nx, k % nx);
+                self.ext[j] = Some(self.ext[j].map_or((i, i), |(a, b)| (a.min(i), b.max(i))));
             }
         }
         for _ in 0..fs.substeps {
-            substep(
+            substep_ext(
                 &fs,
                 &self.c,
                 &self.vel,
                 &self.uv,
                 &mut self.next,
+                &self.ext,
+                &mut self.ext_next,
                 &mut self.fx,
                 &mut self.fy,
             );
             std::mem::swap(&mut self.c, &mut self.next);
+            std::mem::swap(&mut self.ext, &mut self.ext_next);
         }
         self.step += 1;
         st
     }
 
-    /// Writes the plume-area frame of the current field into `out`.
+    /// Writes the plume-area frame of the current field into `out`: the
+    /// bytes of `field_record_word` (tested), a row at a time.
     pub fn record(&self, out: &mut [u8]) {
         let ps = &self.model.stat;
         let fs = &self.field.stat;
-        let wpr = (ps.nx / 4) as usize;
-        out.par_chunks_mut(ps.nx as usize)
+        let (pnx, fnx, off) = (ps.nx as usize, fs.fnx as usize, fs.off as usize);
+        let c = &self.c;
+        out.par_chunks_mut(pnx * BAND_ROWS)
             .enumerate()
-            .for_each(|(row, bytes)| {
-                for wc in 0..wpr {
-                    let w = (row * wpr + wc) as u32;
-                    let packed = field_record_word(ps, fs, &self.c, w);
-                    bytes[wc * 4..wc * 4 + 4].copy_from_slice(&packed.to_le_bytes());
+            .for_each(|(band, rows)| {
+                for (r, bytes) in rows.chunks_mut(pnx).enumerate() {
+                    let row = band * BAND_ROWS + r;
+                    let base = (row + off) * fnx + off;
+                    record_row(&c[base..base + pnx], bytes);
                 }
             });
     }
@@ -631,6 +771,17 @@ impl<'m> CpuField<'m> {
     pub fn mass(&self) -> f64 {
         let a = (self.field.stat.cell as f64).powi(2);
         self.c.iter().map(|&v| v as f64).sum::<f64>() * a
+    }
+}
+
+simd_dispatch! {
+    /// A frame row from field cells `c`: each cell's byte of
+    /// `field_record_word` (rounded, saturating at 255).
+    fn record_row(c: &[f32], out: &mut [u8]) {
+        let c = &c[..out.len()];
+        for i in 0..out.len() {
+            out[i] = (c[i].max(0.0) + 0.5).floor().min(255.0) as u32 as u8;
+        }
     }
 }
 
@@ -647,20 +798,46 @@ pub fn substep(
     fx: &mut Vec<f32>,
     fy: &mut Vec<f32>,
 ) {
+    let ext = row_extents(c, fs.fnx as usize);
+    let mut ext_out = vec![None; ext.len()];
+    substep_ext(fs, c, vel, uv, out, &ext, &mut ext_out, fx, fy)
+}
+
+/// [`substep`] given the extents of `c`'s rows; writes those of `out`'s.
+#[allow(clippy::too_many_arguments)]
+fn substep_ext(
+    fs: &FieldStatic,
+    c: &[f32],
+    vel: &[[f32; 2]],
+    uv: &(Vec<f32>, Vec<f32>),
+    out: &mut [f32],
+    ext: &[RowExtent],
+    ext_out: &mut [RowExtent],
+    fx: &mut Vec<f32>,
+    fy: &mut Vec<f32>,
+) {
     if fs.scheme == 1 {
-        substep_mc(fs, c, vel, &uv.0, &uv.1, out, fx, fy)
+        substep_mc(fs, c, vel, &uv.0, &uv.1, out, ext, ext_out, fx, fy)
     } else {
-        substep_upwind(fs, c, vel, out)
+        substep_upwind(fs, c, vel, out, ext, ext_out)
     }
 }
 
-/// The upwind sub-step: rows in parallel; interior cells take a branch-free
-/// path that computes exactly what [`field_step`] does.
-fn substep_upwind(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]) {
+/// The upwind sub-step: bands of rows in parallel; interior cells take a
+/// branch-free path that computes exactly what [`field_step`] does.
+fn substep_upwind(
+    fs: &FieldStatic,
+    c: &[f32],
+    vel: &[[f32; 2]],
+    out: &mut [f32],
+    ext: &[RowExtent],
+    ext_out: &mut [RowExtent],
+) {
     let nx = fs.fnx as usize;
     let ny = fs.fny as usize;
-    let spans = active_spans(fs, c, 1);
-    out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+    let spans = active_spans(ext, nx, 1);
+    let spans = &spans;
+    let cells_row = |j: usize, row: &mut [f32]| {
         let (a, b) = spans[j];
         row.fill(0.0);
         if a >= b {
@@ -689,7 +866,18 @@ fn substep_upwind(fs: &FieldStatic, c: &[f32], vel: &[[f32; 2]], out: &mut [f32]
         if b == nx {
             row[nx - 1] = field_step(fs, c, vel, (j * nx + nx - 1) as u32);
         }
-    });
+    };
+    out.par_chunks_mut(nx * BAND_ROWS)
+        .zip(ext_out.par_chunks_mut(BAND_ROWS))
+        .enumerate()
+        .for_each(|(band, (rows, eo))| {
+            for (r, row) in rows.chunks_mut(nx).enumerate() {
+                let j = band * BAND_ROWS + r;
+                cells_row(j, row);
+                let (a, b) = spans[j];
+                eo[r] = if a < b { row_extent(row, a, b) } else { None };
+            }
+        });
 }
 
 /// Generates a whole field-model scenario on the CPU. `progress(frames)`
@@ -811,6 +999,111 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The whole-field velocity (sampling weights computed once, along x
+    /// then y, rows in parallel, the speed cap branch-free) gives exactly
+    /// the per-cell twin `field_velocity` of the WGSL kernel, at every cell,
+    /// over steps of the real wind and on a wind scaled up so that the
+    /// speed cap binds at many cells.
+    #[test]
+    fn velocity_field_equals_per_cell_twin() {
+        for adv in [FieldAdvection::Upwind, FieldAdvection::Mc] {
+            let m = model(adv, FieldBoundary::Outflow);
+            let fm = m.field.as_ref().unwrap();
+            let (fs, ps) = (fm.stat, m.stat);
+            let n = fm.cells();
+            let mut t = VelocityTables::new(&ps, &fs);
+            let mut sim = CpuField::new(&m);
+            let (mut vel, mut u, mut v) = (vec![[9f32; 2]; n], vec![9f32; n], vec![9f32; n]);
+            let mut capped = 0usize;
+            for step in 0..12 {
+                sim.advance();
+                let mut wind = sim.wind_cur.clone();
+                if step % 2 == 1 {
+                    for w in wind.iter_mut() {
+                        (w[0], w[1]) = (w[0] * 2.9, w[1] * 7.0 - 0.3);
+                    }
+                }
+                velocity_field(&fs, &ps, &wind, &mut t, &mut vel, &mut u, &mut v);
+                for k in 0..n {
+                    let want = field_velocity(&ps, &fs, &wind, k as u32);
+                    for c in 0..2 {
+                        assert_eq!(
+                            vel[k][c].to_bits(),
+                            want[c].to_bits(),
+                            "step {step} cell {k}"
+                        );
+                    }
+                    assert_eq!(u[k].to_bits(), want[0].to_bits());
+                    assert_eq!(v[k].to_bits(), want[1].to_bits());
+                    let s = want[0].abs() + want[1].abs();
+                    capped += (s >= fs.speed_cap * 0.999) as usize;
+                }
+            }
+            assert!(capped > n, "the speed cap binds at {capped} cells");
+        }
+    }
+
+    /// `CpuField::advance` (velocities, release, sub-steps over bands with
+    /// the row extents carried from step to step) and `record` give exactly
+    /// what the per-cell twins of the WGSL kernels give from the same field,
+    /// step after step, for both presets' schemes, releases included.
+    #[test]
+    fn generator_steps_equal_per_cell_twins() {
+        for kind in [PresetKind::Low, PresetKind::High] {
+            let p = Preset::builtin(kind).unwrap().plume;
+            let m = PlumeModel::from_params(kind.name(), &p, 3);
+            let fm = m.field.as_ref().unwrap();
+            let (fs, ps) = (fm.stat, m.stat);
+            let n = fm.cells();
+            let mut sim = CpuField::new(&m);
+            let mut frame = vec![0u8; m.cells_per_frame()];
+            let mut nonzero = 0usize;
+            for step in 0..40 {
+                let mut c = sim.c.clone();
+                let mut wind = sim.wind_cur.clone();
+                let st = m.step_params(sim.step);
+                crate::plume::wind::advance_wind(&m, &st, &mut wind);
+                let vel: Vec<[f32; 2]> = (0..n)
+                    .map(|k| field_velocity(&ps, &fs, &wind, k as u32))
+                    .collect();
+                if st.release == 1 {
+                    for e in &fm.stamp {
+                        c[e.idx as usize] += e.amount;
+                    }
+                }
+                for _ in 0..fs.substeps {
+                    c = (0..n as u32)
+                        .map(|k| {
+                            if fs.scheme == 1 {
+                                field_step_mc(&fs, &c, &vel, k)
+                            } else {
+                                field_step(&fs, &c, &vel, k)
+                            }
+                        })
+                        .collect();
+                }
+                sim.advance();
+                for k in 0..n {
+                    assert_eq!(
+                        sim.c[k].to_bits(),
+                        c[k].to_bits(),
+                        "{kind:?} step {step} cell {k}"
+                    );
+                }
+                sim.record(&mut frame);
+                for (w, b) in frame.chunks(4).enumerate() {
+                    let want = field_record_word(&ps, &fs, &sim.c, w as u32);
+                    assert_eq!(u32::from_le_bytes(b.try_into().unwrap()), want);
+                }
+                nonzero = frame.iter().filter(|&&b| b > 0).count();
+            }
+            assert!(
+                nonzero > 100,
+                "{kind:?}: a plume to compare ({nonzero} cells)"
+            );
         }
     }
 
