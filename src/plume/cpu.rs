@@ -217,8 +217,8 @@ pub fn generate_filaments(model: &PlumeModel, mut progress: impl FnMut(u32)) -> 
     let cells = model.cells_per_frame();
     let nodes = model.wind_nodes();
     let frames = model.frames() as usize;
-    let mut conc = vec![0u8; cells * frames];
-    let mut wind = vec![[0f32; 2]; nodes * frames];
+    let mut conc = super::scenario::huge_filled(cells * frames, 0u8);
+    let mut wind = super::scenario::huge_filled(nodes * frames, [0f32; 2]);
     let mut sim = CpuPlume::new(model);
     for _ in 0..model.total_steps() {
         let st = sim.advance();

@@ -155,16 +155,15 @@ impl Scenario {
             )));
         }
         let c0 = 24 + hlen;
-        let conc = bytes[c0..c0 + cells].to_vec();
-        let wind = bytes[c0 + cells..expect - 4]
-            .chunks_exact(8)
-            .map(|b| {
-                [
-                    f32::from_le_bytes(b[0..4].try_into().unwrap()),
-                    f32::from_le_bytes(b[4..8].try_into().unwrap()),
-                ]
-            })
-            .collect();
+        let mut conc = huge_vec::<u8>(cells);
+        conc.extend_from_slice(&bytes[c0..c0 + cells]);
+        let mut wind = huge_vec::<[f32; 2]>(nodes);
+        wind.extend(bytes[c0 + cells..expect - 4].chunks_exact(8).map(|b| {
+            [
+                f32::from_le_bytes(b[0..4].try_into().unwrap()),
+                f32::from_le_bytes(b[4..8].try_into().unwrap()),
+            ]
+        }));
         Ok(Scenario { info, conc, wind })
     }
 
@@ -209,6 +208,38 @@ fn check_header(info: &ScenarioInfo) -> std::result::Result<(), String> {
         info.params.source[1] as f64,
     )?;
     Ok(())
+}
+
+/// An empty vector with room for `n` values whose memory the kernel is
+/// asked to back with transparent huge pages (Linux; elsewhere, or where
+/// the kernel declines, an ordinary vector): the robots read a scenario's
+/// frames one after the other, a few bytes of each, and with 4 KiB pages
+/// nearly every read of a new frame is a TLB miss.
+pub fn huge_vec<T>(n: usize) -> Vec<T> {
+    // (the advice must come before the pages are first touched)
+    let v: Vec<T> = Vec::with_capacity(n);
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let start = v.as_ptr() as usize;
+        let end = start + n * std::mem::size_of::<T>();
+        let (a, b) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+        if b > a {
+            // SAFETY: advice on pages this vector owns (its capacity); it
+            // changes no contents, and a refusal is harmless.
+            unsafe {
+                libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    v
+}
+
+/// `n` copies of `x` in a [`huge_vec`].
+pub fn huge_filled<T: Clone>(n: usize, x: T) -> Vec<T> {
+    let mut v = huge_vec(n);
+    v.resize(n, x);
+    v
 }
 
 impl Scenario {

@@ -1,8 +1,9 @@
 //! The one scalar runner: a run of any [`Controller`] through the robots'
 //! world (`robot::{sense_reading, sense_upwind, accumulate}`, the step's
-//! kinematics `robot::step::act`, the random toroid), one robot at a time,
-//! runs in parallel on all cores. With the standard world ([`Env::standard`])
-//! a CTRNN run here gives exactly the batch backends' result (tested); the
+//! kinematics `robot::step::act`, the random toroid), one robot at a time;
+//! a batch runs in blocks of runs of one scenario stepped in lockstep (each
+//! frame read by the whole block while it is in cache), blocks in parallel
+//! on all cores. With the standard world ([`Env::standard`]) a CTRNN run here gives exactly the batch backends' result (tested); the
 //! commands run the moth and the FSMs here, and the analyses run every
 //! controller here with the switches they need:
 //! * odor: the scenario's plume, none (every reading 0: plume search), or
@@ -24,9 +25,11 @@ use serde::Serialize;
 use super::controller::{Controller, Obs, SIDE_ANGLE_DEG, SIDE_DIST};
 use crate::cost::RunResult;
 use crate::ctrnn::N_HID;
+use crate::eval::simd::prefetch_t0;
 use crate::eval::{EvalSetup, RunPlan, RunSpec};
+use crate::plume::Scenario;
 use crate::robot::step::{act, StepConsts};
-use crate::robot::{accumulate, sense_reading, sense_upwind, Pose};
+use crate::robot::{accumulate, sense_reading, sense_upwind, Pose, RobotState, RobotStatic};
 
 /// Where robots live.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -150,54 +153,110 @@ impl Step {
     }
 }
 
-/// Runs `spec` with `ctrl` in `env`; returns the result and, when
-/// `record`, every step. The toroid draws from the run's stream.
-pub fn run_one(
-    setup: &EvalSetup,
-    spec: &RunSpec,
-    ctrl: &mut dyn Controller,
-    env: &Env,
+/// What every run of a batch shares: the world's constants and switches.
+struct Ctx<'a> {
+    setup: &'a EvalSetup,
+    env: &'a Env,
+    rs: RobotStatic,
+    rs_move: RobotStatic,
+    k: StepConsts<f32>,
+    to_left: Vec2,
+    to_right: Vec2,
     record: bool,
-) -> (RunResult, Vec<Step>) {
-    let scen = &setup.scenarios[spec.scenario as usize];
-    let rs = setup.robot_static();
-    let mut rs_move = rs;
-    if env.world == World::Infinite {
-        rs_move.border = 1e30;
+}
+
+impl<'a> Ctx<'a> {
+    fn new(setup: &'a EvalSetup, env: &'a Env, record: bool) -> Self {
+        let rs = setup.robot_static();
+        let mut rs_move = rs;
+        if env.world == World::Infinite {
+            rs_move.border = 1e30;
+        }
+        // the antennae's directions as rotations of the heading
+        let to_left = Vec2::from_angle(SIDE_ANGLE_DEG.to_radians());
+        let to_right = Vec2::new(to_left.x, -to_left.y);
+        Ctx {
+            setup,
+            env,
+            rs,
+            rs_move,
+            k: StepConsts::<f32>::new(&rs),
+            to_left,
+            to_right,
+            record,
+        }
     }
-    let k = StepConsts::<f32>::new(&rs);
-    let src = scen.info.source;
-    let mut st = setup.start_state(spec);
-    let mut p = Pose {
-        x: st.x,
-        y: st.y,
-        hx: st.hx,
-        hy: st.hy,
-    };
-    let mut cf = setup.robot.cf_init;
-    let mut n = [[0u32; 1]; 4];
-    // the antennae's directions as rotations of the heading
-    let to_left = Vec2::from_angle(SIDE_ANGLE_DEG.to_radians());
-    let to_right = Vec2::new(to_left.x, -to_left.y);
-    let sides = ctrl.needs_sides();
-    let turns_first = ctrl.turns_first();
-    let mut out = Vec::new();
-    let mut puff = PuffState::default();
-    for step in 0..setup.robot.steps {
+}
+
+/// One run in progress: what `run_one` carries from step to step.
+struct Run<'c> {
+    spec: RunSpec,
+    ctrl: &'c mut dyn Controller,
+    st: RobotState,
+    p: Pose,
+    cf: f32,
+    n: [[u32; 1]; 4],
+    puff: PuffState,
+    sides: bool,
+    turns_first: bool,
+    out: Vec<Step>,
+}
+
+impl<'c> Run<'c> {
+    fn new(ctx: &Ctx, spec: &RunSpec, ctrl: &'c mut dyn Controller) -> Self {
+        let st = ctx.setup.start_state(spec);
+        let p = Pose {
+            x: st.x,
+            y: st.y,
+            hx: st.hx,
+            hy: st.hy,
+        };
+        Run {
+            spec: *spec,
+            sides: ctrl.needs_sides(),
+            turns_first: ctrl.turns_first(),
+            ctrl,
+            st,
+            p,
+            cf: ctx.setup.robot.cf_init,
+            n: [[0u32; 1]; 4],
+            puff: PuffState::default(),
+            out: Vec::new(),
+        }
+    }
+
+    /// The antennae's positions at the current pose.
+    #[inline(always)]
+    fn antennae(&self, ctx: &Ctx) -> (Vec2, Vec2) {
+        let (pos, h) = (
+            Vec2::new(self.p.x, self.p.y),
+            Vec2::new(self.p.hx, self.p.hy),
+        );
+        (
+            pos + SIDE_DIST * ctx.to_left.rotate(h),
+            pos + SIDE_DIST * ctx.to_right.rotate(h),
+        )
+    }
+
+    /// Step `step` (time step dt), then a prefetch of what step + 1 reads.
+    fn step(&mut self, ctx: &Ctx, scen: &Scenario, step: u32) {
+        let (rs, env) = (&ctx.rs, ctx.env);
+        let p = &mut self.p;
+        let src = scen.info.source;
         let t = step as f32 * rs.dt;
         let conc = scen.frame(step);
         let read = |x: f32, y: f32| match env.odor {
-            Odor::Plume => sense_reading(&rs, conc, x, y),
+            Odor::Plume => sense_reading(rs, conc, x, y),
             Odor::Off | Odor::Puffs(_) => 0,
         };
         let r = match env.odor {
-            Odor::Puffs(pf) => puff.reading(&pf, t, p.x, p.y),
+            Odor::Puffs(pf) => self.puff.reading(&pf, t, p.x, p.y),
             _ => read(p.x, p.y),
         };
-        st.c_sum += r;
+        self.st.c_sum += r;
         let up = match env.wind {
             Some(u) => [-u[0], -u[1]],
-            None => sense_upwind(&rs, scen.wind_frame(step), p.x, p.y),
+            None => sense_upwind(rs, scen.wind_frame(step), p.x, p.y),
         };
         let mut o = Obs {
             t,
@@ -207,26 +266,27 @@ pub fn run_one(
             hy: p.hy,
             ..Default::default()
         };
-        if sides {
+        if self.sides {
             let (pos, h) = (Vec2::new(p.x, p.y), Vec2::new(p.hx, p.hy));
-            let l = pos + SIDE_DIST * to_left.rotate(h);
-            let rr = pos + SIDE_DIST * to_right.rotate(h);
+            let l = pos + SIDE_DIST * ctx.to_left.rotate(h);
+            let rr = pos + SIDE_DIST * ctx.to_right.rotate(h);
             o.c_left = read(l.x, l.y) as f32;
             o.c_right = read(rr.x, rr.y) as f32;
         }
-        let a = ctrl.step(&o, rs.dt);
+        let a = self.ctrl.step(&o, rs.dt);
+        let k = &ctx.k;
         // c_f for the record: the CTRNN's own filter, the same for every controller
-        cf = (k.alpha * cf + k.one_m_alpha * o.c).max(k.cf_floor);
-        if record {
+        self.cf = (k.alpha * self.cf + k.one_m_alpha * o.c).max(k.cf_floor);
+        if ctx.record {
             let (dx, dy) = (p.x - src[0], p.y - src[1]);
-            let inside = ctrl.internals();
-            out.push(Step {
+            let inside = self.ctrl.internals();
+            self.out.push(Step {
                 t,
                 x: p.x,
                 y: p.y,
                 psi: p.hy.atan2(p.hx),
                 c: o.c,
-                c_f: cf,
+                c_f: self.cf,
                 s: inside.map(|i| i.s),
                 h: inside.map(|i| i.h),
                 o: inside.map(|i| i.o),
@@ -237,34 +297,98 @@ pub fn run_one(
                 up,
             });
         }
-        st.passed |= accumulate(&rs, src, p.x, p.y, a.o4, &mut n, 0);
-        if turns_first {
+        self.st.passed |= accumulate(rs, src, p.x, p.y, a.o4, &mut self.n, 0);
+        let (key, stream) = (self.spec.key, self.spec.stream);
+        if self.turns_first {
             let (s, c) = (a.psi_dot * rs.dt).sin_cos();
             (p.hx, p.hy) = (p.hx * c - p.hy * s, p.hx * s + p.hy * c);
-            act(&rs_move, &k, &mut p, a.v, 0.0, spec.key, spec.stream, step);
+            act(&ctx.rs_move, k, p, a.v, 0.0, key, stream, step);
         } else {
-            act(
-                &rs_move,
-                &k,
-                &mut p,
-                a.v,
-                a.psi_dot,
-                spec.key,
-                spec.stream,
-                step,
-            );
+            act(&ctx.rs_move, k, p, a.v, a.psi_dot, key, stream, step);
+        }
+        // the next step's frame is read at (about) the new pose: ask for
+        // its cells now, so the reads of the next step find them in cache
+        // (a scenario is ~80 MB: its frames come from memory)
+        if step + 1 < ctx.setup.robot.steps {
+            let next = step + 1;
+            let (x, y) = (self.p.x, self.p.y);
+            if env.odor == Odor::Plume {
+                let conc = scen.frame(next);
+                prefetch_reading(rs, conc, x, y);
+                if self.sides {
+                    let (l, rr) = self.antennae(ctx);
+                    prefetch_reading(rs, conc, l.x, l.y);
+                    prefetch_reading(rs, conc, rr.x, rr.y);
+                }
+            }
+            if env.wind.is_none() {
+                prefetch_wind(rs, scen.wind_frame(next), x, y);
+            }
         }
     }
-    st.x = p.x;
-    st.y = p.y;
-    st.n = [n[0][0], n[1][0], n[2][0], n[3][0]];
-    (setup.finalize(&st, spec), out)
+
+    fn finish(mut self, setup: &EvalSetup) -> (RunResult, Vec<Step>) {
+        self.st.x = self.p.x;
+        self.st.y = self.p.y;
+        let n = self.n;
+        self.st.n = [n[0][0], n[1][0], n[2][0], n[3][0]];
+        (setup.finalize(&self.st, &self.spec), self.out)
+    }
 }
+
+/// Asks the cache for the concentration cell at (x, y) (no effect on any
+/// value; nothing outside the plume area).
+#[inline(always)]
+fn prefetch_reading(rs: &RobotStatic, conc: &[u8], x: f32, y: f32) {
+    if x >= 0.0 && y >= 0.0 && x < rs.area && y < rs.area {
+        let cx = ((x / rs.cell) as u32).min(rs.nx - 1);
+        let cy = ((y / rs.cell) as u32).min(rs.ny - 1);
+        prefetch_t0(conc, cy * rs.nx + cx);
+    }
+}
+
+/// Asks the cache for the two wind-grid rows the sensor reads at (x, y).
+#[inline(always)]
+fn prefetch_wind(rs: &RobotStatic, wind: &[[f32; 2]], x: f32, y: f32) {
+    let gx = ((x - rs.wx0) / rs.wdx).clamp(0.0, (rs.wnx - 1) as f32);
+    let gy = ((y - rs.wy0) / rs.wdx).clamp(0.0, (rs.wny - 1) as f32);
+    let i0 = (gx as u32).min(rs.wnx - 2);
+    let j0 = (gy as u32).min(rs.wny - 2);
+    let n = j0 * rs.wnx + i0;
+    prefetch_t0(wind, n);
+    prefetch_t0(wind, n + rs.wnx);
+}
+
+/// Runs `spec` with `ctrl` in `env`; returns the result and, when
+/// `record`, every step. The toroid draws from the run's stream.
+pub fn run_one(
+    setup: &EvalSetup,
+    spec: &RunSpec,
+    ctrl: &mut dyn Controller,
+    env: &Env,
+    record: bool,
+) -> (RunResult, Vec<Step>) {
+    let ctx = Ctx::new(setup, env, record);
+    let scen = &setup.scenarios[spec.scenario as usize];
+    let mut run = Run::new(&ctx, spec, ctrl);
+    for step in 0..setup.robot.steps {
+        run.step(&ctx, scen, step);
+    }
+    run.finish(setup)
+}
+
+/// Runs per block of [`run_all`]: the runs of one scenario that advance in
+/// lockstep, step by step, so the frame of a step is read by all of them
+/// while it is in cache (and their reads of memory overlap), instead of
+/// each run sweeping the whole ~80 MB scenario on its own.
+const BLOCK_RUNS: usize = 16;
 
 /// Builds run i's controller.
 pub type MakeController<'a> = &'a (dyn Fn(usize) -> Box<dyn Controller> + Sync);
 
-/// Runs every spec in parallel in `env` (`make(i)`: spec i's controller).
+/// Runs every spec in `env` (`make(i)`: spec i's controller): blocks of
+/// runs of one scenario in parallel on all cores, each block stepped in
+/// lockstep. Every run computes exactly what [`run_one`] computes.
 pub fn run_all(
     setup: &EvalSetup,
     specs: &[RunSpec],
@@ -272,29 +396,59 @@ pub fn run_all(
     env: &Env,
     record: bool,
 ) -> Vec<(RunResult, Vec<Step>)> {
-    specs
+    let mut order: Vec<usize> = (0..specs.len()).collect();
+    order.sort_by_key(|&i| specs[i].scenario);
+    let blocks: Vec<&[usize]> = order
+        .chunk_by(|&a, &b| specs[a].scenario == specs[b].scenario)
+        .flat_map(|s| s.chunks(BLOCK_RUNS))
+        .collect();
+    let ctx = Ctx::new(setup, env, record);
+    let done: Vec<Vec<(usize, (RunResult, Vec<Step>))>> = blocks
         .par_iter()
-        .enumerate()
-        .map(|(i, spec)| {
-            let mut c = make(i);
-            run_one(setup, spec, c.as_mut(), env, record)
+        .map(|block| {
+            let scen = &setup.scenarios[specs[block[0]].scenario as usize];
+            let mut ctrls: Vec<Box<dyn Controller>> = block.iter().map(|&i| make(i)).collect();
+            let mut runs: Vec<Run> = block
+                .iter()
+                .zip(ctrls.iter_mut())
+                .map(|(&i, c)| Run::new(&ctx, &specs[i], c.as_mut()))
+                .collect();
+            for step in 0..setup.robot.steps {
+                for r in runs.iter_mut() {
+                    r.step(&ctx, scen, step);
+                }
+            }
+            block
+                .iter()
+                .zip(runs)
+                .map(|(&i, r)| (i, r.finish(setup)))
+                .collect()
         })
+        .collect();
+    let mut out: Vec<Option<(RunResult, Vec<Step>)>> = (0..specs.len()).map(|_| None).collect();
+    for (i, r) in done.into_iter().flatten() {
+        out[i] = Some(r);
+    }
+    out.into_iter()
+        .map(|r| r.expect("every run is in a block"))
         .collect()
 }
 
-/// Every run of `plan` in the standard world, in parallel; `make` builds a
-/// run's controller.
+/// Every run of `plan` in the standard world, in lockstep blocks on all
+/// cores ([`run_all`]); `make` builds a run's controller.
 pub fn run_plan(
     setup: &EvalSetup,
     plan: &RunPlan,
     make: &(dyn Fn(&RunSpec) -> Box<dyn Controller> + Sync),
 ) -> Vec<RunResult> {
-    let env = Env::standard();
-    plan.runs
-        .par_iter()
-        .map(|spec| {
-            let mut c = make(spec);
-            run_one(setup, spec, c.as_mut(), &env, false).0
-        })
-        .collect()
+    run_all(
+        setup,
+        &plan.runs,
+        &|i| make(&plan.runs[i]),
+        &Env::standard(),
+        false,
+    )
+    .into_iter()
+    .map(|(r, _)| r)
+    .collect()
 }
