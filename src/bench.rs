@@ -23,6 +23,10 @@ pub struct BenchRow {
     pub seconds: f64,
     pub frames_per_s: f64,
     pub cell_updates_per_s: f64,
+    /// CPU seconds (user + system, all threads) of this process during the
+    /// measurement (Linux; null elsewhere): on a shared machine, frames per
+    /// CPU-second vary much less with the load than frames per second.
+    pub cpu_seconds: Option<f64>,
     /// Device seconds in the plume kernels' passes (GPU timestamp queries;
     /// null on the CPU or without timestamps).
     pub kernel_seconds: Option<f64>,
@@ -44,6 +48,7 @@ pub fn plume_generation(
     let mut p = preset.plume.clone();
     p.frames = frames;
     let model = PlumeModel::from_params(&preset.name, &p, seed);
+    let c0 = cpu_time();
     let t0 = Instant::now();
     let kernel_seconds = match backend {
         Backend::Cpu => {
@@ -59,6 +64,7 @@ pub fn plume_generation(
         }
     };
     let secs = t0.elapsed().as_secs_f64();
+    let cpu_seconds = cpu_since(c0);
     Ok(BenchRow {
         bench: "plume_generate".into(),
         backend: backend.name().into(),
@@ -69,6 +75,7 @@ pub fn plume_generation(
         seconds: secs,
         frames_per_s: frames as f64 / secs,
         cell_updates_per_s: frames as f64 * model.cells_per_frame() as f64 / secs,
+        cpu_seconds,
         kernel_seconds,
         raster: match backend {
             _ if model.field.is_some() => None,
@@ -94,6 +101,11 @@ pub struct RobotBenchRow {
     pub steps: u32,
     pub seconds: f64,
     pub robot_steps_per_s: f64,
+    /// CPU seconds of this process during the measurement (all threads;
+    /// Linux, null elsewhere) and the robot-steps per CPU-second they give
+    /// (per core: on a shared machine it varies much less with the load).
+    pub cpu_seconds: Option<f64>,
+    pub robot_steps_per_cpu_s: Option<f64>,
     /// Device seconds inside the `robots_step` passes (GPU timestamp
     /// queries; null where the backend has none), and the rate they give.
     pub kernel_seconds: Option<f64>,
@@ -117,9 +129,11 @@ pub fn robot_throughput(
     let scen: Vec<u32> = (0..ns).collect();
     let mut plan = RunPlan::build(7, per, &scen, 2, StartMode::Random, &setup.robot);
     plan.runs.truncate(batch);
+    let c0 = cpu_time();
     let t0 = Instant::now();
     let res = eval.evaluate(&genomes, &plan)?;
     let secs = t0.elapsed().as_secs_f64();
+    let cpu_seconds = cpu_since(c0);
     std::hint::black_box(res);
     let steps = setup.robot.steps;
     Ok(RobotBenchRow {
@@ -130,10 +144,37 @@ pub fn robot_throughput(
         steps,
         seconds: secs,
         robot_steps_per_s: batch as f64 * steps as f64 / secs,
+        cpu_seconds,
+        robot_steps_per_cpu_s: cpu_seconds
+            .filter(|&c| c > 0.0)
+            .map(|c| batch as f64 * steps as f64 / c),
         kernel_seconds: eval.kernel_seconds(),
         kernel_robot_steps_per_s: eval
             .kernel_seconds()
             .filter(|&k| k > 0.0)
             .map(|k| batch as f64 * steps as f64 / k),
     })
+}
+
+/// The CPU time (user + system, all threads) of this process so far, in
+/// seconds (Linux; `None` elsewhere).
+pub fn cpu_time() -> Option<f64> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut u = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: getrusage writes the struct it is given.
+        let r = unsafe { libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr()) };
+        if r == 0 {
+            // SAFETY: initialised by the successful call above.
+            let u = unsafe { u.assume_init() };
+            let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+            return Some(t(u.ru_utime) + t(u.ru_stime));
+        }
+    }
+    None
+}
+
+/// CPU seconds since `c0` (a [`cpu_time`]).
+fn cpu_since(c0: Option<f64>) -> Option<f64> {
+    Some(cpu_time()? - c0?)
 }

@@ -43,15 +43,27 @@ impl CpuEvaluator {
         let rs = self.setup.robot_static();
         // robots of one scenario, in lane groups, in blocks of up to
         // BLOCK_GROUPS groups that advance in lockstep, step by step, so each
-        // step's frame stays in L1 while every group of the block reads it
+        // step's frame is read by every group of the block while it is in
+        // cache; as many blocks as keep every thread busy to the end
         let (order, ranges) = plan.by_scenario();
         let mut groups: Vec<&[usize]> = Vec::new();
-        let mut blocks: Vec<std::ops::Range<usize>> = Vec::new();
+        let mut per_scenario = Vec::with_capacity(ranges.len());
         for &(_, start, count) in &ranges {
             let g0 = groups.len();
             groups.extend(order[start..start + count].chunks(LANES));
-            for b in (g0..groups.len()).step_by(BLOCK_GROUPS) {
-                blocks.push(b..(b + BLOCK_GROUPS).min(groups.len()));
+            per_scenario.push(g0..groups.len());
+        }
+        let counts: Vec<usize> = per_scenario.iter().map(|r| r.len()).collect();
+        let splits = block_counts(&counts, rayon::current_num_threads());
+        let mut blocks: Vec<std::ops::Range<usize>> = Vec::new();
+        for (r, k) in per_scenario.iter().zip(splits) {
+            // k blocks of near-equal size
+            let (n, k) = (r.len(), k.max(1));
+            for b in 0..k {
+                let (a, e) = (r.start + b * n / k, r.start + (b + 1) * n / k);
+                if a < e {
+                    blocks.push(a..e);
+                }
             }
         }
         let blocks: Vec<&[&[usize]]> = blocks.into_iter().map(|r| &groups[r]).collect();
@@ -59,6 +71,7 @@ impl CpuEvaluator {
         let snapshot: &[RobotState] = states;
         let done: Vec<Vec<(usize, RobotState)>> = blocks
             .par_iter()
+            .with_max_len(1)
             .map(|block| {
                 let scenario = &scen[plan.runs[block[0][0]].scenario as usize];
                 let ch = RobotChunk::new(k0, k1, 0, LANES as u32, scenario);
@@ -88,8 +101,36 @@ impl CpuEvaluator {
     }
 }
 
-/// Lane groups per cache block.
+/// Lane groups per cache block, at most.
 const BLOCK_GROUPS: usize = 32;
+
+/// How many blocks each scenario's lane groups (`groups[s]` of them) are
+/// split into (near-equal blocks) for `threads` threads: blocks of the
+/// largest size up to [`BLOCK_GROUPS`] groups (large blocks share each frame
+/// among many robots) whose number is a multiple of the thread count, so
+/// that every thread has the same work to the end (the evolution's batch of
+/// 1080 robots is 3 blocks otherwise, 2 on one thread and 1 on the other);
+/// where no size gives such a number, the largest size that gives two
+/// blocks per thread. Blocks change no result, only the order in which
+/// robots run.
+pub fn block_counts(groups: &[usize], threads: usize) -> Vec<usize> {
+    let threads = threads.max(1);
+    let split = |b: usize| -> Vec<usize> { groups.iter().map(|&g| g.div_ceil(b).max(1)).collect() };
+    let sizes = (1..=BLOCK_GROUPS).rev();
+    for b in sizes.clone() {
+        let k = split(b);
+        if k.iter().sum::<usize>() % threads == 0 {
+            return k;
+        }
+    }
+    for b in sizes {
+        let k = split(b);
+        if k.iter().sum::<usize>() >= 2 * threads {
+            return k;
+        }
+    }
+    split(1)
+}
 
 /// Advances the robots `st` (lane groups of one scenario `s`; `gs` their
 /// genomes) by steps `ch.k0..ch.k1` on the fast path (`eval::fast`), with
@@ -162,5 +203,35 @@ impl Evaluator for CpuEvaluator {
         let mut states = self.setup.initial_states(plan);
         self.advance(genomes, plan, &mut states, 0, self.setup.robot.steps);
         Ok(states)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Blocks: at most `BLOCK_GROUPS` groups, their number a multiple of the
+    /// threads where the groups allow it, every group in one.
+    #[test]
+    fn blocks_keep_every_thread_busy() {
+        // (groups per scenario, threads, blocks per scenario)
+        let cases: &[(&[usize], usize, &[usize])] = &[
+            (&[4, 4, 4], 2, &[2, 2, 2]),    // evolve --pop 30 --runs 6
+            (&[23, 23, 23], 2, &[2, 2, 2]), // 6 evolutions at once
+            (&[86, 86, 86], 2, &[4, 4, 4]), // the bench's batch of 4096
+            (&[63], 2, &[2]),               // a test of 1000 runs
+            (&[171, 171, 171], 2, &[6, 6, 6]),
+            (&[1], 4, &[1]),       // one group cannot be split
+            (&[2, 1], 4, &[2, 1]), // nor three into four
+            (&[40, 10], 1, &[2, 1]),
+            (&[5, 5, 5], 4, &[3, 3, 3]), // 9 blocks: two per thread at least
+        ];
+        for &(g, t, want) in cases {
+            let k = block_counts(g, t);
+            assert_eq!(k, want, "groups {g:?}, {t} threads");
+            for (gs, ks) in g.iter().zip(&k) {
+                assert!(*ks >= 1 && *ks <= *gs && gs.div_ceil(*ks) <= BLOCK_GROUPS);
+            }
+        }
     }
 }

@@ -86,23 +86,24 @@ pub fn think<R: Real>(
     a: &mut [R; N_HID],
     s: &[R; N_IN],
 ) -> [R; N_OUT] {
-    let mut acc = [h[0].neg(); N_HID];
-    for i in 1..N_HID {
-        acc[i] = h[i].neg();
-    }
-    for j in 0..N_HID {
-        let aj = a[j];
-        for i in 0..N_HID {
-            acc[i] = acc[i] + w[W_HH + j * N_HID + i] * aj;
+    // one neuron at a time, its sum in the order of the kernel's (-h, then
+    // W_hh a over j, then W_in s over k): the same bits as summing all
+    // neurons together, and one accumulator instead of N_HID (in vectors,
+    // N_HID accumulators do not fit the registers, and a spilled one puts a
+    // store and a load into every step of its chain)
+    for i in 0..N_HID {
+        let mut acc = h[i].neg();
+        for j in 0..N_HID {
+            acc = acc + w[W_HH + j * N_HID + i] * a[j];
         }
-    }
-    for (kk, &sk) in s.iter().enumerate() {
-        for i in 0..N_HID {
-            acc[i] = acc[i] + w[W_IN + kk * N_HID + i] * sk;
+        for kk in 0..N_IN {
+            acc = acc + w[W_IN + kk * N_HID + i] * s[kk];
         }
+        // (h[i] feeds only its own neuron's sum, so it can change now;
+        // every sum reads the activations of the state before the step)
+        h[i] = h[i] + (k.dt * w[INV_TAU + i]) * acc;
     }
     for i in 0..N_HID {
-        h[i] = h[i] + (k.dt * w[INV_TAU + i]) * acc[i];
         a[i] = tanh_approx(h[i] + w[THETA_H + i]);
     }
     let mut z = [w[THETA_O]; N_OUT];
