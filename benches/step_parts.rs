@@ -18,6 +18,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gpuevo::config::{Preset, PresetKind};
 use gpuevo::ctrnn::{random_genomes, N_IN};
 use gpuevo::eval::fast::{Consts, FastLanes};
+use gpuevo::eval::frames::TiledFrames;
 use gpuevo::eval::simd::{Avx2, Pair, Real, Simd};
 use gpuevo::eval::{cpu, EvalSetup, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel, Scenario};
@@ -37,6 +38,8 @@ struct Fixture {
     rs: RobotStatic,
     ch: RobotChunk,
     scen: Scenario,
+    /// Its frames tiled for the fast path.
+    tiled: TiledFrames,
     lanes: Vec<Lanes<L>>,
     /// The same robots in the fast path's 16-lane groups.
     fast: Vec<FastLanes<Fast>>,
@@ -106,6 +109,7 @@ fn fixture() -> Fixture {
         fast,
         rs,
         ch,
+        tiled: TiledFrames::new(&scen),
         scen,
         lanes,
     }
@@ -269,9 +273,8 @@ fn first(v: Fast) -> f32 {
 fast_part!(fast_conc, |fx, lanes, c| {
     let mut acc = Fast::splat(0.0);
     for k in WARM..WARM + STEPS {
-        let (conc, next) = (fx.scen.frame(k), fx.scen.frame(k + 1));
         for g in lanes.iter_mut() {
-            acc = acc + g.reading(&c, conc, Some(next));
+            acc = acc + g.reading(&c, &fx.tiled, k, false);
         }
     }
     first(acc)
@@ -280,10 +283,8 @@ fast_part!(fast_conc, |fx, lanes, c| {
 fast_part!(fast_wind, |fx, lanes, c| {
     let mut acc = Fast::splat(0.0);
     for k in WARM..WARM + STEPS {
-        let wind = fx.scen.wind_xy(k);
-        let next = fx.scen.wind_xy(k + 1);
         for g in lanes.iter() {
-            let u = g.upwind(&c, wind, Some(next));
+            let u = g.upwind(&c, &fx.tiled, k, false);
             acc = acc + u[0] + u[1];
         }
     }
@@ -330,13 +331,9 @@ fast_part!(fast_act, |fx, lanes, c| {
 });
 
 fast_part!(fast_step, |fx, lanes, c| {
-    for k in WARM..WARM + STEPS {
-        let f = (fx.scen.frame(k), fx.scen.wind_xy(k));
-        let next = Some((fx.scen.frame(k + 1), fx.scen.wind_xy(k + 1)));
-        for g in lanes.iter_mut() {
-            g.step(&fx.rs, &c, fx.ch.source(), f.0, f.1, next, k);
-        }
-    }
+    // as the evaluator steps them (`eval::fast::step_groups`)
+    let _ = c;
+    gpuevo::eval::fast::step_groups(&fx.rs, fx.ch.source(), &fx.tiled, lanes, WARM, WARM + STEPS);
     0.0
 });
 

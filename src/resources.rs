@@ -20,12 +20,14 @@ pub fn available_bytes() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// Bytes of one scenario in memory (u8 frames and wind grids).
+/// Bytes of one scenario in memory: its u8 frames and wind grids, and the
+/// CPU backend's tiled copy of them (`eval::frames`: the same bytes of
+/// concentration, each wind node with its neighbour, 16 bytes a node).
 pub fn scenario_bytes(p: &PlumeParams) -> u64 {
     let n = (p.area as f64 / p.cell as f64).round().max(1.0);
     let span = (p.area + 2.0 * p.border) as f64;
     let wn = (span / p.wind_cell as f64).ceil() + 1.0;
-    (p.frames as f64 * (n * n + wn * wn * 8.0)) as u64
+    (p.frames as f64 * (2.0 * n * n + wn * wn * 24.0)) as u64
 }
 
 /// Bytes per run of a batch (plan entry, robot state, result, staging).

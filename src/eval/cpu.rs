@@ -11,11 +11,11 @@
 use rayon::prelude::*;
 
 use super::fast::{step_groups, FastLanes};
+use super::frames::TiledFrames;
 use super::simd::{Pair, Portable, Simd};
 use super::{EvalSetup, Evaluator, RunPlan};
 use crate::ctrnn::Genome;
 use crate::error::Result;
-use crate::plume::Scenario;
 use crate::robot::{RobotChunk, RobotState, RobotStatic};
 
 /// Robots per lane group: two 8-lane vectors ([`Pair`]), so two groups' steps
@@ -24,11 +24,34 @@ pub const LANES: usize = 2 * super::simd::L;
 
 pub struct CpuEvaluator {
     setup: EvalSetup,
+    /// The scenarios' frames tiled for the fast path (`eval::frames`),
+    /// made on the first evaluation.
+    tiled: std::sync::OnceLock<Vec<TiledFrames>>,
 }
 
 impl CpuEvaluator {
+    /// The evaluator of `setup`; tiles its scenarios' frames now (as the
+    /// GPU evaluator uploads them when it is made).
     pub fn new(setup: EvalSetup) -> Self {
-        CpuEvaluator { setup }
+        let ev = CpuEvaluator {
+            setup,
+            tiled: std::sync::OnceLock::new(),
+        };
+        if ev.setup.scenarios.iter().all(|s| !s.conc.is_empty()) {
+            ev.tiled();
+        }
+        ev
+    }
+
+    /// The tiled frames of every scenario.
+    pub fn tiled(&self) -> &[TiledFrames] {
+        self.tiled.get_or_init(|| {
+            self.setup
+                .scenarios
+                .par_iter()
+                .map(TiledFrames::new)
+                .collect()
+        })
     }
 
     /// Advances `states` (robots of `plan`, in plan order) by steps `k0..k1`.
@@ -68,13 +91,14 @@ impl CpuEvaluator {
         }
         let blocks: Vec<&[&[usize]]> = blocks.into_iter().map(|r| &groups[r]).collect();
         let scen = &self.setup.scenarios;
+        let tiled = self.tiled();
         let snapshot: &[RobotState] = states;
         let done: Vec<Vec<(usize, RobotState)>> = blocks
             .par_iter()
             .with_max_len(1)
             .map(|block| {
-                let scenario = &scen[plan.runs[block[0][0]].scenario as usize];
-                let ch = RobotChunk::new(k0, k1, 0, LANES as u32, scenario);
+                let si = plan.runs[block[0][0]].scenario as usize;
+                let ch = RobotChunk::new(k0, k1, 0, LANES as u32, &scen[si]);
                 let mut st: Vec<Vec<RobotState>> = block
                     .iter()
                     .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
@@ -87,7 +111,7 @@ impl CpuEvaluator {
                             .collect()
                     })
                     .collect();
-                run_block(&rs, &ch, scenario, &mut st, &gs);
+                run_block(&rs, &ch, &tiled[si], &mut st, &gs);
                 block
                     .iter()
                     .zip(st)
@@ -132,13 +156,13 @@ pub fn block_counts(groups: &[usize], threads: usize) -> Vec<usize> {
     split(1)
 }
 
-/// Advances the robots `st` (lane groups of one scenario `s`; `gs` their
-/// genomes) by steps `ch.k0..ch.k1` on the fast path (`eval::fast`), with
-/// AVX2 when the CPU has it.
+/// Advances the robots `st` (lane groups of one scenario whose frames `s`
+/// holds, tiled; `gs` their genomes) by steps `ch.k0..ch.k1` on the fast
+/// path (`eval::fast`), with AVX2 when the CPU has it.
 pub fn run_block(
     rs: &RobotStatic,
     ch: &RobotChunk,
-    s: &Scenario,
+    s: &TiledFrames,
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
 ) {
@@ -158,7 +182,7 @@ pub fn run_block(
 unsafe fn run_block_avx2(
     rs: &RobotStatic,
     ch: &RobotChunk,
-    s: &Scenario,
+    s: &TiledFrames,
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
 ) {
@@ -171,7 +195,7 @@ unsafe fn run_block_avx2(
 pub fn run_block_v<V: Simd>(
     rs: &RobotStatic,
     ch: &RobotChunk,
-    s: &Scenario,
+    s: &TiledFrames,
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
 ) {

@@ -20,9 +20,9 @@
 // call too (a `z.map(tanh_approx)` made the whole step 4x slower).
 #![allow(clippy::needless_range_loop, clippy::manual_memcpy)]
 
+use super::frames::{TiledFrames, PAD, TILE, WIND_ENTRY};
 use super::simd::{Simd, MAX_L};
 use crate::ctrnn::{N_GENES, N_HID, N_IN, N_OUT};
-use crate::plume::Scenario;
 use crate::robot::step::{self, StepConsts};
 use crate::robot::{toroid, Pose, RobotState, RobotStatic};
 
@@ -47,10 +47,13 @@ pub struct FastLanes<V: Simd> {
 
 /// Per-batch constants as vectors.
 pub struct Consts<V: Simd> {
-    wnodes: usize,
     zero: V,
     area: V,
     cell: V,
+    /// 1 / cell where that is exact (cell a power of two: then x / cell =
+    /// x * (1 / cell) for every x), else `None`; the same for wdx.
+    cell_inv: Option<V>,
+    wdx_inv: Option<V>,
     nx1: V::I,
     ny1: V::I,
     nx: V::I,
@@ -63,6 +66,11 @@ pub struct Consts<V: Simd> {
     wnx2: V::I,
     wny2: V::I,
     wnx: V::I,
+    /// Strides of the tiled frames (`eval::frames`): a cell's values, a wind
+    /// node's entries, a row of wind nodes.
+    tile: V::I,
+    wentry: V::I,
+    wrow: usize,
     near_r2: V,
     lo: V,
     hi: V,
@@ -81,10 +89,11 @@ impl<V: Simd> Consts<V> {
         let c = V::splat;
         let i = V::isplat;
         Consts {
-            wnodes: (rs.wnx as usize) * (rs.wny as usize),
             zero: c(0.0),
             area: c(rs.area),
             cell: c(rs.cell),
+            cell_inv: pow2_recip(rs.cell).map(c),
+            wdx_inv: pow2_recip(rs.wdx).map(c),
             nx1: i(rs.nx - 1),
             ny1: i(rs.ny - 1),
             nx: i(rs.nx),
@@ -97,11 +106,33 @@ impl<V: Simd> Consts<V> {
             wnx2: i(rs.wnx - 2),
             wny2: i(rs.wny - 2),
             wnx: i(rs.wnx),
+            tile: i(TILE as u32),
+            wentry: i((TILE * WIND_ENTRY) as u32),
+            wrow: rs.wnx as usize * TILE * WIND_ENTRY,
             near_r2: c(rs.near_r2),
             lo: c(-rs.border),
             hi: c(rs.area + rs.border),
             step: StepConsts::new(rs),
         }
+    }
+}
+
+/// `1 / d` when `d` is a positive normal power of two (so `x / d == x *
+/// (1 / d)` exactly: both are the rounded value of the same real number),
+/// else `None`.
+pub fn pow2_recip(d: f32) -> Option<f32> {
+    let b = d.to_bits();
+    let exp = (b >> 23) & 0xff;
+    // positive, normal, zero mantissa, and a normal reciprocal
+    (b >> 31 == 0 && b & 0x7f_ffff == 0 && (2..=252).contains(&exp)).then(|| 1.0 / d)
+}
+
+/// `x / d`, as a multiplication by `inv` = 1 / d where that is exact.
+#[inline(always)]
+fn over<V: Simd>(x: V, d: V, inv: Option<V>) -> V {
+    match inv {
+        Some(r) => x * r,
+        None => x / d,
     }
 }
 
@@ -194,10 +225,12 @@ impl<V: Simd> FastLanes<V> {
         }
     }
 
-    /// One step at step index `k` over frame (`conc`, `wind` as x, y pairs)
-    /// with the source at `src`: `robot::Lanes::robots_step` for `V::L`
-    /// lanes, in five phases (each public, so `benches/step_parts.rs` can
-    /// time them one by one). `next` is frame k + 1, to prefetch.
+    /// One step at step index `k` over the frames `tf` (tiled, see
+    /// `eval::frames`) with the source at `src`: `robot::Lanes::robots_step`
+    /// for `V::L` lanes, in five phases (each public, so
+    /// `benches/step_parts.rs` can time them one by one). With `prefetch`,
+    /// asks the cache for what frame k + 1 holds at the lanes' positions
+    /// (the first frame of the next tile: the others share its lines).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn step(
@@ -205,71 +238,75 @@ impl<V: Simd> FastLanes<V> {
         rs: &RobotStatic,
         c: &Consts<V>,
         src: [f32; 2],
-        conc: &[u8],
-        wind: &[f32],
-        next: Option<(&[u8], &[f32])>,
+        tf: &TiledFrames,
         k: u32,
+        prefetch: bool,
     ) {
-        let cr = self.reading(c, conc, next.map(|n| n.0));
-        let up = self.upwind(c, wind, next.map(|n| n.1));
+        let cr = self.reading(c, tf, k, prefetch);
+        let up = self.upwind(c, tf, k, prefetch);
         let s = self.inputs(c, cr, up);
         let o = self.think(c, &s);
         self.act(rs, c, src, &o, k);
     }
 
-    /// Phase 1a: the chemical reading (0 outside the area or below C_thr),
-    /// added to c_sum; prefetches the same cells of the next frame.
+    /// Phase 1a: the chemical reading of frame `k` (0 outside the area or
+    /// below C_thr), added to c_sum; with `prefetch`, asks for the same cells
+    /// of frame k + 1.
     #[inline(always)]
-    pub fn reading(&mut self, c: &Consts<V>, conc: &[u8], next: Option<&[u8]>) -> V {
+    pub fn reading(&mut self, c: &Consts<V>, tf: &TiledFrames, k: u32, prefetch: bool) -> V {
         let (x, y) = (self.x, self.y);
         let inside = V::and(
             V::and(V::ge(x, c.zero), V::ge(y, c.zero)),
             V::and(x.lt(c.area), y.lt(c.area)),
         );
-        let cx = V::imin(V::to_u32(x / c.cell), c.nx1);
-        let cy = V::imin(V::to_u32(y / c.cell), c.ny1);
-        let idx = V::iadd(V::imul(cy, c.nx), cx);
-        let raw = V::iselect(inside, V::gather_u8(conc, idx), V::isplat(0));
-        if let Some(nc) = next {
+        let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv)), c.nx1);
+        let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv)), c.ny1);
+        let at = V::imul(V::iadd(V::imul(cy, c.nx), cx), c.tile);
+        let idx = V::iadd(at, V::isplat(tf.conc_base(k)));
+        // SAFETY: cx < nx and cy < ny, so the index is inside frame k's tile,
+        // and the tiles are followed by PAD bytes (`step_groups` asserts
+        // the sizes)
+        let raw = V::iselect(
+            inside,
+            unsafe { V::gather_u8_wide(&tf.conc, idx) },
+            V::isplat(0),
+        );
+        if prefetch {
             // the robot reads the next frame within a cell or two of here
-            V::prefetch(nc, idx);
+            V::prefetch(&tf.conc, V::iadd(at, V::isplat(tf.conc_base(k + 1))));
         }
         let rd = V::iselect(V::ige(raw, c.thr), raw, V::isplat(0));
         self.c_sum = V::iadd(self.c_sum, rd);
         V::from_u32(rd)
     }
 
-    /// Phase 1b: the wind sensor, -u bilinear in the wind grid (`wind` must
-    /// hold at least 2 wnx wny values: `step_groups` checks).
+    /// Phase 1b: the wind sensor, -u bilinear in the wind grid of frame `k`
+    /// (`step_groups` checks that `tf` holds frame k + 1's nodes).
     #[inline(always)]
-    pub fn upwind(&self, c: &Consts<V>, wind: &[f32], next: Option<&[f32]>) -> [V; 2] {
+    pub fn upwind(&self, c: &Consts<V>, tf: &TiledFrames, k: u32, prefetch: bool) -> [V; 2] {
         let (x, y) = (self.x, self.y);
-        let gx = ((x - c.wx0) / c.wdx).clamp(c.zero, c.wgx_hi);
-        let gy = ((y - c.wy0) / c.wdx).clamp(c.zero, c.wgy_hi);
+        let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
+        let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
         let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
         let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
         let fx = gx - V::from_u32(i0);
         let fy = gy - V::from_u32(j0);
-        let n00 = V::iadd(V::imul(j0, c.wnx), i0);
-        let one = V::isplat(1);
-        let n10 = V::iadd(n00, one);
-        let n01 = V::iadd(n00, c.wnx);
-        let n11 = V::iadd(n01, one);
-        if let Some(nw) = next {
-            V::prefetch(nw, V::iadd(n00, n00));
-            V::prefetch(nw, V::iadd(n01, n01));
+        let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
+        let off = V::iadd(at, V::isplat(tf.wind_base(k)));
+        if prefetch {
+            let next = V::iadd(at, V::isplat(tf.wind_base(k + 1)));
+            V::prefetch(&tf.wind, next);
+            V::prefetch(&tf.wind, V::iadd(next, V::isplat(c.wrow as u32)));
         }
-        assert!(wind.len() >= 2 * c.wnodes);
+        // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so both entries (the
+        // nodes (i0, j0) and (i0, j0 + 1), each with its +x neighbour) lie
+        // inside frame k's tile (`step_groups` asserts the sizes).
+        let (r0, r1) = unsafe { V::load_quads(&tf.wind, off, c.wrow) };
         let mut up = [c.zero; 2];
         for (comp, u) in up.iter_mut().enumerate() {
-            let at = |n: V::I| {
-                let i = V::iadd(V::iadd(n, n), V::isplat(comp as u32));
-                // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so every index is
-                // below 2 wnx wny <= wind.len() (asserted above).
-                unsafe { V::gather_f32(wind, i) }
-            };
-            let a = mix(at(n00), at(n10), fx);
-            let b = mix(at(n01), at(n11), fx);
+            // entries: (u, v) of node (i0, j) then of (i0 + 1, j)
+            let a = mix(r0[comp], r0[comp + 2], fx);
+            let b = mix(r1[comp], r1[comp + 2], fx);
             *u = mix(a, b, fy).neg();
         }
         up
@@ -333,6 +370,36 @@ impl<V: Simd> FastLanes<V> {
         self.y = V::load(&y);
     }
 
+    /// Asks the cache for what the lanes will read of the tile that starts
+    /// at frame `k` around their positions: the concentration of their cell
+    /// and of the cells above and below it (a robot crosses a row of cells
+    /// within a tile more often than eight columns), and both wind entries.
+    #[inline(always)]
+    pub fn prefetch_tile(&self, c: &Consts<V>, tf: &TiledFrames, k: u32) {
+        let (x, y) = (self.x, self.y);
+        let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv)), c.nx1);
+        let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv)), c.ny1);
+        let at = V::imul(V::iadd(V::imul(cy, c.nx), cx), c.tile);
+        let row = V::imul(c.nx, c.tile);
+        let base = V::iadd(at, V::isplat(tf.conc_base(k)));
+        V::prefetch(&tf.conc, base);
+        // (indices past either end are ignored)
+        V::prefetch(&tf.conc, V::iadd(base, row));
+        V::prefetch(&tf.conc, V::isub_sat(base, row));
+        let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
+        let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
+        let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
+        let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
+        let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
+        let w = V::iadd(at, V::isplat(tf.wind_base(k)));
+        let half = V::isplat((TILE * WIND_ENTRY / 2) as u32);
+        let w1 = V::iadd(w, V::isplat(c.wrow as u32));
+        V::prefetch(&tf.wind, w);
+        V::prefetch(&tf.wind, V::iadd(w, half));
+        V::prefetch(&tf.wind, w1);
+        V::prefetch(&tf.wind, V::iadd(w1, half));
+    }
+
     /// Phase 2: the CTRNN step (`robot::step::think`), one vector per neuron.
     #[inline(always)]
     pub fn think(&mut self, c: &Consts<V>, s: &[V; N_IN]) -> [V; N_OUT] {
@@ -340,32 +407,56 @@ impl<V: Simd> FastLanes<V> {
     }
 }
 
-/// Advances `groups` (robots of scenario `scen` with the source at `src`)
-/// by steps `k0..k1` in lockstep, step by step, so each frame is read by
-/// every group while it is in cache. Each robot prefetches the cells of
-/// frame k + 1 around its position while it steps through frame k: a
-/// scenario is ~80 MB, its frames come from memory, and a read that misses
-/// stalls its group's whole step (the reads of the concentration frame were
-/// half of all samples of `evolve` without the prefetch).
+/// Advances `groups` (robots of one scenario, its frames tiled in `tf`,
+/// the source at `src`) by steps `k0..k1` in lockstep, step by step, so each
+/// frame is read by every group while it is in cache. The frames are tiled
+/// (`eval::frames`): within a tile a robot's reads stay on the same few
+/// lines, and at the last step of each tile every robot asks for the next
+/// tile's lines around its position (a scenario is ~80 MB: its frames come
+/// from memory, and a read that misses stalls its group's whole step).
 #[inline(always)]
 pub fn step_groups<V: Simd>(
     rs: &RobotStatic,
     src: [f32; 2],
-    scen: &Scenario,
+    tf: &TiledFrames,
     groups: &mut [FastLanes<V>],
     k0: u32,
     k1: u32,
 ) {
     let c = Consts::<V>::new(rs);
-    for k in k0..k1 {
-        let (conc, wind) = (scen.frame(k), scen.wind_xy(k));
-        let next = (k + 1 < k1).then(|| (scen.frame(k + 1), scen.wind_xy(k + 1)));
-        // the wind gathers rely on this (see `FastLanes::step`)
-        assert!(
-            wind.len() >= 2 * (rs.wnx as usize) * (rs.wny as usize) && rs.wnx >= 2 && rs.wny >= 2
-        );
-        for g in groups.iter_mut() {
-            g.step(rs, &c, src, conc, wind, next, k);
+    // the wind loads rely on these (see `FastLanes::upwind`)
+    assert!(
+        rs.wnx >= 2
+            && rs.wny >= 2
+            && tf.wnx == rs.wnx as usize
+            && tf.nodes == (rs.wnx * rs.wny) as usize
+            && k1 as usize <= tf.frames
+            && tf.conc.len() >= tf.frames.div_ceil(TILE) * tf.cells * TILE + PAD
+            && tf.cells == (rs.nx * rs.ny) as usize
+            && tf.wind.len() >= tf.frames.div_ceil(TILE) * tf.nodes * TILE * WIND_ENTRY,
+        "tiled frames of another geometry or too few frames"
+    );
+    // tile by tile: each group steps through a whole tile (its weights and
+    // the tile's lines around it stay in L1) while the next group's lines
+    // are fetched
+    let n = groups.len();
+    let mut k = k0;
+    while k < k1 {
+        let end = ((k as usize / TILE + 1) * TILE).min(k1 as usize) as u32;
+        if k == k0 && n > 0 {
+            groups[0].prefetch_tile(&c, tf, k);
         }
+        for i in 0..n {
+            if i + 1 < n {
+                groups[i + 1].prefetch_tile(&c, tf, k);
+            } else if end < k1 {
+                groups[0].prefetch_tile(&c, tf, end);
+            }
+            let g = &mut groups[i];
+            for kk in k..end {
+                g.step(rs, &c, src, tf, kk, false);
+            }
+        }
+        k = end;
     }
 }

@@ -11,6 +11,7 @@
 pub mod backend;
 pub mod cpu;
 pub mod fast;
+pub mod frames;
 pub mod gpu;
 pub mod plan;
 pub mod scalar;

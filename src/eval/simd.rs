@@ -46,6 +46,8 @@ pub trait Simd: Real {
     fn iload(a: &[u32]) -> Self::I;
     fn istore(v: Self::I, a: &mut [u32]);
     fn iadd(a: Self::I, b: Self::I) -> Self::I;
+    /// `a - b`, 0 where `b > a`.
+    fn isub_sat(a: Self::I, b: Self::I) -> Self::I;
     /// Low 32 bits of the product (`wrapping_mul`).
     fn imul(a: Self::I, b: Self::I) -> Self::I;
     /// Unsigned min.
@@ -63,6 +65,11 @@ pub trait Simd: Real {
     fn from_u32(i: Self::I) -> Self;
     /// `base[idx[l]] as u32` per lane (indices in bounds: checked).
     fn gather_u8(base: &[u8], idx: Self::I) -> Self::I;
+    /// `base[idx[l]] as u32` per lane, reading 4 bytes at each index.
+    ///
+    /// # Safety
+    /// `idx[l] + 4 <= base.len()` for every lane (not checked on AVX2).
+    unsafe fn gather_u8_wide(base: &[u8], idx: Self::I) -> Self::I;
     /// Hints the cache to fetch `base[idx[l]]` of every lane (no effect on
     /// results; indices past the end are ignored).
     fn prefetch<T>(base: &[T], idx: Self::I);
@@ -71,6 +78,14 @@ pub trait Simd: Real {
     /// # Safety
     /// Every lane of `idx` must be below `base.len()` (not checked on AVX2).
     unsafe fn gather_f32(base: &[f32], idx: Self::I) -> Self;
+    /// The four values at `base[off[l]..]` and the four at
+    /// `base[off[l] + row..]` of every lane `l`, by position:
+    /// `(q, r)` with `q[i][l] = base[off[l] + i]`, `r[i][l] = base[off[l] +
+    /// row + i]` (two 16-byte loads per lane and a transpose, no gather).
+    ///
+    /// # Safety
+    /// `off[l] + row + 4 <= base.len()` for every lane (not checked on AVX2).
+    unsafe fn load_quads(base: &[f32], off: Self::I, row: usize) -> ([Self; 4], [Self; 4]);
 }
 
 /// Hints the cache to fetch `base[i]` (x86-64 only; nothing elsewhere or
@@ -221,6 +236,10 @@ impl Simd for Portable {
         lanes!(|l| a[l].wrapping_add(b[l]))
     }
     #[inline(always)]
+    fn isub_sat(a: [u32; L], b: [u32; L]) -> [u32; L] {
+        lanes!(|l| a[l].saturating_sub(b[l]))
+    }
+    #[inline(always)]
     fn imul(a: [u32; L], b: [u32; L]) -> [u32; L] {
         lanes!(|l| a[l].wrapping_mul(b[l]))
     }
@@ -257,6 +276,10 @@ impl Simd for Portable {
         lanes!(|l| base[idx[l] as usize] as u32)
     }
     #[inline(always)]
+    unsafe fn gather_u8_wide(base: &[u8], idx: [u32; L]) -> [u32; L] {
+        Self::gather_u8(base, idx)
+    }
+    #[inline(always)]
     fn prefetch<T>(base: &[T], idx: [u32; L]) {
         for i in idx {
             prefetch_t0(base, i);
@@ -265,6 +288,14 @@ impl Simd for Portable {
     #[inline(always)]
     unsafe fn gather_f32(base: &[f32], idx: [u32; L]) -> Self {
         Portable(lanes!(|l| base[idx[l] as usize]))
+    }
+    #[inline(always)]
+    unsafe fn load_quads(base: &[f32], off: [u32; L], row: usize) -> ([Self; 4], [Self; 4]) {
+        let at = |i: usize, r: usize| Portable(lanes!(|l| base[off[l] as usize + r + i]));
+        (
+            [at(0, 0), at(1, 0), at(2, 0), at(3, 0)],
+            [at(0, row), at(1, row), at(2, row), at(3, row)],
+        )
     }
 }
 
@@ -391,6 +422,10 @@ impl<V: Simd> Simd for Pair<V> {
         (V::iadd(a.0, b.0), V::iadd(a.1, b.1))
     }
     #[inline(always)]
+    fn isub_sat(a: Self::I, b: Self::I) -> Self::I {
+        (V::isub_sat(a.0, b.0), V::isub_sat(a.1, b.1))
+    }
+    #[inline(always)]
     fn imul(a: Self::I, b: Self::I) -> Self::I {
         (V::imul(a.0, b.0), V::imul(a.1, b.1))
     }
@@ -427,6 +462,16 @@ impl<V: Simd> Simd for Pair<V> {
         (V::gather_u8(base, idx.0), V::gather_u8(base, idx.1))
     }
     #[inline(always)]
+    unsafe fn gather_u8_wide(base: &[u8], idx: Self::I) -> Self::I {
+        // SAFETY: the caller's guarantee covers both halves.
+        unsafe {
+            (
+                V::gather_u8_wide(base, idx.0),
+                V::gather_u8_wide(base, idx.1),
+            )
+        }
+    }
+    #[inline(always)]
     fn prefetch<T>(base: &[T], idx: Self::I) {
         V::prefetch(base, idx.0);
         V::prefetch(base, idx.1);
@@ -435,6 +480,30 @@ impl<V: Simd> Simd for Pair<V> {
     unsafe fn gather_f32(base: &[f32], idx: Self::I) -> Self {
         // SAFETY: the caller's guarantee covers both halves.
         unsafe { Pair(V::gather_f32(base, idx.0), V::gather_f32(base, idx.1)) }
+    }
+    #[inline(always)]
+    unsafe fn load_quads(base: &[f32], off: Self::I, row: usize) -> ([Self; 4], [Self; 4]) {
+        // SAFETY: the caller's guarantee covers both halves.
+        let (a, b) = unsafe {
+            (
+                V::load_quads(base, off.0, row),
+                V::load_quads(base, off.1, row),
+            )
+        };
+        (
+            [
+                Pair(a.0[0], b.0[0]),
+                Pair(a.0[1], b.0[1]),
+                Pair(a.0[2], b.0[2]),
+                Pair(a.0[3], b.0[3]),
+            ],
+            [
+                Pair(a.1[0], b.1[0]),
+                Pair(a.1[1], b.1[1]),
+                Pair(a.1[2], b.1[2]),
+                Pair(a.1[3], b.1[3]),
+            ],
+        )
     }
 }
 
@@ -573,6 +642,11 @@ mod avx2 {
             unsafe { _mm256_add_epi32(a, b) }
         }
         #[inline(always)]
+        fn isub_sat(a: __m256i, b: __m256i) -> __m256i {
+            // max(a, b) - b
+            unsafe { _mm256_sub_epi32(_mm256_max_epu32(a, b), b) }
+        }
+        #[inline(always)]
         fn imul(a: __m256i, b: __m256i) -> __m256i {
             unsafe { _mm256_mullo_epi32(a, b) }
         }
@@ -628,6 +702,14 @@ mod avx2 {
             Self::iload(&v)
         }
         #[inline(always)]
+        unsafe fn gather_u8_wide(base: &[u8], idx: __m256i) -> __m256i {
+            // SAFETY: the caller guarantees 4 bytes at every index.
+            unsafe {
+                let w = _mm256_i32gather_epi32::<1>(base.as_ptr() as *const i32, idx);
+                _mm256_and_si256(w, _mm256_set1_epi32(0xff))
+            }
+        }
+        #[inline(always)]
         fn prefetch<T>(base: &[T], idx: __m256i) {
             let mut ix = [0u32; L];
             Self::istore(idx, &mut ix);
@@ -639,6 +721,42 @@ mod avx2 {
         unsafe fn gather_f32(base: &[f32], idx: __m256i) -> Self {
             // SAFETY: the caller guarantees every index is inside `base`.
             Avx2(unsafe { _mm256_i32gather_ps::<4>(base.as_ptr(), idx) })
+        }
+        #[inline(always)]
+        unsafe fn load_quads(base: &[f32], off: __m256i, row: usize) -> ([Self; 4], [Self; 4]) {
+            let mut ix = [0u32; L];
+            Self::istore(off, &mut ix);
+            // SAFETY: the caller guarantees off[l] + row + 4 <= base.len().
+            unsafe {
+                let p = base.as_ptr();
+                (transpose4x8(p, &ix, 0), transpose4x8(p, &ix, row))
+            }
+        }
+    }
+
+    /// The four values at `p + ix[l] + r` of each of the 8 lanes, as four
+    /// vectors by position (8 loads of 16 bytes, then a 4 x 8 transpose).
+    #[inline(always)]
+    unsafe fn transpose4x8(p: *const f32, ix: &[u32; L], r: usize) -> [Avx2; 4] {
+        // SAFETY: the caller guarantees the 16 bytes at each address.
+        unsafe {
+            let q = |l: usize| _mm_loadu_ps(p.add(ix[l] as usize + r));
+            // lanes l and l + 4 in the two halves
+            let y0 = _mm256_set_m128(q(4), q(0));
+            let y1 = _mm256_set_m128(q(5), q(1));
+            let y2 = _mm256_set_m128(q(6), q(2));
+            let y3 = _mm256_set_m128(q(7), q(3));
+            // per half: [a.0 b.0 a.1 b.1] and [a.2 b.2 a.3 b.3]
+            let t0 = _mm256_unpacklo_ps(y0, y1);
+            let t1 = _mm256_unpackhi_ps(y0, y1);
+            let t2 = _mm256_unpacklo_ps(y2, y3);
+            let t3 = _mm256_unpackhi_ps(y2, y3);
+            [
+                Avx2(_mm256_shuffle_ps::<0x44>(t0, t2)),
+                Avx2(_mm256_shuffle_ps::<0xEE>(t0, t2)),
+                Avx2(_mm256_shuffle_ps::<0x44>(t1, t3)),
+                Avx2(_mm256_shuffle_ps::<0xEE>(t1, t3)),
+            ]
         }
     }
 }

@@ -1086,12 +1086,8 @@ mod tests {
                         .collect();
                 }
                 sim.advance();
-                for k in 0..n {
-                    assert_eq!(
-                        sim.c[k].to_bits(),
-                        c[k].to_bits(),
-                        "{kind:?} step {step} cell {k}"
-                    );
+                for (k, (a, b)) in sim.c.iter().zip(&c).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{kind:?} step {step} cell {k}");
                 }
                 sim.record(&mut frame);
                 for (w, b) in frame.chunks(4).enumerate() {

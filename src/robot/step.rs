@@ -25,6 +25,10 @@ use super::world::{toroid, Pose};
 use crate::ctrnn::{INV_TAU, N_GENES, N_HID, N_IN, N_OUT, THETA_H, THETA_O, W_HH, W_HO, W_IN};
 use crate::fastmath::{atan2_approx, sincos_small, tanh_approx, Real, PI};
 
+/// Hidden neurons whose sums `think` accumulates together (divides N_HID).
+const HID_BLOCK: usize = 5;
+const _: () = assert!(N_HID.is_multiple_of(HID_BLOCK));
+
 /// The step's constants as values of `R` (splat once per batch).
 #[derive(Clone, Copy, Debug)]
 pub struct StepConsts<R: Real> {
@@ -86,22 +90,36 @@ pub fn think<R: Real>(
     a: &mut [R; N_HID],
     s: &[R; N_IN],
 ) -> [R; N_OUT] {
-    // one neuron at a time, its sum in the order of the kernel's (-h, then
-    // W_hh a over j, then W_in s over k): the same bits as summing all
-    // neurons together, and one accumulator instead of N_HID (in vectors,
-    // N_HID accumulators do not fit the registers, and a spilled one puts a
-    // store and a load into every step of its chain)
-    for i in 0..N_HID {
-        let mut acc = h[i].neg();
+    // NB neurons at a time, each neuron's sum in the order of the kernel's
+    // (-h, then W_hh a over j, then W_in s over k): the same bits as summing
+    // all neurons together. In vectors, N_HID accumulators do not fit the
+    // registers (a spilled one puts a store and a load into every step of
+    // its chain), and one neuron at a time loads every activation once per
+    // neuron; NB accumulators share each load
+    const NB: usize = HID_BLOCK;
+    for i0 in (0..N_HID).step_by(NB) {
+        let mut acc = [h[i0].neg(); NB];
+        for b in 1..NB {
+            acc[b] = h[i0 + b].neg();
+        }
         for j in 0..N_HID {
-            acc = acc + w[W_HH + j * N_HID + i] * a[j];
+            let aj = a[j];
+            for b in 0..NB {
+                acc[b] = acc[b] + w[W_HH + j * N_HID + i0 + b] * aj;
+            }
         }
         for kk in 0..N_IN {
-            acc = acc + w[W_IN + kk * N_HID + i] * s[kk];
+            let sk = s[kk];
+            for b in 0..NB {
+                acc[b] = acc[b] + w[W_IN + kk * N_HID + i0 + b] * sk;
+            }
         }
         // (h[i] feeds only its own neuron's sum, so it can change now;
         // every sum reads the activations of the state before the step)
-        h[i] = h[i] + (k.dt * w[INV_TAU + i]) * acc;
+        for b in 0..NB {
+            let i = i0 + b;
+            h[i] = h[i] + (k.dt * w[INV_TAU + i]) * acc[b];
+        }
     }
     for i in 0..N_HID {
         a[i] = tanh_approx(h[i] + w[THETA_H + i]);

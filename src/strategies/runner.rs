@@ -383,6 +383,9 @@ pub fn run_one(
 /// each run sweeping the whole ~80 MB scenario on its own.
 const BLOCK_RUNS: usize = 16;
 
+/// A finished run: its result and its record.
+type RunOut = (RunResult, Vec<Step>);
+
 /// Builds run i's controller.
 pub type MakeController<'a> = &'a (dyn Fn(usize) -> Box<dyn Controller> + Sync);
 
@@ -403,7 +406,7 @@ pub fn run_all(
         .flat_map(|s| s.chunks(BLOCK_RUNS))
         .collect();
     let ctx = Ctx::new(setup, env, record);
-    let done: Vec<Vec<(usize, (RunResult, Vec<Step>))>> = blocks
+    let done: Vec<Vec<(usize, RunOut)>> = blocks
         .par_iter()
         .map(|block| {
             let scen = &setup.scenarios[specs[block[0]].scenario as usize];
@@ -425,7 +428,7 @@ pub fn run_all(
                 .collect()
         })
         .collect();
-    let mut out: Vec<Option<(RunResult, Vec<Step>)>> = (0..specs.len()).map(|_| None).collect();
+    let mut out: Vec<Option<RunOut>> = (0..specs.len()).map(|_| None).collect();
     for (i, r) in done.into_iter().flatten() {
         out[i] = Some(r);
     }

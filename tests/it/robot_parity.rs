@@ -169,10 +169,12 @@ fn full_runs_agree_statistically() {
 /// vector type it can run on: 8-lane portable loops, AVX2, and both doubled
 /// (`Pair`, the evaluator's choice), for full groups and for a partial one
 /// (missing lanes repeat the first), over 600 steps from random starts in
-/// the world (so robots cross the toroid and leave and enter the plume).
+/// the world (so robots cross the toroid and leave and enter the plume),
+/// in two chunks whose boundary is inside a tile of the tiled frames.
 #[test]
 fn fast_path_equals_twin_for_every_vector_type() {
     use gpuevo::eval::cpu::run_block_v;
+    use gpuevo::eval::frames::TiledFrames;
     use gpuevo::eval::simd::{Pair, Portable, Simd};
     use gpuevo::robot::{FrameView, Lanes, RobotChunk, RobotState};
     let setup = setup();
@@ -208,10 +210,11 @@ fn fast_path_equals_twin_for_every_vector_type() {
         wrapped > 0,
         "no robot moved far: the test would not see the toroid"
     );
+    let tiled = TiledFrames::new(scen);
     fn run<V: Simd>(
         rs: &gpuevo::robot::RobotStatic,
         ch: &RobotChunk,
-        scen: &Scenario,
+        scen: &TiledFrames,
         states: &[RobotState],
         genomes: &[gpuevo::ctrnn::Genome],
     ) -> Vec<RobotState> {
@@ -228,7 +231,13 @@ fn fast_path_equals_twin_for_every_vector_type() {
                     .collect()
             })
             .collect();
-        run_block_v::<V>(rs, ch, scen, &mut st, &gs);
+        // in two chunks, the first ending inside a tile of frames
+        let mut first = *ch;
+        first.k1 = 293;
+        let mut second = *ch;
+        second.k0 = 293;
+        run_block_v::<V>(rs, &first, scen, &mut st, &gs);
+        run_block_v::<V>(rs, &second, scen, &mut st, &gs);
         st.concat()
     }
     let check = |name: &str, got: Vec<RobotState>| {
@@ -243,11 +252,11 @@ fn fast_path_equals_twin_for_every_vector_type() {
     };
     check(
         "portable",
-        run::<Portable>(&rs, &ch, scen, &states, &genomes),
+        run::<Portable>(&rs, &ch, &tiled, &states, &genomes),
     );
     check(
         "pair<portable>",
-        run::<Pair<Portable>>(&rs, &ch, scen, &states, &genomes),
+        run::<Pair<Portable>>(&rs, &ch, &tiled, &states, &genomes),
     );
     #[cfg(target_arch = "x86_64")]
     {
@@ -260,7 +269,7 @@ fn fast_path_equals_twin_for_every_vector_type() {
         unsafe fn avx2<V: Simd>(
             rs: &gpuevo::robot::RobotStatic,
             ch: &RobotChunk,
-            scen: &Scenario,
+            scen: &TiledFrames,
             states: &[RobotState],
             genomes: &[gpuevo::ctrnn::Genome],
         ) -> Vec<RobotState> {
@@ -268,10 +277,10 @@ fn fast_path_equals_twin_for_every_vector_type() {
         }
         // SAFETY: AVX2 is present (asserted above).
         check("avx2", unsafe {
-            avx2::<Avx2>(&rs, &ch, scen, &states, &genomes)
+            avx2::<Avx2>(&rs, &ch, &tiled, &states, &genomes)
         });
         check("pair<avx2>", unsafe {
-            avx2::<Pair<Avx2>>(&rs, &ch, scen, &states, &genomes)
+            avx2::<Pair<Avx2>>(&rs, &ch, &tiled, &states, &genomes)
         });
     }
 }
