@@ -16,8 +16,8 @@
 # 4. `gpuevo bench --backend gpu` at 8k / 64k / 1M / 4M robots (end-to-end
 #    and kernel seconds), and at 64k / 1M the kernel's variants (weights in
 #    private or workgroup memory, naga's loop bounding on or off);
-# 5. `gpuevo evolve --evolutions 64 --generations 20` on the GPU and on the
-#    CPU, one after the other;
+# 5. `gpuevo evolve --evolutions 64 --generations 20` on the CPU and then on
+#    the GPU, on the same cached scenarios (the CPU run generates them);
 # 6. plume generation for both models on both backends, low and high.
 #
 # Results, a few small files in $OUT: log.txt (everything in short),
@@ -178,9 +178,13 @@ for w in workgroup private; do
 done
 summary "$OUT/bench_variants.json" | tee -a "$LOG"
 
-echo "== evolve --evolutions $EVOS --generations $GENS, GPU then CPU" | tee -a "$LOG"
+# CPU first: it generates the four scenarios into the shared cache, and the
+# GPU run reads the same ones (plume generation is measured on its own
+# below; on a software adapter generating 2400 frames takes minutes), so
+# the two evolutions see the same plumes and their generations.csv compare
+echo "== evolve --evolutions $EVOS --generations $GENS, CPU then GPU (same cached scenarios)" | tee -a "$LOG"
 : > "$OUT/evolve.txt"
-for b in gpu cpu; do
+for b in cpu gpu; do
   echo "### --backend $b" >> "$OUT/evolve.txt"
   step "evolve $b" 60 bash -o pipefail -c "'$BIN' -q evolve --evolutions $EVOS --generations $GENS --backend $b --out '$WORK/evolve-$b' --force >> '$OUT/evolve.txt' 2>&1"
   grep -E "^time:|^champion" "$OUT/evolve.txt" | tail -2 | sed "s/^/$b: /" | tee -a "$LOG"
