@@ -64,7 +64,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
     (
         "eval",
         &[
-            "plan", "simd", "fast", "mod", "cpu", "gpu", "scalar", "backend",
+            "plan", "frames", "simd", "fast", "mod", "cpu", "gpu", "scalar", "backend",
         ],
     ),
     (
