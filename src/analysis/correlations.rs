@@ -195,7 +195,7 @@ pub fn write(dir: &Path, c: &Correlations, title: &str) -> Result<()> {
         .iter()
         .filter(|p| p.output == "o1" || p.output == "o2")
         .collect();
-    let groups = vec![
+    let mut groups = vec![
         figures::BarGroup {
             label: "typical run".into(),
             values: shown.iter().map(|p| p.r_typical).collect(),
@@ -206,12 +206,15 @@ pub fn write(dir: &Path, c: &Correlations, title: &str) -> Result<()> {
             values: shown.iter().map(|p| p.r_median).collect(),
             whiskers: Some(shown.iter().map(|p| p.r_q25.zip(p.r_q75)).collect()),
         },
-        figures::BarGroup {
+    ];
+    // the paper gives r for its low robot only: no empty legend entry on high
+    if shown.iter().any(|p| p.paper.is_some()) {
+        groups.push(figures::BarGroup {
             label: "paper (low robot)".into(),
             values: shown.iter().map(|p| p.paper).collect(),
             whiskers: None,
-        },
-    ];
+        });
+    }
     figures::bars(
         title,
         "input, output",
