@@ -15,11 +15,20 @@ fn main() {
     println!("cargo:rustc-env=GPUEVO_COMMIT={commit}");
     println!("cargo:rerun-if-changed=build.rs");
     // rebuild the stamp when HEAD moves (a commit, a checkout)
-    println!("cargo:rerun-if-changed=.git/HEAD");
+    // (only files that exist: cargo reruns the script on every build for a
+    // missing one, and the crate is then compiled again each time, e.g.
+    // in a checkout without .git/packed-refs, or by the Python extension's
+    // build after `cargo build`)
+    let watch = |path: String| {
+        if std::path::Path::new(&path).exists() {
+            println!("cargo:rerun-if-changed={path}");
+        }
+    };
+    watch(".git/HEAD".into());
     if let Ok(head) = std::fs::read_to_string(".git/HEAD") {
         if let Some(r) = head.trim().strip_prefix("ref: ") {
-            println!("cargo:rerun-if-changed=.git/{r}");
+            watch(format!(".git/{r}"));
         }
     }
-    println!("cargo:rerun-if-changed=.git/packed-refs");
+    watch(".git/packed-refs".into());
 }

@@ -69,6 +69,27 @@ pub fn short_model_with(preset: &str, model: PlumeModelKind, seed: u64, frames: 
     PlumeModel::new(&p, seed)
 }
 
+/// A parity case: [`short_model_with`] after a spin-up of `spinup_s`
+/// instead of the preset's 150 s. The GPU runs the spin-up too, and on a
+/// software adapter every step of the field model costs tens of
+/// milliseconds (the filaments' steps cost little until frames are
+/// rastered), so its parity tests spin up only until the plume has crossed
+/// most of the recorded area (the wind is ~1 m/s): the kernels, the
+/// presets' parameters and the tolerances are the same, the tests do less
+/// of the same work.
+pub fn parity_model(
+    preset: &str,
+    model: PlumeModelKind,
+    seed: u64,
+    spinup_s: f32,
+    frames: u32,
+) -> PlumeModel {
+    let mut p = preset_with(preset, model);
+    p.plume.frames = frames;
+    p.plume.spinup_s = spinup_s;
+    PlumeModel::new(&p, seed)
+}
+
 /// Both plume models.
 pub const MODELS: [PlumeModelKind; 2] = [PlumeModelKind::Field, PlumeModelKind::Filaments];
 

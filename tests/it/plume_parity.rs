@@ -8,7 +8,8 @@
 //! positions then differ by rounding too, and exp/log differ by an ulp or two
 //! between libm and the GPU, so a cell's sum can land on the other side of a
 //! .5 rounding boundary: u8 frames must agree within +-1 on >= 99.9% of cells
-//! over >= 200 frames, and never differ by more than a few units.
+//! over 100 frames after the presets' spin-up (2.6 M cells, of which a
+//! tenth of a percent is 2600), and never differ by more than a few units.
 //!
 //! The field kernels use only +, -, *, / and min/max on the software
 //! adapters' IEEE arithmetic, so there the frames are held to >= 99.99%
@@ -20,7 +21,7 @@ use gpuevo::plume::{self, PlumeModel, Scenario};
 
 use gpuevo::config::PlumeModelKind;
 
-use crate::common::{gpu, short_model_with, MODELS};
+use crate::common::{gpu, parity_model, short_model_with, MODELS};
 
 /// What the GPU's u8 frames must meet against the CPU twin's, by the
 /// adapter's device type.
@@ -115,6 +116,8 @@ fn run_gpu(model: &PlumeModel) -> (Scenario, FrameTolerance) {
 }
 
 fn compare(preset: &str, seed: u64, frames: u32) {
+    // the presets' spin-up (the filaments' steps cost little on the GPU
+    // until frames are rastered): every recorded frame is a grown plume
     let model = short_model_with(preset, PlumeModelKind::Filaments, seed, frames);
     let cpu = plume::cpu::generate(&model, |_| {});
     let (gpu, tol) = run_gpu(&model);
@@ -143,12 +146,12 @@ fn compare(preset: &str, seed: u64, frames: u32) {
 
 #[test]
 fn filaments_gpu_matches_cpu_low() {
-    compare("low", 101, 240);
+    compare("low", 101, 100);
 }
 
 #[test]
 fn filaments_gpu_matches_cpu_high() {
-    compare("high", 201, 240);
+    compare("high", 201, 100);
 }
 
 /// The field kernels of the built-in presets (upwind low, MC high) give the
@@ -158,7 +161,7 @@ fn filaments_gpu_matches_cpu_high() {
 #[test]
 fn field_presets_gpu_matches_cpu() {
     for (preset, seed) in [("low", 101u64), ("high", 201)] {
-        let model = short_model_with(preset, PlumeModelKind::Field, seed, 120);
+        let model = parity_model(preset, PlumeModelKind::Field, seed, 30.0, 120);
         let cpu = plume::cpu::generate(&model, |_| {});
         let (gpu, tol) = run_gpu(&model);
         let n = cpu.conc.len() as f64;
@@ -193,7 +196,7 @@ fn cpu_is_deterministic() {
 #[test]
 fn gpu_is_deterministic() {
     for model in MODELS {
-        let m = short_model_with("low", model, 9, 60);
+        let m = parity_model("low", model, 9, 20.0, 40);
         let a = run_gpu(&m).0.to_bytes();
         let b = run_gpu(&m).0.to_bytes();
         assert!(a == b, "{model}: two GPU runs with the same seed differ");
@@ -252,7 +255,7 @@ fn field_model(adv: gpuevo::config::FieldAdvection, seed: u64, frames: u32) -> P
         advection: adv,
     });
     p.frames = frames;
-    p.spinup_s = 40.0;
+    p.spinup_s = 20.0;
     PlumeModel::from_params("low", &p, seed)
 }
 
@@ -266,7 +269,7 @@ fn field_model(adv: gpuevo::config::FieldAdvection, seed: u64, frames: u32) -> P
 fn field_gpu_matches_cpu() {
     use gpuevo::config::FieldAdvection;
     for adv in [FieldAdvection::Upwind, FieldAdvection::Mc] {
-        let model = field_model(adv, 21, 80);
+        let model = field_model(adv, 21, 60);
         let cpu = plume::cpu::generate(&model, |_| {});
         let (gpu, tol) = run_gpu(&model);
         let n = cpu.conc.len() as f64;

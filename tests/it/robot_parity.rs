@@ -390,8 +390,11 @@ fn fast_path_equals_twin_for_every_vector_type() {
 fn gpu_resident_scenarios_equal_the_round_trip() {
     let ctx = gpu();
     let mut p = Preset::builtin(gpuevo::config::PresetKind::Low).unwrap();
-    p.plume.frames = 240;
-    p.robot.steps = 240;
+    // a short spin-up (see `common::parity_model`): the plume crosses the
+    // plume-start box before the runs start
+    p.plume.spinup_s = 40.0;
+    p.plume.frames = 160;
+    p.robot.steps = 160;
     let resident: Vec<_> = [21u64, 22]
         .iter()
         .map(|&seed| plume::gpu::generate(&ctx, &PlumeModel::new(&p, seed), |_| {}).unwrap())
