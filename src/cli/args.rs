@@ -374,6 +374,10 @@ pub struct CompareArgs {
     /// Moth parameter file; without it the moth is optimised first (and cached).
     #[arg(long)]
     pub moth: Option<PathBuf>,
+    /// Generations of that optimisation when no --moth is given (the
+    /// paper's 400; a moth of fewer is cached under its own name).
+    #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.generations, value_parser = clap::value_parser!(u32).range(1..))]
+    pub moth_generations: u32,
     /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in FSM parameters.
     #[arg(long)]
     pub fsm: Option<PathBuf>,

@@ -46,8 +46,13 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         Some(p) => MothFile::load(p)?,
         None => {
             let dir = a.cache.clone().unwrap_or_else(cache::default_dir);
+            let generations = if a.moth_generations == OPTIMIZE_DEFAULTS.generations {
+                String::new()
+            } else {
+                format!("-g{}", a.moth_generations)
+            };
             let path = dir.join(format!(
-                "moth-{}-{:08x}.json",
+                "moth-{}-{:08x}{generations}.json",
                 preset.name,
                 cache::params_hash(&preset.plume)
             ));
@@ -61,7 +66,10 @@ pub fn compare(a: CompareArgs) -> Result<()> {
                     let f = optimize_moth(
                         &preset,
                         &Optimize {
-                            settings: OPTIMIZE_DEFAULTS,
+                            settings: crate::experiments::optimize::OptimizeSettings {
+                                generations: a.moth_generations,
+                                ..OPTIMIZE_DEFAULTS
+                            },
                             backend: crate::gpu::BackendChoice::Auto,
                         },
                         a.cache.as_deref(),

@@ -611,7 +611,7 @@ fn compare_into_a_closed_pipe_with_an_empty_cache_exits_0() {
     let empty = tmp.path().join("empty");
     let (reader, writer) = std::io::pipe().unwrap();
     let mut child = crate::evolve::bin()
-        .args(["compare", "--runs", "3", "--run"])
+        .args(["compare", "--runs", "3", "--moth-generations", "3", "--run"])
         .arg(&run)
         .arg("--cache")
         .arg(&empty)
@@ -631,9 +631,9 @@ fn compare_into_a_closed_pipe_with_an_empty_cache_exits_0() {
     );
     assert_eq!(status.code(), Some(0), "exit status {status}");
     // the moth it optimised is cached for the next comparison
-    assert!(std::fs::read_dir(&empty).unwrap().any(|e| e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .starts_with("moth-low-")));
+    // (under its own name: a moth of 3 generations is not the default's)
+    assert!(std::fs::read_dir(&empty).unwrap().any(|e| {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        name.starts_with("moth-low-") && name.ends_with("-g3.json")
+    }));
 }

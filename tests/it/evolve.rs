@@ -470,7 +470,13 @@ fn off_a_terminal_a_line_at_least_every_five_seconds() {
     // one thread: the lines' cadence is the reporter's, not the cores', and
     // the other core runs the other tests meanwhile
     let mut child = bin()
-        .args(["evolve", "--threads", "1", "--config", cfg.to_str().unwrap()])
+        .args([
+            "evolve",
+            "--threads",
+            "1",
+            "--config",
+            cfg.to_str().unwrap(),
+        ])
         .args(["--out", tmp.path().join("run").to_str().unwrap()])
         .args(["--cache", tmp.path().join("cache").to_str().unwrap()])
         .stderr(Stdio::piped())

@@ -1,14 +1,38 @@
 //! `gpuevo reproduce` on a tiny budget: every stage runs, report.json has
-//! the keys the issue names with numbers in range, and a second call skips
-//! the finished stages.
+//! the keys the issue names with numbers in range, a second call skips
+//! the finished stages, and `--seeds` writes one single run's folder per
+//! seed.
 
 use crate::evolve::{bin, ok};
 
 #[test]
 fn reproduce_writes_the_report_and_resumes() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("rep");
     let cache = tmp.path().join("cache");
+    // over seeds: one folder per seed, one table, the moth optimised once;
+    // each seed's folder is a single run's (resumed below by `--seed 3`)
+    let multi = tmp.path().join("seeds");
+    let seeds = |list: &str| {
+        bin()
+            .args(["reproduce", "--presets", "low", "--evolutions", "2"])
+            .args(["--generations", "2", "--test-runs", "20", "--seeds", list])
+            .args([
+                "--out",
+                multi.to_str().unwrap(),
+                "--cache",
+                cache.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let dup = seeds("3,3");
+    assert_eq!(dup.status.code(), Some(2), "{dup:?}");
+    assert!(
+        String::from_utf8_lossy(&dup.stderr).contains("twice"),
+        "{dup:?}"
+    );
+    ok(&seeds("3,4"));
+    let out = multi.join("seed-3");
     let run = || {
         bin()
             .args([
@@ -30,7 +54,6 @@ fn reproduce_writes_the_report_and_resumes() {
             .output()
             .unwrap()
     };
-    ok(&run());
     let report = |name: &str| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(out.join(name)).unwrap()).unwrap()
     };
@@ -146,29 +169,6 @@ fn reproduce_writes_the_report_and_resumes() {
     assert_eq!(low["paper_implied_c_mean"].as_array().unwrap().len(), 6);
     assert!(md.contains("Cost balance (Eq. 12"), "{md}");
 
-    // over seeds (the same cache): one folder per seed, one table, the
-    // moth optimised once; seed 3 gives the numbers of the run above
-    let multi = tmp.path().join("seeds");
-    let seeds = |list: &str| {
-        bin()
-            .args(["reproduce", "--presets", "low", "--evolutions", "2"])
-            .args(["--generations", "2", "--test-runs", "20", "--seeds", list])
-            .args([
-                "--out",
-                multi.to_str().unwrap(),
-                "--cache",
-                cache.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap()
-    };
-    let dup = seeds("3,3");
-    assert_eq!(dup.status.code(), Some(2), "{dup:?}");
-    assert!(
-        String::from_utf8_lossy(&dup.stderr).contains("twice"),
-        "{dup:?}"
-    );
-    ok(&seeds("3,4"));
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(multi.join("seeds.json")).unwrap()).unwrap();
     assert_eq!(t["format"], "gpuevo-seeds");
