@@ -238,7 +238,9 @@ fn tile_cull_raster_equals_plain_raster() {
 }
 
 /// A field-model scenario (`plume::field`) of `frames` frames after a short
-/// spin-up, with the low preset's wind and scheme `adv`.
+/// spin-up, with the low preset's wind and scheme `adv`, on a 40 m area with
+/// a 10 m border (a quarter of the presets' cells: the kernels are the
+/// same, a software adapter runs them in a quarter of the time).
 fn field_model(adv: gpuevo::config::FieldAdvection, seed: u64, frames: u32) -> PlumeModel {
     use gpuevo::config::{FieldBoundary, FieldParams, PlumeModelKind, Preset, PresetKind};
     let mut p = Preset::builtin(PresetKind::Low).unwrap().plume;
@@ -256,6 +258,9 @@ fn field_model(adv: gpuevo::config::FieldAdvection, seed: u64, frames: u32) -> P
     });
     p.frames = frames;
     p.spinup_s = 20.0;
+    p.area = 40.0;
+    p.border = 10.0;
+    p.source = [8.0, 20.0];
     PlumeModel::from_params("low", &p, seed)
 }
 
