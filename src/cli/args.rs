@@ -375,7 +375,8 @@ pub struct CompareArgs {
     #[arg(long)]
     pub moth: Option<PathBuf>,
     /// Generations of that optimisation when no --moth is given (the
-    /// paper's 400; a moth of fewer is cached under its own name).
+    /// paper's 400; a moth of any other number is cached under its own
+    /// name, never in place of the default one).
     #[arg(long, default_value_t = OPTIMIZE_DEFAULTS.generations, value_parser = clap::value_parser!(u32).range(1..))]
     pub moth_generations: u32,
     /// FSM parameter file (from `gpuevo fsm optimize`); default: the built-in FSM parameters.
