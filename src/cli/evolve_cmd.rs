@@ -46,6 +46,10 @@ enum Outcome {
     Interrupted,
     /// Rank 0 met an error before any work and reported it: exit quietly with its code.
     Quiet(i32),
+    /// Rank 0's error before any work, which every rank has been told of:
+    /// the job ends on every rank together (MPI finalised, no abort: OpenMPI
+    /// 4.1's launcher can hang when rank 0 aborts while the others finalise).
+    Failed(anyhow::Error),
 }
 
 /// The processes an MPI launcher started, from its environment (OpenMPI's
@@ -68,8 +72,29 @@ pub fn run(a: EvolveArgs) -> Result<()> {
         let r = run_on(a, &world);
         return match r {
             Ok(o) => {
+                // rank 0's error before any work: it reports it, and every
+                // rank waits until it has before ending (the launcher ends
+                // the job when the first rank exits with a non-zero code)
+                if let Outcome::Failed(e) = &o {
+                    eprintln!("error: {e}");
+                    for cause in e.chain().skip(1) {
+                        eprintln!("  caused by: {cause}");
+                    }
+                }
+                let code = match &o {
+                    Outcome::Failed(e) => Some(exit_code(e)),
+                    Outcome::Quiet(c) => Some(*c),
+                    _ => None,
+                };
+                if code.is_some() {
+                    use crate::protocol::transport::Transport;
+                    world.broadcast(Vec::new())?;
+                }
                 drop(world);
-                finish(o)
+                match code {
+                    Some(c) => std::process::exit(c),
+                    None => finish(o),
+                }
             }
             // every rank meets the same errors before the work starts
             // (bad input: rank 0 reports, the others exit with its code);
@@ -98,6 +123,7 @@ fn finish(o: Outcome) -> Result<()> {
         Outcome::Done => Ok(()),
         Outcome::Interrupted => std::process::exit(EXIT_INTERRUPTED),
         Outcome::Quiet(code) => std::process::exit(code),
+        Outcome::Failed(e) => Err(e),
     }
 }
 
@@ -135,8 +161,11 @@ fn run_on(a: EvolveArgs, t: &dyn Transport) -> Result<Outcome> {
         match start {
             Ok(Start::Run(dir, st)) if root => (Some(dir), *st),
             s if root => {
-                s?;
-                return Ok(Outcome::Done);
+                // the other ranks got Failed(code) and end quietly
+                return Ok(match s {
+                    Err(e) => Outcome::Failed(e),
+                    Ok(_) => Outcome::Done,
+                });
             }
             _ => match transport::Start::decode(&msg)? {
                 transport::Start::Run(st) => (None, *st),
