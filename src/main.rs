@@ -8,10 +8,7 @@ fn main() {
     let cli = gpuevo::cli::Cli::parse();
     if let Err(err) = gpuevo::cli::run(cli) {
         // a closed stderr must not turn the error into a panic
-        gpuevo::io::stderr_write(format_args!("error: {err}\n"));
-        for cause in err.chain().skip(1) {
-            gpuevo::io::stderr_write(format_args!("  caused by: {cause}\n"));
-        }
+        gpuevo::cli::output::print_error("error", &err);
         let code = err
             .chain()
             .find_map(|e| e.downcast_ref::<gpuevo::Error>())

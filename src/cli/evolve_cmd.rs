@@ -76,10 +76,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
                 // rank waits until it has before ending (the launcher ends
                 // the job when the first rank exits with a non-zero code)
                 if let Outcome::Failed(e) = &o {
-                    eprintln!("error: {e}");
-                    for cause in e.chain().skip(1) {
-                        eprintln!("  caused by: {cause}");
-                    }
+                    super::output::print_error("error", e);
                 }
                 let code = match &o {
                     Outcome::Failed(e) => Some(exit_code(e)),
@@ -100,10 +97,7 @@ pub fn run(a: EvolveArgs) -> Result<()> {
             // (bad input: rank 0 reports, the others exit with its code);
             // an error on one rank alone ends the job
             Err(e) if world.size() > 1 => {
-                eprintln!("error (MPI rank {}): {e}", world.rank());
-                for cause in e.chain().skip(1) {
-                    eprintln!("  caused by: {cause}");
-                }
+                super::output::print_error(&format!("error (MPI rank {})", world.rank()), &e);
                 world.abort(exit_code(&e))
             }
             Err(e) => Err(e),

@@ -28,3 +28,13 @@ pub fn out(text: &str) {
         std::process::exit(1);
     }
 }
+
+/// Prints `err` and its cause chain to stderr as `{label}: {err}` then one
+/// `  caused by:` line per cause (a closed stderr ignored): the binary's
+/// error report, and each MPI rank's.
+pub fn print_error(label: &str, err: &anyhow::Error) {
+    crate::io::stderr_write(format_args!("{label}: {err}\n"));
+    for cause in err.chain().skip(1) {
+        crate::io::stderr_write(format_args!("  caused by: {cause}\n"));
+    }
+}
