@@ -102,7 +102,7 @@ fn fixture() -> Fixture {
                 .iter()
                 .map(|s| genomes[s.genome as usize].genes())
                 .collect();
-            FastLanes::load(w, &g)
+            FastLanes::load(&rs, w, &g)
         })
         .collect();
     Fixture {
@@ -308,7 +308,7 @@ fast_part!(fast_ctrnn, |fx, lanes, c| {
     for k in WARM..WARM + STEPS {
         let s = [Fast::splat((k % 5) as f32 * 0.1); N_IN];
         for g in lanes.iter_mut() {
-            let o = g.think(&c, &s);
+            let o = g.think(&s);
             acc = acc + o[0] + o[3];
         }
     }

@@ -202,7 +202,7 @@ pub fn run_block_v<V: Simd>(
     let mut lanes: Vec<FastLanes<V>> = st
         .iter()
         .zip(gs)
-        .map(|(g, w)| FastLanes::load(g, w))
+        .map(|(g, w)| FastLanes::load(rs, g, w))
         .collect();
     step_groups(rs, ch.source(), s, &mut lanes, ch.k0, ch.k1);
     for (l, g) in lanes.iter().zip(st.iter_mut()) {

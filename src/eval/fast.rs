@@ -34,6 +34,9 @@ pub struct FastLanes<V: Simd> {
     hx: V,
     hy: V,
     cf: V,
+    /// The speed of the last step (where the lane is heading, for
+    /// `prefetch_tile`; 0 after a load: the first tile predicts no move).
+    v: V,
     h: [V; N_HID],
     /// tanh(h + theta) of the current state (recomputed on load).
     a: [V; N_HID],
@@ -43,6 +46,8 @@ pub struct FastLanes<V: Simd> {
     entity: [u32; MAX_L],
     key: [u32; MAX_L],
     w: Box<[V; N_GENES]>,
+    /// dt / tau of each hidden neuron (`robot::step::dt_tau`), once per load.
+    dt_tau: [V; N_HID],
 }
 
 /// Per-batch constants as vectors.
@@ -127,6 +132,48 @@ pub fn pow2_recip(d: f32) -> Option<f32> {
     (b >> 31 == 0 && b & 0x7f_ffff == 0 && (2..=252).contains(&exp)).then(|| 1.0 / d)
 }
 
+/// The cache lines a lane group will read of one tile (`FastLanes::
+/// prefetch_plan`), as indices into the tiled frames: for every lane, its
+/// concentration cell where it is, where its heading and last speed take it
+/// in half a tile and in a whole one (a robot moves up to v_max dt TILE =
+/// 1.6 m, three cells, in a tile: the cells it enters lie on other lines
+/// than the one it starts on), and the wind entries at the first position
+/// and the last (each node's tile is two lines: steps 0-3, then 4-7).
+/// [`step_groups`] issues a plan over the steps of the group before, a
+/// few lines per step: a group's ~150 misses issued at once would fill the
+/// core's miss buffers and stall it until memory answers. Addresses only:
+/// no result depends on what is fetched.
+pub struct PrefetchPlan {
+    /// `[slot][lane]`: slots 0-2 index `conc`, 3-8 `wind`.
+    idx: [u32; PrefetchPlan::LEN],
+    lanes: usize,
+}
+
+impl PrefetchPlan {
+    const CONC: usize = 3;
+    const SLOTS: usize = 9;
+    /// Entries (slots x lanes at most).
+    pub const LEN: usize = Self::SLOTS * MAX_L;
+
+    /// Issues entries `from..to` (of [`Self::LEN`], lane-major within a
+    /// slot; entries of lanes the group does not have are skipped).
+    #[inline(always)]
+    pub fn issue(&self, tf: &TiledFrames, from: usize, to: usize) {
+        for e in from..to.min(Self::LEN) {
+            let (slot, lane) = (e / MAX_L, e % MAX_L);
+            if lane >= self.lanes {
+                continue;
+            }
+            let i = self.idx[e];
+            if slot < Self::CONC {
+                super::simd::prefetch_t0(&tf.conc, i);
+            } else {
+                super::simd::prefetch_t0(&tf.wind, i);
+            }
+        }
+    }
+}
+
 /// `x / d`, as a multiplication by `inv` = 1 / d where that is exact.
 #[inline(always)]
 fn over<V: Simd>(x: V, d: V, inv: Option<V>) -> V {
@@ -154,9 +201,9 @@ fn u32s<F: Fn(usize) -> u32>(f: F) -> [u32; MAX_L] {
 
 impl<V: Simd> FastLanes<V> {
     /// Loads robots `states` (1 to `V::L`; missing lanes repeat the first, as
-    /// the twin does) with their genomes.
+    /// the twin does) with their genomes, for steps of `rs`.
     #[inline(always)]
-    pub fn load(states: &[RobotState], genomes: &[&[f32]]) -> Self {
+    pub fn load(rs: &RobotStatic, states: &[RobotState], genomes: &[&[f32]]) -> Self {
         assert!(!states.is_empty() && states.len() <= V::L && genomes.len() == states.len());
         let last = states.len() - 1;
         let st = |l: usize| &states[l.min(last)];
@@ -170,6 +217,7 @@ impl<V: Simd> FastLanes<V> {
             h[j] = V::load(&f32s(|l| st(l).h[j]));
         }
         let a = step::activations(&w, &h);
+        let dt_tau = step::dt_tau(&StepConsts::new(rs), &w);
         let mut n = [V::isplat(0); 4];
         for q in 0..4 {
             n[q] = V::iload(&u32s(|l| st(l).n[q]));
@@ -180,6 +228,7 @@ impl<V: Simd> FastLanes<V> {
             hx: V::load(&f32s(|l| st(l).hx)),
             hy: V::load(&f32s(|l| st(l).hy)),
             cf: V::load(&f32s(|l| st(l).cf)),
+            v: V::splat(0.0),
             h,
             a,
             c_sum: V::iload(&u32s(|l| st(l).c_sum)),
@@ -188,6 +237,7 @@ impl<V: Simd> FastLanes<V> {
             entity: u32s(|l| st(l).entity),
             key: u32s(|l| st(l).key),
             w,
+            dt_tau,
         }
     }
 
@@ -245,7 +295,7 @@ impl<V: Simd> FastLanes<V> {
         let cr = self.reading(c, tf, k, prefetch);
         let up = self.upwind(c, tf, k, prefetch);
         let s = self.inputs(c, cr, up);
-        let o = self.think(c, &s);
+        let o = self.think(&s);
         self.act(rs, c, src, &o, k);
     }
 
@@ -335,6 +385,7 @@ impl<V: Simd> FastLanes<V> {
         self.n[3] = V::iinc(self.n[3], V::and(q, o4));
         self.passed = V::ior1(self.passed, q);
         let (v, psi_dot) = step::motors(&c.step, o);
+        self.v = v;
         let [nx, ny, nhx, nhy] = step::kinematics(&c.step, [x, y, hx, hy], v, psi_dot);
         (self.x, self.y, self.hx, self.hy) = (nx, ny, nhx, nhy);
         let out = V::or(
@@ -371,41 +422,73 @@ impl<V: Simd> FastLanes<V> {
     }
 
     /// Asks the cache for what the lanes will read of the tile that starts
-    /// at frame `k` around their positions: the concentration of their cell
-    /// and of the cells above and below it (a robot crosses a row of cells
-    /// within a tile more often than eight columns), and both wind entries.
+    /// at frame `k`, all at once ([`PrefetchPlan`]).
     #[inline(always)]
     pub fn prefetch_tile(&self, c: &Consts<V>, tf: &TiledFrames, k: u32) {
-        let (x, y) = (self.x, self.y);
-        let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv)), c.nx1);
-        let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv)), c.ny1);
-        let at = V::imul(V::iadd(V::imul(cy, c.nx), cx), c.tile);
-        let row = V::imul(c.nx, c.tile);
-        let base = V::iadd(at, V::isplat(tf.conc_base(k)));
-        V::prefetch(&tf.conc, base);
-        // (indices past either end are ignored)
-        V::prefetch(&tf.conc, V::iadd(base, row));
-        V::prefetch(&tf.conc, V::isub_sat(base, row));
-        let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
-        let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
-        let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
-        let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
-        let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
-        let w = V::iadd(at, V::isplat(tf.wind_base(k)));
-        let half = V::isplat((TILE * WIND_ENTRY / 2) as u32);
-        let w1 = V::iadd(w, V::isplat(c.wrow as u32));
-        V::prefetch(&tf.wind, w);
-        V::prefetch(&tf.wind, V::iadd(w, half));
-        V::prefetch(&tf.wind, w1);
-        V::prefetch(&tf.wind, V::iadd(w1, half));
+        let p = self.prefetch_plan(c, tf, k);
+        p.issue(tf, 0, PrefetchPlan::LEN);
+    }
+
+    /// The lines the lanes will read of the tile that starts at frame `k`
+    /// along their paths ([`PrefetchPlan`]).
+    #[inline(always)]
+    pub fn prefetch_plan(&self, c: &Consts<V>, tf: &TiledFrames, k: u32) -> PrefetchPlan {
+        let mut plan = PrefetchPlan {
+            idx: [0; PrefetchPlan::LEN],
+            lanes: V::L,
+        };
+        let mut put = |slot: usize, v: V::I| {
+            let mut a = [0u32; MAX_L];
+            V::istore(v, &mut a);
+            for l in 0..V::L {
+                plan.idx[slot * MAX_L + l] = a[l];
+            }
+        };
+        let step = self.v * c.step.dt;
+        let half = V::splat(TILE as f32 / 2.0) * step;
+        let (dx, dy) = (self.hx * half, self.hy * half);
+        let (x1, y1) = (self.x + dx, self.y + dy);
+        let (x2, y2) = (x1 + dx, y1 + dy);
+        let cbase = V::isplat(tf.conc_base(k));
+        let pos = [(self.x, self.y), (x1, y1), (x2, y2)];
+        for p in 0..3 {
+            let (x, y) = pos[p];
+            let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv).max(c.zero)), c.nx1);
+            let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv).max(c.zero)), c.ny1);
+            let at = V::imul(V::iadd(V::imul(cy, c.nx), cx), c.tile);
+            put(p, V::iadd(at, cbase));
+        }
+        let wbase = V::isplat(tf.wind_base(k));
+        let hline = V::isplat((TILE * WIND_ENTRY / 2) as u32);
+        for (p, (x, y)) in [pos[0], pos[2]].into_iter().enumerate() {
+            let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
+            let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
+            let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
+            let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
+            let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
+            let w = V::iadd(at, wbase);
+            let w1 = V::iadd(w, V::isplat(c.wrow as u32));
+            // (the first half of a node's tile holds steps 0-3, the second
+            // 4-7; the second position needs only the second)
+            if p == 0 {
+                put(3, w);
+                put(4, w1);
+            }
+            put(5 + 2 * p, V::iadd(w, hline));
+            put(6 + 2 * p, V::iadd(w1, hline));
+        }
+        plan
     }
 
     /// Phase 2: the CTRNN step (`robot::step::think`), one vector per neuron.
     #[inline(always)]
-    pub fn think(&mut self, c: &Consts<V>, s: &[V; N_IN]) -> [V; N_OUT] {
-        step::think(&c.step, &self.w, &mut self.h, &mut self.a, s)
+    pub fn think(&mut self, s: &[V; N_IN]) -> [V; N_OUT] {
+        step::think_with(&self.dt_tau, &self.w, &mut self.h, &mut self.a, s)
     }
 }
+
+/// How many groups ahead [`step_groups`] asks for lines.
+const AHEAD: usize = 2;
 
 /// Advances `groups` (robots of one scenario, its frames tiled in `tf`,
 /// the source at `src`) by steps `k0..k1` in lockstep, step by step, so each
@@ -443,18 +526,30 @@ pub fn step_groups<V: Simd>(
     let mut k = k0;
     while k < k1 {
         let end = ((k as usize / TILE + 1) * TILE).min(k1 as usize) as u32;
-        if k == k0 && n > 0 {
-            groups[0].prefetch_tile(&c, tf, k);
+        if k == k0 {
+            for g in groups.iter().take(AHEAD) {
+                g.prefetch_tile(&c, tf, k);
+            }
         }
         for i in 0..n {
-            if i + 1 < n {
-                groups[i + 1].prefetch_tile(&c, tf, k);
-            } else if end < k1 {
-                groups[0].prefetch_tile(&c, tf, end);
-            }
+            // the lines of the group AHEAD groups on (of the next tile past
+            // the last group), a share at each step of this group's
+            let j = i + AHEAD;
+            let next = if j < n {
+                Some(groups[j].prefetch_plan(&c, tf, k))
+            } else if end < k1 && j - n < n {
+                Some(groups[j - n].prefetch_plan(&c, tf, end))
+            } else {
+                None
+            };
             let g = &mut groups[i];
-            for kk in k..end {
+            let steps = (end - k) as usize;
+            let per = PrefetchPlan::LEN.div_ceil(steps);
+            for (t, kk) in (k..end).enumerate() {
                 g.step(rs, &c, src, tf, kk, false);
+                if let Some(p) = &next {
+                    p.issue(tf, t * per, (t + 1) * per);
+                }
             }
         }
         k = end;

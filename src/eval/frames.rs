@@ -20,7 +20,7 @@
 
 use rayon::prelude::*;
 
-use crate::plume::scenario::huge_filled;
+use crate::plume::scenario::LineAligned;
 use crate::plume::Scenario;
 
 /// Frames per tile.
@@ -35,10 +35,12 @@ pub const WIND_ENTRY: usize = 4;
 /// One scenario's frames in tiles (see the module docs).
 pub struct TiledFrames {
     /// `[tile][cell][t]`: the u8 concentration of cell `cell` at frame
-    /// `tile * TILE + t`, then [`PAD`] zeros.
-    pub conc: Vec<u8>,
-    /// `[tile][node][t][WIND_ENTRY]`.
-    pub wind: Vec<f32>,
+    /// `tile * TILE + t`, then [`PAD`] zeros (from a line start: a cell's
+    /// tile never straddles two lines).
+    pub conc: LineAligned<u8>,
+    /// `[tile][node][t][WIND_ENTRY]` (from a line start: a node's tile is
+    /// two lines, steps 0-3 and 4-7).
+    pub wind: LineAligned<f32>,
     pub cells: usize,
     pub nodes: usize,
     /// Wind nodes per row.
@@ -55,7 +57,7 @@ impl TiledFrames {
         let frames = s.info.frames as usize;
         let tiles = frames.div_ceil(TILE);
         // (and PAD bytes more, so every value can be read as 4 bytes)
-        let mut conc = huge_filled(tiles * cells * TILE + PAD, 0u8);
+        let mut conc = LineAligned::filled(tiles * cells * TILE + PAD, 0u8);
         // (written in order, reading the tile's frames side by side)
         conc[..tiles * cells * TILE]
             .par_chunks_mut(cells * TILE)
@@ -69,7 +71,7 @@ impl TiledFrames {
                     }
                 }
             });
-        let mut wind = huge_filled(tiles * nodes * TILE * WIND_ENTRY, 0f32);
+        let mut wind = LineAligned::filled(tiles * nodes * TILE * WIND_ENTRY, 0f32);
         wind.par_chunks_mut(nodes * TILE * WIND_ENTRY)
             .enumerate()
             .for_each(|(tile, out)| {

@@ -165,6 +165,12 @@ impl Real for Portable {
             o.0[l]
         }))
     }
+    /// `max` then `min` (as WGSL's `clamp`): the scalar `f32::clamp`'s
+    /// value for every non-NaN lane, in two operations instead of four.
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        self.max(lo).min(hi)
+    }
     #[inline(always)]
     fn lt(self, o: Self) -> PMask {
         PMask(lanes!(|l| self.0[l] < o.0[l]))
@@ -566,6 +572,13 @@ mod avx2 {
         #[inline(always)]
         fn min(self, o: Self) -> Self {
             Avx2(unsafe { _mm256_min_ps(self.0, o.0) })
+        }
+        /// `max` then `min` (as WGSL's `clamp`): the scalar `f32::clamp`'s
+        /// value for every non-NaN lane, in two instructions instead of
+        /// four (two compares, two blends).
+        #[inline(always)]
+        fn clamp(self, lo: Self, hi: Self) -> Self {
+            self.max(lo).min(hi)
         }
         #[inline(always)]
         fn lt(self, o: Self) -> __m256 {

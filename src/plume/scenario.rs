@@ -242,6 +242,50 @@ pub fn huge_filled<T: Clone>(n: usize, x: T) -> Vec<T> {
     v
 }
 
+/// A [`huge_filled`] buffer whose first value starts a cache line (64
+/// bytes): the allocator's large blocks start 16 bytes past a page, so a
+/// tiled scenario's 128-byte wind entries of a node would straddle three
+/// lines instead of two, and the lines the fast path asks the cache for in
+/// advance (`eval::fast::PrefetchPlan`) would miss the third. Derefs to the
+/// `n` values.
+pub struct LineAligned<T> {
+    buf: Vec<T>,
+    lead: usize,
+    len: usize,
+}
+
+/// Bytes per cache line.
+pub const LINE: usize = 64;
+
+impl<T: Clone> LineAligned<T> {
+    /// `n` copies of `x`, the first at a line start.
+    pub fn filled(n: usize, x: T) -> Self {
+        let size = std::mem::size_of::<T>().max(1);
+        assert!(LINE.is_multiple_of(size), "values that tile a line");
+        let spare = LINE / size;
+        let buf = huge_filled(n + spare, x);
+        let lead = (buf.as_ptr() as usize).next_multiple_of(LINE) - buf.as_ptr() as usize;
+        // (an allocation is aligned to T, so the gap is whole values)
+        let lead = lead / size;
+        LineAligned { buf, lead, len: n }
+    }
+}
+
+impl<T> std::ops::Deref for LineAligned<T> {
+    type Target = [T];
+    #[inline(always)]
+    fn deref(&self) -> &[T] {
+        &self.buf[self.lead..self.lead + self.len]
+    }
+}
+
+impl<T> std::ops::DerefMut for LineAligned<T> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [T] {
+        &mut self.buf[self.lead..self.lead + self.len]
+    }
+}
+
 impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;

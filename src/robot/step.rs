@@ -90,6 +90,29 @@ pub fn think<R: Real>(
     a: &mut [R; N_HID],
     s: &[R; N_IN],
 ) -> [R; N_OUT] {
+    think_with(&dt_tau(k, w), w, h, a, s)
+}
+
+/// dt / tau_i = dt * (1 / tau_i) of every hidden neuron (the factor of its
+/// Euler step; the same value at every step, so a caller may keep it).
+#[inline(always)]
+pub fn dt_tau<R: Real>(k: &StepConsts<R>, w: &[R; N_GENES]) -> [R; N_HID] {
+    let mut d = [k.dt; N_HID];
+    for i in 0..N_HID {
+        d[i] = k.dt * w[INV_TAU + i];
+    }
+    d
+}
+
+/// [`think`] with its factors dt / tau (`dt_tau`) given.
+#[inline(always)]
+pub fn think_with<R: Real>(
+    dt_tau: &[R; N_HID],
+    w: &[R; N_GENES],
+    h: &mut [R; N_HID],
+    a: &mut [R; N_HID],
+    s: &[R; N_IN],
+) -> [R; N_OUT] {
     // NB neurons at a time, each neuron's sum in the order of the kernel's
     // (-h, then W_hh a over j, then W_in s over k): the same bits as summing
     // all neurons together. In vectors, N_HID accumulators do not fit the
@@ -118,7 +141,7 @@ pub fn think<R: Real>(
         // every sum reads the activations of the state before the step)
         for b in 0..NB {
             let i = i0 + b;
-            h[i] = h[i] + (k.dt * w[INV_TAU + i]) * acc[b];
+            h[i] = h[i] + dt_tau[i] * acc[b];
         }
     }
     for i in 0..N_HID {
