@@ -303,7 +303,7 @@ fast_part!(fast_inputs, |fx, lanes, c| {
     first(acc)
 });
 
-fast_part!(fast_ctrnn, |fx, lanes, c| {
+fast_part!(fast_ctrnn, |fx, lanes, _c| {
     let mut acc = Fast::splat(0.0);
     for k in WARM..WARM + STEPS {
         let s = [Fast::splat((k % 5) as f32 * 0.1); N_IN];
