@@ -134,11 +134,12 @@ pub fn pow2_recip(d: f32) -> Option<f32> {
 
 /// The cache lines a lane group will read of one tile (`FastLanes::
 /// prefetch_plan`), as indices into the tiled frames: for every lane, its
-/// concentration cell where it is, where its heading and last speed take it
-/// in half a tile and in a whole one (a robot moves up to v_max dt TILE =
-/// 1.6 m, three cells, in a tile: the cells it enters lie on other lines
-/// than the one it starts on), and the wind entries at the first position
-/// and the last (each node's tile is two lines: steps 0-3, then 4-7).
+/// concentration cell where it is and where its heading and last speed
+/// take it after each quarter of the tile (a robot moves up to v_max dt
+/// TILE = 1.6 m, three cells, in a tile: the cells it enters lie on other
+/// lines than the one it starts on), and the wind entries at the first
+/// position and the last (each node's tile is two lines: steps 0-3, then
+/// 4-7).
 /// [`step_groups`] issues a plan over the steps of the group before, a
 /// few lines per step: a group's ~150 misses issued at once would fill the
 /// core's miss buffers and stall it until memory answers. Addresses only:
@@ -150,8 +151,8 @@ pub struct PrefetchPlan {
 }
 
 impl PrefetchPlan {
-    const CONC: usize = 3;
-    const SLOTS: usize = 9;
+    const CONC: usize = 5;
+    const SLOTS: usize = 11;
     /// Entries (slots x lanes at most).
     pub const LEN: usize = Self::SLOTS * MAX_L;
 
@@ -318,7 +319,7 @@ impl<V: Simd> FastLanes<V> {
         // the sizes)
         let raw = V::iselect(
             inside,
-            unsafe { V::gather_u8_wide(&tf.conc, idx) },
+            unsafe { V::gather_u8_word(&tf.conc, idx) },
             V::isplat(0),
         );
         if prefetch {
@@ -444,14 +445,16 @@ impl<V: Simd> FastLanes<V> {
                 plan.idx[slot * MAX_L + l] = a[l];
             }
         };
+        // positions every quarter of the tile along the heading
         let step = self.v * c.step.dt;
-        let half = V::splat(TILE as f32 / 2.0) * step;
-        let (dx, dy) = (self.hx * half, self.hy * half);
-        let (x1, y1) = (self.x + dx, self.y + dy);
-        let (x2, y2) = (x1 + dx, y1 + dy);
+        let quarter = V::splat(TILE as f32 / 4.0) * step;
+        let (dx, dy) = (self.hx * quarter, self.hy * quarter);
+        let mut pos = [(self.x, self.y); 5];
+        for p in 1..5 {
+            pos[p] = (pos[p - 1].0 + dx, pos[p - 1].1 + dy);
+        }
         let cbase = V::isplat(tf.conc_base(k));
-        let pos = [(self.x, self.y), (x1, y1), (x2, y2)];
-        for p in 0..3 {
+        for p in 0..5 {
             let (x, y) = pos[p];
             let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv).max(c.zero)), c.nx1);
             let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv).max(c.zero)), c.ny1);
@@ -460,7 +463,7 @@ impl<V: Simd> FastLanes<V> {
         }
         let wbase = V::isplat(tf.wind_base(k));
         let hline = V::isplat((TILE * WIND_ENTRY / 2) as u32);
-        for (p, (x, y)) in [pos[0], pos[2]].into_iter().enumerate() {
+        for (p, (x, y)) in [pos[0], pos[4]].into_iter().enumerate() {
             let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
             let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
             let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
@@ -471,11 +474,11 @@ impl<V: Simd> FastLanes<V> {
             // (the first half of a node's tile holds steps 0-3, the second
             // 4-7; the second position needs only the second)
             if p == 0 {
-                put(3, w);
-                put(4, w1);
+                put(5, w);
+                put(6, w1);
             }
-            put(5 + 2 * p, V::iadd(w, hline));
-            put(6 + 2 * p, V::iadd(w1, hline));
+            put(7 + 2 * p, V::iadd(w, hline));
+            put(8 + 2 * p, V::iadd(w1, hline));
         }
         plan
     }
@@ -553,5 +556,118 @@ pub fn step_groups<V: Simd>(
             }
         }
         k = end;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Preset, PresetKind};
+    use crate::ctrnn::random_genomes;
+    use crate::eval::simd::{Pair, Portable};
+    use crate::eval::{EvalSetup, RunPlan, StartMode};
+    use crate::plume::{self, PlumeModel};
+    use std::collections::HashSet;
+
+    type V = Pair<Portable>;
+
+    /// The prefetch plan of a group covers most of the cache lines the
+    /// group then reads in the tile (1024 random robots of a low-turbulence
+    /// scenario over 20 tiles after 200 warm-up steps; measured: 90% of the
+    /// concentration lines, 95% of the wind lines; with three positions
+    /// instead of five, 83% of the concentration lines).
+    #[test]
+    fn prefetch_plans_cover_the_lines_read() {
+        let mut p = Preset::builtin(PresetKind::Low).unwrap();
+        p.plume.frames = 400;
+        p.robot.steps = 400;
+        let scen = plume::cpu::generate(&PlumeModel::new(&p, p.train_seeds[0]), |_| {});
+        let setup = EvalSetup::new(&p, vec![scen.clone()]).unwrap();
+        let n = 64 * V::L;
+        let genomes = random_genomes(n, 3);
+        let plan = RunPlan::build(5, n as u32, &[0], 1, StartMode::Random, &setup.robot);
+        let states = setup.initial_states(&plan);
+        let rs = setup.robot_static();
+        let tf = TiledFrames::new(&scen);
+        let c = Consts::<V>::new(&rs);
+        let mut groups: Vec<FastLanes<V>> = states
+            .chunks(V::L)
+            .map(|s| {
+                let g: Vec<&[f32]> = s
+                    .iter()
+                    .map(|s| genomes[s.genome as usize].genes())
+                    .collect();
+                FastLanes::load(&rs, s, &g)
+            })
+            .collect();
+        let src = scen.info.source;
+        for k in 0..200 {
+            for g in groups.iter_mut() {
+                g.step(&rs, &c, src, &tf, k, false);
+            }
+        }
+        let cline = |i: u32| (&tf.conc[i as usize] as *const u8 as usize) / 64;
+        let wline = |i: u32| (&tf.wind[i as usize] as *const f32 as usize) / 64;
+        let (mut read, mut covered) = ([0usize; 2], [0usize; 2]);
+        for tile in 25..45u32 {
+            let k = tile * TILE as u32;
+            for g in groups.iter_mut() {
+                let pl = g.prefetch_plan(&c, &tf, k);
+                let mut planned = [HashSet::new(), HashSet::new()];
+                for e in 0..PrefetchPlan::LEN {
+                    let (slot, lane) = (e / MAX_L, e % MAX_L);
+                    if lane < V::L {
+                        if slot < PrefetchPlan::CONC {
+                            planned[0].insert(cline(pl.idx[e]));
+                        } else {
+                            planned[1].insert(wline(pl.idx[e]));
+                        }
+                    }
+                }
+                let mut seen = [HashSet::new(), HashSet::new()];
+                for kk in k..k + TILE as u32 {
+                    let (mut xs, mut ys) = ([0f32; MAX_L], [0f32; MAX_L]);
+                    g.x.store(&mut xs);
+                    g.y.store(&mut ys);
+                    for l in 0..V::L {
+                        let (x, y) = (xs[l], ys[l]);
+                        // the reads of `reading` and `upwind`
+                        if x >= 0.0 && y >= 0.0 && x < rs.area && y < rs.area {
+                            let cx = ((x / rs.cell) as u32).min(rs.nx - 1);
+                            let cy = ((y / rs.cell) as u32).min(rs.ny - 1);
+                            seen[0]
+                                .insert(cline(tf.conc_base(kk) + (cy * rs.nx + cx) * TILE as u32));
+                        }
+                        let gx = ((x - rs.wx0) / rs.wdx).clamp(0.0, (rs.wnx - 1) as f32);
+                        let gy = ((y - rs.wy0) / rs.wdx).clamp(0.0, (rs.wny - 1) as f32);
+                        let i0 = (gx.floor() as u32).min(rs.wnx - 2);
+                        let j0 = (gy.floor() as u32).min(rs.wny - 2);
+                        let off =
+                            tf.wind_base(kk) + (j0 * rs.wnx + i0) * (TILE * WIND_ENTRY) as u32;
+                        for o in [off, off + c.wrow as u32] {
+                            seen[1].insert(wline(o));
+                            seen[1].insert(wline(o + 3));
+                        }
+                    }
+                    g.step(&rs, &c, src, &tf, kk, false);
+                }
+                for m in 0..2 {
+                    read[m] += seen[m].len();
+                    covered[m] += seen[m].intersection(&planned[m]).count();
+                }
+            }
+        }
+        let share = |m: usize| covered[m] as f64 / read[m] as f64;
+        eprintln!(
+            "lines read in a tile that its plan holds: concentration {:.3} of {}, wind {:.3} of {}",
+            share(0),
+            read[0],
+            share(1),
+            read[1]
+        );
+        assert!(
+            share(0) >= 0.85 && share(1) >= 0.9,
+            "plans cover too few lines"
+        );
     }
 }

@@ -65,11 +65,14 @@ pub trait Simd: Real {
     fn from_u32(i: Self::I) -> Self;
     /// `base[idx[l]] as u32` per lane (indices in bounds: checked).
     fn gather_u8(base: &[u8], idx: Self::I) -> Self::I;
-    /// `base[idx[l]] as u32` per lane, reading 4 bytes at each index.
+    /// `base[idx[l]] as u32` per lane, reading the 4-byte word of `base`
+    /// that holds it (the word at `idx & !3`: in a line-aligned buffer it
+    /// never straddles two cache lines, as 4 bytes at `idx` would when
+    /// `idx` is one of the last 3 of a line).
     ///
     /// # Safety
     /// `idx[l] + 4 <= base.len()` for every lane (not checked on AVX2).
-    unsafe fn gather_u8_wide(base: &[u8], idx: Self::I) -> Self::I;
+    unsafe fn gather_u8_word(base: &[u8], idx: Self::I) -> Self::I;
     /// Hints the cache to fetch `base[idx[l]]` of every lane (no effect on
     /// results; indices past the end are ignored).
     fn prefetch<T>(base: &[T], idx: Self::I);
@@ -282,7 +285,7 @@ impl Simd for Portable {
         lanes!(|l| base[idx[l] as usize] as u32)
     }
     #[inline(always)]
-    unsafe fn gather_u8_wide(base: &[u8], idx: [u32; L]) -> [u32; L] {
+    unsafe fn gather_u8_word(base: &[u8], idx: [u32; L]) -> [u32; L] {
         Self::gather_u8(base, idx)
     }
     #[inline(always)]
@@ -468,12 +471,12 @@ impl<V: Simd> Simd for Pair<V> {
         (V::gather_u8(base, idx.0), V::gather_u8(base, idx.1))
     }
     #[inline(always)]
-    unsafe fn gather_u8_wide(base: &[u8], idx: Self::I) -> Self::I {
+    unsafe fn gather_u8_word(base: &[u8], idx: Self::I) -> Self::I {
         // SAFETY: the caller's guarantee covers both halves.
         unsafe {
             (
-                V::gather_u8_wide(base, idx.0),
-                V::gather_u8_wide(base, idx.1),
+                V::gather_u8_word(base, idx.0),
+                V::gather_u8_word(base, idx.1),
             )
         }
     }
@@ -715,11 +718,15 @@ mod avx2 {
             Self::iload(&v)
         }
         #[inline(always)]
-        unsafe fn gather_u8_wide(base: &[u8], idx: __m256i) -> __m256i {
-            // SAFETY: the caller guarantees 4 bytes at every index.
+        unsafe fn gather_u8_word(base: &[u8], idx: __m256i) -> __m256i {
+            // SAFETY: the caller guarantees 4 bytes at every index, so the
+            // word at idx & !3 (at or before it) is inside `base` too.
             unsafe {
-                let w = _mm256_i32gather_epi32::<1>(base.as_ptr() as *const i32, idx);
-                _mm256_and_si256(w, _mm256_set1_epi32(0xff))
+                let word = _mm256_and_si256(idx, _mm256_set1_epi32(!3));
+                // the byte's bit offset in the (little-endian) word
+                let shift = _mm256_slli_epi32::<3>(_mm256_and_si256(idx, _mm256_set1_epi32(3)));
+                let w = _mm256_i32gather_epi32::<1>(base.as_ptr() as *const i32, word);
+                _mm256_and_si256(_mm256_srlv_epi32(w, shift), _mm256_set1_epi32(0xff))
             }
         }
         #[inline(always)]
