@@ -33,7 +33,8 @@ use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Series, PALETTE};
-use crate::strategies::{run_one, Controller, CtrnnController, Env, Replace, ReplaceOn, Step};
+use crate::strategies::ctrnn::replay_shadows;
+use crate::strategies::{run_one, CtrnnController, Env, Replace, Step};
 
 /// The durations tried by default (s).
 pub const DURATIONS_S: [f32; 10] = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 10.0, 20.0];
@@ -158,32 +159,17 @@ fn onsets(steps: &[Step], test: PaperTest, radius: f32, pos: bool, o: &IntervalO
         .collect()
 }
 
-/// One onset's result: flipped, peak change away from the source state.
-#[allow(clippy::too_many_arguments)]
-fn one(
-    setup: &EvalSetup,
-    genome: &Genome,
-    spec: &RunSpec,
-    test: PaperTest,
-    t0: f32,
-    d: f32,
-    pos: bool,
-    after: f32,
-) -> (bool, f64) {
-    let dt = setup.robot.dt;
-    let end = ((t0 + d + after) / dt).ceil() as u32 + 1;
-    let mut short = setup.clone();
-    short.robot.steps = end.min(setup.robot.steps);
-    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
-    let mut c: Box<dyn Controller> = Box::new(
-        CtrnnController::new(genome, rs, cf).replacing(window(test, t0, t0 + d), ReplaceOn::Shadow),
-    );
-    let (_, steps) = run_one(&short, spec, c.as_mut(), &Env::standard(), true);
+/// One onset's result from the copy's scored o4 (`copy`, steps from 0) on
+/// the normal run `steps`: flipped, peak change away from the source state.
+fn effect(steps: &[Step], copy: &[f32], t0: f32, d: f32, pos: bool, after: f32) -> (bool, f64) {
     let mut flipped = false;
     let mut peak = f64::NEG_INFINITY;
-    for s in steps.iter().filter(|s| s.t >= t0 && s.t < t0 + d + after) {
+    for (s, &c) in steps.iter().zip(copy) {
+        if !(s.t >= t0 && s.t < t0 + d + after) {
+            continue;
+        }
         let normal = s.o.expect("a CTRNN")[3] as f64;
-        let copy = s.o4_scored.expect("a CTRNN") as f64;
+        let copy = c as f64;
         let away = if pos { normal - copy } else { copy - normal };
         peak = peak.max(away);
         if (normal >= 0.0) == pos && (copy >= 0.0) != pos {
@@ -193,10 +179,14 @@ fn one(
     (flipped, if peak.is_finite() { peak } else { 0.0 })
 }
 
-/// The interval tests on `specs` (a sample of runs).
+/// The interval tests on `specs` (a sample of runs). Each replacement is a
+/// shadow copy of the network, so the robot's run is the normal one: the
+/// copies of a run are replayed on its record (`replay_shadows`, the same
+/// bits as running each onset and duration again with a shadow controller).
 pub fn sample(setup: &EvalSetup, genome: &Genome, specs: &[RunSpec], o: &IntervalOpts) -> Sample {
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
     let radius = setup.robot.near_radius;
+    let dt = setup.robot.dt;
     let normal: Vec<Vec<Step>> = specs
         .par_iter()
         .map(|spec| {
@@ -204,49 +194,52 @@ pub fn sample(setup: &EvalSetup, genome: &Genome, specs: &[RunSpec], o: &Interva
             run_one(setup, spec, &mut c, &Env::standard(), true).1
         })
         .collect();
-    // (run, test index, onset time, source state)
-    let mut tasks = Vec::new();
+    // per run: (test index, onset time, source state)
+    let mut tasks: Vec<Vec<(usize, f32, bool)>> = vec![Vec::new(); normal.len()];
     let mut with_onsets = 0;
     for (r, steps) in normal.iter().enumerate() {
         let pos = source_state_is_nonnegative(steps, radius);
-        let mut any = false;
         for (ti, &test) in o.tests.iter().enumerate() {
             for k in onsets(steps, test, radius, pos, o) {
-                tasks.push((r, ti, steps[k].t, pos));
-                any = true;
+                tasks[r].push((ti, steps[k].t, pos));
             }
         }
-        with_onsets += any as usize;
+        with_onsets += !tasks[r].is_empty() as usize;
     }
-    let jobs: Vec<(usize, usize, f32, bool, usize)> = tasks
-        .iter()
-        .flat_map(|&(r, ti, t0, pos)| (0..o.durations_s.len()).map(move |di| (r, ti, t0, pos, di)))
-        .collect();
-    let res: Vec<(bool, f64)> = jobs
+    // (run, test index, duration index, result) of every onset and duration
+    let res: Vec<Vec<(usize, usize, (bool, f64))>> = normal
         .par_iter()
-        .map(|&(r, ti, t0, pos, di)| {
-            one(
-                setup,
-                genome,
-                &specs[r],
-                o.tests[ti],
-                t0,
-                o.durations_s[di],
-                pos,
-                o.after_s,
-            )
+        .zip(&tasks)
+        .map(|(steps, ts)| {
+            let mut jobs = Vec::new();
+            let mut keys = Vec::new();
+            for &(ti, t0, pos) in ts {
+                for (di, &d) in o.durations_s.iter().enumerate() {
+                    // (steps up to the end of the watch)
+                    let end = ((t0 + d + o.after_s) / dt).ceil() as usize + 1;
+                    jobs.push((window(o.tests[ti], t0, t0 + d), end));
+                    keys.push((ti, di, t0, d, pos));
+                }
+            }
+            let copies = replay_shadows(genome, rs, cf, steps, &jobs);
+            keys.iter()
+                .zip(&copies)
+                .map(|(&(ti, di, t0, d, pos), copy)| {
+                    (ti, di, effect(steps, copy, t0, d, pos, o.after_s))
+                })
+                .collect()
         })
         .collect();
+    let res: Vec<(usize, usize, (bool, f64))> = res.into_iter().flatten().collect();
     let mut cells = Vec::new();
     let mut shortest = Vec::new();
     for (ti, test) in o.tests.iter().enumerate() {
         let mut fr = Vec::new();
         for (di, &d) in o.durations_s.iter().enumerate() {
-            let mine: Vec<&(bool, f64)> = jobs
+            let mine: Vec<&(bool, f64)> = res
                 .iter()
-                .zip(&res)
-                .filter(|(j, _)| j.1 == ti && j.4 == di)
-                .map(|(_, r)| r)
+                .filter(|j| j.0 == ti && j.1 == di)
+                .map(|j| &j.2)
                 .collect();
             let n = mine.len();
             let f = (n > 0).then(|| mine.iter().filter(|r| r.0).count() as f64 / n as f64);

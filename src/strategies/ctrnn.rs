@@ -10,6 +10,7 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::controller::{Act, Controller, Internals, Obs};
+use super::runner::Step;
 use crate::ctrnn::{Genome, N_GENES, N_HID, N_IN, N_OUT};
 use crate::robot::step::{self, StepConsts};
 use crate::robot::RobotStatic;
@@ -187,6 +188,65 @@ impl CtrnnController {
         }
         out
     }
+}
+
+/// Shadow copies of the plain network replayed on a recorded run of it
+/// (`steps`: the record of a `CtrnnController` without replacement, as
+/// `run_one` writes it; `rs`, `cf_init` of that run): copy j sees the
+/// inputs replaced by `jobs[j].0`, like the shadow of
+/// `replacing(jobs[j].0, ReplaceOn::Shadow)`, and its scored o4 at steps
+/// `0..jobs[j].1` (clipped to the record) is returned. Bit for bit what
+/// that controller scores in the same run (tested), at a fraction of the
+/// cost: the robot drives on the plain network, so its path, readings and
+/// inputs are the record's and the world is not run again; a copy is the
+/// plain network itself until the first step whose replaced inputs differ
+/// (in any bit) from the plain ones, where it is forked off.
+pub fn replay_shadows(
+    genome: &Genome,
+    rs: RobotStatic,
+    cf_init: f32,
+    steps: &[Step],
+    jobs: &[(Replace, usize)],
+) -> Vec<Vec<f32>> {
+    let mut c = CtrnnController::new(genome, rs, cf_init);
+    let dt = rs.dt;
+    // the plain inputs of every step (what `Replace::Delayed` reads)
+    c.history = steps
+        .iter()
+        .map(|s| s.s.expect("a record of a CTRNN run"))
+        .collect();
+    let k = c.k;
+    let end = jobs.iter().map(|j| j.1.min(steps.len())).max().unwrap_or(0);
+    let mut out: Vec<Vec<f32>> = jobs
+        .iter()
+        .map(|j| Vec::with_capacity(j.1.min(steps.len())))
+        .collect();
+    let mut forks: Vec<Option<Network>> = vec![None; jobs.len()];
+    let bits = |v: &[f32; N_IN]| v.map(f32::to_bits);
+    for (i, st) in steps.iter().enumerate().take(end) {
+        let s = c.history[i];
+        for (j, (r, to)) in jobs.iter().enumerate() {
+            if i >= *to {
+                continue;
+            }
+            let s2 = c.replaced(r, s, st.c, i, st.t, dt);
+            if forks[j].is_none() && bits(&s2) != bits(&s) {
+                forks[j] = Some(c.net.clone());
+            }
+            let o4 = match forks[j].as_mut() {
+                Some(n) => n.think(&k, &s2)[3],
+                None => st.o.expect("a record of a CTRNN run")[3],
+            };
+            out[j].push(o4);
+        }
+        let o = c.net.think(&k, &s);
+        debug_assert_eq!(
+            Some(o.map(f32::to_bits)),
+            st.o.map(|v| v.map(f32::to_bits)),
+            "the record of another network"
+        );
+    }
+    out
 }
 
 impl Controller for CtrnnController {

@@ -523,3 +523,77 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
         "the driving network must move the robot"
     );
 }
+
+/// Shadow copies replayed on a plain run's record (`replay_shadows`, what
+/// the interval replacements use) score, bit for bit, the o4 of shadow
+/// controllers run through the world again, for every kind of replacement
+/// and windows that start, stop or never act within the run.
+#[test]
+fn replayed_shadows_equal_shadow_controllers() {
+    use gpuevo::strategies::ctrnn::replay_shadows;
+    use gpuevo::strategies::{run_one, Replace};
+    let mut p = Preset::builtin(PresetKind::Low).unwrap();
+    p.plume.frames = 400;
+    p.robot.steps = 400;
+    let [sx, sy] = p.plume.source;
+    p.robot.plume_box = [sx - 4.0, sx + 4.0, sy - 4.0, sy + 4.0];
+    let s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
+    let setup = EvalSetup::new(&p, vec![s]).unwrap();
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let plan = RunPlan::round_robin(4, 0, 1, &[0], 3, StartMode::Plume, &setup.robot);
+    let win = |inner: Replace, from_s: f32, to_s: f32| Replace::Window {
+        inner: Box::new(inner),
+        from_s,
+        to_s,
+    };
+    let kinds = [
+        Replace::Const {
+            input: 1,
+            value: -1.0,
+        },
+        Replace::Const {
+            input: 0,
+            value: 2.5,
+        },
+        Replace::CfZero,
+        Replace::Delayed {
+            inputs: vec![2, 3],
+            after_s: 0.0,
+            lag_s: 20.0,
+        },
+    ];
+    let mut jobs = Vec::new();
+    for k in &kinds {
+        jobs.push((k.clone(), 400));
+        jobs.push((win(k.clone(), 60.0, 61.5), 150));
+        jobs.push((win(k.clone(), 120.5, 140.0), 400));
+        jobs.push((win(k.clone(), 500.0, 510.0), 400));
+    }
+    let mut differ = 0;
+    for g in &random_genomes(3, 41) {
+        for spec in &plan.runs {
+            let mut plain = CtrnnController::new(g, rs, cf);
+            let rec = run_one(&setup, spec, &mut plain, &Env::standard(), true).1;
+            let replayed = replay_shadows(g, rs, cf, &rec, &jobs);
+            for ((r, to), copy) in jobs.iter().zip(&replayed) {
+                let mut c = CtrnnController::new(g, rs, cf).replacing(r.clone(), ReplaceOn::Shadow);
+                let run = run_one(&setup, spec, &mut c, &Env::standard(), true).1;
+                let want: Vec<u32> = run
+                    .iter()
+                    .take(*to)
+                    .map(|s| s.o4_scored.unwrap().to_bits())
+                    .collect();
+                let got: Vec<u32> = copy.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(got, want, "{r:?} up to step {to}");
+                differ += (run
+                    .iter()
+                    .zip(&rec)
+                    .any(|(a, b)| a.o4_scored != b.o4_scored)) as usize;
+            }
+        }
+    }
+    assert!(
+        differ > 0,
+        "no replacement changed an o4: the test would prove nothing"
+    );
+}
