@@ -159,6 +159,9 @@ fn onsets(steps: &[Step], test: PaperTest, radius: f32, pos: bool, o: &IntervalO
         .collect()
 }
 
+/// (test index, duration index, (flipped, peak change)) of one onset.
+type Effect = (usize, usize, (bool, f64));
+
 /// One onset's result from the copy's scored o4 (`copy`, steps from 0) on
 /// the normal run `steps`: flipped, peak change away from the source state.
 fn effect(steps: &[Step], copy: &[f32], t0: f32, d: f32, pos: bool, after: f32) -> (bool, f64) {
@@ -207,7 +210,7 @@ pub fn sample(setup: &EvalSetup, genome: &Genome, specs: &[RunSpec], o: &Interva
         with_onsets += !tasks[r].is_empty() as usize;
     }
     // (run, test index, duration index, result) of every onset and duration
-    let res: Vec<Vec<(usize, usize, (bool, f64))>> = normal
+    let res: Vec<Vec<Effect>> = normal
         .par_iter()
         .zip(&tasks)
         .map(|(steps, ts)| {
@@ -230,7 +233,7 @@ pub fn sample(setup: &EvalSetup, genome: &Genome, specs: &[RunSpec], o: &Interva
                 .collect()
         })
         .collect();
-    let res: Vec<(usize, usize, (bool, f64))> = res.into_iter().flatten().collect();
+    let res: Vec<Effect> = res.into_iter().flatten().collect();
     let mut cells = Vec::new();
     let mut shortest = Vec::new();
     for (ti, test) in o.tests.iter().enumerate() {
