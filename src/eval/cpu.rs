@@ -24,9 +24,9 @@ pub const LANES: usize = 2 * super::simd::L;
 
 pub struct CpuEvaluator {
     setup: EvalSetup,
-    /// The scenarios' frames tiled for the fast path (`eval::frames`),
-    /// made on the first evaluation.
-    tiled: std::sync::OnceLock<Vec<TiledFrames>>,
+    /// The scenarios' frames tiled for the fast path (`eval::frames`,
+    /// `EvalSetup::tiled`), made on the first evaluation.
+    tiled: std::sync::OnceLock<std::sync::Arc<Vec<TiledFrames>>>,
 }
 
 impl CpuEvaluator {
@@ -45,13 +45,7 @@ impl CpuEvaluator {
 
     /// The tiled frames of every scenario.
     pub fn tiled(&self) -> &[TiledFrames] {
-        self.tiled.get_or_init(|| {
-            self.setup
-                .scenarios
-                .par_iter()
-                .map(TiledFrames::new)
-                .collect()
-        })
+        self.tiled.get_or_init(|| self.setup.tiled())
     }
 
     /// Advances `states` (robots of `plan`, in plan order) by steps `k0..k1`.
@@ -64,64 +58,90 @@ impl CpuEvaluator {
         k1: u32,
     ) {
         let rs = self.setup.robot_static();
-        // robots of one scenario, in lane groups, in blocks of up to
-        // BLOCK_GROUPS groups that advance in lockstep, step by step, so each
-        // step's frame is read by every group of the block while it is in
-        // cache; as many blocks as keep every thread busy to the end
-        let (order, ranges) = plan.by_scenario();
-        let mut groups: Vec<&[usize]> = Vec::new();
-        let mut per_scenario = Vec::with_capacity(ranges.len());
-        for &(_, start, count) in &ranges {
-            let g0 = groups.len();
-            groups.extend(order[start..start + count].chunks(LANES));
-            per_scenario.push(g0..groups.len());
-        }
-        let counts: Vec<usize> = per_scenario.iter().map(|r| r.len()).collect();
-        let splits = block_counts(&counts, rayon::current_num_threads());
-        let mut blocks: Vec<std::ops::Range<usize>> = Vec::new();
-        for (r, k) in per_scenario.iter().zip(splits) {
-            // k blocks of near-equal size
-            let (n, k) = (r.len(), k.max(1));
-            for b in 0..k {
-                let (a, e) = (r.start + b * n / k, r.start + (b + 1) * n / k);
-                if a < e {
-                    blocks.push(a..e);
-                }
+        advance(
+            &self.setup,
+            self.tiled(),
+            &rs,
+            genomes,
+            plan,
+            states,
+            k0,
+            k1,
+        );
+    }
+}
+
+/// [`CpuEvaluator::advance`] with the frames `tiled` of `setup`'s scenarios
+/// and the batch constants `rs` (the setup's, or with another border: the
+/// runner's infinite world).
+#[allow(clippy::too_many_arguments)]
+pub fn advance(
+    setup: &EvalSetup,
+    tiled: &[TiledFrames],
+    rs: &RobotStatic,
+    genomes: &[Genome],
+    plan: &RunPlan,
+    states: &mut [RobotState],
+    k0: u32,
+    k1: u32,
+) {
+    let rs = *rs;
+    // robots of one scenario, in lane groups, in blocks of up to
+    // BLOCK_GROUPS groups that advance in lockstep, step by step, so each
+    // step's frame is read by every group of the block while it is in
+    // cache; as many blocks as keep every thread busy to the end
+    let (order, ranges) = plan.by_scenario();
+    let mut groups: Vec<&[usize]> = Vec::new();
+    let mut per_scenario = Vec::with_capacity(ranges.len());
+    for &(_, start, count) in &ranges {
+        let g0 = groups.len();
+        groups.extend(order[start..start + count].chunks(LANES));
+        per_scenario.push(g0..groups.len());
+    }
+    let counts: Vec<usize> = per_scenario.iter().map(|r| r.len()).collect();
+    let splits = block_counts(&counts, rayon::current_num_threads());
+    let mut blocks: Vec<std::ops::Range<usize>> = Vec::new();
+    for (r, k) in per_scenario.iter().zip(splits) {
+        // k blocks of near-equal size
+        let (n, k) = (r.len(), k.max(1));
+        for b in 0..k {
+            let (a, e) = (r.start + b * n / k, r.start + (b + 1) * n / k);
+            if a < e {
+                blocks.push(a..e);
             }
         }
-        let blocks: Vec<&[&[usize]]> = blocks.into_iter().map(|r| &groups[r]).collect();
-        let scen = &self.setup.scenarios;
-        let tiled = self.tiled();
-        let snapshot: &[RobotState] = states;
-        let done: Vec<Vec<(usize, RobotState)>> = blocks
-            .par_iter()
-            .with_max_len(1)
-            .map(|block| {
-                let si = plan.runs[block[0][0]].scenario as usize;
-                let ch = RobotChunk::new(k0, k1, 0, LANES as u32, &scen[si]);
-                let mut st: Vec<Vec<RobotState>> = block
-                    .iter()
-                    .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
-                    .collect();
-                let gs: Vec<Vec<&[f32]>> = st
-                    .iter()
-                    .map(|g| {
-                        g.iter()
-                            .map(|s| genomes[s.genome as usize].genes())
-                            .collect()
-                    })
-                    .collect();
-                run_block(&rs, &ch, &tiled[si], &mut st, &gs);
-                block
-                    .iter()
-                    .zip(st)
-                    .flat_map(|(idx, g)| idx.iter().copied().zip(g))
-                    .collect()
-            })
-            .collect();
-        for (i, s) in done.into_iter().flatten() {
-            states[i] = s;
-        }
+    }
+    let blocks: Vec<&[&[usize]]> = blocks.into_iter().map(|r| &groups[r]).collect();
+    let scen = &setup.scenarios;
+    let snapshot: &[RobotState] = states;
+    let done: Vec<Vec<(usize, RobotState)>> = blocks
+        .par_iter()
+        .with_max_len(1)
+        .map(|block| {
+            let si = plan.runs[block[0][0]].scenario as usize;
+            let ch = RobotChunk::new(k0, k1, 0, LANES as u32, &scen[si]);
+            let mut st: Vec<Vec<RobotState>> = block
+                .iter()
+                .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
+                .collect();
+            let gs: Vec<Vec<&[f32]>> = st
+                .iter()
+                .map(|g| {
+                    g.iter()
+                        .map(|s| genomes[s.genome as usize].genes())
+                        .collect()
+                })
+                .collect();
+            run_block(&rs, &ch, &tiled[si], &mut st, &gs);
+            block
+                .iter()
+                .zip(st)
+                .flat_map(|(idx, g)| idx.iter().copied().zip(g))
+                .collect()
+        })
+        .collect();
+    for (i, s) in done.into_iter().flatten() {
+        states[i] = s;
     }
 }
 

@@ -38,6 +38,15 @@ pub struct EvalSetup {
     pub robot: RobotParams,
     pub cost: CostParams,
     pub c_thr: u8,
+    /// The scenarios' frames tiled for the CPU fast path, made on first use
+    /// and shared by every clone (see [`EvalSetup::tiled`]).
+    tiled: Arc<std::sync::OnceLock<TiledCache>>,
+}
+
+/// Tiled frames and the scenario list they were made of.
+struct TiledCache {
+    of: std::sync::Weak<Vec<Scenario>>,
+    frames: Arc<Vec<frames::TiledFrames>>,
 }
 
 impl EvalSetup {
@@ -47,9 +56,35 @@ impl EvalSetup {
             robot: preset.robot.clone(),
             cost: preset.cost.clone(),
             c_thr: preset.c_thr,
+            tiled: Default::default(),
         };
         setup.check()?;
         Ok(setup)
+    }
+
+    /// The scenarios' frames tiled for the CPU fast path (`eval::frames`),
+    /// made once and shared by every clone of this setup; a clone whose
+    /// `scenarios` were replaced gets frames of its own scenarios, made
+    /// anew on each call.
+    pub fn tiled(&self) -> Arc<Vec<frames::TiledFrames>> {
+        use rayon::prelude::*;
+        let make = || {
+            Arc::new(
+                self.scenarios
+                    .par_iter()
+                    .map(frames::TiledFrames::new)
+                    .collect(),
+            )
+        };
+        let c = self.tiled.get_or_init(|| TiledCache {
+            of: Arc::downgrade(&self.scenarios),
+            frames: make(),
+        });
+        if std::ptr::eq(c.of.as_ptr(), Arc::as_ptr(&self.scenarios)) {
+            c.frames.clone()
+        } else {
+            make()
+        }
     }
 
     fn check(&self) -> Result<()> {

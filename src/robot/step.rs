@@ -30,7 +30,7 @@ const HID_BLOCK: usize = 5;
 const _: () = assert!(N_HID.is_multiple_of(HID_BLOCK));
 
 /// The step's constants as values of `R` (splat once per batch).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepConsts<R: Real> {
     pub alpha: R,
     pub one_m_alpha: R,

@@ -107,6 +107,21 @@ pub trait Controller: Send {
     fn internals(&self) -> Option<Internals> {
         None
     }
+    /// A fresh CTRNN without replacements: its genome, initial c_f and
+    /// step constants (the runner then may run it on the batch backend's
+    /// fast path, `eval::cpu`, which gives the same bits); `None` for
+    /// every other controller.
+    fn plain_ctrnn(&self) -> Option<PlainCtrnn<'_>> {
+        None
+    }
+}
+
+/// What [`Controller::plain_ctrnn`] returns.
+#[derive(Clone, Copy, Debug)]
+pub struct PlainCtrnn<'a> {
+    pub genes: &'a [f32],
+    pub cf_init: f32,
+    pub k: crate::robot::step::StepConsts<f32>,
 }
 
 /// A CTRNN's inside after a step, for records.

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::controller::{Act, Controller, Internals, Obs};
+use super::controller::{Act, Controller, Internals, Obs, PlainCtrnn};
 use super::runner::Step;
 use crate::ctrnn::{Genome, N_GENES, N_HID, N_IN, N_OUT};
 use crate::robot::step::{self, StepConsts};
@@ -295,5 +295,14 @@ impl Controller for CtrnnController {
 
     fn internals(&self) -> Option<Internals> {
         self.last
+    }
+
+    fn plain_ctrnn(&self) -> Option<PlainCtrnn<'_>> {
+        let fresh = self.steps == 0 && self.net.h == [0f32; N_HID];
+        (fresh && self.replace.is_none()).then(|| PlainCtrnn {
+            genes: &self.net.w[..],
+            cf_init: self.cf,
+            k: self.k,
+        })
     }
 }

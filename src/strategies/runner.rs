@@ -27,6 +27,7 @@ use serde::Serialize;
 
 use super::controller::{Controller, Obs, SIDE_ANGLE_DEG, SIDE_DIST};
 use crate::cost::RunResult;
+use crate::ctrnn::Genome;
 use crate::ctrnn::N_HID;
 use crate::eval::simd::prefetch_t0;
 use crate::eval::{EvalSetup, RunPlan, RunSpec};
@@ -461,6 +462,9 @@ pub fn run_all(
     env: &Env,
     record: bool,
 ) -> Vec<(RunResult, Vec<Step>)> {
+    if let Some(out) = run_fast(setup, specs, make, env, record) {
+        return out;
+    }
     let mut order: Vec<usize> = (0..specs.len()).collect();
     order.sort_by_key(|&i| specs[i].scenario);
     let blocks: Vec<&[usize]> = order
@@ -497,6 +501,73 @@ pub fn run_all(
     out.into_iter()
         .map(|r| r.expect("every run is in a block"))
         .collect()
+}
+
+/// [`run_all`] on the batch backend's fast path (`eval::cpu`: 16 robots in
+/// vectors, the same bits as this runner's CTRNN, tested) where it can run
+/// the batch: no record, the scenario's plume and wind at their own times,
+/// and every controller a fresh CTRNN with the setup's constants
+/// (`Controller::plain_ctrnn`); in the infinite world the border is moved
+/// out of reach, as here. `None` where it cannot.
+fn run_fast(
+    setup: &EvalSetup,
+    specs: &[RunSpec],
+    make: MakeController,
+    env: &Env,
+    record: bool,
+) -> Option<Vec<(RunResult, Vec<Step>)>> {
+    if record || env.odor != Odor::Plume || env.wind.is_some() || env.frame.is_some() {
+        return None;
+    }
+    if specs.is_empty() {
+        return Some(Vec::new());
+    }
+    let mut rs = setup.robot_static();
+    let k = StepConsts::<f32>::new(&rs);
+    let cf = setup.robot.cf_init;
+    let plain = |c: &dyn Controller| -> Option<Vec<f32>> {
+        let p = c.plain_ctrnn()?;
+        (p.k == k && p.cf_init.to_bits() == cf.to_bits()).then(|| p.genes.to_vec())
+    };
+    // (one controller first: a batch of other controllers is not built twice)
+    plain(make(0).as_ref())?;
+    let mut genomes: Vec<Genome> = Vec::new();
+    let mut index: std::collections::HashMap<Vec<u32>, u32> = Default::default();
+    let mut plan = RunPlan {
+        runs: specs.to_vec(),
+    };
+    for (i, spec) in plan.runs.iter_mut().enumerate() {
+        let genes = plain(make(i).as_ref())?;
+        let bits: Vec<u32> = genes.iter().map(|g| g.to_bits()).collect();
+        let n = genomes.len() as u32;
+        let g = *index.entry(bits).or_insert(n);
+        if g == n {
+            genomes.push(Genome::new(genes).ok()?);
+        }
+        spec.genome = g;
+    }
+    if env.world == World::Infinite {
+        rs.border = 1e30;
+    }
+    let mut states = setup.initial_states(&plan);
+    let tiled = setup.tiled();
+    crate::eval::cpu::advance(
+        setup,
+        &tiled,
+        &rs,
+        &genomes,
+        &plan,
+        &mut states,
+        0,
+        setup.robot.steps,
+    );
+    Some(
+        states
+            .iter()
+            .zip(&plan.runs)
+            .map(|(st, spec)| (setup.finalize(st, spec), Vec::new()))
+            .collect(),
+    )
 }
 
 /// Every run of `plan` in the standard world, in lockstep blocks on all

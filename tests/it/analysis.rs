@@ -597,3 +597,70 @@ fn replayed_shadows_equal_shadow_controllers() {
         "no replacement changed an o4: the test would prove nothing"
     );
 }
+
+/// The runner's batches of plain CTRNNs (which it hands to the batch fast
+/// path) give exactly the results of the same robots stepped one by one by
+/// the runner itself (forced with a replacement that never acts), on the
+/// random toroid and in the infinite world, several genomes in one batch.
+#[test]
+fn runner_batches_on_the_fast_path_equal_the_runner() {
+    use gpuevo::eval::RunSpec;
+    use gpuevo::strategies::Replace;
+    let setup = setup_with(|_| {});
+    let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
+    let genomes = random_genomes(3, 17);
+    let specs: Vec<RunSpec> = (0..40u32)
+        .map(|i| RunSpec {
+            key: 9,
+            genome: 0,
+            scenario: 0,
+            x0: 4.0 + 1.9 * i as f32,
+            y0: 78.0 - 1.7 * i as f32,
+            psi0: 0.4 * i as f32 - 3.0,
+            stream: i,
+        })
+        .collect();
+    let never = Replace::Window {
+        inner: Box::new(Replace::CfZero),
+        from_s: 1e9,
+        to_s: 2e9,
+    };
+    let mut per_world = Vec::new();
+    for world in [World::Toroid, World::Infinite] {
+        let env = Env {
+            world,
+            ..Env::standard()
+        };
+        let fast = run_all(
+            &setup,
+            &specs,
+            &|i| Box::new(CtrnnController::new(&genomes[i % 3], rs, cf)) as Box<dyn Controller>,
+            &env,
+            false,
+        );
+        let slow = run_all(
+            &setup,
+            &specs,
+            &|i| {
+                Box::new(
+                    CtrnnController::new(&genomes[i % 3], rs, cf)
+                        .replacing(never.clone(), ReplaceOn::Driving),
+                ) as Box<dyn Controller>
+            },
+            &env,
+            false,
+        );
+        for (i, (a, b)) in fast.iter().zip(&slow).enumerate() {
+            assert_eq!(
+                format!("{:?}", a.0),
+                format!("{:?}", b.0),
+                "{world:?} run {i}"
+            );
+        }
+        per_world.push(fast.iter().map(|r| r.0.d_t).collect::<Vec<f64>>());
+    }
+    assert_ne!(
+        per_world[0], per_world[1],
+        "no run left the world: the worlds were not told apart"
+    );
+}
