@@ -162,7 +162,8 @@ impl Controller for Moth {
             };
         }
         let w = self.omega();
-        let a = o.upwind_angle();
+        // (the angle to upwind only where it is used: an atan2 per step)
+        let a = || o.upwind_angle();
         let (psi_dot, next) = match self.state {
             MothState::Loop { left } => (if left { w } else { -w }, self.state),
             MothState::Surge { left, remaining } => {
@@ -175,11 +176,11 @@ impl Controller for Moth {
                     MothState::Loop { left }
                 };
                 // face upwind: turn by the whole angle to upwind this step
-                (a / dt, next)
+                (a() / dt, next)
             }
             MothState::Zigzag { stage, left } => {
                 let tl = Self::stage_turns_left(stage, left);
-                let rem = Self::stage_remaining(tl, a);
+                let rem = Self::stage_remaining(tl, a());
                 let step = w * dt;
                 // (a small tolerance, so rounding never leaves a sliver of a turn)
                 let lands = rem <= step * (1.0 + 1e-3) + 1e-6;

@@ -259,7 +259,39 @@ struct Run<'c> {
     puff: PuffState,
     sides: bool,
     turns_first: bool,
+    turn: SinCos,
     out: Vec<Step>,
+}
+
+/// `f32::sin_cos` with the last angle's value kept: a controller that turns
+/// first turns by the same angle step after step (the moth's loops and
+/// zigzags), and the libm call is most of such a step.
+#[derive(Clone, Copy, Debug)]
+struct SinCos {
+    angle: u32,
+    value: (f32, f32),
+}
+
+impl Default for SinCos {
+    fn default() -> Self {
+        SinCos {
+            angle: 0f32.to_bits(),
+            value: 0f32.sin_cos(),
+        }
+    }
+}
+
+impl SinCos {
+    #[inline(always)]
+    fn sin_cos(&mut self, a: f32) -> (f32, f32) {
+        if a.to_bits() != self.angle {
+            *self = SinCos {
+                angle: a.to_bits(),
+                value: a.sin_cos(),
+            };
+        }
+        self.value
+    }
 }
 
 impl<'c> Run<'c> {
@@ -275,6 +307,7 @@ impl<'c> Run<'c> {
             spec: *spec,
             sides: ctrl.needs_sides(),
             turns_first: ctrl.turns_first(),
+            turn: SinCos::default(),
             ctrl,
             st,
             p,
@@ -363,7 +396,7 @@ impl<'c> Run<'c> {
         self.st.passed |= accumulate(rs, src, p.x, p.y, a.o4, &mut self.n, 0);
         let (key, stream) = (self.spec.key, self.spec.stream);
         if self.turns_first {
-            let (s, c) = (a.psi_dot * rs.dt).sin_cos();
+            let (s, c) = self.turn.sin_cos(a.psi_dot * rs.dt);
             (p.hx, p.hy) = (p.hx * c - p.hy * s, p.hx * s + p.hy * c);
             act(&ctx.rs_move, k, p, a.v, 0.0, key, stream, step);
         } else {
