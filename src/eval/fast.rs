@@ -35,8 +35,10 @@ pub struct FastLanes<V: Simd> {
     hy: V,
     cf: V,
     /// The speed of the last step (where the lane is heading, for
-    /// `prefetch_tile`; 0 after a load: the first tile predicts no move).
+    /// `prefetch_tile`; 0 after a load: the first tile predicts no move),
+    /// and its turn rate.
     v: V,
+    psi_dot: V,
     h: [V; N_HID],
     /// tanh(h + theta) of the current state (recomputed on load).
     a: [V; N_HID],
@@ -134,7 +136,7 @@ pub fn pow2_recip(d: f32) -> Option<f32> {
 
 /// The cache lines a lane group will read of one tile (`FastLanes::
 /// prefetch_plan`), as indices into the tiled frames: for every lane, its
-/// concentration cell where it is and where its heading and last speed
+/// concentration cell where it is and where its last speed and turn rate
 /// take it after each quarter of the tile (a robot moves up to v_max dt
 /// TILE = 1.6 m, three cells, in a tile: the cells it enters lie on other
 /// lines than the one it starts on), and the wind entries at the first
@@ -230,6 +232,7 @@ impl<V: Simd> FastLanes<V> {
             hy: V::load(&f32s(|l| st(l).hy)),
             cf: V::load(&f32s(|l| st(l).cf)),
             v: V::splat(0.0),
+            psi_dot: V::splat(0.0),
             h,
             a,
             c_sum: V::iload(&u32s(|l| st(l).c_sum)),
@@ -386,7 +389,7 @@ impl<V: Simd> FastLanes<V> {
         self.n[3] = V::iinc(self.n[3], V::and(q, o4));
         self.passed = V::ior1(self.passed, q);
         let (v, psi_dot) = step::motors(&c.step, o);
-        self.v = v;
+        (self.v, self.psi_dot) = (v, psi_dot);
         let [nx, ny, nhx, nhy] = step::kinematics(&c.step, [x, y, hx, hy], v, psi_dot);
         (self.x, self.y, self.hx, self.hy) = (nx, ny, nhx, nhy);
         let out = V::or(
@@ -445,13 +448,21 @@ impl<V: Simd> FastLanes<V> {
                 plan.idx[slot * MAX_L + l] = a[l];
             }
         };
-        // positions every quarter of the tile along the heading
-        let step = self.v * c.step.dt;
-        let quarter = V::splat(TILE as f32 / 4.0) * step;
-        let (dx, dy) = (self.hx * quarter, self.hy * quarter);
+        // positions every quarter of the tile along the arc of the last
+        // step's speed and turn rate (a small-angle turn per quarter:
+        // addresses only, so its error does not matter)
+        let q = V::splat(TILE as f32 / 4.0) * c.step.dt;
+        let (step, turn) = (self.v * q, self.psi_dot * q);
+        let (mut hx, mut hy) = (self.hx, self.hy);
         let mut pos = [(self.x, self.y); 5];
         for p in 1..5 {
-            pos[p] = (pos[p - 1].0 + dx, pos[p - 1].1 + dy);
+            // (the heading half way through the quarter)
+            let (mx, my) = (
+                hx - hy * turn * V::splat(0.5),
+                hy + hx * turn * V::splat(0.5),
+            );
+            pos[p] = (pos[p - 1].0 + mx * step, pos[p - 1].1 + my * step);
+            (hx, hy) = (hx - hy * turn, hy + hx * turn);
         }
         let cbase = V::isplat(tf.conc_base(k));
         for p in 0..5 {
@@ -573,9 +584,10 @@ mod tests {
 
     /// The prefetch plan of a group covers most of the cache lines the
     /// group then reads in the tile (1024 random robots of a low-turbulence
-    /// scenario over 20 tiles after 200 warm-up steps; measured: 90% of the
-    /// concentration lines, 95% of the wind lines; with three positions
-    /// instead of five, 83% of the concentration lines).
+    /// scenario over 20 tiles after 200 warm-up steps; measured: 96% of the
+    /// concentration lines, 96% of the wind lines; along a straight line
+    /// instead of the arc, 90% of the concentration lines; with three
+    /// positions on it instead of five, 83%).
     #[test]
     fn prefetch_plans_cover_the_lines_read() {
         let mut p = Preset::builtin(PresetKind::Low).unwrap();
