@@ -33,7 +33,7 @@ use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Series, PALETTE};
-use crate::strategies::ctrnn::replay_shadows;
+use crate::strategies::ctrnn::{replay_shadows, Recorded};
 use crate::strategies::{run_one, CtrnnController, Env, Replace, Step};
 
 /// The durations tried by default (s).
@@ -224,7 +224,8 @@ pub fn sample(setup: &EvalSetup, genome: &Genome, specs: &[RunSpec], o: &Interva
                     keys.push((ti, di, t0, d, pos));
                 }
             }
-            let copies = replay_shadows(genome, rs, cf, steps, &jobs);
+            let rec: Vec<Recorded> = steps.iter().map(Recorded::from).collect();
+            let copies = replay_shadows(genome, rs, cf, &rec, &jobs);
             keys.iter()
                 .zip(&copies)
                 .map(|(&(ti, di, t0, d, pos), copy)| {

@@ -10,7 +10,6 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::controller::{Act, Controller, Internals, Obs, PlainCtrnn};
-use super::runner::Step;
 use crate::ctrnn::{Genome, N_GENES, N_HID, N_IN, N_OUT};
 use crate::robot::step::{self, StepConsts};
 use crate::robot::RobotStatic;
@@ -190,6 +189,17 @@ impl CtrnnController {
     }
 }
 
+/// What [`replay_shadows`] needs of one recorded step of a plain CTRNN's
+/// run (`From<&runner::Step>`): the network's inputs, the reading, the time
+/// and the outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct Recorded {
+    pub s: [f32; N_IN],
+    pub c: f32,
+    pub t: f32,
+    pub o: [f32; N_OUT],
+}
+
 /// Shadow copies of the plain network replayed on a recorded run of it
 /// (`steps`: the record of a `CtrnnController` without replacement, as
 /// `run_one` writes it; `rs`, `cf_init` of that run): copy j sees the
@@ -205,16 +215,13 @@ pub fn replay_shadows(
     genome: &Genome,
     rs: RobotStatic,
     cf_init: f32,
-    steps: &[Step],
+    steps: &[Recorded],
     jobs: &[(Replace, usize)],
 ) -> Vec<Vec<f32>> {
     let mut c = CtrnnController::new(genome, rs, cf_init);
     let dt = rs.dt;
     // the plain inputs of every step (what `Replace::Delayed` reads)
-    c.history = steps
-        .iter()
-        .map(|s| s.s.expect("a record of a CTRNN run"))
-        .collect();
+    c.history = steps.iter().map(|s| s.s).collect();
     let k = c.k;
     let end = jobs.iter().map(|j| j.1.min(steps.len())).max().unwrap_or(0);
     let mut out: Vec<Vec<f32>> = jobs
@@ -235,14 +242,14 @@ pub fn replay_shadows(
             }
             let o4 = match forks[j].as_mut() {
                 Some(n) => n.think(&k, &s2)[3],
-                None => st.o.expect("a record of a CTRNN run")[3],
+                None => st.o[3],
             };
             out[j].push(o4);
         }
         let o = c.net.think(&k, &s);
         debug_assert_eq!(
-            Some(o.map(f32::to_bits)),
-            st.o.map(|v| v.map(f32::to_bits)),
+            o.map(f32::to_bits),
+            st.o.map(f32::to_bits),
             "the record of another network"
         );
     }

@@ -201,6 +201,18 @@ pub struct Step {
     pub up: [f32; 2],
 }
 
+impl From<&Step> for super::ctrnn::Recorded {
+    /// A CTRNN run's step (panics for a step without a network).
+    fn from(s: &Step) -> Self {
+        super::ctrnn::Recorded {
+            s: s.s.expect("a record of a CTRNN run"),
+            c: s.c,
+            t: s.t,
+            o: s.o.expect("a record of a CTRNN run"),
+        }
+    }
+}
+
 impl Step {
     /// Signed angle from the heading to the upwind direction (rad, in
     /// (-pi, pi], positive: upwind lies to the left): the paper's "wind

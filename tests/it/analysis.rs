@@ -530,7 +530,7 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
 /// and windows that start, stop or never act within the run.
 #[test]
 fn replayed_shadows_equal_shadow_controllers() {
-    use gpuevo::strategies::ctrnn::replay_shadows;
+    use gpuevo::strategies::ctrnn::{replay_shadows, Recorded};
     use gpuevo::strategies::{run_one, Replace};
     let mut p = Preset::builtin(PresetKind::Low).unwrap();
     p.plume.frames = 400;
@@ -574,7 +574,8 @@ fn replayed_shadows_equal_shadow_controllers() {
         for spec in &plan.runs {
             let mut plain = CtrnnController::new(g, rs, cf);
             let rec = run_one(&setup, spec, &mut plain, &Env::standard(), true).1;
-            let replayed = replay_shadows(g, rs, cf, &rec, &jobs);
+            let recorded: Vec<Recorded> = rec.iter().map(Recorded::from).collect();
+            let replayed = replay_shadows(g, rs, cf, &recorded, &jobs);
             for ((r, to), copy) in jobs.iter().zip(&replayed) {
                 let mut c = CtrnnController::new(g, rs, cf).replacing(r.clone(), ReplaceOn::Shadow);
                 let run = run_one(&setup, spec, &mut c, &Env::standard(), true).1;
