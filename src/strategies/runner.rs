@@ -344,6 +344,7 @@ impl<'c> Run<'c> {
     }
 
     /// Step `step` (time step dt), then a prefetch of what step + 1 reads.
+    #[inline(always)]
     fn step(&mut self, ctx: &Ctx, scen: &Scenario, step: u32) {
         let (rs, env) = (&ctx.rs, ctx.env);
         let p = &mut self.p;
@@ -485,6 +486,34 @@ pub fn run_one(
     run.finish(setup)
 }
 
+/// Steps every run of a lockstep block through `steps` steps, compiled a
+/// second time with AVX2 and picked at run time where the CPU has it (the
+/// same bits: Rust never fuses a multiply and an add, and `floor` becomes
+/// one instruction instead of a libm call).
+fn step_block(ctx: &Ctx, scen: &Scenario, runs: &mut [Run], steps: u32) {
+    #[inline(always)]
+    fn each(ctx: &Ctx, scen: &Scenario, runs: &mut [Run], steps: u32) {
+        for step in 0..steps {
+            for r in runs.iter_mut() {
+                r.step(ctx, scen, step);
+            }
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2(ctx: &Ctx, scen: &Scenario, runs: &mut [Run], steps: u32) {
+            each(ctx, scen, runs, steps)
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { avx2(ctx, scen, runs, steps) };
+            return;
+        }
+    }
+    each(ctx, scen, runs, steps)
+}
+
 /// Runs per block of [`run_all`]: the runs of one scenario that advance in
 /// lockstep, step by step, so the frame of a step is read by all of them
 /// while it is in cache (and their reads of memory overlap), instead of
@@ -527,11 +556,7 @@ pub fn run_all(
                 .zip(ctrls.iter_mut())
                 .map(|(&i, c)| Run::new(&ctx, &specs[i], c.as_mut()))
                 .collect();
-            for step in 0..setup.robot.steps {
-                for r in runs.iter_mut() {
-                    r.step(&ctx, scen, step);
-                }
-            }
+            step_block(&ctx, scen, &mut runs, setup.robot.steps);
             block
                 .iter()
                 .zip(runs)
