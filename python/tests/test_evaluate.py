@@ -137,9 +137,13 @@ def test_ctrl_c_stops_between_chunks(ev, genomes):
     big = np.repeat(genomes[:1], n, axis=0)
     one = big[: gpuevo.CHUNK_RUNS // 2]
     ev.evaluate(one, runs=2)
-    t0 = time.perf_counter()
-    ev.evaluate(one, runs=2)
-    one_chunk = time.perf_counter() - t0
+    # (the shortest of three: a stall of the shared machine in one of them
+    # would put the interrupt after the whole evaluation)
+    one_chunk = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        ev.evaluate(one, runs=2)
+        one_chunk = min(one_chunk, time.perf_counter() - t0)
     timer = threading.Timer(one_chunk / 2, _thread.interrupt_main)
     t0 = time.perf_counter()
     timer.start()

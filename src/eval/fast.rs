@@ -147,9 +147,8 @@ pub fn pow2_recip(d: f32) -> Option<f32> {
 /// core's miss buffers and stall it until memory answers. Addresses only:
 /// no result depends on what is fetched.
 pub struct PrefetchPlan {
-    /// `[slot][lane]`: slots 0-2 index `conc`, 3-8 `wind`.
+    /// `[slot][lane]`: slots below `CONC` index `conc`, the others `wind`.
     idx: [u32; PrefetchPlan::LEN],
-    lanes: usize,
 }
 
 impl PrefetchPlan {
@@ -159,20 +158,17 @@ impl PrefetchPlan {
     pub const LEN: usize = Self::SLOTS * MAX_L;
 
     /// Issues entries `from..to` (of [`Self::LEN`], lane-major within a
-    /// slot; entries of lanes the group does not have are skipped).
+    /// slot; entries of lanes the group does not have repeat its lane 0,
+    /// so they are asked again, harmlessly).
     #[inline(always)]
     pub fn issue(&self, tf: &TiledFrames, from: usize, to: usize) {
-        for e in from..to.min(Self::LEN) {
-            let (slot, lane) = (e / MAX_L, e % MAX_L);
-            if lane >= self.lanes {
-                continue;
-            }
-            let i = self.idx[e];
-            if slot < Self::CONC {
-                super::simd::prefetch_t0(&tf.conc, i);
-            } else {
-                super::simd::prefetch_t0(&tf.wind, i);
-            }
+        let split = Self::CONC * MAX_L;
+        let to = to.min(Self::LEN);
+        for &i in &self.idx[from.min(split)..to.min(split)] {
+            super::simd::prefetch_t0(&tf.conc, i);
+        }
+        for &i in &self.idx[from.max(split).min(to)..to] {
+            super::simd::prefetch_t0(&tf.wind, i);
         }
     }
 }
@@ -439,13 +435,13 @@ impl<V: Simd> FastLanes<V> {
     pub fn prefetch_plan(&self, c: &Consts<V>, tf: &TiledFrames, k: u32) -> PrefetchPlan {
         let mut plan = PrefetchPlan {
             idx: [0; PrefetchPlan::LEN],
-            lanes: V::L,
         };
         let mut put = |slot: usize, v: V::I| {
             let mut a = [0u32; MAX_L];
             V::istore(v, &mut a);
-            for l in 0..V::L {
-                plan.idx[slot * MAX_L + l] = a[l];
+            // (lanes past V::L, where V has fewer than MAX_L, ask for lane 0's)
+            for l in 0..MAX_L {
+                plan.idx[slot * MAX_L + l] = a[if l < V::L { l } else { 0 }];
             }
         };
         // positions every quarter of the tile along the arc of the last
