@@ -1,8 +1,7 @@
 """Evaluator.evaluate: the CLI's numbers, batches, bad input, Ctrl-C."""
 
-import _thread
 import json
-import threading
+import signal
 import time
 
 import numpy as np
@@ -144,13 +143,25 @@ def test_ctrl_c_stops_between_chunks(ev, genomes):
         t0 = time.perf_counter()
         ev.evaluate(one, runs=2)
         one_chunk = min(one_chunk, time.perf_counter() - t0)
-    timer = threading.Timer(one_chunk / 2, _thread.interrupt_main)
-    t0 = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        ev.evaluate(big, runs=2)
-    took = time.perf_counter() - t0
-    timer.join()
+    # a real signal half-way through the first chunk: the kernel sets
+    # Python's flag from whichever thread it lands on (a timer thread would
+    # first need the GIL and a free core, which the evaluation's own threads
+    # hold; in CI it once ran only after the whole evaluation), and the
+    # handler runs when the evaluator checks for signals between chunks, as
+    # Ctrl-C's does
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        t0 = time.perf_counter()
+        signal.setitimer(signal.ITIMER_REAL, one_chunk / 2)
+        with pytest.raises(KeyboardInterrupt):
+            ev.evaluate(big, runs=2)
+        took = time.perf_counter() - t0
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
     # stopped after one or two chunks, not after all eight
     assert took < 0.5 * chunks * one_chunk, (took, one_chunk)
     # the evaluator is still usable afterwards
