@@ -32,7 +32,6 @@ const L: usize = cpu::LANES;
 const GROUPS: usize = 32;
 const WARM: u32 = 200;
 const STEPS: u32 = 100;
-// (frames WARM..=WARM + STEPS are read: one more for the prefetch)
 
 struct Fixture {
     rs: RobotStatic,
@@ -50,8 +49,8 @@ type Fast = Pair<Avx2>;
 
 fn fixture() -> Fixture {
     let mut p = Preset::builtin(PresetKind::Low).unwrap();
-    p.plume.frames = WARM + STEPS + 1;
-    p.robot.steps = WARM + STEPS + 1;
+    p.plume.frames = WARM + STEPS;
+    p.robot.steps = WARM + STEPS;
     let scen = plume::cpu::generate(&PlumeModel::new(&p, p.train_seeds[0]), |_| {});
     let setup = EvalSetup::new(&p, vec![scen.clone()]).unwrap();
     let n = GROUPS * L;
@@ -274,7 +273,7 @@ fast_part!(fast_conc, |fx, lanes, c| {
     let mut acc = Fast::splat(0.0);
     for k in WARM..WARM + STEPS {
         for g in lanes.iter_mut() {
-            acc = acc + g.reading(&c, &fx.tiled, k, false);
+            acc = acc + g.reading(&c, &fx.tiled, k);
         }
     }
     first(acc)
@@ -284,7 +283,7 @@ fast_part!(fast_wind, |fx, lanes, c| {
     let mut acc = Fast::splat(0.0);
     for k in WARM..WARM + STEPS {
         for g in lanes.iter() {
-            let u = g.upwind(&c, &fx.tiled, k, false);
+            let u = g.upwind(&c, &fx.tiled, k);
             acc = acc + u[0] + u[1];
         }
     }

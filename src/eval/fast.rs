@@ -278,10 +278,9 @@ impl<V: Simd> FastLanes<V> {
     /// One step at step index `k` over the frames `tf` (tiled, see
     /// `eval::frames`) with the source at `src`: `robot::Lanes::robots_step`
     /// for `V::L` lanes, in five phases (each public, so
-    /// `benches/step_parts.rs` can time them one by one). With `prefetch`,
-    /// asks the cache for what frame k + 1 holds at the lanes' positions
-    /// (the first frame of the next tile: the others share its lines).
-    #[allow(clippy::too_many_arguments)]
+    /// `benches/step_parts.rs` can time them one by one). What the step
+    /// will read of the next tile is asked for by `step_groups`
+    /// ([`PrefetchPlan`]).
     #[inline(always)]
     pub fn step(
         &mut self,
@@ -290,20 +289,18 @@ impl<V: Simd> FastLanes<V> {
         src: [f32; 2],
         tf: &TiledFrames,
         k: u32,
-        prefetch: bool,
     ) {
-        let cr = self.reading(c, tf, k, prefetch);
-        let up = self.upwind(c, tf, k, prefetch);
+        let cr = self.reading(c, tf, k);
+        let up = self.upwind(c, tf, k);
         let s = self.inputs(c, cr, up);
         let o = self.think(&s);
         self.act(rs, c, src, &o, k);
     }
 
     /// Phase 1a: the chemical reading of frame `k` (0 outside the area or
-    /// below C_thr), added to c_sum; with `prefetch`, asks for the same cells
-    /// of frame k + 1.
+    /// below C_thr), added to c_sum.
     #[inline(always)]
-    pub fn reading(&mut self, c: &Consts<V>, tf: &TiledFrames, k: u32, prefetch: bool) -> V {
+    pub fn reading(&mut self, c: &Consts<V>, tf: &TiledFrames, k: u32) -> V {
         let (x, y) = (self.x, self.y);
         let inside = V::and(
             V::and(V::ge(x, c.zero), V::ge(y, c.zero)),
@@ -321,19 +318,15 @@ impl<V: Simd> FastLanes<V> {
             unsafe { V::gather_u8_word(&tf.conc, idx) },
             V::isplat(0),
         );
-        if prefetch {
-            // the robot reads the next frame within a cell or two of here
-            V::prefetch(&tf.conc, V::iadd(at, V::isplat(tf.conc_base(k + 1))));
-        }
         let rd = V::iselect(V::ige(raw, c.thr), raw, V::isplat(0));
         self.c_sum = V::iadd(self.c_sum, rd);
         V::from_u32(rd)
     }
 
     /// Phase 1b: the wind sensor, -u bilinear in the wind grid of frame `k`
-    /// (`step_groups` checks that `tf` holds frame k + 1's nodes).
+    /// (`step_groups` checks that `tf` holds frame k's nodes).
     #[inline(always)]
-    pub fn upwind(&self, c: &Consts<V>, tf: &TiledFrames, k: u32, prefetch: bool) -> [V; 2] {
+    pub fn upwind(&self, c: &Consts<V>, tf: &TiledFrames, k: u32) -> [V; 2] {
         let (x, y) = (self.x, self.y);
         let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
         let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
@@ -343,11 +336,6 @@ impl<V: Simd> FastLanes<V> {
         let fy = gy - V::from_u32(j0);
         let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
         let off = V::iadd(at, V::isplat(tf.wind_base(k)));
-        if prefetch {
-            let next = V::iadd(at, V::isplat(tf.wind_base(k + 1)));
-            V::prefetch(&tf.wind, next);
-            V::prefetch(&tf.wind, V::iadd(next, V::isplat(c.wrow as u32)));
-        }
         // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so both entries (the
         // nodes (i0, j0) and (i0, j0 + 1), each with its +x neighbour) lie
         // inside frame k's tile (`step_groups` asserts the sizes).
@@ -556,7 +544,7 @@ pub fn step_groups<V: Simd>(
             let steps = (end - k) as usize;
             let per = PrefetchPlan::LEN.div_ceil(steps);
             for (t, kk) in (k..end).enumerate() {
-                g.step(rs, &c, src, tf, kk, false);
+                g.step(rs, &c, src, tf, kk);
                 if let Some(p) = &next {
                     p.issue(tf, t * per, (t + 1) * per);
                 }
@@ -611,7 +599,7 @@ mod tests {
         let src = scen.info.source;
         for k in 0..200 {
             for g in groups.iter_mut() {
-                g.step(&rs, &c, src, &tf, k, false);
+                g.step(&rs, &c, src, &tf, k);
             }
         }
         let cline = |i: u32| (&tf.conc[i as usize] as *const u8 as usize) / 64;
@@ -657,7 +645,7 @@ mod tests {
                             seen[1].insert(wline(o + 3));
                         }
                     }
-                    g.step(&rs, &c, src, &tf, kk, false);
+                    g.step(&rs, &c, src, &tf, kk);
                 }
                 for m in 0..2 {
                     read[m] += seen[m].len();
@@ -674,7 +662,7 @@ mod tests {
             read[1]
         );
         assert!(
-            share(0) >= 0.85 && share(1) >= 0.9,
+            share(0) >= 0.9 && share(1) >= 0.9,
             "plans cover too few lines"
         );
     }

@@ -73,9 +73,6 @@ pub trait Simd: Real {
     /// # Safety
     /// `idx[l] + 4 <= base.len()` for every lane (not checked on AVX2).
     unsafe fn gather_u8_word(base: &[u8], idx: Self::I) -> Self::I;
-    /// Hints the cache to fetch `base[idx[l]]` of every lane (no effect on
-    /// results; indices past the end are ignored).
-    fn prefetch<T>(base: &[T], idx: Self::I);
     /// `base[idx[l]]` per lane.
     ///
     /// # Safety
@@ -289,12 +286,6 @@ impl Simd for Portable {
         Self::gather_u8(base, idx)
     }
     #[inline(always)]
-    fn prefetch<T>(base: &[T], idx: [u32; L]) {
-        for i in idx {
-            prefetch_t0(base, i);
-        }
-    }
-    #[inline(always)]
     unsafe fn gather_f32(base: &[f32], idx: [u32; L]) -> Self {
         Portable(lanes!(|l| base[idx[l] as usize]))
     }
@@ -479,11 +470,6 @@ impl<V: Simd> Simd for Pair<V> {
                 V::gather_u8_word(base, idx.1),
             )
         }
-    }
-    #[inline(always)]
-    fn prefetch<T>(base: &[T], idx: Self::I) {
-        V::prefetch(base, idx.0);
-        V::prefetch(base, idx.1);
     }
     #[inline(always)]
     unsafe fn gather_f32(base: &[f32], idx: Self::I) -> Self {
@@ -727,14 +713,6 @@ mod avx2 {
                 let shift = _mm256_slli_epi32::<3>(_mm256_and_si256(idx, _mm256_set1_epi32(3)));
                 let w = _mm256_i32gather_epi32::<1>(base.as_ptr() as *const i32, word);
                 _mm256_and_si256(_mm256_srlv_epi32(w, shift), _mm256_set1_epi32(0xff))
-            }
-        }
-        #[inline(always)]
-        fn prefetch<T>(base: &[T], idx: __m256i) {
-            let mut ix = [0u32; L];
-            Self::istore(idx, &mut ix);
-            for i in ix {
-                super::prefetch_t0(base, i);
             }
         }
         #[inline(always)]

@@ -45,6 +45,17 @@ pub enum World {
     Infinite,
 }
 
+impl World {
+    /// The batch constants `rs` for moving robots in this world: in the
+    /// infinite world the border is out of reach, so no robot ever wraps.
+    pub fn moving(self, rs: RobotStatic) -> RobotStatic {
+        match self {
+            World::Toroid => rs,
+            World::Infinite => RobotStatic { border: 1e30, ..rs },
+        }
+    }
+}
+
 /// Artificial odor (paper 4.2.3, Fig. 21): no plume; at `t_first` the
 /// robot receives a puff and an artificial source is placed `offset` m
 /// upwind of it, (x_s, y_s) = (x - offset, y); from then on, every time it
@@ -240,10 +251,7 @@ struct Ctx<'a> {
 impl<'a> Ctx<'a> {
     fn new(setup: &'a EvalSetup, env: &'a Env, record: bool) -> Self {
         let rs = setup.robot_static();
-        let mut rs_move = rs;
-        if env.world == World::Infinite {
-            rs_move.border = 1e30;
-        }
+        let rs_move = env.world.moving(rs);
         // the antennae's directions as rotations of the heading
         let to_left = Vec2::from_angle(SIDE_ANGLE_DEG.to_radians());
         let to_right = Vec2::new(to_left.x, -to_left.y);
@@ -577,8 +585,8 @@ pub fn run_all(
 /// vectors, the same bits as this runner's CTRNN, tested) where it can run
 /// the batch: no record, the scenario's plume and wind at their own times,
 /// and every controller a fresh CTRNN with the setup's constants
-/// (`Controller::plain_ctrnn`); in the infinite world the border is moved
-/// out of reach, as here. `None` where it cannot.
+/// (`Controller::plain_ctrnn`), moving in the world's constants
+/// ([`World::moving`]) as here. `None` where it cannot.
 fn run_fast(
     setup: &EvalSetup,
     specs: &[RunSpec],
@@ -592,20 +600,19 @@ fn run_fast(
     if specs.is_empty() {
         return Some(Vec::new());
     }
-    let mut rs = setup.robot_static();
+    let rs = setup.robot_static();
     let k = StepConsts::<f32>::new(&rs);
     let cf = setup.robot.cf_init;
     let plain = |c: &dyn Controller| -> Option<Vec<f32>> {
         let p = c.plain_ctrnn()?;
         (p.k == k && p.cf_init.to_bits() == cf.to_bits()).then(|| p.genes.to_vec())
     };
-    // (one controller first: a batch of other controllers is not built twice)
-    plain(make(0).as_ref())?;
     let mut genomes: Vec<Genome> = Vec::new();
     let mut index: std::collections::HashMap<Vec<u32>, u32> = Default::default();
     let mut plan = RunPlan {
         runs: specs.to_vec(),
     };
+    // (a batch of other controllers stops at its first)
     for (i, spec) in plan.runs.iter_mut().enumerate() {
         let genes = plain(make(i).as_ref())?;
         let bits: Vec<u32> = genes.iter().map(|g| g.to_bits()).collect();
@@ -616,9 +623,7 @@ fn run_fast(
         }
         spec.genome = g;
     }
-    if env.world == World::Infinite {
-        rs.border = 1e30;
-    }
+    let rs = env.world.moving(rs);
     let mut states = setup.initial_states(&plan);
     let tiled = setup.tiled();
     crate::eval::cpu::advance(

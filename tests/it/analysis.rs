@@ -20,6 +20,17 @@ fn setup_with(edit: impl Fn(&mut plume::Scenario)) -> EvalSetup {
     EvalSetup::new(&p, vec![s]).unwrap()
 }
 
+/// `setup_with` unedited, with plume starts within 4 m of the source.
+fn near_source_setup() -> EvalSetup {
+    let mut p = Preset::builtin(PresetKind::Low).unwrap();
+    p.plume.frames = 400;
+    p.robot.steps = 400;
+    let [sx, sy] = p.plume.source;
+    p.robot.plume_box = [sx - 4.0, sx + 4.0, sy - 4.0, sy + 4.0];
+    let s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
+    EvalSetup::new(&p, vec![s]).unwrap()
+}
+
 fn wrap(a: f32) -> f32 {
     analysis::wrap_pi(a as f64) as f32
 }
@@ -434,13 +445,7 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
     use gpuevo::analysis::replace::{PaperTest, With};
     use gpuevo::strategies::Replace;
     // starts around the source, so Q takes both values along a run
-    let mut p = Preset::builtin(PresetKind::Low).unwrap();
-    p.plume.frames = 400;
-    p.robot.steps = 400;
-    let [sx, sy] = p.plume.source;
-    p.robot.plume_box = [sx - 4.0, sx + 4.0, sy - 4.0, sy + 4.0];
-    let s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
-    let setup = EvalSetup::new(&p, vec![s]).unwrap();
+    let setup = near_source_setup();
     let genomes = random_genomes(4, 23);
     let mut moved = 0;
     for genome in &genomes {
@@ -532,13 +537,7 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
 fn replayed_shadows_equal_shadow_controllers() {
     use gpuevo::strategies::ctrnn::{replay_shadows, Recorded};
     use gpuevo::strategies::{run_one, Replace};
-    let mut p = Preset::builtin(PresetKind::Low).unwrap();
-    p.plume.frames = 400;
-    p.robot.steps = 400;
-    let [sx, sy] = p.plume.source;
-    p.robot.plume_box = [sx - 4.0, sx + 4.0, sy - 4.0, sy + 4.0];
-    let s = plume::cpu::generate(&PlumeModel::new(&p, 5), |_| {});
-    let setup = EvalSetup::new(&p, vec![s]).unwrap();
+    let setup = near_source_setup();
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
     let plan = RunPlan::round_robin(4, 0, 1, &[0], 3, StartMode::Plume, &setup.robot);
     let win = |inner: Replace, from_s: f32, to_s: f32| Replace::Window {
