@@ -69,6 +69,33 @@ pub fn mi_normalised(n: [u32; 4]) -> f64 {
     }
 }
 
+/// The two readings of Eq. 12 that the paper's tables leave open: the
+/// cost as printed (`C_r = w_d d_T - w_c c - B1 - B2 - w_s I/H`), and the
+/// same without the bonuses B1 and B2. Five of Table 2's six rows cannot
+/// satisfy the printed form with a non-negative mean concentration
+/// (`paper::implied_concentrations`); without the bonuses all twelve rows
+/// of Tables 1-2 can. Evolution always minimises the printed form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reading {
+    /// Eq. 12 as printed, bonuses included (what evolution minimises).
+    Printed,
+    /// Eq. 12 without B1 and B2.
+    NoBonuses,
+}
+
+impl Reading {
+    pub const BOTH: [Reading; 2] = [Reading::Printed, Reading::NoBonuses];
+
+    /// How a report names the reading.
+    pub fn label(self) -> &'static str {
+        match self {
+            Reading::Printed => "Eq. 12 as printed",
+            Reading::NoBonuses => "without B1, B2",
+        }
+    }
+}
+
 /// The run's cost from its components.
 pub fn cost(p: &CostParams, d_t: f64, c_mean: f64, passed: bool, ended: bool, mi_norm: f64) -> f64 {
     p.w_d as f64 * d_t
@@ -76,6 +103,20 @@ pub fn cost(p: &CostParams, d_t: f64, c_mean: f64, passed: bool, ended: bool, mi
         - if passed { p.b1 as f64 } else { 0.0 }
         - if ended { p.b2 as f64 } else { 0.0 }
         - p.w_s as f64 * mi_norm
+}
+
+impl RunResult {
+    /// The run's cost under a reading of Eq. 12 (`cost` is the printed one).
+    pub fn cost_under(&self, p: &CostParams, r: Reading) -> f64 {
+        match r {
+            Reading::Printed => self.cost,
+            Reading::NoBonuses => {
+                self.cost
+                    + if self.passed { p.b1 as f64 } else { 0.0 }
+                    + if self.ended { p.b2 as f64 } else { 0.0 }
+            }
+        }
+    }
 }
 
 /// The terms of Eq. 12 averaged over runs (Eq. 11), in cost points: what
@@ -117,6 +158,15 @@ impl Balance {
     /// Their sum: the mean cost.
     pub fn total(&self) -> f64 {
         self.distance + self.concentration + self.passed + self.ended + self.identification
+    }
+
+    /// The mean cost under a reading of Eq. 12: `total()` as printed, or
+    /// without the bonus terms.
+    pub fn total_under(&self, r: Reading) -> f64 {
+        match r {
+            Reading::Printed => self.total(),
+            Reading::NoBonuses => self.distance + self.concentration + self.identification,
+        }
     }
 }
 

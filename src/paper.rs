@@ -280,11 +280,20 @@ pub fn implied_c_mean(r: &TableRow, p_passed: f64, w: &crate::config::CostParams
         / w.w_c as f64
 }
 
-/// What Eq. 12 says of a row's mean concentration: its value if every run
-/// passed within 6 m (`passed_all`, the largest B1 and so the smallest c),
-/// and if only the runs that ended there did (`passed_ended`: passed = P,
-/// the largest c). A row whose `passed_ended` is negative cannot satisfy
-/// Eq. 12 with a non-negative concentration under any share passed.
+/// The mean concentration that Eq. 12 without the bonuses (`cost::Reading::NoBonuses`)
+/// implies for a row: c = (w_d d_T - C - w_s I/H) / w_c.
+pub fn implied_c_mean_no_bonuses(r: &TableRow, w: &crate::config::CostParams) -> f64 {
+    (w.w_d as f64 * r.d_t_mean - r.cost - w.w_s as f64 * r.mi_norm_mean) / w.w_c as f64
+}
+
+/// What Eq. 12 says of a row's mean concentration, under each reading
+/// (`cost::Reading`). As printed: its value if every run passed within
+/// 6 m (`passed_all`, the largest B1 and so the smallest c), and if only
+/// the runs that ended there did (`passed_ended`: passed = P, the largest
+/// c); a row whose `passed_ended` is negative cannot satisfy the printed
+/// Eq. 12 with a non-negative concentration under any share passed
+/// (`consistent` false). Without the bonuses: one value (`no_bonuses`),
+/// consistent when it is non-negative.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ImpliedConcentration {
     /// The paper's robot (evolution) number, 1-6.
@@ -292,6 +301,18 @@ pub struct ImpliedConcentration {
     pub passed_all: f64,
     pub passed_ended: f64,
     pub consistent: bool,
+    pub no_bonuses: f64,
+    pub consistent_no_bonuses: bool,
+}
+
+impl ImpliedConcentration {
+    /// Whether the row can hold under reading `r` with c >= 0.
+    pub fn consistent_under(&self, r: crate::cost::Reading) -> bool {
+        match r {
+            crate::cost::Reading::Printed => self.consistent,
+            crate::cost::Reading::NoBonuses => self.consistent_no_bonuses,
+        }
+    }
 }
 
 /// [`ImpliedConcentration`] of every row of the preset's table.
@@ -302,11 +323,14 @@ pub fn implied_concentrations(kind: PresetKind) -> Vec<ImpliedConcentration> {
         .map(|r| {
             let passed_all = implied_c_mean(r, 1.0, &w);
             let passed_ended = implied_c_mean(r, r.p_within_6m, &w);
+            let no_bonuses = implied_c_mean_no_bonuses(r, &w);
             ImpliedConcentration {
                 robot: r.robot,
                 passed_all,
                 passed_ended,
                 consistent: passed_ended >= 0.0,
+                no_bonuses,
+                consistent_no_bonuses: no_bonuses >= 0.0,
             }
         })
         .collect()
@@ -343,5 +367,34 @@ mod tests {
         // robot 1: 7.85 + 137 - 50 * 0.843 - 50 * 0.843 - 150 * 0.439 < 0
         assert_eq!(bad, vec![1, 3, 4, 5, 6]);
         assert!(c[1].passed_ended >= 0.0 && c[1].passed_all < 0.0);
+    }
+
+    #[test]
+    fn without_the_bonuses_every_table_row_is_consistent() {
+        // robot 1 of Table 2: (7.85 + 137 - 150 * 0.439) / 2 = 39.5
+        let high = implied_concentrations(PresetKind::High);
+        assert!((high[0].no_bonuses - 39.5).abs() < 0.01, "{:?}", high[0]);
+        for kind in PresetKind::ALL {
+            for c in implied_concentrations(kind) {
+                assert!(c.consistent_no_bonuses, "{kind} {c:?}");
+                // the bonuses only lower c: c without them is the largest
+                assert!(c.no_bonuses > c.passed_ended);
+            }
+        }
+        // high: c of about 7-40 without the bonuses; low: about 58-92
+        let range = |k| {
+            let v: Vec<f64> = implied_concentrations(k)
+                .iter()
+                .map(|c| c.no_bonuses)
+                .collect();
+            (
+                v.iter().cloned().fold(f64::MAX, f64::min),
+                v.iter().cloned().fold(f64::MIN, f64::max),
+            )
+        };
+        let (lo, hi) = range(PresetKind::High);
+        assert!(lo > 6.0 && hi < 41.0, "{lo} {hi}");
+        let (lo, hi) = range(PresetKind::Low);
+        assert!(lo > 57.0 && hi < 93.0, "{lo} {hi}");
     }
 }

@@ -17,7 +17,16 @@
 //! matched when it lies within the 10-90% range of the same number over
 //! our pool of successful runs (`analysis::typical`). Tables 1-2 are
 //! compared by rank: the paper's row of rank k by C beside our evolution of
-//! rank k (evolutions are independent, their order means nothing).
+//! rank k (evolutions are independent, their order means nothing), and
+//! beside that as sets (`set_checks`: our k-th lowest against the paper's
+//! k-th lowest of each column).
+//!
+//! A Table row's C is checked under both readings of Eq. 12
+//! (`cost::Reading`: as printed, and without the bonuses B1 and B2); its
+//! verdict names the reading(s) it matches. A row that neither reading
+//! can produce with a non-negative mean concentration
+//! (`paper::implied_concentrations`) is `Inconsistent` (in the paper): it
+//! is listed, and left out of the matched share ([`Counts::share`]).
 
 use std::fmt::Write as _;
 
@@ -26,7 +35,8 @@ use serde::Serialize;
 use crate::analysis::replace::PaperTest;
 use crate::analysis::suite::{Numbers, Spread};
 use crate::config::PresetKind;
-use crate::paper::{paper, Distances, TableRow};
+use crate::cost::Reading;
+use crate::paper::{implied_concentrations, paper, Distances, ImpliedConcentration, TableRow};
 
 /// How close ours must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -84,6 +94,9 @@ pub enum Verdict {
     Differs,
     /// We have no number for it (a stage or analysis did not give one).
     Missing,
+    /// The paper's own row cannot hold (a Table row's C that neither
+    /// reading of Eq. 12 produces with c >= 0): left out of the share.
+    Inconsistent,
 }
 
 /// One row of the check.
@@ -97,6 +110,10 @@ pub struct Check {
     pub ours: Option<f64>,
     pub tolerance: String,
     pub verdict: Verdict,
+    /// For a cost: the reading(s) of Eq. 12 it was checked under, and
+    /// (when matched) the one(s) it matches, e.g. `without B1, B2`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reading: Option<String>,
     /// What ours is (which run, which sample).
     pub note: String,
 }
@@ -105,7 +122,9 @@ pub struct Check {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EvoNumbers {
     pub evolution: u32,
+    /// C as printed (what evolution minimised) and without B1, B2.
     pub cost: f64,
+    pub cost_no_bonuses: f64,
     pub cost_std: f64,
     pub d_t: f64,
     pub d_t_std: f64,
@@ -134,6 +153,15 @@ pub struct Ours<'a> {
 
 struct Rows(Vec<Check>);
 
+impl EvoNumbers {
+    fn cost_under(&self, r: Reading) -> f64 {
+        match r {
+            Reading::Printed => self.cost,
+            Reading::NoBonuses => self.cost_no_bonuses,
+        }
+    }
+}
+
 impl Rows {
     #[allow(clippy::too_many_arguments)]
     fn add(
@@ -159,7 +187,78 @@ impl Rows {
             ours,
             tolerance: tol.describe(),
             verdict,
+            reading: None,
             note: note.into(),
+        });
+    }
+
+    /// A Table row's C: ours under each reading of Eq. 12 against the
+    /// paper's C (`ours_under(r)`), among the readings under which the
+    /// paper's row is consistent (`implied`); `Inconsistent` when it is
+    /// under neither.
+    fn cost(
+        &mut self,
+        source: &str,
+        paper: f64,
+        implied: Option<&ImpliedConcentration>,
+        ours_under: Option<&dyn Fn(Reading) -> f64>,
+        note: &str,
+    ) {
+        let tol = Tol::Rel(0.25);
+        let consistent: Vec<Reading> = Reading::BOTH
+            .into_iter()
+            .filter(|&r| implied.is_none_or(|i| i.consistent_under(r)))
+            .collect();
+        let ours = |r| ours_under.map(|f| f(r)).filter(|x| x.is_finite());
+        let matched: Vec<Reading> = consistent
+            .iter()
+            .copied()
+            .filter(|&r| ours(r).is_some_and(|o| tol.holds(paper, o)))
+            .collect();
+        let verdict = if consistent.is_empty() {
+            Verdict::Inconsistent
+        } else if ours(Reading::Printed).is_none() {
+            Verdict::Missing
+        } else if matched.is_empty() {
+            Verdict::Differs
+        } else {
+            Verdict::Matched
+        };
+        let labels = |v: &[Reading]| match v {
+            [_, _] => "both readings".to_string(),
+            [r] => r.label().to_string(),
+            _ => "neither reading".to_string(),
+        };
+        let reading = match verdict {
+            Verdict::Matched => labels(&matched),
+            _ => format!("checked under {}", labels(&consistent)),
+        };
+        // ours as the reading it matches (the printed one otherwise)
+        let shown = matched.first().copied().unwrap_or(Reading::Printed);
+        let both = ours_under.map_or(String::new(), |f| {
+            format!(
+                "; ours {} as printed, {} without B1, B2",
+                short(f(Reading::Printed)),
+                short(f(Reading::NoBonuses))
+            )
+        });
+        let imp = implied.map_or(String::new(), |i| {
+            format!(
+                "; the paper's row implies c {}..{} as printed, {} without B1, B2",
+                short(i.passed_all),
+                short(i.passed_ended),
+                short(i.no_bonuses)
+            )
+        });
+        self.0.push(Check {
+            source: source.into(),
+            quantity: "C mean".into(),
+            paper: short(paper),
+            ours: ours(shown),
+            tolerance: tol.describe(),
+            verdict,
+            reading: Some(reading),
+            note: format!("{note}{both}{imp}"),
         });
     }
 
@@ -216,19 +315,19 @@ pub fn checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
     pt.sort_by(|a, b| a.cost.total_cmp(&b.cost));
     let mut ev = o.evolutions.clone();
     ev.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    let implied = implied_concentrations(kind);
     for (k, row) in pt.iter().enumerate() {
         let e = ev.get(k);
         let src = format!("{tname}, robot {}", row.robot);
         let note = e.map_or("no evolution of this rank".into(), |e| {
             format!("rank {} by C: our evolution {}", k + 1, e.evolution)
         });
-        r.add(
+        let under = e.map(|e| move |r| e.cost_under(r));
+        r.cost(
             &src,
-            "C mean",
             row.cost,
-            None,
-            e.map(|e| e.cost),
-            Tol::Rel(0.25),
+            implied.iter().find(|i| i.robot == row.robot),
+            under.as_ref().map(|f| f as &dyn Fn(Reading) -> f64),
             &note,
         );
         r.add(
@@ -798,22 +897,151 @@ pub fn checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
     r.0
 }
 
-/// Matched, differs, missing.
-pub fn counts(rows: &[Check]) -> (usize, usize, usize) {
+/// How many rows of a check have each verdict.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Counts {
+    pub matched: usize,
+    pub differs: usize,
+    pub missing: usize,
+    pub inconsistent: usize,
+}
+
+impl Counts {
+    /// The rows that count: every row but the paper's inconsistent ones.
+    pub fn consistent(&self) -> usize {
+        self.matched + self.differs + self.missing
+    }
+
+    /// Matched over the consistent rows.
+    pub fn share(&self) -> f64 {
+        self.matched as f64 / self.consistent().max(1) as f64
+    }
+}
+
+/// The verdicts of `rows`.
+pub fn counts(rows: &[Check]) -> Counts {
     let c = |v| rows.iter().filter(|r| r.verdict == v).count();
-    (
-        c(Verdict::Matched),
-        c(Verdict::Differs),
-        c(Verdict::Missing),
-    )
+    Counts {
+        matched: c(Verdict::Matched),
+        differs: c(Verdict::Differs),
+        missing: c(Verdict::Missing),
+        inconsistent: c(Verdict::Inconsistent),
+    }
+}
+
+/// Tables 1-2 as sets: for each column, our k-th lowest value beside the
+/// paper's k-th lowest (k = 1..6), each within the column's tolerance of
+/// the rank-paired check; C under both readings of Eq. 12 (ours sorted
+/// under each), where the paper's k-th lowest C comes from a row that is
+/// consistent under that reading.
+pub fn set_checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
+    let p = paper(kind);
+    let tname = match kind {
+        PresetKind::Low => "Table 1",
+        PresetKind::High => "Table 2",
+    };
+    let src = format!("{tname} as sets");
+    let implied = implied_concentrations(kind);
+    let mut r = Rows(Vec::new());
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(|a, b| a.total_cmp(b));
+        v
+    };
+    let nth = |k: usize| match k {
+        0 => "lowest".to_string(),
+        k => format!("{} lowest", ordinal(k + 1)),
+    };
+    // C: the paper's rows sorted by C, with the readings they allow
+    let mut pt: Vec<TableRow> = p.table.to_vec();
+    pt.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    let ours_c: Vec<Vec<f64>> = Reading::BOTH
+        .iter()
+        .map(|&rd| sorted(o.evolutions.iter().map(|e| e.cost_under(rd)).collect()))
+        .collect();
+    for (k, row) in pt.iter().enumerate() {
+        let under = (ours_c[0].len() > k).then(|| {
+            let oc = &ours_c;
+            move |rd: Reading| oc[(rd == Reading::NoBonuses) as usize][k]
+        });
+        r.cost(
+            &src,
+            row.cost,
+            implied.iter().find(|i| i.robot == row.robot),
+            under.as_ref().map(|f| f as &dyn Fn(Reading) -> f64),
+            &format!(
+                "{} C (the paper's robot {}) against our {} under each reading",
+                nth(k),
+                row.robot,
+                nth(k)
+            ),
+        );
+        if let Some(c) = r.0.last_mut() {
+            c.quantity = format!("C mean, {}", nth(k));
+        }
+    }
+    type Col = (
+        &'static str,
+        fn(&TableRow) -> f64,
+        fn(&EvoNumbers) -> f64,
+        fn(f64) -> Tol,
+    );
+    let cols: [Col; 3] = [
+        ("d_T mean (m)", |t| t.d_t_mean, |e| e.d_t, dist_tol),
+        (
+            "P(d_T <= 6 m)",
+            |t| t.p_within_6m,
+            |e| e.p,
+            |_| Tol::Abs(0.05),
+        ),
+        ("I/H", |t| t.mi_norm_mean, |e| e.mi, |_| Tol::Abs(0.1)),
+    ];
+    for (name, paper_of, ours_of, tol) in cols {
+        let ps = sorted(p.table.iter().map(paper_of).collect());
+        let os = sorted(o.evolutions.iter().map(ours_of).collect());
+        for (k, &pv) in ps.iter().enumerate() {
+            r.add(
+                &src,
+                &format!("{name}, {}", nth(k)),
+                pv,
+                None,
+                os.get(k).copied(),
+                tol(pv),
+                &format!("the paper's {} against our {}", nth(k), nth(k)),
+            );
+        }
+    }
+    r.0
+}
+
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (1, 11) | (2, 12) | (3, 13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
 }
 
 /// The check as a Markdown table with a count line.
 pub fn markdown(rows: &[Check]) -> String {
-    let (m, d, x) = counts(rows);
+    let c = counts(rows);
+    let inconsistent = if c.inconsistent > 0 {
+        format!(
+            "; {} more inconsistent in the paper, left out of the share",
+            c.inconsistent
+        )
+    } else {
+        String::new()
+    };
     let mut s = format!(
-        "{m} of {} matched ({d} differ, {x} missing).\n\n| source | quantity | paper | ours | tolerance | verdict | ours is |\n|---|---|---|---|---|---|---|\n",
-        rows.len()
+        "{} of {} consistent rows matched ({:.0}%; {} differ, {} missing{inconsistent}).\n\n| source | quantity | paper | ours | tolerance | verdict | ours is |\n|---|---|---|---|---|---|---|\n",
+        c.matched,
+        c.consistent(),
+        100.0 * c.share(),
+        c.differs,
+        c.missing,
     );
     for r in rows {
         let ours = r.ours.map_or("-".into(), |v| {
@@ -825,10 +1053,13 @@ pub fn markdown(rows: &[Check]) -> String {
                 format!("{v:.4}")
             }
         });
-        let v = match r.verdict {
-            Verdict::Matched => "matched",
-            Verdict::Differs => "**differs**",
-            Verdict::Missing => "missing",
+        let v = match (r.verdict, &r.reading) {
+            (Verdict::Matched, Some(rd)) => format!("matched ({rd})"),
+            (Verdict::Matched, None) => "matched".into(),
+            (Verdict::Differs, Some(rd)) => format!("**differs** ({rd})"),
+            (Verdict::Differs, None) => "**differs**".into(),
+            (Verdict::Missing, _) => "missing".into(),
+            (Verdict::Inconsistent, _) => "inconsistent in the paper".into(),
         };
         let _ = writeln!(
             s,
@@ -863,6 +1094,7 @@ mod tests {
         let evo = |e: u32, cost: f64, p: f64| EvoNumbers {
             evolution: e,
             cost,
+            cost_no_bonuses: cost + 50.0 + 50.0 * p,
             cost_std: 70.0,
             d_t: 2.5,
             d_t_std: 8.0,
@@ -912,6 +1144,142 @@ mod tests {
             .iter()
             .any(|r| r.quantity.starts_with("optimised moth") && r.verdict == Verdict::Missing));
         let md = markdown(&rows);
-        assert!(md.contains("| Table 1, robot 2 | C mean | -289 | -290.0 | +-25% | matched |"));
+        assert!(md.contains(
+            "| Table 1, robot 2 | C mean | -289 | -290.0 | +-25% | matched (Eq. 12 as printed) |"
+        ));
+    }
+
+    fn high_ours(evos: Vec<EvoNumbers>) -> Ours<'static> {
+        let d = Distances {
+            d_t_mean: 5.0,
+            d_t_std: 10.0,
+            p_within_6m: 0.9,
+        };
+        Ours {
+            evolutions: evos,
+            champion: 0,
+            plume: d,
+            moth_paper_params: d,
+            moth_optimised: None,
+            fsm_p: None,
+            p_value: 0.5,
+            sensed_area: None,
+            sensed_world: None,
+            analyses: None,
+        }
+    }
+
+    fn evo(e: u32, cost: f64, no_bonuses: f64, d_t: f64, p: f64, mi: f64) -> EvoNumbers {
+        EvoNumbers {
+            evolution: e,
+            cost,
+            cost_no_bonuses: no_bonuses,
+            cost_std: 60.0,
+            d_t,
+            d_t_std: 15.0,
+            p,
+            mi,
+            mi_std: 0.1,
+        }
+    }
+
+    /// A Table 2 row's C is matched under the reading that produces it and
+    /// says so; the other rows' C under neither differ, naming both.
+    #[test]
+    fn costs_are_checked_under_both_readings() {
+        // rank 1 (robot 1, C -137): -230 as printed, -140 without the bonuses
+        let ours = high_ours(vec![
+            evo(0, -230.0, -140.0, 7.0, 0.85, 0.45),
+            evo(1, -100.0, -60.0, 10.0, 0.77, 0.0),
+        ]);
+        let rows = checks(PresetKind::High, &ours);
+        let c = |robot: u32| {
+            rows.iter()
+                .find(|r| r.source == format!("Table 2, robot {robot}") && r.quantity == "C mean")
+                .unwrap()
+        };
+        let r1 = c(1);
+        assert_eq!(r1.verdict, Verdict::Matched);
+        assert_eq!(r1.reading.as_deref(), Some("without B1, B2"));
+        assert_eq!(r1.ours, Some(-140.0));
+        assert!(
+            r1.note.contains("-230 as printed, -140 without B1, B2"),
+            "{}",
+            r1.note
+        );
+        // rank 2 (robot 6, C -71.5): -100 as printed is off by more than 25%, -60 within
+        let r6 = c(6);
+        assert_eq!(r6.verdict, Verdict::Matched, "{r6:?}");
+        assert_eq!(r6.reading.as_deref(), Some("without B1, B2"));
+        // rank 3 has no evolution: missing
+        assert_eq!(c(2).verdict, Verdict::Missing);
+        let n = counts(&rows);
+        assert_eq!(n.inconsistent, 0, "every row holds without the bonuses");
+        assert!((n.share() - n.matched as f64 / n.consistent() as f64).abs() < 1e-12);
+        let md = markdown(&rows);
+        assert!(
+            md.contains(
+                "| Table 2, robot 1 | C mean | -137 | -140.0 | +-25% | matched (without B1, B2) |"
+            ),
+            "{md}"
+        );
+    }
+
+    /// A row that neither reading allows is inconsistent, listed and left
+    /// out of the share.
+    #[test]
+    fn inconsistent_rows_leave_the_share() {
+        let mut r = Rows(Vec::new());
+        let bad = ImpliedConcentration {
+            robot: 9,
+            passed_all: -20.0,
+            passed_ended: -10.0,
+            consistent: false,
+            no_bonuses: -1.0,
+            consistent_no_bonuses: false,
+        };
+        let f = |_: Reading| -100.0;
+        r.cost("Table X, robot 9", -100.0, Some(&bad), Some(&f), "test");
+        r.add("x", "P", 0.5, None, Some(0.9), Tol::Abs(0.05), "");
+        r.add("x", "P", 0.5, None, Some(0.5), Tol::Abs(0.05), "");
+        assert_eq!(r.0[0].verdict, Verdict::Inconsistent);
+        let n = counts(&r.0);
+        assert_eq!(
+            (n.matched, n.differs, n.inconsistent, n.consistent()),
+            (1, 1, 1, 2)
+        );
+        assert_eq!(n.share(), 0.5);
+        assert!(markdown(&r.0).contains("1 of 2 consistent rows matched (50%; 1 differ, 0 missing; 1 more inconsistent in the paper"));
+    }
+
+    /// As sets: our k-th lowest against the paper's k-th lowest, whatever
+    /// the evolutions' order.
+    #[test]
+    fn tables_as_sets_sort_both_sides() {
+        // the paper's Table 2 P sorted: 0.407 0.523 0.706 0.746 0.774 0.843
+        let ps = [0.843, 0.774, 0.706, 0.407, 0.746, 0.523];
+        let evos = ps
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| evo(k as u32, -50.0 - k as f64, -20.0, 10.0, p + 0.01, 0.1))
+            .rev()
+            .collect();
+        let rows = set_checks(PresetKind::High, &high_ours(evos));
+        let p: Vec<&Check> = rows
+            .iter()
+            .filter(|r| r.quantity.starts_with("P(d_T"))
+            .collect();
+        assert_eq!(p.len(), 6);
+        assert!(p.iter().all(|r| r.verdict == Verdict::Matched), "{p:?}");
+        assert_eq!(p[0].quantity, "P(d_T <= 6 m), lowest");
+        assert_eq!(p[0].paper, "0.407");
+        assert_eq!(p[1].quantity, "P(d_T <= 6 m), 2nd lowest");
+        assert_eq!(
+            rows.iter()
+                .filter(|r| r.quantity.starts_with("C mean"))
+                .count(),
+            6
+        );
+        assert_eq!(rows.len(), 24);
     }
 }

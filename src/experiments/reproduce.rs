@@ -37,6 +37,7 @@ use crate::analysis::suite::{self, Numbers, SuiteOpts};
 use crate::analysis::write_json;
 use crate::config::{Preset, PresetKind};
 use crate::cost;
+use crate::cost::Reading;
 use crate::error::{Error, Result};
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::experiments::compare::{self, Comparison};
@@ -209,6 +210,14 @@ pub struct PresetReport {
     pub paper_check_matched: usize,
     pub paper_check_differs: usize,
     pub paper_check_missing: usize,
+    /// Rows the paper's own numbers cannot satisfy (left out of the share).
+    pub paper_check_inconsistent: usize,
+    /// Matched over the consistent rows.
+    pub paper_check_share: f64,
+    /// Tables 1-2 as sets (`paper_check::set_checks`), beside the
+    /// rank-paired rows of `paper_check`.
+    pub paper_check_sets: Vec<Check>,
+    pub paper_check_sets_matched: usize,
 }
 
 /// How long a stage took, and whether its outputs were there already.
@@ -262,12 +271,19 @@ pub fn run(o: &Opts, stop: &AtomicBool, obs: &mut dyn Observer) -> Result<(Repor
         md += &preset_markdown(kind, &rep);
         presets.insert(kind.name().to_string(), rep);
     }
-    let (m, n) = presets.values().fold((0, 0), |(m, n), r: &PresetReport| {
-        (m + r.paper_check_matched, n + r.paper_check.len())
-    });
+    let (m, n, x) = presets
+        .values()
+        .fold((0, 0, 0), |(m, n, x), r: &PresetReport| {
+            (
+                m + r.paper_check_matched,
+                n + r.paper_check.len() - r.paper_check_inconsistent,
+                x + r.paper_check_inconsistent,
+            )
+        });
     md += &format!(
-        "\nPaper check over every preset: {m} of {n} quantitative results of the paper matched \
-         (tolerances in `src/experiments/paper_check.rs`).\n"
+        "\nPaper check over every preset: {m} of {n} consistent quantitative results of the paper \
+         matched ({x} rows inconsistent in the paper left out; tolerances in \
+         `src/experiments/paper_check.rs`).\n"
     );
     let wall = t0.elapsed().as_secs_f64();
     let prov = Provenance::now(backend.name(), &backend.describe());
@@ -611,6 +627,10 @@ fn one_preset(
         paper_check_matched: 0,
         paper_check_differs: 0,
         paper_check_missing: 0,
+        paper_check_inconsistent: 0,
+        paper_check_share: 0.0,
+        paper_check_sets: Vec::new(),
+        paper_check_sets_matched: 0,
     }
     .checked(kind))
 }
@@ -628,44 +648,49 @@ impl PresetReport {
             .iter()
             .position(|e| e.evolution == self.best.evolution)
             .unwrap_or(0);
-        let rows = paper_check::checks(
-            kind,
-            &Ours {
-                evolutions: self
-                    .evolutions
-                    .iter()
-                    .map(|e| EvoNumbers {
-                        evolution: e.evolution,
-                        cost: e.cost_mean,
-                        cost_std: e.cost_std,
-                        d_t: e.d_t_mean,
-                        d_t_std: e.d_t_std,
-                        p: e.p_within_6m,
-                        mi: e.mi_norm_mean,
-                        mi_std: e.mi_norm_std,
-                    })
-                    .collect(),
-                champion,
-                plume: self.best_plume,
-                moth_paper_params: Distances {
-                    d_t_mean: self.moth_paper_params.d_t_mean,
-                    d_t_std: self.moth_paper_params.d_t_std,
-                    p_within_6m: self.moth_paper_params.p_within_6m,
-                },
-                moth_optimised: self.moth.as_ref().map(dist),
-                fsm_p: self.fsm.map(|f| f.p_within_6m),
-                p_value: self.p_value_ctrnn_vs_moth,
-                sensed_area: Some(self.sensed_fraction),
-                sensed_world: Some(self.sensed_fraction_world),
-                analyses: Some(&self.analyses),
+        let ours = Ours {
+            evolutions: self
+                .evolutions
+                .iter()
+                .map(|e| EvoNumbers {
+                    evolution: e.evolution,
+                    cost: e.cost_mean,
+                    cost_no_bonuses: e.cost_mean - e.balance.passed - e.balance.ended,
+                    cost_std: e.cost_std,
+                    d_t: e.d_t_mean,
+                    d_t_std: e.d_t_std,
+                    p: e.p_within_6m,
+                    mi: e.mi_norm_mean,
+                    mi_std: e.mi_norm_std,
+                })
+                .collect(),
+            champion,
+            plume: self.best_plume,
+            moth_paper_params: Distances {
+                d_t_mean: self.moth_paper_params.d_t_mean,
+                d_t_std: self.moth_paper_params.d_t_std,
+                p_within_6m: self.moth_paper_params.p_within_6m,
             },
-        );
+            moth_optimised: self.moth.as_ref().map(dist),
+            fsm_p: self.fsm.map(|f| f.p_within_6m),
+            p_value: self.p_value_ctrnn_vs_moth,
+            sensed_area: Some(self.sensed_fraction),
+            sensed_world: Some(self.sensed_fraction_world),
+            analyses: Some(&self.analyses),
+        };
+        let rows = paper_check::checks(kind, &ours);
+        let sets = paper_check::set_checks(kind, &ours);
+        let c = paper_check::counts(&rows);
         (
             self.paper_check_matched,
             self.paper_check_differs,
             self.paper_check_missing,
-        ) = paper_check::counts(&rows);
+            self.paper_check_inconsistent,
+            self.paper_check_share,
+        ) = (c.matched, c.differs, c.missing, c.inconsistent, c.share());
+        self.paper_check_sets_matched = paper_check::counts(&sets).matched;
         self.paper_check = rows;
+        self.paper_check_sets = sets;
         self
     }
 }
@@ -835,8 +860,10 @@ pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
     );
     let _ = write!(
         s,
-        "\n### Paper check ({name})\n\n{}",
-        paper_check::markdown(&r.paper_check)
+        "\n### Paper check ({name})\n\n{}\nTables 1-2 as sets (our k-th lowest beside the paper's k-th lowest of each column, \
+         beside the rank-paired rows above; not in the share above): {}",
+        paper_check::markdown(&r.paper_check),
+        paper_check::markdown(&r.paper_check_sets)
     );
     s += &format!(
         "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png) ([animation]({name}/analyses/trace/trajectory.gif)), \
@@ -890,16 +917,19 @@ pub fn balance_markdown(kind: PresetKind, r: &PresetReport) -> String {
             f2(e.plume_c_mean_mean),
         );
     }
-    s += "\nThe paper's table inverted (c = (d_T - C - 50 passed - 50 P - 150 I/H) / 2; the paper does not \
-          report the share passed: `all` assumes every run passed, `ended` only those that ended within 6 m):\n\n\
-          | paper evolution | C | d_T | P | I/H | c (all passed) | c (passed = P) | c >= 0 possible |\n|---|---|---|---|---|---|---|---|\n";
+    s += "\nThe paper's table inverted under both readings of Eq. 12 (as printed: c = (d_T - C - 50 passed - 50 P - \
+          150 I/H) / 2, where the paper does not report the share passed: `all` assumes every run passed, `ended` \
+          only those that ended within 6 m; without the bonuses B1, B2: c = (d_T - C - 150 I/H) / 2):\n\n\
+          | paper evolution | C | d_T | P | I/H | c (all passed) | c (passed = P) | c >= 0 possible | c without B1, B2 | c >= 0 possible without B1, B2 |\n\
+          |---|---|---|---|---|---|---|---|---|---|\n";
+    let yes = |b: bool| if b { "yes" } else { "no" };
     for (row, c) in crate::paper::table(kind)
         .iter()
         .zip(&r.paper_implied_c_mean)
     {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             row.robot,
             row.cost,
             row.d_t_mean,
@@ -907,7 +937,65 @@ pub fn balance_markdown(kind: PresetKind, r: &PresetReport) -> String {
             row.mi_norm_mean,
             f2(c.passed_all),
             f2(c.passed_ended),
-            if c.consistent { "yes" } else { "no" }
+            yes(c.consistent),
+            f2(c.no_bonuses),
+            yes(c.consistent_no_bonuses),
+        );
+    }
+    s + &readings_markdown(kind, r)
+}
+
+/// Eq. 12's two readings row by row: the paper's rows ranked by C beside
+/// our evolution of the same rank, our C as printed and without B1, B2,
+/// the c the paper's row implies under each, ours, and the paper check's
+/// verdict of that C (which reading it matches).
+pub fn readings_markdown(kind: PresetKind, r: &PresetReport) -> String {
+    let mut s = String::from(
+        "\nEq. 12's two readings (the paper's rows ranked by C beside our evolution of the same rank; \
+         evolution minimises the printed form):\n\n\
+         | rank | paper robot | paper C | our evolution | our C as printed | our C without B1, B2 | \
+         paper's c as printed (all passed..passed = P) | paper's c without B1, B2 | our c | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut pt = crate::paper::table(kind).to_vec();
+    pt.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    let mut ev: Vec<&EvolutionRow> = r.evolutions.iter().collect();
+    ev.sort_by(|a, b| a.cost_mean.total_cmp(&b.cost_mean));
+    let tname = match kind {
+        PresetKind::Low => "Table 1",
+        PresetKind::High => "Table 2",
+    };
+    for (k, row) in pt.iter().enumerate() {
+        let imp = r.paper_implied_c_mean.iter().find(|c| c.robot == row.robot);
+        let e = ev.get(k);
+        let src = format!("{tname}, robot {}", row.robot);
+        let verdict = r
+            .paper_check
+            .iter()
+            .find(|c| c.source == src && c.quantity == "C mean")
+            .map_or("-".to_string(), |c| match (c.verdict, &c.reading) {
+                (paper_check::Verdict::Matched, Some(rd)) => format!("matched ({rd})"),
+                (paper_check::Verdict::Inconsistent, _) => "inconsistent in the paper".into(),
+                (v, _) => format!("{v:?}").to_lowercase(),
+            });
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {verdict} |",
+            k + 1,
+            row.robot,
+            row.cost,
+            e.map_or("-".into(), |e| e.evolution.to_string()),
+            e.map_or("-".into(), |e| f2(e.balance.total_under(Reading::Printed))),
+            e.map_or("-".into(), |e| f2(e
+                .balance
+                .total_under(Reading::NoBonuses))),
+            imp.map_or("-".into(), |c| format!(
+                "{}..{}",
+                f2(c.passed_all),
+                f2(c.passed_ended)
+            )),
+            imp.map_or("-".into(), |c| f2(c.no_bonuses)),
+            e.map_or("-".into(), |e| f2(e.c_mean_mean)),
         );
     }
     s

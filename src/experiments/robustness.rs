@@ -53,6 +53,11 @@ pub struct SeedRow {
     /// |circular mean| of the wind angle during plume search (deg): the
     /// world is mirror-symmetric, so its sign is a coin flip per evolution.
     pub wind_angle_abs_deg: Option<f64>,
+    /// The paper check: matched rows over the consistent ones (rows the
+    /// paper's own numbers cannot satisfy left out), and its share.
+    pub paper_check_matched: usize,
+    pub paper_check_consistent: usize,
+    pub paper_check_share: f64,
 }
 
 impl SeedRow {
@@ -80,6 +85,9 @@ impl SeedRow {
             moth_paper_params_p: r.moth_paper_params.p_within_6m,
             fsm_p: r.fsm.map(|m| m.p_within_6m),
             wind_angle_abs_deg: r.wind_angle_mean_deg.map(f64::abs),
+            paper_check_matched: r.paper_check_matched,
+            paper_check_consistent: r.paper_check.len() - r.paper_check_inconsistent,
+            paper_check_share: r.paper_check_share,
         }
     }
 }
@@ -98,13 +106,23 @@ pub struct PresetSpread {
     /// worst low evolution (0.889).
     pub evolutions_below_0_3: usize,
     pub evolutions_below_0_889: usize,
+    /// Evolutions below 0.5, and at or above the paper's worst high
+    /// evolution (0.407).
+    pub evolutions_below_0_5: usize,
+    pub evolutions_at_least_0_407: usize,
     pub evolutions: usize,
     /// Seeds whose champion beats the optimised moth with p < 0.001.
     pub seeds_p_below_0_001: usize,
     /// Mean over seeds of the number of evolutions with I/H >= 0.3.
     pub mi_at_least_0_3_per_seed: f64,
-    /// Seeds whose champion has plume-start P >= random-start P.
+    /// Seeds whose champion has plume-start P >= random-start P (and by
+    /// at least 0.03).
     pub seeds_plume_p_at_least_random: usize,
+    pub seeds_plume_p_above_random_0_03: usize,
+    /// The paper check's share of consistent rows matched: worst and mean
+    /// over seeds.
+    pub paper_check_share_worst: f64,
+    pub paper_check_share_mean: f64,
     pub champion_c_mean_min: f64,
     pub champion_c_mean_max: f64,
     pub evolution_c_mean_min: f64,
@@ -142,6 +160,8 @@ fn spread(preset: &str, rows: &[&SeedRow]) -> PresetSpread {
         evolution_p_min: fold(&mut all_p(), true),
         evolutions_below_0_3: all_p().filter(|&p| p < 0.3).count(),
         evolutions_below_0_889: all_p().filter(|&p| p < 0.889).count(),
+        evolutions_below_0_5: all_p().filter(|&p| p < 0.5).count(),
+        evolutions_at_least_0_407: all_p().filter(|&p| p >= 0.407).count(),
         evolutions: all_p().count(),
         seeds_p_below_0_001: rows
             .iter()
@@ -156,6 +176,12 @@ fn spread(preset: &str, rows: &[&SeedRow]) -> PresetSpread {
             .iter()
             .filter(|r| r.champion_plume_p >= r.champion_p)
             .count(),
+        seeds_plume_p_above_random_0_03: rows
+            .iter()
+            .filter(|r| r.champion_plume_p >= r.champion_p + 0.03)
+            .count(),
+        paper_check_share_worst: fold(&mut rows.iter().map(|r| r.paper_check_share), true),
+        paper_check_share_mean: rows.iter().map(|r| r.paper_check_share).sum::<f64>() / n,
         champion_c_mean_min: fold(&mut rows.iter().map(|r| r.champion_c_mean), true),
         champion_c_mean_max: fold(&mut rows.iter().map(|r| r.champion_c_mean), false),
         evolution_c_mean_min: fold(&mut all_c(), true),
@@ -300,13 +326,13 @@ pub fn markdown(r: &SeedsReport) -> String {
     for sp in &r.spread {
         let _ = write!(
             s,
-            "\n## Preset {}\n\n| seed | six P | six I/H | six c | six P, plume starts | champion | C | P | P plume | c | I/H | p vs moth | moth P (d_T) | moth, paper's parameters: P | FSM P | \\|wind angle\\| |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "\n## Preset {}\n\n| seed | six P | six I/H | six c | six P, plume starts | champion | C | P | P plume | c | I/H | p vs moth | moth P (d_T) | moth, paper's parameters: P | FSM P | \\|wind angle\\| | paper check matched |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             sp.preset
         );
         for w in r.rows.iter().filter(|w| w.preset == sp.preset) {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {:.1} | {:.3} | {:.3} | {:.1} | {:.3} | {} | {} ({}) | {:.3} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {:.1} | {:.3} | {:.3} | {:.1} | {:.3} | {} | {} ({}) | {:.3} | {} | {} | {} of {} ({:.0}%) |",
                 w.seed,
                 list(&w.p, 3),
                 list(&w.mi_norm, 3),
@@ -324,14 +350,19 @@ pub fn markdown(r: &SeedsReport) -> String {
                 w.moth_paper_params_p,
                 opt(w.fsm_p, 3),
                 opt(w.wind_angle_abs_deg, 1),
+                w.paper_check_matched,
+                w.paper_check_consistent,
+                100.0 * w.paper_check_share,
             );
         }
         let _ = write!(
             s,
             "\nOver {} seeds: champion P mean {:.3} (best {:.3}, worst {:.3}); lowest P of any of the {} evolutions {:.3} \
-             ({} below 0.3, {} below 0.889); champion beats the optimised moth with p < 0.001 on {} of {} seeds; \
-             evolutions with I/H >= 0.3: {:.2} per seed; champion's plume-start P >= random-start P on {} of {} seeds; \
-             champion c {:.1}-{:.1} (every evolution {:.1}-{:.1}); best champion C {:.1}; champion I/H mean {:.3}.\n",
+             ({} below 0.3, {} below 0.5, {} below 0.889, {} at or above 0.407); champion beats the optimised moth with \
+             p < 0.001 on {} of {} seeds; evolutions with I/H >= 0.3: {:.2} per seed; champion's plume-start P >= \
+             random-start P on {} of {} seeds (by >= 0.03 on {}); champion c {:.1}-{:.1} (every evolution {:.1}-{:.1}); \
+             best champion C {:.1}; champion I/H mean {:.3}; paper check {:.0}% of the consistent rows matched on the \
+             worst seed ({:.0}% on average).\n",
             sp.seeds,
             sp.champion_p_mean,
             sp.champion_p_best,
@@ -339,18 +370,23 @@ pub fn markdown(r: &SeedsReport) -> String {
             sp.evolutions,
             sp.evolution_p_min,
             sp.evolutions_below_0_3,
+            sp.evolutions_below_0_5,
             sp.evolutions_below_0_889,
+            sp.evolutions_at_least_0_407,
             sp.seeds_p_below_0_001,
             sp.seeds,
             sp.mi_at_least_0_3_per_seed,
             sp.seeds_plume_p_at_least_random,
             sp.seeds,
+            sp.seeds_plume_p_above_random_0_03,
             sp.champion_c_mean_min,
             sp.champion_c_mean_max,
             sp.evolution_c_mean_min,
             sp.evolution_c_mean_max,
             sp.champion_cost_best,
             sp.champion_mi_norm_mean,
+            100.0 * sp.paper_check_share_worst,
+            100.0 * sp.paper_check_share_mean,
         );
     }
     s

@@ -2,10 +2,12 @@
 //! components, each component is what the run's steps give (the mean
 //! reading, ever within 6 m, within 6 m at T, I(Q;O4)/H(Q) from the steps'
 //! (Q, O4) counts), and a batch's mean cost is the sum of the terms of
-//! `cost::Balance` (Eq. 11 is linear), on the CPU and the WGSL backends.
+//! `cost::Balance` (Eq. 11 is linear), on the CPU and the WGSL backends;
+//! under both readings of Eq. 12 (`cost::Reading`: as printed, and without
+//! the bonuses B1, B2).
 
 use gpuevo::config::{CostParams, Preset, PresetKind};
-use gpuevo::cost::{self, RunResult};
+use gpuevo::cost::{self, Reading, RunResult};
 use gpuevo::ctrnn::random_genomes;
 use gpuevo::eval::{
     self, cpu::CpuEvaluator, gpu::GpuEvaluator, EvalSetup, Evaluator, RunPlan, RunSpec,
@@ -47,11 +49,13 @@ fn plan(setup: &EvalSetup, genomes: u32) -> RunPlan {
 }
 
 fn eq12(p: &CostParams, r: &RunResult) -> f64 {
-    p.w_d as f64 * r.d_t
-        - p.w_c as f64 * r.c_mean
+    eq12_no_bonuses(p, r)
         - if r.passed { p.b1 as f64 } else { 0.0 }
         - if r.ended { p.b2 as f64 } else { 0.0 }
-        - p.w_s as f64 * r.mi_norm
+}
+
+fn eq12_no_bonuses(p: &CostParams, r: &RunResult) -> f64 {
+    p.w_d as f64 * r.d_t - p.w_c as f64 * r.c_mean - p.w_s as f64 * r.mi_norm
 }
 
 fn check_batch(setup: &EvalSetup, res: &[RunResult], what: &str) {
@@ -63,6 +67,16 @@ fn check_batch(setup: &EvalSetup, res: &[RunResult], what: &str) {
             r.cost,
             eq12(p, r)
         );
+        for (reading, want) in [
+            (Reading::Printed, eq12(p, r)),
+            (Reading::NoBonuses, eq12_no_bonuses(p, r)),
+        ] {
+            assert!(
+                (r.cost_under(p, reading) - want).abs() < 1e-9,
+                "{what} run {i}: cost {} under {reading:?} against its components {want}",
+                r.cost_under(p, reading)
+            );
+        }
         assert!(
             !r.ended || r.passed,
             "{what} run {i}: ended without passing"
@@ -77,6 +91,18 @@ fn check_batch(setup: &EvalSetup, res: &[RunResult], what: &str) {
         s.cost_mean,
         b.total()
     );
+    let n = res.len() as f64;
+    let no_bonuses = res
+        .iter()
+        .map(|r| r.cost_under(p, Reading::NoBonuses))
+        .sum::<f64>()
+        / n;
+    assert!(
+        (no_bonuses - b.total_under(Reading::NoBonuses)).abs() < 1e-9 * no_bonuses.abs().max(1.0),
+        "{what}: mean cost without the bonuses {no_bonuses} against the balance's {}",
+        b.total_under(Reading::NoBonuses)
+    );
+    assert_eq!(b.total_under(Reading::Printed), b.total());
     // the batch exercises every term
     assert!(
         s.p_passed > 0.0 && s.p_passed < 1.0,
