@@ -55,6 +55,7 @@ const TAG_TEST_RANDOM: u32 = 0x1000_0005;
 const TAG_TEST_PLUME: u32 = 0x1000_0006;
 const TAG_CHILDREN: u32 = 0x1000_0007;
 const TAG_RERANK: u32 = 0x1000_0008;
+const TAG_RESTART: u32 = 0x1000_0009;
 
 /// Key of evolution e.
 pub fn evo_key(cfg: &RunConfig, e: u32) -> u32 {
@@ -74,6 +75,7 @@ pub fn initial_state(cfg: &RunConfig) -> RunState {
             rows: Vec::new(),
             bests: Vec::new(),
             best_ever: None,
+            restarts: Vec::new(),
         })
         .collect();
     RunState {
@@ -487,6 +489,7 @@ pub fn run_generations_on(
         )?;
         state.robot_steps += steps;
         state.next_generation = g + 1;
+        restart_stalled(state, g);
         let rows = state.evolutions.iter().map(|e| &e.rows[g as usize]);
         let best = rows
             .clone()
@@ -520,6 +523,30 @@ pub fn run_generations_on(
     Ok(true)
 }
 
+/// After generation `g`: the evolutions that the run's restart rule finds
+/// stalled start again from a fresh random population (keyed by the
+/// evolution and `g`) with no best ever (`super::restart`). Every rank
+/// holds every evolution's rows here, so all decide alike.
+fn restart_stalled(state: &mut RunState, g: u32) {
+    let cfg = &state.config;
+    let Some(r) = cfg
+        .restart
+        .filter(|r| r.checks_after(g, cfg.ga.generations))
+    else {
+        return;
+    };
+    let bounds = ctrnn::all_bounds();
+    for (e, st) in state.evolutions.iter_mut().enumerate() {
+        let ended: Vec<f64> = st.rows.iter().map(|w| w.best_p_within_6m).collect();
+        if r.stalled(&ended) {
+            let key = rng::derive_key(rng::derive_key(evo_key(cfg, e as u32), TAG_RESTART), g);
+            st.population = ga::initial_population(cfg.ga.pop, &bounds, key);
+            st.best_ever = None;
+            st.restarts.push(g);
+        }
+    }
+}
+
 /// What post-evaluation and test found for one evolution (its champion's
 /// genes are those of its best of `champion_generation` in the run's state).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
@@ -537,6 +564,9 @@ pub struct EvoResult {
     /// training cost); absent under the paper's rule.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub selection_cost_mean: Option<f64>,
+    /// Generations after which the evolution restarted (`--restart-stalled`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub restarts: Vec<u32>,
     pub test_random: Summary,
     pub test_plume: Summary,
 }
@@ -741,6 +771,7 @@ pub fn post_and_test_of(
                 post_cost_mean: c,
                 post_runs: cfg.post_runs,
                 selection_cost_mean: sel,
+                restarts: st.restarts.clone(),
                 test_random: eval::summarize(&tres[base..base + per]),
                 test_plume: eval::summarize(&tres[base + per..base + 2 * per]),
             }

@@ -183,6 +183,7 @@ mod tests {
             rows: Vec::new(),
             bests: Vec::new(),
             best_ever: None,
+            restarts: Vec::new(),
         }
     }
 

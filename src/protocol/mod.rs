@@ -9,6 +9,7 @@
 //!
 //! Files, in dependency order (each uses only those before it):
 //! * [`migration`] — the island model's schedule and topology;
+//! * [`restart`] — the optional restart of stalled evolutions;
 //! * [`run_config`] — a run's resolved configuration (defaults, file, flags);
 //! * [`state`] — the live state of a run between generations;
 //! * [`checkpoint`] — its file format;
@@ -27,6 +28,7 @@ pub mod job;
 pub mod merge;
 pub mod migration;
 pub mod report;
+pub mod restart;
 pub mod run_config;
 pub mod run_dir;
 pub mod state;

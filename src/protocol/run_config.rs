@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::migration::{Migration, Topology, DEFAULT_MIGRATION};
+use super::restart::{self, Restart};
 use crate::config::{PlumeModelKind, Preset, PresetKind};
 use crate::error::{Error, Result};
 use crate::ga::{GaParams, Selection, Variant};
@@ -51,6 +52,10 @@ pub struct RunConfig {
     /// before islands): independent evolutions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub migration: Option<Migration>,
+    /// Restarts of stalled evolutions (`super::restart`); absent (and in
+    /// runs made before the option): none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restart: Option<Restart>,
     pub ga: GaParams,
     pub preset: Preset,
 }
@@ -74,6 +79,7 @@ pub struct RunConfigFile {
     pub backend: Option<BackendChoice>,
     pub crn: Option<bool>,
     pub migration: Option<Migration>,
+    pub restart: Option<Restart>,
     pub ga: Option<GaParams>,
     pub preset: Option<Preset>,
 }
@@ -110,6 +116,17 @@ pub struct Overrides {
     pub migrants: Option<u32>,
     #[arg(long, value_enum, help = with_default("With --islands: ring (PaGMO's: both neighbours), one-way-ring (island i to i+1) or fully-connected", DEFAULT_MIGRATION.topology))]
     pub topology: Option<Topology>,
+    /// Restart a stalled evolution (not the paper's protocol): after every G
+    /// generations, up to half of the run, an evolution whose best ended
+    /// within 6 m in less than --restart-below of its training runs over
+    /// the last --restart-window generations starts again from a fresh
+    /// random population (docs/GA_STUDY.md, "Stalls").
+    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..))]
+    pub restart_stalled: Option<u32>,
+    #[arg(long, value_name = "W", help = with_default("With --restart-stalled: generations the share ended within 6 m is averaged over", restart::DEFAULT_WINDOW))]
+    pub restart_window: Option<u32>,
+    #[arg(long, value_name = "P", help = with_default("With --restart-stalled: restart below this share", restart::DEFAULT_BELOW))]
+    pub restart_below: Option<f64>,
     #[arg(long, help = with_default("Post-evaluation runs of every generation's best", DEFAULTS.post_runs))]
     pub post_runs: Option<u32>,
     #[arg(long, value_name = "K", help = with_default("After post-evaluation, re-run the K best candidates of each evolution on --post-rerank-runs fresh training runs and pick the champion by that cost (0: the paper's rule, the lowest post-evaluation cost)", DEFAULTS.post_rerank))]
@@ -342,6 +359,34 @@ impl RunConfig {
             // --evolutions K: independent evolutions, whatever the file says
             (None, _) => None,
         };
+        let restart = match (o.restart_stalled, f.restart) {
+            (Some(every), file) => Some(Restart {
+                every,
+                window: o
+                    .restart_window
+                    .or(file.map(|r| r.window))
+                    .unwrap_or(restart::DEFAULT_WINDOW.min(every)),
+                below: o
+                    .restart_below
+                    .or(file.map(|r| r.below))
+                    .unwrap_or(restart::DEFAULT_BELOW),
+            }),
+            (None, Some(mut r)) => {
+                if let Some(w) = o.restart_window {
+                    r.window = w;
+                }
+                if let Some(b) = o.restart_below {
+                    r.below = b;
+                }
+                Some(r)
+            }
+            (None, None) if o.restart_window.is_some() || o.restart_below.is_some() => {
+                return Err(Error::Input(
+                    "--restart-window and --restart-below set the restart of stalled evolutions: give --restart-stalled G too".into(),
+                ))
+            }
+            (None, None) => None,
+        };
         if let Some(m) = migration.as_mut() {
             if let Some(v) = o.migrate_every {
                 m.every = v;
@@ -375,6 +420,7 @@ impl RunConfig {
             backend: o.backend.or(f.backend).unwrap_or(d.backend),
             crn: o.crn.or(f.crn).unwrap_or(d.crn),
             migration,
+            restart,
             ga,
             preset,
         };
@@ -407,6 +453,9 @@ impl RunConfig {
             }
             m.validate(self.evolutions, self.ga.pop)
                 .map_err(Error::Input)?;
+        }
+        if let Some(r) = &self.restart {
+            r.validate(self.ga.generations).map_err(Error::Input)?;
         }
         self.preset.validate().map_err(Error::Config)?;
         Ok(())

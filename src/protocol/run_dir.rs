@@ -484,6 +484,7 @@ mod tests {
             post_cost_mean: -1.0,
             post_runs: 1,
             selection_cost_mean: None,
+            restarts: Vec::new(),
             test_random: s.clone(),
             test_plume: s,
         };

@@ -47,6 +47,10 @@ pub struct EvoState {
     /// paper-text variant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub best_ever: Option<Vec<f32>>,
+    /// Generations after which the evolution started again from a fresh
+    /// population (`super::restart`; empty without restarts).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub restarts: Vec<u32>,
 }
 
 /// The whole run between two generations.

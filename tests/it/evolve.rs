@@ -571,3 +571,73 @@ fn post_rerank_picks_among_the_best_post_evaluated() {
     assert_eq!(resolved.post_rerank, 10);
     assert!(out.join("results.json").exists());
 }
+
+/// `--restart-stalled`: an evolution whose best never ends within 6 m
+/// (runs of 60 s from the random box never do) restarts from a fresh
+/// population after every G generations up to half of the run, as
+/// results.json and the checkpoint record; the first G generations are
+/// those of the run without restarts, and a run killed after a restart
+/// resumes to the same files.
+#[test]
+fn stalled_evolutions_restart_and_resume_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let cfg = config_with(tmp.path(), 12, 2, 8, 120);
+    let plain = tmp.path().join("plain");
+    ok(&evolve(&cfg, &plain, &cache, &[]));
+    let flags = ["--restart-stalled", "3", "--restart-window", "3"];
+    let a = tmp.path().join("a");
+    ok(&evolve(&cfg, &a, &cache, &flags));
+    let res: serde_json::Value = serde_json::from_str(&read(&a.join("results.json"))).unwrap();
+    for e in res["evolutions"].as_array().unwrap() {
+        let r: Vec<u64> = e["restarts"]
+            .as_array()
+            .expect("restarts recorded")
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .collect();
+        assert_eq!(r, vec![2, 5], "checks after generations 3 and 6 of 12: {e}");
+    }
+    let conf = read(&a.join("config.toml"));
+    assert!(
+        conf.contains("[restart]") && conf.contains("every = 3"),
+        "{conf}"
+    );
+    // before the first restart: the plain run's generations
+    let rows = |d: &Path| -> Vec<String> {
+        read(&d.join("generations.csv"))
+            .lines()
+            .map(String::from)
+            .collect()
+    };
+    let (rp, ra) = (rows(&plain), rows(&a));
+    assert_eq!(rp[..1 + 2 * 3], ra[..1 + 2 * 3]);
+    assert_ne!(rp, ra, "the restarts change the later generations");
+    let b = tmp.path().join("b");
+    let mut c = evolve_command(&cfg, &b, &cache);
+    c.args(flags);
+    let mut child = spawn_paused(c, 7);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    ok(&resume(&b, &cache));
+    for f in [
+        "generations.csv",
+        "best_per_generation.jsonl",
+        "champion.json",
+    ] {
+        assert_eq!(
+            read(&b.join(f)),
+            read(&a.join(f)),
+            "{f} differs after the resume"
+        );
+    }
+    // the flags that tune the rule need the rule
+    let bad = evolve(
+        &cfg,
+        &tmp.path().join("bad"),
+        &cache,
+        &["--restart-below", "0.5"],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--restart-stalled"));
+}

@@ -85,6 +85,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
         &[
             "mod",
             "migration",
+            "restart",
             "run_config",
             "state",
             "checkpoint",
