@@ -275,21 +275,20 @@ pub struct FsmHighParams {
 
 impl Default for FsmHighParams {
     /// The paper's search side (toward the bottom left) and its two
-    /// circles; the rest tuned with the GA on the high training scenarios
-    /// (seeds 201-203) of the field-model preset, for P(d_T <= 6 m) from
-    /// random starts: `gpuevo fsm optimize --preset high --runs 30
-    /// --post-runs 300` (400 generations, seed 1; post-evaluation P 0.56),
-    /// rounded; tuned on the preset with `release_mass` 600, kept for the
-    /// current 900 (a GA rerun there found worse parameters: P 0.23 on
-    /// seeds 301-308 against these 0.54). docs/CALIBRATION.md has what it
-    /// measures on other scenarios.
+    /// circles; the rest tuned on the high training scenarios (seeds
+    /// 201-203) of the re-calibrated field preset (2 m/s wind), for
+    /// P(d_T <= 6 m) from random starts, by coordinate search from the
+    /// previous preset's parameters (3000 runs per candidate, the step
+    /// halved when no coordinate improved; training P 0.789), rounded;
+    /// drift > 0 measured worse (0.28 at 0.05). docs/CALIBRATION.md has
+    /// what it measures on other scenarios and the search.
     fn default() -> Self {
         FsmHighParams {
-            v: 0.366,
-            search_deg: 99.6,
-            cross_deg: 64.4,
+            v: 0.351,
+            search_deg: 100.0,
+            cross_deg: 47.2,
             turn_max: 0.5,
-            circle_rate: 0.129,
+            circle_rate: 0.131,
             circles: 2.0,
             drift: 0.0,
             source_c: 250.0,

@@ -279,9 +279,10 @@ fn border_and_wind() {
             assert!(w[0].is_finite() && w[0] > 0.0, "border wind {w:?}");
         }
         let st = stats::compute(&s, 0);
+        let want = preset_with("high", model).plume.wind_mean as f64;
         assert!(
-            (st.mean_wind[0] - 1.0).abs() < 0.3,
-            "mean wind {:?}",
+            (st.mean_wind[0] - want).abs() < 0.3 * want,
+            "mean wind {:?} against the preset's {want}",
             st.mean_wind
         );
         assert!(
