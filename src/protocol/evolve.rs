@@ -56,6 +56,7 @@ const TAG_TEST_PLUME: u32 = 0x1000_0006;
 const TAG_CHILDREN: u32 = 0x1000_0007;
 const TAG_RERANK: u32 = 0x1000_0008;
 const TAG_RESTART: u32 = 0x1000_0009;
+const TAG_RESTART_POP: u32 = 0x1000_000a;
 
 /// Key of evolution e.
 pub fn evo_key(cfg: &RunConfig, e: u32) -> u32 {
@@ -489,7 +490,7 @@ pub fn run_generations_on(
         )?;
         state.robot_steps += steps;
         state.next_generation = g + 1;
-        restart_stalled(state, g);
+        restart_stalled(state, ev, g)?;
         let rows = state.evolutions.iter().map(|e| &e.rows[g as usize]);
         let best = rows
             .clone()
@@ -523,28 +524,64 @@ pub fn run_generations_on(
     Ok(true)
 }
 
-/// After generation `g`: the evolutions that the run's restart rule finds
-/// stalled start again from a fresh random population (keyed by the
-/// evolution and `g`) with no best ever (`super::restart`). Every rank
-/// holds every evolution's rows here, so all decide alike.
-fn restart_stalled(state: &mut RunState, g: u32) {
-    let cfg = &state.config;
+/// After generation `g`: when the run's restart rule checks here, every
+/// evolution's best (the best ever, else the generation's best) runs on
+/// the rule's fresh training runs (keyed by the evolution and `g`), and the
+/// evolutions it finds stalled start again from a fresh random population
+/// with no best ever (`super::restart`). Every rank runs every evolution's
+/// check (a few runs each), so all decide alike without a message. The
+/// check is not cut short by Ctrl-C (it is a fraction of a generation):
+/// the checkpoint after generation `g` holds its outcome.
+fn restart_stalled(state: &mut RunState, ev: &mut dyn Evaluator, g: u32) -> Result<()> {
+    let cfg = state.config.clone();
     let Some(r) = cfg
         .restart
         .filter(|r| r.checks_after(g, cfg.ga.generations))
     else {
-        return;
+        return Ok(());
     };
+    let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
+    let mut genomes = Vec::new();
+    let mut plan = RunPlan { runs: Vec::new() };
+    for (e, st) in state.evolutions.iter().enumerate() {
+        let best = st
+            .best_ever
+            .as_ref()
+            .or(st.bests.last().map(|b| &b.genes))
+            .expect("a generation has run");
+        let key = rng::derive_key(rng::derive_key(evo_key(&cfg, e as u32), TAG_RESTART), g);
+        plan.extend(
+            RunPlan::round_robin(
+                key,
+                e as u32,
+                1,
+                &scen,
+                r.runs,
+                StartMode::Random,
+                &ev.setup().robot,
+            )
+            .with_streams_from(e * r.runs as usize),
+        );
+        genomes.extend(genomes_of([best])?);
+    }
+    let chunk = ev.batch_runs();
+    let res = eval::evaluate_in_chunks(ev, &genomes, &plan, chunk, &mut |_, _| true)?
+        .expect("never stopped");
+    state.robot_steps += plan.len() as u64 * ev.setup().robot.steps as u64;
     let bounds = ctrnn::all_bounds();
     for (e, st) in state.evolutions.iter_mut().enumerate() {
-        let ended: Vec<f64> = st.rows.iter().map(|w| w.best_p_within_6m).collect();
-        if r.stalled(&ended) {
-            let key = rng::derive_key(rng::derive_key(evo_key(cfg, e as u32), TAG_RESTART), g);
+        let ended = res[e * r.runs as usize..(e + 1) * r.runs as usize]
+            .iter()
+            .filter(|x| x.ended)
+            .count();
+        if r.stalled(ended) {
+            let key = rng::derive_key(rng::derive_key(evo_key(&cfg, e as u32), TAG_RESTART_POP), g);
             st.population = ga::initial_population(cfg.ga.pop, &bounds, key);
             st.best_ever = None;
             st.restarts.push(g);
         }
     }
+    Ok(())
 }
 
 /// What post-evaluation and test found for one evolution (its champion's

@@ -117,15 +117,15 @@ pub struct Overrides {
     #[arg(long, value_enum, help = with_default("With --islands: ring (PaGMO's: both neighbours), one-way-ring (island i to i+1) or fully-connected", DEFAULT_MIGRATION.topology))]
     pub topology: Option<Topology>,
     /// Restart a stalled evolution (not the paper's protocol): after every G
-    /// generations, up to half of the run, an evolution whose best ended
-    /// within 6 m in less than --restart-below of its training runs over
-    /// the last --restart-window generations starts again from a fresh
-    /// random population (docs/GA_STUDY.md, "Stalls").
+    /// generations, up to half of the run, each evolution's best runs on
+    /// --restart-runs fresh training runs, and an evolution whose best ends
+    /// within 6 m in less than --restart-below of them starts again from a
+    /// fresh random population (docs/GA_STUDY.md, "Stalls").
     #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..))]
     pub restart_stalled: Option<u32>,
-    #[arg(long, value_name = "W", help = with_default("With --restart-stalled: generations the share ended within 6 m is averaged over", restart::DEFAULT_WINDOW))]
-    pub restart_window: Option<u32>,
-    #[arg(long, value_name = "P", help = with_default("With --restart-stalled: restart below this share", restart::DEFAULT_BELOW))]
+    #[arg(long, value_name = "R", help = with_default("With --restart-stalled: fresh training runs of the best at a check", restart::DEFAULT_RUNS))]
+    pub restart_runs: Option<u32>,
+    #[arg(long, value_name = "P", help = with_default("With --restart-stalled: restart when the best ends within 6 m in less than this share of them", restart::DEFAULT_BELOW))]
     pub restart_below: Option<f64>,
     #[arg(long, help = with_default("Post-evaluation runs of every generation's best", DEFAULTS.post_runs))]
     pub post_runs: Option<u32>,
@@ -362,27 +362,27 @@ impl RunConfig {
         let restart = match (o.restart_stalled, f.restart) {
             (Some(every), file) => Some(Restart {
                 every,
-                window: o
-                    .restart_window
-                    .or(file.map(|r| r.window))
-                    .unwrap_or(restart::DEFAULT_WINDOW.min(every)),
+                runs: o
+                    .restart_runs
+                    .or(file.map(|r| r.runs))
+                    .unwrap_or(restart::DEFAULT_RUNS),
                 below: o
                     .restart_below
                     .or(file.map(|r| r.below))
                     .unwrap_or(restart::DEFAULT_BELOW),
             }),
             (None, Some(mut r)) => {
-                if let Some(w) = o.restart_window {
-                    r.window = w;
+                if let Some(v) = o.restart_runs {
+                    r.runs = v;
                 }
                 if let Some(b) = o.restart_below {
                     r.below = b;
                 }
                 Some(r)
             }
-            (None, None) if o.restart_window.is_some() || o.restart_below.is_some() => {
+            (None, None) if o.restart_runs.is_some() || o.restart_below.is_some() => {
                 return Err(Error::Input(
-                    "--restart-window and --restart-below set the restart of stalled evolutions: give --restart-stalled G too".into(),
+                    "--restart-runs and --restart-below set the restart of stalled evolutions: give --restart-stalled G too".into(),
                 ))
             }
             (None, None) => None,

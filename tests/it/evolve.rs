@@ -572,9 +572,9 @@ fn post_rerank_picks_among_the_best_post_evaluated() {
     assert!(out.join("results.json").exists());
 }
 
-/// `--restart-stalled`: an evolution whose best never ends within 6 m
-/// (runs of 60 s from the random box never do) restarts from a fresh
-/// population after every G generations up to half of the run, as
+/// `--restart-stalled`: an evolution whose best never ends within 6 m in
+/// the check's runs (runs of 60 s from the random box never do) restarts
+/// from a fresh population after every G generations up to half of the run, as
 /// results.json and the checkpoint record; the first G generations are
 /// those of the run without restarts, and a run killed after a restart
 /// resumes to the same files.
@@ -585,7 +585,7 @@ fn stalled_evolutions_restart_and_resume_identically() {
     let cfg = config_with(tmp.path(), 12, 2, 8, 120);
     let plain = tmp.path().join("plain");
     ok(&evolve(&cfg, &plain, &cache, &[]));
-    let flags = ["--restart-stalled", "3", "--restart-window", "3"];
+    let flags = ["--restart-stalled", "3", "--restart-runs", "12"];
     let a = tmp.path().join("a");
     ok(&evolve(&cfg, &a, &cache, &flags));
     let res: serde_json::Value = serde_json::from_str(&read(&a.join("results.json"))).unwrap();
