@@ -535,7 +535,7 @@ pub fn run_generations_on(
 fn restart_stalled(state: &mut RunState, ev: &mut dyn Evaluator, g: u32) -> Result<()> {
     let cfg = state.config.clone();
     let Some(r) = cfg
-        .restart
+        .restart()
         .filter(|r| r.checks_after(g, cfg.ga.generations))
     else {
         return Ok(());

@@ -1,5 +1,5 @@
-//! Restarts of stalled evolutions (`[restart]` in config.toml, `gpuevo
-//! evolve --restart-stalled G`; see `RunConfig::restart` for the default).
+//! Restarts of stalled evolutions (`restart_every` in config.toml, `gpuevo
+//! evolve --restart-stalled G`; `RunConfig::restart`).
 //! On the high preset about one evolution in six settles, within its first
 //! hundred generations, in a patrol-and-flag optimum: it passes within 6 m
 //! in nearly every run (B1) and flags the pass with o4 (the I/H term), but
@@ -35,8 +35,8 @@ pub const DEFAULT_BELOW: f64 = 0.2;
 
 impl Restart {
     pub fn validate(&self, generations: usize) -> Result<(), String> {
-        if self.every == 0 || self.runs == 0 {
-            return Err("--restart-stalled and --restart-runs must be at least 1".into());
+        if self.runs == 0 {
+            return Err("--restart-runs must be at least 1".into());
         }
         if !(0.0..=1.0).contains(&self.below) {
             return Err(format!(

@@ -52,16 +52,30 @@ pub struct RunConfig {
     /// before islands): independent evolutions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub migration: Option<Migration>,
-    /// Restarts of stalled evolutions (`super::restart`); absent (and in
-    /// runs made before the option): none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub restart: Option<Restart>,
+    /// Restarts of stalled evolutions (`super::restart`, [`RunConfig::restart`]):
+    /// check after every `restart_every` generations (0: never, as in runs
+    /// made before the option), with `restart_runs` runs and the share
+    /// `restart_below`.
+    #[serde(default)]
+    pub restart_every: u32,
+    #[serde(default = "default_restart_runs")]
+    pub restart_runs: u32,
+    #[serde(default = "default_restart_below")]
+    pub restart_below: f64,
     pub ga: GaParams,
     pub preset: Preset,
 }
 
 fn default_rerank_runs() -> u32 {
     DEFAULTS.post_rerank_runs
+}
+
+fn default_restart_runs() -> u32 {
+    restart::DEFAULT_RUNS
+}
+
+fn default_restart_below() -> f64 {
+    restart::DEFAULT_BELOW
 }
 
 /// A config file: any subset of the fields.
@@ -79,7 +93,9 @@ pub struct RunConfigFile {
     pub backend: Option<BackendChoice>,
     pub crn: Option<bool>,
     pub migration: Option<Migration>,
-    pub restart: Option<Restart>,
+    pub restart_every: Option<u32>,
+    pub restart_runs: Option<u32>,
+    pub restart_below: Option<f64>,
     pub ga: Option<GaParams>,
     pub preset: Option<Preset>,
 }
@@ -116,16 +132,11 @@ pub struct Overrides {
     pub migrants: Option<u32>,
     #[arg(long, value_enum, help = with_default("With --islands: ring (PaGMO's: both neighbours), one-way-ring (island i to i+1) or fully-connected", DEFAULT_MIGRATION.topology))]
     pub topology: Option<Topology>,
-    /// Restart a stalled evolution (not the paper's protocol): after every G
-    /// generations, up to half of the run, each evolution's best runs on
-    /// --restart-runs fresh training runs, and an evolution whose best ends
-    /// within 6 m in less than --restart-below of them starts again from a
-    /// fresh random population (docs/GA_STUDY.md, "Stalls").
-    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_name = "G", help = with_default("Restart a stalled evolution (not the paper's protocol; 0: never, the paper's): after every G generations, up to half of the run, each evolution's best runs on --restart-runs fresh training runs, and an evolution whose best ends within 6 m in less than --restart-below of them starts again from a fresh random population (docs/GA_STUDY.md, \"Stalls\")", DEFAULTS.restart_every))]
     pub restart_stalled: Option<u32>,
-    #[arg(long, value_name = "R", help = with_default("With --restart-stalled: fresh training runs of the best at a check", restart::DEFAULT_RUNS))]
+    #[arg(long, value_name = "R", value_parser = clap::value_parser!(u32).range(1..), help = with_default("Fresh training runs of the best at a restart check", restart::DEFAULT_RUNS))]
     pub restart_runs: Option<u32>,
-    #[arg(long, value_name = "P", help = with_default("With --restart-stalled: restart when the best ends within 6 m in less than this share of them", restart::DEFAULT_BELOW))]
+    #[arg(long, value_name = "P", help = with_default("Restart when the best ends within 6 m in less than this share of the check's runs", restart::DEFAULT_BELOW))]
     pub restart_below: Option<f64>,
     #[arg(long, help = with_default("Post-evaluation runs of every generation's best", DEFAULTS.post_runs))]
     pub post_runs: Option<u32>,
@@ -199,6 +210,7 @@ pub struct Defaults {
     pub checkpoint_every: u32,
     pub backend: BackendChoice,
     pub crn: bool,
+    pub restart_every: u32,
 }
 
 pub const DEFAULTS: Defaults = Defaults {
@@ -212,6 +224,7 @@ pub const DEFAULTS: Defaults = Defaults {
     checkpoint_every: 10,
     backend: BackendChoice::Auto,
     crn: true,
+    restart_every: 0,
 };
 
 /// A value of [`LEGACY_DEFAULTS`].
@@ -228,9 +241,10 @@ pub enum Legacy {
 /// One table for both files ([`fill_legacy_keys`] for config.toml,
 /// [`fill_legacy_json`] for the checkpoint); a key inside a table
 /// (`ga.variant`) is filled only where that table exists.
-pub const LEGACY_DEFAULTS: [(&str, Legacy); 5] = [
+pub const LEGACY_DEFAULTS: [(&str, Legacy); 6] = [
     ("crn", Legacy::Bool(false)),
     ("post_rerank", Legacy::Int(0)),
+    ("restart_every", Legacy::Int(0)),
     ("ga.variant", Legacy::Str("paper-text")),
     ("ga.selection", Legacy::Str("roulette")),
     // every run before the field model existed had filament plumes
@@ -359,34 +373,6 @@ impl RunConfig {
             // --evolutions K: independent evolutions, whatever the file says
             (None, _) => None,
         };
-        let restart = match (o.restart_stalled, f.restart) {
-            (Some(every), file) => Some(Restart {
-                every,
-                runs: o
-                    .restart_runs
-                    .or(file.map(|r| r.runs))
-                    .unwrap_or(restart::DEFAULT_RUNS),
-                below: o
-                    .restart_below
-                    .or(file.map(|r| r.below))
-                    .unwrap_or(restart::DEFAULT_BELOW),
-            }),
-            (None, Some(mut r)) => {
-                if let Some(v) = o.restart_runs {
-                    r.runs = v;
-                }
-                if let Some(b) = o.restart_below {
-                    r.below = b;
-                }
-                Some(r)
-            }
-            (None, None) if o.restart_runs.is_some() || o.restart_below.is_some() => {
-                return Err(Error::Input(
-                    "--restart-runs and --restart-below set the restart of stalled evolutions: give --restart-stalled G too".into(),
-                ))
-            }
-            (None, None) => None,
-        };
         if let Some(m) = migration.as_mut() {
             if let Some(v) = o.migrate_every {
                 m.every = v;
@@ -420,12 +406,32 @@ impl RunConfig {
             backend: o.backend.or(f.backend).unwrap_or(d.backend),
             crn: o.crn.or(f.crn).unwrap_or(d.crn),
             migration,
-            restart,
+            restart_every: o
+                .restart_stalled
+                .or(f.restart_every)
+                .unwrap_or(d.restart_every),
+            restart_runs: o
+                .restart_runs
+                .or(f.restart_runs)
+                .unwrap_or(restart::DEFAULT_RUNS),
+            restart_below: o
+                .restart_below
+                .or(f.restart_below)
+                .unwrap_or(restart::DEFAULT_BELOW),
             ga,
             preset,
         };
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// The restart rule of the run, `None` when it never restarts.
+    pub fn restart(&self) -> Option<Restart> {
+        (self.restart_every > 0).then_some(Restart {
+            every: self.restart_every,
+            runs: self.restart_runs,
+            below: self.restart_below,
+        })
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -454,7 +460,7 @@ impl RunConfig {
             m.validate(self.evolutions, self.ga.pop)
                 .map_err(Error::Input)?;
         }
-        if let Some(r) = &self.restart {
+        if let Some(r) = self.restart() {
             r.validate(self.ga.generations).map_err(Error::Input)?;
         }
         self.preset.validate().map_err(Error::Config)?;

@@ -600,7 +600,7 @@ fn stalled_evolutions_restart_and_resume_identically() {
     }
     let conf = read(&a.join("config.toml"));
     assert!(
-        conf.contains("[restart]") && conf.contains("every = 3"),
+        conf.contains("restart_every = 3") && conf.contains("restart_runs = 12"),
         "{conf}"
     );
     // before the first restart: the plain run's generations
@@ -631,13 +631,14 @@ fn stalled_evolutions_restart_and_resume_identically() {
             "{f} differs after the resume"
         );
     }
-    // the flags that tune the rule need the rule
+    // a rule that would never check is refused
     let bad = evolve(
         &cfg,
         &tmp.path().join("bad"),
         &cache,
-        &["--restart-below", "0.5"],
+        &["--restart-stalled", "7"],
     );
     assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("--restart-stalled"));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("half of the run"), "{err}");
 }
