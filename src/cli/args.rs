@@ -462,6 +462,11 @@ pub struct ReproduceArgs {
     /// Test runs per strategy and start kind (the paper: 1000).
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
     pub test_runs: u32,
+    /// Restart stalled evolutions after every G generations up to half of
+    /// the run, as `gpuevo evolve --restart-stalled` (default: evolve's;
+    /// 0: never, the paper's protocol).
+    #[arg(long, value_name = "G")]
+    pub restart_stalled: Option<u32>,
     /// Output folder (continued where it stopped when it exists).
     #[arg(long, default_value = "reproduction")]
     pub out: PathBuf,

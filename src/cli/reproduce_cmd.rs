@@ -93,6 +93,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         backend: a.backend,
         cache: a.cache.unwrap_or_else(crate::plume::cache::default_dir),
         model: a.model,
+        restart_stalled: a.restart_stalled,
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

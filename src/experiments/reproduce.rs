@@ -77,6 +77,9 @@ pub struct Opts {
     /// The plume model (`None`: the built-in presets' own, the field model;
     /// `filaments`: the presets of `configs/<preset>-filaments.toml`).
     pub model: Option<crate::config::PlumeModelKind>,
+    /// The evolutions' restart of stalled evolutions, every this many
+    /// generations (`None`: the run default; 0: never, the paper's protocol).
+    pub restart_stalled: Option<u32>,
 }
 
 /// How a reproduction shows its progress (every method may do nothing).
@@ -347,6 +350,7 @@ fn evolve_stage(
                 generations: o.generations.map(|g| g as usize),
                 test_runs: Some(o.test_runs),
                 backend: Some(o.backend),
+                restart_stalled: o.restart_stalled,
                 ..Default::default()
             },
         )?;
