@@ -59,6 +59,10 @@
 //!   replacement on a shadow network (whole runs and intervals), artificial
 //!   puffs, correlations, static plumes, o4 histograms; the suite of them
 //!   all that `reproduce` runs.
+//! * [`gym`] — the plume world as a reinforcement-learning environment:
+//!   N robots stepped together on the CPU (`gym::VecWorld`, behind the
+//!   Python package's `gpuevo.gym`), the CTRNN, moth and FSM as batched
+//!   reference policies, an RGB frame of plume and robots.
 //! * [`experiments`] — the paper's experiments above a run: the
 //!   strategies' optimisation, the comparison, plume calibration, the paper
 //!   check (every quantitative result of the paper beside ours), the whole
@@ -99,6 +103,7 @@ pub mod fastmath;
 pub mod figures;
 pub mod ga;
 pub mod gpu;
+pub mod gym;
 pub mod io;
 pub mod paper;
 pub mod plume;

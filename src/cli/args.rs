@@ -105,6 +105,83 @@ pub enum PlumeCmd {
     /// parameters from plume starts and the preset's FSM from random starts;
     /// per seed, then mean and std over seeds.
     Calibrate(CalibrateArgs),
+    /// Build a scenario file from a recorded or external plume movie (.npy
+    /// arrays): u8 = min(255, round(value * scale)), row 0 of a frame at
+    /// y = 0; use it through a preset's [scenario_files] (README,
+    /// "Scenarios from recorded plumes").
+    Import(ImportArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ImportArgs {
+    /// Concentration movie: .npy of shape (frames, H, W), uint8 or float32/float64.
+    #[arg(long, value_name = "MOVIE.npy")]
+    pub conc: PathBuf,
+    /// Wind: .npy of shape (frames, H', W', 2) (u, v in m/s per node), or
+    /// (1, H', W', 2) for a steady field; default: a constant wind (--wind-mean).
+    #[arg(long, value_name = "WIND.npy", conflicts_with = "wind_mean")]
+    pub wind: Option<PathBuf>,
+    /// Constant wind U,V (m/s) when the recording has none; default: the
+    /// preset's mean wind along +x.
+    #[arg(
+        long,
+        value_name = "U,V",
+        value_delimiter = ',',
+        num_args = 1,
+        allow_negative_numbers = true
+    )]
+    pub wind_mean: Option<Vec<f32>>,
+    /// Frame interval of the movie (s).
+    #[arg(long, value_name = "S")]
+    pub dt: f32,
+    /// Side of a movie cell (m).
+    #[arg(long, value_name = "M")]
+    pub cell: f32,
+    /// Source position X,Y (m), inside the plume area.
+    #[arg(
+        long,
+        value_name = "X,Y",
+        value_delimiter = ',',
+        num_args = 1,
+        required = true
+    )]
+    pub source: Vec<f32>,
+    /// Output scenario file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Sensor mapping u8 = min(255, round(value * SCALE)); default 1 for
+    /// uint8 movies, 255 / max for float movies.
+    #[arg(long)]
+    pub scale: Option<f64>,
+    /// Repeat a movie shorter than the run (frame index modulo its frames).
+    #[arg(long = "loop")]
+    pub looped: bool,
+    /// Resample a movie of another frame interval to the robot's (nearest frame in time).
+    #[arg(long)]
+    pub resample: bool,
+    /// Pad a non-square movie with zeros (at high y or x) to a square.
+    #[arg(long)]
+    pub pad: bool,
+    /// Border of the random toroid around the plume area (m); default: the preset's.
+    #[arg(long)]
+    pub border: Option<f32>,
+    /// Position X,Y (m) of the wind grid's node (0, 0); default 0,0.
+    #[arg(
+        long,
+        value_name = "X,Y",
+        value_delimiter = ',',
+        num_args = 1,
+        allow_negative_numbers = true
+    )]
+    pub wind_origin: Option<Vec<f32>>,
+    /// Spacing of the wind grid's nodes (m); default: the grid spans the movie.
+    #[arg(long, value_name = "M")]
+    pub wind_cell: Option<f32>,
+    /// The scenario's seed (a label in its header).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub preset: PresetArg,
 }
 
 #[derive(Args, Debug)]

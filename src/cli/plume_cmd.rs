@@ -1,8 +1,8 @@
-//! `gpuevo plume generate | stats | render | calibrate`.
+//! `gpuevo plume generate | stats | render | calibrate | import`.
 
 use anyhow::Result;
 
-use super::args::{CalibrateArgs, GenerateArgs, PlumeCmd, RenderArgs, StatsArgs};
+use super::args::{CalibrateArgs, GenerateArgs, ImportArgs, PlumeCmd, RenderArgs, StatsArgs};
 use super::common::{check_writable, frames_bar, load_preset, scenarios};
 use crate::error::Error;
 use crate::gpu::Backend;
@@ -14,7 +14,103 @@ pub fn run(cmd: PlumeCmd) -> Result<()> {
         PlumeCmd::Stats(a) => stats_cmd(a),
         PlumeCmd::Render(a) => render_cmd(a),
         PlumeCmd::Calibrate(a) => calibrate(a),
+        PlumeCmd::Import(a) => import_cmd(a),
     }
+}
+
+fn import_cmd(a: ImportArgs) -> Result<()> {
+    use crate::plume::import::{import, read_npy, Conc, Movie, Npy, Wind};
+    let preset = load_preset(&a.preset)?;
+    check_writable(&a.out)?;
+    let conc = read_npy(&a.conc)?;
+    let shape: [usize; 3] = conc.shape().try_into().map_err(|_| {
+        Error::Input(format!(
+            "{}: the concentration movie must have shape (frames, H, W), got {:?}",
+            a.conc.display(),
+            conc.shape()
+        ))
+    })?;
+    let pair = |flag: &str, v: &[f32]| -> Result<[f32; 2]> {
+        match v {
+            [a, b] => Ok([*a, *b]),
+            _ => Err(Error::Input(format!("--{flag}: expected two numbers A,B")).into()),
+        }
+    };
+    let source = pair("source", &a.source)?;
+    let wind_origin = a
+        .wind_origin
+        .as_deref()
+        .map(|v| pair("wind-origin", v))
+        .transpose()?;
+    let wind_mean = a
+        .wind_mean
+        .as_deref()
+        .map(|v| pair("wind-mean", v))
+        .transpose()?;
+    let wind_arr = a.wind.as_deref().map(read_npy).transpose()?;
+    let wind_vals = wind_arr.as_ref().map(Npy::to_f32);
+    let wind = match (&wind_arr, &wind_vals) {
+        (Some(w), Some(v)) => match w.shape() {
+            [f, h, ww, 2] => Wind::Grid {
+                data: v,
+                shape: [*f, *h, *ww],
+            },
+            s => {
+                return Err(Error::Input(format!(
+                    "{}: the wind must have shape (frames, H', W', 2), got {s:?}",
+                    a.wind.as_ref().expect("given").display()
+                ))
+                .into())
+            }
+        },
+        _ => Wind::Constant(wind_mean.unwrap_or([preset.plume.wind_mean, 0.0])),
+    };
+    let c = match &conc {
+        Npy::U8(_, v) => Conc::U8(v),
+        Npy::F32(_, v) => Conc::F32(v),
+        Npy::F64(_, v) => Conc::F64(v),
+    };
+    let mut origin = a.conc.display().to_string();
+    if let Some(w) = &a.wind {
+        origin += &format!(", wind {}", w.display());
+    }
+    let movie = Movie {
+        conc: c,
+        shape,
+        wind,
+        dt: a.dt,
+        cell: a.cell,
+        source,
+        scale: a.scale,
+        looped: a.looped,
+        resample: a.resample,
+        pad: a.pad,
+        border: a.border,
+        wind_origin,
+        wind_cell: a.wind_cell,
+        seed: a.seed,
+        origin,
+    };
+    let s = import(&movie, &preset)?;
+    s.save(&a.out)?;
+    let imp = s.info.imported.as_ref().expect("imported");
+    eprintln!(
+        "{}: {} frames of {}x{} cells of {} m (plume area {} m, border {} m), source ({}, {}); time: {}; sensor: u8 = min(255, round(value * {})) (max {}); wind: {}",
+        a.out.display(),
+        s.info.frames,
+        s.info.nx,
+        s.info.ny,
+        s.info.cell,
+        s.info.area,
+        s.info.border,
+        s.info.source[0],
+        s.info.source[1],
+        imp.time,
+        imp.scale,
+        imp.max_in,
+        imp.wind
+    );
+    Ok(())
 }
 
 fn generate(a: GenerateArgs) -> Result<()> {

@@ -28,7 +28,7 @@ impl std::fmt::Display for StartMode {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
     /// RNG key of this run's start and toroid draws.
     pub key: u32,
@@ -57,6 +57,14 @@ fn draw_start(key: u32, i: u32, b: [f32; 4]) -> (f32, f32, f32) {
         (b[2] as f64 + (b[3] - b[2]) as f64 * u(purpose::START_Y)) as f32,
         (-std::f64::consts::PI + std::f64::consts::TAU * u(purpose::START_PSI)) as f32,
     )
+}
+
+/// Run `i`'s start `(x0, y0, psi0)` under `key` in the box of `mode`: the
+/// start that run i of [`RunPlan::build`] (and so of `gpuevo eval`'s
+/// plan for one scenario) gets (the gym environments, `gym`, draw every
+/// episode's start here).
+pub fn start_of(key: u32, i: u32, mode: StartMode, robot: &RobotParams) -> (f32, f32, f32) {
+    draw_start(key, i, start_box(mode, robot))
 }
 
 fn start_box(mode: StartMode, robot: &RobotParams) -> [f32; 4] {

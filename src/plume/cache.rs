@@ -108,8 +108,50 @@ pub fn load_or_generate(
     Ok(s)
 }
 
+/// The scenario file the preset names for `seed` (`Preset::scenario_files`).
+pub fn named_file(preset: &Preset, seed: u64) -> Option<&Path> {
+    let f = preset.scenario_files.as_ref()?;
+    if seed == preset.test_seed {
+        return Some(&f.test);
+    }
+    let i = preset.train_seeds.iter().position(|&s| s == seed)?;
+    Some(&f.train[i])
+}
+
+/// Loads the file a preset names for `seed`, checking that its geometry
+/// is the preset's.
+fn load_named(preset: &Preset, seed: u64, path: &Path) -> Result<Scenario> {
+    let s = Scenario::load(path)?;
+    let (i, p) = (&s.info, &preset.plume);
+    let differs = |what: &str, got: String, want: String| {
+        Error::Input(format!(
+            "{}: its {what} is {got} but preset {}'s [plume] has {want} (scenario_files, seed {seed}); make them agree",
+            path.display(),
+            preset.name
+        ))
+    };
+    for (what, got, want) in [
+        ("area", i.area, p.area),
+        ("cell", i.cell, p.cell),
+        ("border", i.border, p.border),
+    ] {
+        if got != want {
+            return Err(differs(what, got.to_string(), want.to_string()));
+        }
+    }
+    if i.source != p.source {
+        return Err(differs(
+            "source",
+            format!("{:?}", i.source),
+            format!("{:?}", p.source),
+        ));
+    }
+    Ok(s)
+}
+
 /// Loads (or generates into the cache `dir`) the scenarios `seeds` of
-/// `preset`, in order, saying on stderr which ones it generates;
+/// `preset`, in order (the files that `Preset::scenario_files` names
+/// instead, where it names them), saying on stderr which ones it generates;
 /// `progress(seed, frames done, total)` reports a generation's frames.
 pub fn load_all(
     dir: &Path,
@@ -120,6 +162,10 @@ pub fn load_all(
 ) -> Result<Vec<Scenario>> {
     let mut out = Vec::with_capacity(seeds.len());
     for &seed in seeds {
+        if let Some(path) = named_file(preset, seed) {
+            out.push(load_named(preset, seed, path)?);
+            continue;
+        }
         if !dir
             .join(file_name(&preset.name, seed, &preset.plume))
             .exists()

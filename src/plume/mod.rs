@@ -51,6 +51,7 @@ pub mod cpu;
 pub mod field;
 pub mod field_model;
 pub mod gpu;
+pub mod import;
 pub mod render;
 pub mod scenario;
 pub mod stats;
@@ -183,6 +184,38 @@ pub struct ScenarioInfo {
     pub params: PlumeParams,
     /// Which backend and adapter produced it.
     pub backend: String,
+    /// Set when the frames were imported from a recorded or external
+    /// movie (`plume::import`) instead of generated from `params`; absent
+    /// from generated files, so files written before it stay readable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub imported: Option<ImportInfo>,
+}
+
+/// How an imported scenario was made from its movie (the file header's
+/// `imported`): what came in and how it was mapped.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ImportInfo {
+    /// Where the movie came from (file names, or "numpy arrays").
+    pub origin: String,
+    /// The movie's frames, rows (H) and columns (W) as given.
+    pub frames_in: u32,
+    pub height_in: u32,
+    pub width_in: u32,
+    /// Its element type ("uint8", "float32", "float64").
+    pub dtype: String,
+    /// Its frame interval (s).
+    pub dt_in: f32,
+    /// The sensor mapping: u8 = min(255, round(value * scale)).
+    pub scale: f64,
+    /// The movie's largest value.
+    pub max_in: f64,
+    /// Whether it was padded with zeros to a square (at high x or y).
+    pub padded: bool,
+    /// How frames map to the robot's steps: "as recorded", "looped",
+    /// "resampled (nearest frame)" or "resampled (nearest frame), looped".
+    pub time: String,
+    /// The wind: "movie HxW", "steady field HxW" or "constant (u, v)".
+    pub wind: String,
 }
 
 impl PlumeModel {
@@ -335,6 +368,7 @@ impl PlumeModel {
             source: self.params.source,
             params: self.params.clone(),
             backend: backend.to_string(),
+            imported: None,
         }
     }
 }

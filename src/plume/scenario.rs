@@ -175,6 +175,9 @@ impl Scenario {
 /// A header's sizes and geometry are what its own model parameters give
 /// (so no size read from a file can be zero, huge or inconsistent).
 fn check_header(info: &ScenarioInfo) -> std::result::Result<(), String> {
+    if info.imported.is_some() {
+        return check_imported(info);
+    }
     info.params.validate()?;
     let m = super::PlumeModel::from_params(&info.preset, &info.params, info.seed);
     let s = &m.stat;
@@ -207,6 +210,65 @@ fn check_header(info: &ScenarioInfo) -> std::result::Result<(), String> {
         info.source[1] as f64,
         info.params.source[1] as f64,
     )?;
+    Ok(())
+}
+
+/// The most cells (frames x rows x columns) of an imported scenario.
+pub const MAX_IMPORTED_CELLS: u64 = 1 << 38;
+
+/// An imported scenario's header is consistent in itself: a square plume
+/// area of `nx` cells of `cell` m, a wind grid of at least 2 x 2 nodes,
+/// the source inside the area, sizes within bounds (its `params` are the
+/// preset's, with this geometry, and were not generated from).
+fn check_imported(i: &ScenarioInfo) -> std::result::Result<(), String> {
+    let fin = |name: &str, v: f32| {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(format!("{name} is {v}"))
+        }
+    };
+    for (n, v) in [
+        ("cell", i.cell),
+        ("dt", i.dt),
+        ("wdx", i.wdx),
+        ("wx0", i.wx0),
+        ("wy0", i.wy0),
+        ("area", i.area),
+        ("border", i.border),
+    ] {
+        fin(n, v)?;
+    }
+    if i.nx == 0 || i.nx != i.ny {
+        return Err(format!(
+            "an imported plume area is square, got {}x{}",
+            i.nx, i.ny
+        ));
+    }
+    if i.frames == 0 || (i.frames as u64) * (i.nx as u64) * (i.ny as u64) > MAX_IMPORTED_CELLS {
+        return Err(format!(
+            "{} frames of {}x{} is out of range",
+            i.frames, i.nx, i.ny
+        ));
+    }
+    if i.wnx < 2 || i.wny < 2 || (i.wnx as u64) * (i.wny as u64) > 1 << 24 {
+        return Err(format!("wind grid {}x{} is out of range", i.wnx, i.wny));
+    }
+    if !(i.cell > 0.0 && i.dt > 0.0 && i.wdx > 0.0 && i.border >= 0.0) {
+        return Err(
+            "cell, dt and the wind spacing must be positive, the border not negative".into(),
+        );
+    }
+    if i.area != i.nx as f32 * i.cell {
+        return Err(format!(
+            "area {} is not {} cells of {} m",
+            i.area, i.nx, i.cell
+        ));
+    }
+    let [x, y] = i.source;
+    if !(x >= 0.0 && y >= 0.0 && x <= i.area && y <= i.area) {
+        return Err(format!("source ({x}, {y}) lies outside the plume area"));
+    }
     Ok(())
 }
 

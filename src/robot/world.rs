@@ -12,7 +12,7 @@ use crate::rng;
 pub const CF_FLOOR: f32 = 1e-30;
 
 /// Position and unit heading.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pose {
     pub x: f32,
     pub y: f32,

@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 23] = [
+const ORDER: [&str; 24] = [
     "error",
     "rng",
     "fastmath",
@@ -34,6 +34,7 @@ const ORDER: [&str; 23] = [
     "ga",
     "protocol",
     "analysis",
+    "gym",
     "experiments",
     "bench",
     "cluster",
@@ -51,6 +52,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "field_model",
             "mod",
             "scenario",
+            "import",
             "wind",
             "field",
             "cpu",
@@ -61,6 +63,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
         ],
     ),
     ("robot", &["mod", "types", "world", "step", "robots_step"]),
+    ("gym", &["mod", "world", "policy", "render"]),
     (
         "eval",
         &[
