@@ -10,6 +10,8 @@
 //! The pure-Python package `gpuevo` (`pysrc/gpuevo`) re-exports it and adds
 //! `gpuevo.pygmo.OdorProblem`.
 
+mod gym;
+
 use std::path::PathBuf;
 use std::sync::Mutex;
 
@@ -498,6 +500,11 @@ impl Evaluator {
 #[pymodule]
 fn _gpuevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Evaluator>()?;
+    m.add_class::<gym::World>()?;
+    m.add_class::<gym::PyCtrnnPolicy>()?;
+    m.add_class::<gym::PyControllerPolicy>()?;
+    m.add_class::<gym::PyScenario>()?;
+    m.add_function(wrap_pyfunction!(gym::load_genome, m)?)?;
     m.add("N_GENES", N_GENES)?;
     m.add("CHUNK_RUNS", eval::CHUNK_RUNS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

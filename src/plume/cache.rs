@@ -118,16 +118,23 @@ pub fn named_file(preset: &Preset, seed: u64) -> Option<&Path> {
     Some(&f.train[i])
 }
 
-/// Loads the file a preset names for `seed`, checking that its geometry
-/// is the preset's.
-fn load_named(preset: &Preset, seed: u64, path: &Path) -> Result<Scenario> {
+/// Loads a scenario file for `preset`, checking that its geometry (plume
+/// area, cell, border, source) is the preset's.
+pub fn load_for(preset: &Preset, path: &Path) -> Result<Scenario> {
+    load_named(preset, None, path)
+}
+
+/// [`load_for`] of the file a preset names for `seed`.
+fn load_named(preset: &Preset, seed: Option<u64>, path: &Path) -> Result<Scenario> {
     let s = Scenario::load(path)?;
     let (i, p) = (&s.info, &preset.plume);
     let differs = |what: &str, got: String, want: String| {
         Error::Input(format!(
-            "{}: its {what} is {got} but preset {}'s [plume] has {want} (scenario_files, seed {seed}); make them agree",
+            "{}: its {what} is {got} but preset {}'s [plume] has {want}{}; make them agree",
             path.display(),
-            preset.name
+            preset.name,
+            seed.map(|s| format!(" (scenario_files, seed {s})"))
+                .unwrap_or_default()
         ))
     };
     for (what, got, want) in [
@@ -163,7 +170,7 @@ pub fn load_all(
     let mut out = Vec::with_capacity(seeds.len());
     for &seed in seeds {
         if let Some(path) = named_file(preset, seed) {
-            out.push(load_named(preset, seed, path)?);
+            out.push(load_named(preset, Some(seed), path)?);
             continue;
         }
         if !dir
