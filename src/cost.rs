@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::CostParams;
 
 /// Everything a report needs about one run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
     pub cost: f64,
     /// Distance to the source at t = T (m).

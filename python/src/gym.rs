@@ -55,48 +55,78 @@ pub struct World {
 }
 
 impl World {
+    /// The step's info columns: every step d, passed, c_sum, counts,
+    /// reset; where an episode ended (`final`) or began (`reset`) also
+    /// its episode, run and scenario, and where one ended its result.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let out = self.w.out();
         let n = out.len();
         let d = PyDict::new(py);
-        let col = |f: &dyn Fn(&gpuevo::gym::world::EnvOut) -> f64| {
-            PyArray1::from_vec(py, out.iter().map(f).collect())
-        };
-        let flag = |f: &dyn Fn(&gpuevo::gym::world::EnvOut) -> bool| {
-            PyArray1::from_vec(py, out.iter().map(f).collect())
-        };
-        let int = |f: &dyn Fn(&gpuevo::gym::world::EnvOut) -> i64| {
-            PyArray1::from_vec(py, out.iter().map(f).collect())
-        };
-        d.set_item("d", col(&|o| o.d))?;
-        d.set_item("passed", flag(&|o| o.passed))?;
-        d.set_item("c_sum", int(&|o| o.c_sum as i64))?;
-        d.set_item("steps", int(&|o| o.steps as i64))?;
+        d.set_item(
+            "d",
+            PyArray1::from_vec(py, out.iter().map(|o| o.d).collect()),
+        )?;
+        d.set_item(
+            "passed",
+            PyArray1::from_vec(py, out.iter().map(|o| o.passed).collect()),
+        )?;
+        d.set_item(
+            "c_sum",
+            PyArray1::from_vec(py, out.iter().map(|o| o.c_sum as i64).collect()),
+        )?;
         d.set_item(
             "counts",
             PyArray1::from_vec(py, out.iter().flat_map(|o| o.n.map(|v| v as i64)).collect())
                 .reshape([n, 4])?,
         )?;
-        d.set_item("episode", int(&|o| o.episode as i64))?;
-        d.set_item("run", int(&|o| o.run as i64))?;
-        d.set_item("scenario", int(&|o| o.scenario as i64))?;
-        d.set_item("reset", flag(&|o| o.reset))?;
-        let r = |f: &dyn Fn(&gpuevo::cost::RunResult) -> f64| {
-            col(&|o| o.result.as_ref().map(f).unwrap_or(f64::NAN))
-        };
-        d.set_item("final", flag(&|o| o.result.is_some()))?;
-        d.set_item("cost", r(&|x| x.cost))?;
-        d.set_item("d_T", r(&|x| x.d_t))?;
-        d.set_item("c_mean", r(&|x| x.c_mean))?;
-        d.set_item("mi_norm", r(&|x| x.mi_norm))?;
-        d.set_item(
-            "final_passed",
-            flag(&|o| o.result.as_ref().is_some_and(|x| x.passed)),
-        )?;
-        d.set_item(
-            "ended",
-            flag(&|o| o.result.as_ref().is_some_and(|x| x.ended)),
-        )?;
+        let reset: Vec<bool> = out.iter().map(|o| o.reset).collect();
+        let fin: Vec<bool> = out.iter().map(|o| o.truncated).collect();
+        let any_fin = fin.iter().any(|&f| f);
+        if any_fin || reset.iter().any(|&r| r) {
+            let eps = self.w.episodes();
+            let col = |f: fn(&gpuevo::gym::world::EpisodeOf) -> u32| {
+                PyArray1::from_vec(py, eps.iter().map(|e| f(e) as i64).collect())
+            };
+            d.set_item("episode", col(|e| e.episode))?;
+            d.set_item("run", col(|e| e.run))?;
+            d.set_item("scenario", col(|e| e.scenario))?;
+            d.set_item("steps", col(|e| e.steps))?;
+        }
+        if any_fin {
+            let res = self.w.results();
+            let col = |f: fn(&gpuevo::cost::RunResult) -> f64| {
+                PyArray1::from_vec(
+                    py,
+                    res.iter()
+                        .zip(&fin)
+                        .map(|(r, &f_)| if f_ { f(r) } else { f64::NAN })
+                        .collect(),
+                )
+            };
+            d.set_item("cost", col(|x| x.cost))?;
+            d.set_item("d_T", col(|x| x.d_t))?;
+            d.set_item("c_mean", col(|x| x.c_mean))?;
+            d.set_item("mi_norm", col(|x| x.mi_norm))?;
+            d.set_item(
+                "ended",
+                PyArray1::from_vec(
+                    py,
+                    res.iter().zip(&fin).map(|(r, &f_)| f_ && r.ended).collect(),
+                ),
+            )?;
+            d.set_item(
+                "final_passed",
+                PyArray1::from_vec(
+                    py,
+                    res.iter()
+                        .zip(&fin)
+                        .map(|(r, &f_)| f_ && r.passed)
+                        .collect(),
+                ),
+            )?;
+        }
+        d.set_item("final", PyArray1::from_vec(py, fin))?;
+        d.set_item("reset", PyArray1::from_vec(py, reset))?;
         Ok(d)
     }
 

@@ -121,30 +121,35 @@ struct EnvState {
     live: bool,
 }
 
-/// What a step reports per env besides the observation.
+/// What a step reports per env besides the observation (kept small: the
+/// Python side reads its columns every step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnvOut {
     pub reward: f64,
-    /// The episode ended at this step (time limit: truncation).
+    /// Distance to the source now (m).
+    pub d: f64,
+    /// Step counts of (Q, O4), index q * 2 + o.
+    pub n: [u32; 4],
+    /// Summed readings of the episode so far.
+    pub c_sum: u32,
+    /// The episode ended at this step (time limit: truncation); its
+    /// result is the env's entry of [`VecWorld::results`].
     pub truncated: bool,
     /// The env was reset in this step (NextStep autoreset, or a reset).
     pub reset: bool,
-    /// Distance to the source now (m).
-    pub d: f64,
     /// Has passed within the radius (sensing positions so far, and the
     /// final position once the episode ended).
     pub passed: bool,
-    /// Summed readings of the episode so far, and its steps.
-    pub c_sum: u32,
-    pub steps: u32,
-    /// Step counts of (Q, O4), index q * 2 + o.
-    pub n: [u32; 4],
-    /// Episode number of the env (m), global run index and scenario index.
+}
+
+/// Where an env's episode is: its number m (since the last seeded
+/// reset), its run index j = i + N m, scenario index and steps taken.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EpisodeOf {
     pub episode: u32,
     pub run: u32,
     pub scenario: u32,
-    /// The run's result when `truncated` (else zeros).
-    pub result: Option<RunResult>,
+    pub steps: u32,
 }
 
 /// N robots in the plume world (see the module docs).
@@ -160,6 +165,7 @@ pub struct VecWorld {
     final_obs: Vec<f32>,
     senses: Vec<f32>,
     out: Vec<EnvOut>,
+    results: Vec<RunResult>,
 }
 
 /// Envs per parallel task.
@@ -198,6 +204,7 @@ impl VecWorld {
             final_obs: vec![0.0; n * dim],
             senses: vec![0.0; if opts.senses { n * SENSES } else { 0 }],
             out: vec![EnvOut::default(); n],
+            results: vec![RunResult::default(); n],
             setup,
             opts,
         })
@@ -242,6 +249,23 @@ impl VecWorld {
     }
     pub fn out(&self) -> &[EnvOut] {
         &self.out
+    }
+    /// The results of the episodes that ended in the last step (the
+    /// entries of envs whose `EnvOut::truncated` is set; others are stale).
+    pub fn results(&self) -> &[RunResult] {
+        &self.results
+    }
+    /// Where every env's episode is now.
+    pub fn episodes(&self) -> Vec<EpisodeOf> {
+        self.envs
+            .iter()
+            .map(|e| EpisodeOf {
+                episode: e.next_episode.wrapping_sub(1),
+                run: e.spec.stream,
+                scenario: e.spec.scenario,
+                steps: e.k,
+            })
+            .collect()
     }
     /// Poses (x, y, heading angle) and scenario of every env now.
     pub fn poses(&self) -> Vec<(f32, f32, f32, u32)> {
@@ -347,7 +371,6 @@ impl VecWorld {
             reset: true,
             ..self.report(e)
         };
-        o.episode = m;
     }
 
     fn scen(&self, e: &EnvState) -> &Scenario {
@@ -411,11 +434,7 @@ impl VecWorld {
             d: e.d,
             passed: e.passed != 0,
             c_sum: e.c_sum,
-            steps: e.k,
             n: e.n,
-            episode: e.next_episode.wrapping_sub(1),
-            run: e.spec.stream,
-            scenario: e.spec.scenario,
             ..Default::default()
         }
     }
@@ -463,6 +482,7 @@ impl VecWorld {
         let mut fin = std::mem::take(&mut self.final_obs);
         let mut senses = std::mem::take(&mut self.senses);
         let mut out = std::mem::take(&mut self.out);
+        let mut results = std::mem::take(&mut self.results);
         {
             let w = &*self;
             let sn_chunks: Vec<&mut [f32]> = if sdim > 0 {
@@ -478,8 +498,9 @@ impl VecWorld {
                 .zip(sn_chunks.into_par_iter())
                 .zip(out.par_chunks_mut(CHUNK))
                 .zip(actions.par_chunks(CHUNK * ACT_DIM))
+                .zip(results.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(c, (((((es, ob), fo), sn), os), acts))| {
+                .for_each(|(c, ((((((es, ob), fo), sn), os), acts), rs))| {
                     for (j, e) in es.iter_mut().enumerate() {
                         let i = c * CHUNK + j;
                         let ob = &mut ob[j * dim..(j + 1) * dim];
@@ -490,7 +511,7 @@ impl VecWorld {
                             &mut []
                         };
                         let a = &acts[j * ACT_DIM..(j + 1) * ACT_DIM];
-                        w.step_env(i, e, a, ob, fo, sn, &mut os[j]);
+                        w.step_env(i, e, a, ob, fo, sn, &mut os[j], &mut rs[j]);
                     }
                 });
         }
@@ -499,6 +520,7 @@ impl VecWorld {
         self.final_obs = fin;
         self.senses = senses;
         self.out = out;
+        self.results = results;
         Ok(())
     }
 
@@ -513,6 +535,7 @@ impl VecWorld {
         fin: &mut [f32],
         sn: &mut [f32],
         o: &mut EnvOut,
+        res_out: &mut RunResult,
     ) {
         if e.done {
             // (NextStep: validated in check_actions)
@@ -520,7 +543,7 @@ impl VecWorld {
             return;
         }
         let rs = &self.rs;
-        let c = &self.cost();
+        let c = &self.setup.cost;
         let steps = self.setup.robot.steps;
         let src = self.scen(e).info.source;
         let (o4, v, psi_dot, turn_first) = match self.opts.action {
@@ -610,13 +633,13 @@ impl VecWorld {
             RewardMode::Sparse => r = -res.cost,
         }
         e.done = true;
-        let mut rep = EnvOut {
+        *res_out = res;
+        let rep = EnvOut {
             reward: r,
             truncated: true,
-            result: Some(res),
+            passed: res.passed,
             ..self.report(e)
         };
-        rep.passed = res.passed;
         match self.opts.autoreset {
             Autoreset::SameStep => {
                 // the final observation aside, the new episode's first in obs
@@ -624,17 +647,12 @@ impl VecWorld {
                 self.begin(i, e, obs, sn, o);
                 o.reward = rep.reward;
                 o.truncated = true;
-                o.result = rep.result;
             }
             Autoreset::NextStep | Autoreset::Disabled => {
                 self.sense(e, obs, sn, false);
                 *o = rep;
             }
         }
-    }
-
-    fn cost(&self) -> crate::config::CostParams {
-        self.setup.cost.clone()
     }
 }
 

@@ -49,10 +49,12 @@ more on the first step), and at the last step
 ``reward="sparse"``: 0, and -C_r at the last step.
 
 info (arrays of num_envs, each with its ``_key`` mask, Gymnasium's vector
-convention): ``d`` (distance to the source now, m), ``passed`` (within 6 m
-so far), ``c_sum`` (summed readings), ``steps``, ``counts`` (num_envs, 4:
-steps with (Q, O4) = (0,0), (0,1), (1,0), (1,1)), ``episode``, ``run``,
-``scenario``; on the step that ends an episode (mask true there only) its
+convention): every step ``d`` (distance to the source now, m), ``passed``
+(within 6 m so far), ``c_sum`` (summed readings: the c term is
+w_c c_sum / T), ``counts`` (num_envs, 4: steps with (Q, O4) = (0,0),
+(0,1), (1,0), (1,1), whose I/H is the identification term); where an
+episode began or ended ``episode`` (m), ``run`` (j), ``scenario`` and
+``steps``; on the step that ends an episode (mask true there only) its
 result: ``cost`` (C_r), ``d_T``, ``c_mean``, ``mi_norm``, ``ended``
 (d_T <= 6 m) and ``passed`` including the final position. With
 ``senses=True``: ``senses`` (num_envs, 8): t, c, c_left, c_right (the
@@ -87,7 +89,8 @@ _AUTORESET = {
 }
 
 # info keys present at every step, and those of an episode's end
-_ALWAYS = ("d", "passed", "c_sum", "steps", "counts", "episode", "run", "scenario")
+_ALWAYS = ("d", "passed", "c_sum", "counts")
+_EPISODE = ("episode", "run", "scenario", "steps")
 _FINAL = ("cost", "d_T", "c_mean", "mi_norm", "ended")
 
 
@@ -114,11 +117,17 @@ def action_space(action="outputs", dt=0.5):
 
 def _autoreset_mode(m):
     if isinstance(m, str):
-        try:
-            m = AutoresetMode(m.lower().replace("-", "_"))
-        except ValueError:
+        names = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP,
+                 "disabled": AutoresetMode.DISABLED}
+        key = m.lower().replace("-", "_")
+        for mode in AutoresetMode:
+            names[mode.value.lower()] = mode
+        if key.replace("_", "") in names:
+            key = key.replace("_", "")
+        if key not in names:
             raise ValueError(
-                f"autoreset_mode must be one of next_step, same_step, disabled, not {m!r}") from None
+                f"autoreset_mode must be one of next_step, same_step, disabled, not {m!r}")
+        m = names[key]
     if m not in _AUTORESET:
         raise ValueError(f"unknown autoreset_mode {m!r}")
     return m
@@ -187,6 +196,11 @@ class PlumeNavVectorEnv(VectorEnv):
             info[k] = raw[k]
             info["_" + k] = t
         fin = raw["final"]
+        if "episode" in raw:
+            m = fin | raw["reset"]
+            for k in _EPISODE:
+                info[k] = raw[k]
+                info["_" + k] = m
         if fin.any():
             for k in _FINAL:
                 info[k] = raw[k]
@@ -268,9 +282,10 @@ class PlumeNavEnv(gymnasium.Env):
         self.params = self._world.params
 
     def _info(self, raw):
-        info = {k: raw[k][0] for k in ("d", "passed", "c_sum", "steps", "episode", "run", "scenario")}
-        info["d"] = float(info["d"])
-        info["passed"] = bool(info["passed"])
+        info = {"d": float(raw["d"][0]), "passed": bool(raw["passed"][0]),
+                "c_sum": int(raw["c_sum"][0])}
+        if "episode" in raw:
+            info.update({k: int(raw[k][0]) for k in ("episode", "run", "scenario", "steps")})
         info["counts"] = raw["counts"][0]
         if raw["final"][0]:
             for k in ("cost", "d_T", "c_mean", "mi_norm"):
