@@ -99,18 +99,15 @@ pub struct Preset {
     pub robot: RobotParams,
     #[serde(default)]
     pub cost: CostParams,
-    /// Scenario files to use instead of generating the scenarios of the
-    /// seeds (an imported movie, `gpuevo plume import`): every command
-    /// that loads the preset's scenarios loads these (`plume::cache::load_all`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario_files: Option<ScenarioFiles>,
 }
 
-/// `[scenario_files]` of a preset: the files of the three training seeds
+/// `[plume.scenario_files]` of a preset: the files of the three training seeds
 /// (in the order of `train_seeds`; one file may stand for several) and of
 /// the test seed. Paths are absolute or relative to the working folder.
 /// Each file's plume area, cell, border and source must be the preset's
-/// `[plume]` ones (checked when it is loaded).
+/// `[plume]` ones (checked when it is loaded). Every command that loads
+/// the preset's scenarios (`plume::cache::load_all`) loads these files
+/// instead of generating the seeds' scenarios.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFiles {
@@ -274,6 +271,10 @@ pub struct PlumeParams {
     /// Parameters of the field model (`model = "field"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub field: Option<FieldParams>,
+    /// Scenario files (an imported movie, `gpuevo plume import`) to use
+    /// instead of generating the seeds' scenarios ([`ScenarioFiles`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_files: Option<ScenarioFiles>,
 }
 
 /// Concentrations below this (u8 units) are set to zero after each

@@ -107,7 +107,7 @@ pub enum PlumeCmd {
     Calibrate(CalibrateArgs),
     /// Build a scenario file from a recorded or external plume movie (.npy
     /// arrays): u8 = min(255, round(value * scale)), row 0 of a frame at
-    /// y = 0; use it through a preset's [scenario_files] (README,
+    /// y = 0; use it through a preset's [plume.scenario_files] (README,
     /// "Scenarios from recorded plumes").
     Import(ImportArgs),
 }

@@ -108,9 +108,9 @@ pub fn load_or_generate(
     Ok(s)
 }
 
-/// The scenario file the preset names for `seed` (`Preset::scenario_files`).
+/// The scenario file the preset names for `seed` (`PlumeParams::scenario_files`).
 pub fn named_file(preset: &Preset, seed: u64) -> Option<&Path> {
-    let f = preset.scenario_files.as_ref()?;
+    let f = preset.plume.scenario_files.as_ref()?;
     if seed == preset.test_seed {
         return Some(&f.test);
     }
@@ -157,7 +157,7 @@ fn load_named(preset: &Preset, seed: Option<u64>, path: &Path) -> Result<Scenari
 }
 
 /// Loads (or generates into the cache `dir`) the scenarios `seeds` of
-/// `preset`, in order (the files that `Preset::scenario_files` names
+/// `preset`, in order (the files that `PlumeParams::scenario_files` names
 /// instead, where it names them), saying on stderr which ones it generates;
 /// `progress(seed, frames done, total)` reports a generation's frames.
 pub fn load_all(

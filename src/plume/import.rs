@@ -362,6 +362,7 @@ pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
     params.source = movie.source;
     params.frames = out_frames as u32;
     params.dt = robot.dt;
+    params.scenario_files = None;
     let info = ScenarioInfo {
         preset: preset.name.clone(),
         seed: movie.seed,

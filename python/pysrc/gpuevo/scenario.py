@@ -28,7 +28,7 @@ To use a saved file everywhere a generated scenario is used (evolve,
 eval, compare, the gym env), name it in a preset file whose [plume] area,
 cell, border and source are the file's::
 
-    [scenario_files]
+    [plume.scenario_files]
     train = ["movie.scn", "movie.scn", "movie.scn"]
     test = "movie.scn"
 
