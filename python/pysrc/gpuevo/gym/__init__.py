@@ -15,11 +15,12 @@ the FSMs) in ``gpuevo.gym.policies``.
 
 from .env import PlumeNavEnv, PlumeNavVectorEnv, action_space, observation_space
 from .policies import CtrnnPolicy, FsmPolicy, MothPolicy, genome, run_episodes
+from .png import save_png
 
 ENV_ID = "gpuevo/PlumeNav-v0"
 
 __all__ = ["PlumeNavEnv", "PlumeNavVectorEnv", "CtrnnPolicy", "MothPolicy", "FsmPolicy",
-           "run_episodes", "genome", "observation_space", "action_space", "ENV_ID", "register"]
+           "run_episodes", "genome", "save_png", "observation_space", "action_space", "ENV_ID", "register"]
 
 
 def register():
