@@ -72,13 +72,12 @@ impl World {
         )?;
         d.set_item(
             "c_sum",
-            PyArray1::from_vec(py, out.iter().map(|o| o.c_sum as i64).collect()),
+            PyArray1::from_vec(py, out.iter().map(|o| o.c_sum).collect()),
         )?;
-        d.set_item(
-            "counts",
-            PyArray1::from_vec(py, out.iter().flat_map(|o| o.n.map(|v| v as i64)).collect())
-                .reshape([n, 4])?,
-        )?;
+        let flat: Vec<u32> = out.iter().flat_map(|o| o.n).collect();
+        let counts = numpy::ndarray::Array2::from_shape_vec((n, 4), flat)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        d.set_item("counts", PyArray2::from_owned_array(py, counts))?;
         let reset: Vec<bool> = out.iter().map(|o| o.reset).collect();
         let fin: Vec<bool> = out.iter().map(|o| o.truncated).collect();
         let any_fin = fin.iter().any(|&f| f);
@@ -131,7 +130,10 @@ impl World {
     }
 
     fn obs_array<'py>(&self, py: Python<'py>, v: &[f32]) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        PyArray1::from_slice(py, v).reshape([self.w.num_envs(), self.w.obs_dim()])
+        let shape = (self.w.num_envs(), self.w.obs_dim());
+        let view = numpy::ndarray::ArrayView2::from_shape(shape, v)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(PyArray2::from_array(py, &view))
     }
 }
 

@@ -610,14 +610,26 @@ mod tests {
         // NaN, negative
         let mut bad = v.clone();
         bad[7] = f32::NAN;
-        let e = import(&movie(Conc::F32(&bad), [4, 2, 3]), &p)
-            .unwrap_err()
-            .to_string();
+        let e = import(
+            &Movie {
+                pad: true,
+                ..movie(Conc::F32(&bad), [4, 2, 3])
+            },
+            &p,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("NaN") && e.contains("frame 1"), "{e}");
         bad[7] = -1.0;
-        let e = import(&movie(Conc::F32(&bad), [4, 2, 3]), &p)
-            .unwrap_err()
-            .to_string();
+        let e = import(
+            &Movie {
+                pad: true,
+                ..movie(Conc::F32(&bad), [4, 2, 3])
+            },
+            &p,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("negative"), "{e}");
         // too few frames, then looped; another interval, then resampled
         let u: Vec<u8> = (0..3 * 2 * 2).map(|i| i as u8).collect();
@@ -647,6 +659,7 @@ mod tests {
                 data: &[0.0; 5 * 2 * 2 * 2],
                 shape: [5, 2, 2],
             },
+            looped: true,
             ..movie(Conc::U8(&u), [3, 2, 2])
         };
         assert!(import(&m, &p)
@@ -655,6 +668,7 @@ mod tests {
             .contains("wind movie has 5 frames"));
         let m = Movie {
             source: [9.0, 0.0],
+            looped: true,
             ..movie(Conc::U8(&u), [3, 2, 2])
         };
         assert!(import(&m, &p).unwrap_err().to_string().contains("outside"));
