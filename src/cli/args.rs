@@ -524,6 +524,16 @@ pub struct ReproduceArgs {
     /// Evolutions per preset, stepped in one batch (the paper ran 6).
     #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub evolutions: u32,
+    /// The evolutions as independent runs, the paper's text. Default: the
+    /// islands of one archipelago (PaGMO's ring, one migrant after every
+    /// --migrate-every generations), which never stalled in the studies of
+    /// docs/GA_STUDY.md ("Stalls") where about one independent high
+    /// evolution in six settles in a patrol-and-flag optimum.
+    #[arg(long, conflicts_with = "migrate_every")]
+    pub independent: bool,
+    /// Generations between the islands' migrations (default 50).
+    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..))]
+    pub migrate_every: Option<u32>,
     /// Master seed (evolution e uses seed + e; also the test starts and the bootstrap).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

@@ -94,6 +94,10 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         cache: a.cache.unwrap_or_else(crate::plume::cache::default_dir),
         model: a.model,
         restart_stalled: a.restart_stalled,
+        migrate_every: (!a.independent).then(|| {
+            a.migrate_every
+                .unwrap_or(crate::experiments::reproduce::ISLANDS_EVERY)
+        }),
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

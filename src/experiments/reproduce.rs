@@ -80,7 +80,18 @@ pub struct Opts {
     /// The evolutions' restart of stalled evolutions, every this many
     /// generations (`None`: the run default; 0: never, the paper's protocol).
     pub restart_stalled: Option<u32>,
+    /// The evolutions as islands of one archipelago that migrate every
+    /// this many generations (PaGMO's ring, one migrant; [`ISLANDS_EVERY`]
+    /// by default); `None`: independent evolutions, the paper's text.
+    pub migrate_every: Option<u32>,
 }
+
+/// The default migration interval of reproduce's islands: with it, 24 high
+/// evolutions (four archipelagos of six) had none below P 0.5 where 48
+/// independent ones had 8 stalled below 0.3, and kept the champions'
+/// identification (I/H 0.47) that migration every 10 generations lost
+/// (0.28): docs/GA_STUDY.md, "Stalls".
+pub const ISLANDS_EVERY: u32 = 50;
 
 /// How a reproduction shows its progress (every method may do nothing).
 pub trait Observer {
@@ -345,12 +356,15 @@ fn evolve_stage(
             None,
             &Overrides {
                 preset: preset.kind(),
-                evolutions: Some(o.evolutions),
                 seed: Some(o.seed),
                 generations: o.generations.map(|g| g as usize),
                 test_runs: Some(o.test_runs),
                 backend: Some(o.backend),
                 restart_stalled: o.restart_stalled,
+                // islands take the evolutions' count from --islands
+                evolutions: o.migrate_every.is_none().then_some(o.evolutions),
+                islands: o.migrate_every.map(|_| o.evolutions),
+                migrate_every: o.migrate_every,
                 ..Default::default()
             },
         )?;
