@@ -524,15 +524,17 @@ pub struct ReproduceArgs {
     /// Evolutions per preset, stepped in one batch (the paper ran 6).
     #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub evolutions: u32,
-    /// The evolutions as independent runs, the paper's text. Default: the
-    /// islands of one archipelago (PaGMO's ring, one migrant after every
-    /// --migrate-every generations), which never stalled in the studies of
-    /// docs/GA_STUDY.md ("Stalls") where about one independent high
-    /// evolution in six settles in a patrol-and-flag optimum.
+    /// Every preset's evolutions as independent runs, the paper's text (with
+    /// --restart-stalled G, stalled ones restarted). Default per preset
+    /// (docs/GA_STUDY.md, "Stalls"): high, the islands of one archipelago
+    /// (PaGMO's ring, one migrant after every eighth of the run: 50 of 400
+    /// generations), where about one independent evolution in six settles
+    /// in a patrol-and-flag optimum; low, independent evolutions, stalled
+    /// ones restarted after every quarter of the run (100 of 400).
     #[arg(long, conflicts_with = "migrate_every")]
     pub independent: bool,
-    /// Generations between the islands' migrations (default 50).
-    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..))]
+    /// Every preset's evolutions as islands migrating after every G generations.
+    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "restart_stalled")]
     pub migrate_every: Option<u32>,
     /// Master seed (evolution e uses seed + e; also the test starts and the bootstrap).
     #[arg(long, default_value_t = 1)]
@@ -549,9 +551,9 @@ pub struct ReproduceArgs {
     /// Test runs per strategy and start kind (the paper: 1000).
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
     pub test_runs: u32,
-    /// Restart stalled evolutions after every G generations up to half of
-    /// the run, as `gpuevo evolve --restart-stalled` (default: evolve's;
-    /// 0: never, the paper's protocol).
+    /// Every preset's evolutions independent, stalled ones restarted after
+    /// every G generations up to half of the run, as `gpuevo evolve
+    /// --restart-stalled` (0: never, the paper's protocol).
     #[arg(long, value_name = "G")]
     pub restart_stalled: Option<u32>,
     /// Output folder (continued where it stopped when it exists).

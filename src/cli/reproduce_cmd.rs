@@ -10,6 +10,7 @@ use indicatif::ProgressBar;
 
 use super::args::ReproduceArgs;
 use super::common::{bar, FramesBars};
+use crate::experiments::reproduce::EvolutionMode;
 use crate::experiments::reproduce::{self, Observer, Opts};
 use crate::protocol::job::GenerationDone;
 
@@ -93,11 +94,14 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         backend: a.backend,
         cache: a.cache.unwrap_or_else(crate::plume::cache::default_dir),
         model: a.model,
-        restart_stalled: a.restart_stalled,
-        migrate_every: (!a.independent).then(|| {
-            a.migrate_every
-                .unwrap_or(crate::experiments::reproduce::ISLANDS_EVERY)
-        }),
+        mode: match (a.independent, a.migrate_every, a.restart_stalled) {
+            (true, _, r) => Some(EvolutionMode::Independent {
+                restart_every: r.unwrap_or(0),
+            }),
+            (false, Some(m), _) => Some(EvolutionMode::Islands { migrate_every: m }),
+            (false, None, Some(r)) => Some(EvolutionMode::Independent { restart_every: r }),
+            (false, None, None) => None,
+        },
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -77,21 +77,43 @@ pub struct Opts {
     /// The plume model (`None`: the built-in presets' own, the field model;
     /// `filaments`: the presets of `configs/<preset>-filaments.toml`).
     pub model: Option<crate::config::PlumeModelKind>,
-    /// The evolutions' restart of stalled evolutions, every this many
-    /// generations (`None`: the run default; 0: never, the paper's protocol).
-    pub restart_stalled: Option<u32>,
-    /// The evolutions as islands of one archipelago that migrate every
-    /// this many generations (PaGMO's ring, one migrant; [`ISLANDS_EVERY`]
-    /// by default); `None`: independent evolutions, the paper's text.
-    pub migrate_every: Option<u32>,
+    /// How the evolutions run (`None`: each preset's [`EvolutionMode::default_for`]).
+    pub mode: Option<EvolutionMode>,
 }
 
-/// The default migration interval of reproduce's islands: with it, 24 high
-/// evolutions (four archipelagos of six) had none below P 0.5 where 48
-/// independent ones had 8 stalled below 0.3, and kept the champions'
-/// identification (I/H 0.47) that migration every 10 generations lost
-/// (0.28): docs/GA_STUDY.md, "Stalls".
-pub const ISLANDS_EVERY: u32 = 50;
+/// How a reproduction's evolutions run: as the islands of one archipelago
+/// (PaGMO's ring, one migrant, after every `migrate_every` generations),
+/// or independent, the paper's text, with stalled ones restarted after
+/// every `restart_every` generations up to half of the run (0: never).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvolutionMode {
+    Islands { migrate_every: u32 },
+    Independent { restart_every: u32 },
+}
+
+impl EvolutionMode {
+    /// Each preset's default, from docs/GA_STUDY.md ("Stalls"): on high,
+    /// 48 independent evolutions had 8 stalled below P 0.3 and restarts
+    /// left 4 of 48, while 24 islands migrating every 50 generations had
+    /// none below 0.5 and kept the champions' identification (I/H 0.47;
+    /// every 10 generations: 0.28); on low, where the independent
+    /// evolutions reproduce the paper, an archipelago shares one solution
+    /// and so its failures (one of eight archipelagos failed from plume
+    /// starts), and restarts after every 100 generations removed the one
+    /// stall of 48 without changing a champion. The intervals are those
+    /// of a run of the paper's 400 generations scaled to `generations`
+    /// (an eighth and a quarter of the run; none below 2 and 4 generations).
+    pub fn default_for(kind: PresetKind, generations: usize) -> EvolutionMode {
+        match kind {
+            PresetKind::High => EvolutionMode::Islands {
+                migrate_every: (generations / 8).max(1) as u32,
+            },
+            PresetKind::Low => EvolutionMode::Independent {
+                restart_every: (generations / 4) as u32,
+            },
+        }
+    }
+}
 
 /// How a reproduction shows its progress (every method may do nothing).
 pub trait Observer {
@@ -352,6 +374,17 @@ fn evolve_stage(
         cfg.backend = o.backend;
         cfg
     } else {
+        let generations = o
+            .generations
+            .map_or(crate::ga::GaParams::default().generations, |g| g as usize);
+        let mode = o.mode.unwrap_or(EvolutionMode::default_for(
+            preset.kind().unwrap_or(PresetKind::Low),
+            generations,
+        ));
+        let (migrate, restart) = match mode {
+            EvolutionMode::Islands { migrate_every } => (Some(migrate_every), Some(0)),
+            EvolutionMode::Independent { restart_every } => (None, Some(restart_every)),
+        };
         let mut cfg = RunConfig::resolve(
             None,
             &Overrides {
@@ -360,11 +393,11 @@ fn evolve_stage(
                 generations: o.generations.map(|g| g as usize),
                 test_runs: Some(o.test_runs),
                 backend: Some(o.backend),
-                restart_stalled: o.restart_stalled,
+                restart_stalled: restart,
                 // islands take the evolutions' count from --islands
-                evolutions: o.migrate_every.is_none().then_some(o.evolutions),
-                islands: o.migrate_every.map(|_| o.evolutions),
-                migrate_every: o.migrate_every,
+                evolutions: migrate.is_none().then_some(o.evolutions),
+                islands: migrate.map(|_| o.evolutions),
+                migrate_every: migrate,
                 ..Default::default()
             },
         )?;
