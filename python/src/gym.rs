@@ -16,6 +16,7 @@ use pyo3::types::PyDict;
 
 use gpuevo::config::{Preset, PresetKind, ScenarioSet};
 use gpuevo::eval::{EvalSetup, StartMode};
+use gpuevo::gym::exec::SpinPool;
 use gpuevo::gym::world::{ActionMode, Autoreset, GymOptions, RewardMode, VecWorld, SENSES};
 use gpuevo::gym::{ControllerPolicy, CtrnnPolicy};
 use gpuevo::plume::import::{Conc, Movie, Wind};
@@ -50,6 +51,9 @@ fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
 pub struct World {
     w: VecWorld,
     pool: rayon::ThreadPool,
+    /// Runs the steps (threads that stay awake between them: see
+    /// `gpuevo::gym::exec`); the rayon pool loads and resets.
+    spin: SpinPool,
     seeds: Vec<u64>,
     files: Vec<String>,
 }
@@ -242,9 +246,12 @@ impl World {
             autoreset,
         };
         let w = VecWorld::new(setup, opts).map_err(py_err)?;
+        let spin = SpinPool::new(pool.current_num_threads())
+            .map_err(|e| PyRuntimeError::new_err(format!("thread pool: {e}")))?;
         Ok(World {
             w,
             pool,
+            spin,
             seeds,
             files,
         })
@@ -289,8 +296,8 @@ impl World {
         let a = actions
             .as_slice()
             .map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
-        let (w, pool) = (&mut self.w, &self.pool);
-        py.detach(|| pool.install(|| w.step(a))).map_err(py_err)?;
+        let (w, spin) = (&mut self.w, &self.spin);
+        py.detach(|| w.step_on(a, spin)).map_err(py_err)?;
         let out = self.w.out();
         let reward = PyArray1::from_vec(py, out.iter().map(|o| o.reward).collect());
         let term = PyArray1::from_vec(py, vec![false; n]);

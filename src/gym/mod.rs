@@ -20,10 +20,13 @@
 //! env i is run i of `gpuevo eval --runs N --scenario test`.
 //!
 //! Files, in dependency order:
-//! * [`world`] — the vector world, its options, rewards and results;
+//! * [`exec`] — who runs a step's chunks (inline, rayon, a spin pool);
+//! * [`world`] — the vector world, its options, rewards and results
+//!   (`world::lanes`: its common step on SIMD lanes);
 //! * [`policy`] — the CTRNN, moth and FSM policies;
 //! * [`render`] — the RGB frame.
 
+pub mod exec;
 pub mod policy;
 pub mod render;
 pub mod world;

@@ -1,5 +1,5 @@
-//! [`VecWorld`]: N robots in the plume world, stepped together (rayon over
-//! envs in the caller's pool), with the observations, rewards and results
+//! [`VecWorld`]: N robots in the plume world, stepped together (chunks of
+//! envs run by an [`Exec`]: the caller's rayon pool by default), with the observations, rewards and results
 //! of a Gymnasium vector environment in preallocated buffers.
 //!
 //! Per env and step (action `a` for the observation of step k):
@@ -27,8 +27,9 @@
 //! Sparse: 0, and -C_r at the last step.
 
 use glam::Vec2;
-use rayon::prelude::*;
+use std::sync::Mutex;
 
+use super::exec::{Exec, Rayon};
 use crate::config::ScenarioSet;
 use crate::cost::RunResult;
 use crate::error::{Error, Result};
@@ -38,6 +39,8 @@ use crate::plume::Scenario;
 use crate::robot::step::{self, StepConsts};
 use crate::robot::{accumulate, sense_reading, sense_upwind, Pose, RobotState, RobotStatic};
 use crate::strategies::{SIDE_ANGLE_DEG, SIDE_DIST};
+
+mod lanes;
 
 /// Observation columns: s1..s4, then with `readings` c, c_f and the wind angle.
 pub const OBS_PAPER: usize = 4;
@@ -166,10 +169,24 @@ pub struct VecWorld {
     senses: Vec<f32>,
     out: Vec<EnvOut>,
     results: Vec<RunResult>,
+    /// Groups of envs step on SIMD lanes (`lanes`) where they can.
+    lanes: bool,
 }
 
-/// Envs per parallel task.
+/// Envs per parallel task (a multiple of `lanes::GROUP`).
 const CHUNK: usize = 128;
+
+/// A chunk of envs (from env `first` on) and their slices of every buffer.
+struct Task<'a> {
+    first: usize,
+    es: &'a mut [EnvState],
+    ob: &'a mut [f32],
+    fo: &'a mut [f32],
+    sn: &'a mut [f32],
+    os: &'a mut [EnvOut],
+    acts: &'a [f32],
+    rs: &'a mut [RunResult],
+}
 
 impl VecWorld {
     /// The world of `opts` on `setup`'s scenarios (the test set: one; the
@@ -205,6 +222,7 @@ impl VecWorld {
             senses: vec![0.0; if opts.senses { n * SENSES } else { 0 }],
             out: vec![EnvOut::default(); n],
             results: vec![RunResult::default(); n],
+            lanes: true,
             setup,
             opts,
         })
@@ -216,6 +234,13 @@ impl VecWorld {
         } else {
             OBS_PAPER
         }
+    }
+
+    /// Steps groups of envs on SIMD lanes where they can (`on`, the
+    /// default) or every env by the scalar step (the reference the lanes
+    /// are tested against: the same values, bit for bit).
+    pub fn set_lanes(&mut self, on: bool) {
+        self.lanes = on;
     }
 
     pub fn num_envs(&self) -> usize {
@@ -472,8 +497,15 @@ impl VecWorld {
         Ok(())
     }
 
-    /// One step of every env with `actions` (`num_envs * 4`, row-major).
+    /// One step of every env with `actions` (`num_envs * 4`, row-major),
+    /// chunks of envs in parallel in the current rayon pool.
     pub fn step(&mut self, actions: &[f32]) -> Result<()> {
+        self.step_on(actions, &Rayon)
+    }
+
+    /// [`VecWorld::step`] with its chunks of envs run by `exec`: the same
+    /// values whoever runs them.
+    pub fn step_on(&mut self, actions: &[f32], exec: &dyn Exec) -> Result<()> {
         self.check_actions(actions)?;
         let dim = self.obs_dim();
         let sdim = if self.opts.senses { SENSES } else { 0 };
@@ -485,35 +517,38 @@ impl VecWorld {
         let mut results = std::mem::take(&mut self.results);
         {
             let w = &*self;
-            let sn_chunks: Vec<&mut [f32]> = if sdim > 0 {
+            let mut sn_chunks: Vec<&mut [f32]> = if sdim > 0 {
                 senses.chunks_mut(CHUNK * sdim).collect()
             } else {
-                (0..envs.len().div_ceil(CHUNK))
-                    .map(|_| &mut [][..])
-                    .collect()
+                Vec::new()
             };
-            envs.par_chunks_mut(CHUNK)
-                .zip(obs.par_chunks_mut(CHUNK * dim))
-                .zip(fin.par_chunks_mut(CHUNK * dim))
-                .zip(sn_chunks.into_par_iter())
-                .zip(out.par_chunks_mut(CHUNK))
-                .zip(actions.par_chunks(CHUNK * ACT_DIM))
-                .zip(results.par_chunks_mut(CHUNK))
+            sn_chunks.resize_with(envs.len().div_ceil(CHUNK), || &mut []);
+            let tasks: Vec<Task> = envs
+                .chunks_mut(CHUNK)
+                .zip(obs.chunks_mut(CHUNK * dim))
+                .zip(fin.chunks_mut(CHUNK * dim))
+                .zip(sn_chunks)
+                .zip(out.chunks_mut(CHUNK))
+                .zip(actions.chunks(CHUNK * ACT_DIM))
+                .zip(results.chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(c, ((((((es, ob), fo), sn), os), acts), rs))| {
-                    for (j, e) in es.iter_mut().enumerate() {
-                        let i = c * CHUNK + j;
-                        let ob = &mut ob[j * dim..(j + 1) * dim];
-                        let fo = &mut fo[j * dim..(j + 1) * dim];
-                        let sn = if sdim > 0 {
-                            &mut sn[j * sdim..(j + 1) * sdim]
-                        } else {
-                            &mut []
-                        };
-                        let a = &acts[j * ACT_DIM..(j + 1) * ACT_DIM];
-                        w.step_env(i, e, a, ob, fo, sn, &mut os[j], &mut rs[j]);
-                    }
-                });
+                .map(|(c, ((((((es, ob), fo), sn), os), acts), rs))| Task {
+                    first: c * CHUNK,
+                    es,
+                    ob,
+                    fo,
+                    sn,
+                    os,
+                    acts,
+                    rs,
+                })
+                .collect();
+            let tasks: Vec<Mutex<Option<Task>>> =
+                tasks.into_iter().map(|t| Mutex::new(Some(t))).collect();
+            exec.run(tasks.len(), &|i| {
+                let t = tasks[i].lock().unwrap().take();
+                w.run_task(t.expect("each chunk runs once"), dim, sdim);
+            });
         }
         self.envs = envs;
         self.obs = obs;
@@ -522,6 +557,53 @@ impl VecWorld {
         self.out = out;
         self.results = results;
         Ok(())
+    }
+
+    /// One chunk of a step: groups of envs on SIMD lanes where they can
+    /// (`lanes`), the others one by one.
+    fn run_task(&self, t: Task, dim: usize, sdim: usize) {
+        let Task {
+            first,
+            es,
+            ob,
+            fo,
+            sn,
+            os,
+            acts,
+            rs,
+        } = t;
+        let mut j0 = 0;
+        while j0 < es.len() {
+            let j1 = (j0 + lanes::GROUP).min(es.len());
+            if self.lanes && self.lanes_ok(&es[j0..j1]) {
+                self.step_lanes(
+                    &mut es[j0..j1],
+                    &acts[j0 * ACT_DIM..j1 * ACT_DIM],
+                    &mut ob[j0 * dim..j1 * dim],
+                    &mut os[j0..j1],
+                );
+                j0 = j1;
+                continue;
+            }
+            for j in j0..j1 {
+                let sn = if sdim > 0 {
+                    &mut sn[j * sdim..(j + 1) * sdim]
+                } else {
+                    &mut []
+                };
+                self.step_env(
+                    first + j,
+                    &mut es[j],
+                    &acts[j * ACT_DIM..(j + 1) * ACT_DIM],
+                    &mut ob[j * dim..(j + 1) * dim],
+                    &mut fo[j * dim..(j + 1) * dim],
+                    sn,
+                    &mut os[j],
+                    &mut rs[j],
+                );
+            }
+            j0 = j1;
+        }
     }
 
     #[allow(clippy::too_many_arguments)]

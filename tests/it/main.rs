@@ -11,6 +11,7 @@ mod field;
 mod files;
 mod ga_fidelity;
 mod gpu_batch;
+mod gym;
 mod islands;
 mod mechanisms;
 mod merge;
