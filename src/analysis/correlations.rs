@@ -11,7 +11,7 @@
 use std::path::Path;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{quantile, write_json};
 use crate::error::Result;
@@ -73,7 +73,7 @@ pub fn matrix(steps: &[Step]) -> [[Option<f64>; 5]; 4] {
 }
 
 /// One input-output pair.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Pair {
     pub input: String,
     pub output: String,

@@ -25,7 +25,7 @@
 use std::path::Path;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::replace::PaperTest;
 use super::write_json;
@@ -64,7 +64,7 @@ impl Default for IntervalOpts {
 }
 
 /// One test and duration over a sample of runs.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Cell {
     pub test: String,
     pub duration_s: f32,

@@ -34,7 +34,7 @@
 use std::path::Path;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{circular_stats_deg, quantile, wrap_pi, write_json};
 use crate::ctrnn::Genome;
@@ -91,7 +91,7 @@ pub struct PuffRun {
 pub const CIRCLING_S: f32 = 100.0;
 
 /// The artificial-source test over the pool, per level.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct SourcePool {
     pub level: f32,
     pub runs: usize,
@@ -107,7 +107,7 @@ pub struct SourcePool {
 }
 
 /// A timed-puff run's numbers after the first puff, until the second.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TimedNumbers {
     /// Largest turn rate in the first 10 s (rad/s, + = left).
     pub turn_max: Option<f64>,

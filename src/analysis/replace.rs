@@ -19,7 +19,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::write_json;
 use crate::ctrnn::Genome;
@@ -119,7 +119,7 @@ pub struct ReplaceOpts {
     pub specs: Option<Vec<RunSpec>>,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Row {
     /// "none" (the network as evolved), s1..s4, or the paper's test.
     pub input: String,

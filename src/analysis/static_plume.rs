@@ -23,7 +23,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{quantile, write_json};
 use crate::error::Result;
@@ -37,7 +37,7 @@ pub const PAPER_LEVEL: f64 = 20.0;
 /// The snapshot's frame by default (t = 600 s).
 pub const SNAPSHOT_FRAME: u32 = 1200;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PlumeKind {
     /// One frame of the scenario held still.

@@ -18,7 +18,7 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::replace::{PaperTest, ReplaceOpts, With};
 use super::{
@@ -50,7 +50,7 @@ pub struct SuiteOpts<'a> {
 }
 
 /// The 10%, 50% and 90% quantiles of a sample.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
 pub struct Spread {
     pub q10: Option<f64>,
     pub median: Option<f64>,
@@ -69,9 +69,9 @@ impl Spread {
     }
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TypicalNumbers {
-    pub rule: &'static str,
+    pub rule: String,
     pub candidates: u32,
     pub successes: usize,
     /// The typical run's index; where no run succeeds, the nearest run's,
@@ -90,7 +90,7 @@ pub struct TypicalNumbers {
     pub pool_mi_norm: Spread,
 }
 
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct GridNumbers {
     pub p_mean: f64,
     pub ends: usize,
@@ -112,7 +112,7 @@ impl From<&grid::Grid> for GridNumbers {
     }
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct GradientNumbers {
     pub mean_deg: Option<f64>,
     pub resultant_length: Option<f64>,
@@ -134,7 +134,7 @@ impl From<&gradient::GradientSample> for GradientNumbers {
 }
 
 /// I/H with each of the paper's replacements (`input` "none": as evolved).
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ReplaceNumbers {
     pub runs: u32,
     pub rows: Vec<replace::Row>,
@@ -151,7 +151,7 @@ impl ReplaceNumbers {
     }
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TimedNumbers {
     pub variant: String,
     pub run: puffs::TimedNumbers,
@@ -163,7 +163,7 @@ pub struct TimedNumbers {
     pub resumed: f64,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct StaticNumbers {
     pub plume: static_plume::PlumeKind,
     pub high_level: Option<f64>,
@@ -175,7 +175,7 @@ pub struct StaticNumbers {
     pub pool_p_within_6m: f64,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct O4Numbers {
     pub runs: usize,
     pub inside_mean: Option<f64>,
@@ -195,7 +195,7 @@ impl From<&o4_hist::O4Sample> for O4Numbers {
 }
 
 /// The analyses' numbers of one champion.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Numbers {
     pub typical: TypicalNumbers,
     pub wind_angle_mean_deg: Option<f64>,
@@ -305,7 +305,7 @@ pub fn run(
         times.iter().filter_map(f).map(|x| x as f64).collect()
     };
     let typical_numbers = TypicalNumbers {
-        rule: typical::RULE,
+        rule: typical::RULE.to_string(),
         candidates: t.candidates,
         successes: t.successes,
         index: t.typical.or(t.nearest),

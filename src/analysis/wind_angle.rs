@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{angle_histogram, circular_stats_deg, finite, histogram_csv, write_json};
 use crate::ctrnn::Genome;
@@ -107,7 +107,7 @@ pub fn write(dir: &Path, r: &WindAngle, title: &str, paper: Option<(f64, f64)>) 
 }
 
 /// One evolution's champion in the plume-search test.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EvolutionAngle {
     pub evolution: u32,
     pub mean_deg: Option<f64>,
@@ -120,7 +120,7 @@ pub struct EvolutionAngle {
 /// The test on every evolution's champion of a run folder (paper 3.2.1:
 /// "the other evolved controllers ... also move with fixed, albeit
 /// different, angles to the wind").
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct AllEvolutions {
     pub rows: Vec<EvolutionAngle>,
     /// Mean, smallest and largest |circular mean| over the evolutions (deg).

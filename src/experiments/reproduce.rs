@@ -22,7 +22,11 @@
 //! result of the paper with ours, its tolerance and the verdict.
 //! A stage whose outputs are there and verify is skipped (a finished
 //! evolution, a readable moth file), so an interrupted reproduction
-//! continues where it stopped.
+//! continues where it stopped. The comparison and the analyses keep their
+//! numbers in `DIR/<preset>/stages.json` (`done`): a finished
+//! reproduction resumes by verifying that file (its checksum, the inputs'
+//! fingerprint, every output file's size and CRC-32) and reloading them,
+//! in seconds; anything that does not verify runs again.
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -31,7 +35,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+mod done;
+use done::StageNumbers;
 
 use crate::analysis::suite::{self, Numbers, SuiteOpts};
 use crate::analysis::write_json;
@@ -133,7 +140,7 @@ pub trait Observer {
 pub const ANALYSIS_SEED: u64 = 1;
 
 /// A row of the comparison.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct CompareRow {
     #[serde(rename = "d_T_mean")]
     pub d_t_mean: f64,
@@ -488,57 +495,69 @@ fn row(c: &Comparison, st: StrategyKind, start: StartMode) -> Option<CompareRow>
         })
 }
 
-fn one_preset(
+/// The files of the comparison and analysis stages (under `DIR/<preset>`).
+const STAGE_OUTPUTS: [&str; 4] = [
+    "compare.json",
+    "compare_runs.csv",
+    "compare_cdf.png",
+    "analyses",
+];
+
+/// What the comparison and the analyses are computed from: when any of it
+/// changes, a resumed reproduction runs them again.
+fn fingerprint(
+    o: &Opts,
+    preset: &Preset,
+    backend: &Backend,
+    edir: &Path,
+    moth: &Path,
+) -> Result<serde_json::Value> {
+    let crc = |p: &Path| {
+        std::fs::read(p)
+            .map(|b| crc32fast::hash(&b))
+            .map_err(|e| Error::io(p, e))
+    };
+    Ok(serde_json::json!({
+        "seed": o.seed,
+        "test_runs": o.test_runs,
+        "preset": preset,
+        "backend": backend.name(),
+        "evolve_manifest_crc32": crc(&edir.join(run_dir::MANIFEST))?,
+        "moth_crc32": crc(moth)?,
+        "gpuevo": format!("{} {}", env!("CARGO_PKG_VERSION"), env!("GPUEVO_COMMIT")),
+    }))
+}
+
+/// Stages 3 and 4 of a preset: the comparison (with the paper-parameter
+/// moth on the same starts) and every analysis of the champion.
+#[allow(clippy::too_many_arguments)]
+fn compare_and_analyse(
     o: &Opts,
     kind: PresetKind,
+    preset: &Preset,
+    edir: &Path,
+    results: &Results,
+    moth: &MothFile,
     backend: &Backend,
-    stop: &AtomicBool,
     obs: &mut dyn Observer,
     stages: &mut Vec<Stage>,
-) -> Result<PresetReport> {
+) -> Result<StageNumbers> {
     let name = kind.name();
     let pdir = o.out.join(name);
-    std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
-    let preset = match o.model {
-        Some(m) => Preset::builtin_with_model(kind, m)?,
-        None => Preset::builtin(kind)?,
-    };
     let p = paper(kind);
-
-    // 1. evolve
-    let t = Instant::now();
-    let edir = pdir.join("evolve");
-    let finished = run_dir::is_finished(&edir);
-    let results = evolve_stage(o, &preset, &edir, backend, stop, obs)?;
-    stages.push(Stage {
-        name: format!("{name}: evolve"),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped: finished,
-    });
-    let best = results.best();
-
-    // 2. the moth optimised by the same GA
-    let t = Instant::now();
-    let (moth, skipped) = moth_stage(o, &preset, &pdir.join("moth.json"), backend, obs)?;
-    stages.push(Stage {
-        name: format!("{name}: moth"),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped,
-    });
-
     // 3. comparison (and the paper-parameter moth on the same starts)
     let t = Instant::now();
     obs.stage(&format!("comparison ({name}) ..."));
     let test = cache::load_all(
         &o.cache,
-        &preset,
+        preset,
         &[preset.test_seed],
         backend,
         &mut |s, f, n| obs.frames(s, f, n),
     )?;
-    let setup = EvalSetup::new(&preset, test)?;
+    let setup = EvalSetup::new(preset, test)?;
     let mut ev = eval::evaluator(backend, setup.clone())?;
-    let (champion, _) = run_dir::champion(&edir, None)?;
+    let (champion, _) = run_dir::champion(edir, None)?;
     let fsm = StrategyKind::fsm_for(Some(kind));
     let c = compare::compare(
         name,
@@ -584,7 +603,7 @@ fn one_preset(
     let evolutions = results
         .evolutions
         .iter()
-        .map(|e| Ok((e.evolution, run_dir::champion(&edir, Some(e.evolution))?.0)))
+        .map(|e| Ok((e.evolution, run_dir::champion(edir, Some(e.evolution))?.0)))
         .collect::<Result<Vec<_>>>()?;
     let numbers = suite::run(
         &setup,
@@ -605,6 +624,94 @@ fn one_preset(
         seconds: t.elapsed().as_secs_f64(),
         skipped: false,
     });
+
+    Ok(StageNumbers {
+        moth: row(&c, StrategyKind::Moth, StartMode::Plume),
+        ctrnn_plume: row(&c, StrategyKind::Ctrnn, StartMode::Plume),
+        fsm: row(&c, fsm, StartMode::Random),
+        fsm_plume: row(&c, fsm, StartMode::Plume),
+        p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
+        paper_moth: CompareRow {
+            d_t_mean: paper_moth.d_t_mean,
+            d_t_std: paper_moth.d_t_std,
+            p_within_6m: paper_moth.p_within_6m,
+            runs: paper_moth.runs,
+        },
+        sensed_fraction: stats.sensed_fraction,
+        sensed_fraction_world: stats.sensed_fraction_world,
+        analyses: numbers,
+    })
+}
+
+fn one_preset(
+    o: &Opts,
+    kind: PresetKind,
+    backend: &Backend,
+    stop: &AtomicBool,
+    obs: &mut dyn Observer,
+    stages: &mut Vec<Stage>,
+) -> Result<PresetReport> {
+    let name = kind.name();
+    let pdir = o.out.join(name);
+    std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
+    let preset = match o.model {
+        Some(m) => Preset::builtin_with_model(kind, m)?,
+        None => Preset::builtin(kind)?,
+    };
+    let p = paper(kind);
+
+    // 1. evolve
+    let t = Instant::now();
+    let edir = pdir.join("evolve");
+    let finished = run_dir::is_finished(&edir);
+    let results = evolve_stage(o, &preset, &edir, backend, stop, obs)?;
+    stages.push(Stage {
+        name: format!("{name}: evolve"),
+        seconds: t.elapsed().as_secs_f64(),
+        skipped: finished,
+    });
+    let best = results.best();
+
+    // 2. the moth optimised by the same GA
+    let t = Instant::now();
+    let (moth, skipped) = moth_stage(o, &preset, &pdir.join("moth.json"), backend, obs)?;
+    stages.push(Stage {
+        name: format!("{name}: moth"),
+        seconds: t.elapsed().as_secs_f64(),
+        skipped,
+    });
+
+    // 3-4. the comparison and the analyses, or their numbers reloaded
+    // from a finished reproduction
+    let fp = fingerprint(o, &preset, backend, &edir, &pdir.join("moth.json"))?;
+    let t = Instant::now();
+    let (n, reloaded) = match done::load(&pdir, &fp) {
+        done::Loaded::Done(n) => (*n, true),
+        found => {
+            if let done::Loaded::Stale(why) = found {
+                obs.stage(&format!(
+                    "{name}/{}: {why}; running the comparison and the analyses again",
+                    done::FILE
+                ));
+            }
+            let n = compare_and_analyse(
+                o, kind, &preset, &edir, &results, &moth, backend, obs, stages,
+            )?;
+            done::save(&pdir, &fp, &STAGE_OUTPUTS, &n)?;
+            (n, false)
+        }
+    };
+    if reloaded {
+        let seconds = t.elapsed().as_secs_f64();
+        for what in ["comparison", "analyses"] {
+            stages.push(Stage {
+                name: format!("{name}: {what}"),
+                seconds: if what == "comparison" { seconds } else { 0.0 },
+                skipped: true,
+            });
+        }
+    }
+    let numbers = n.analyses;
 
     let (tr, tp) = (&best.test_random, &best.test_plume);
     Ok(PresetReport {
@@ -642,24 +749,24 @@ fn one_preset(
                 plume_c_mean_mean: e.test_plume.c_mean_mean,
             })
             .collect(),
-        moth: row(&c, StrategyKind::Moth, StartMode::Plume),
+        moth: n.moth,
         moth_params: moth.body.params,
         moth_paper_params: PaperMoth {
-            d_t_mean: paper_moth.d_t_mean,
-            d_t_std: paper_moth.d_t_std,
-            p_within_6m: paper_moth.p_within_6m,
-            runs: paper_moth.runs,
-            params: pm,
+            d_t_mean: n.paper_moth.d_t_mean,
+            d_t_std: n.paper_moth.d_t_std,
+            p_within_6m: n.paper_moth.p_within_6m,
+            runs: n.paper_moth.runs,
+            params: p.moth_params,
         },
-        ctrnn_plume: row(&c, StrategyKind::Ctrnn, StartMode::Plume),
-        fsm: row(&c, fsm, StartMode::Random),
-        fsm_plume: row(&c, fsm, StartMode::Plume),
-        p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
+        ctrnn_plume: n.ctrnn_plume,
+        fsm: n.fsm,
+        fsm_plume: n.fsm_plume,
+        p_value_ctrnn_vs_moth: n.p_value_ctrnn_vs_moth,
         wind_angle_mean_deg: numbers.wind_angle_mean_deg,
         wind_angle_std_deg: numbers.wind_angle_std_deg,
         grid_p_mean: numbers.grid_toroid.p_mean,
-        sensed_fraction: stats.sensed_fraction,
-        sensed_fraction_world: stats.sensed_fraction_world,
+        sensed_fraction: n.sensed_fraction,
+        sensed_fraction_world: n.sensed_fraction_world,
         model: preset.plume.model.to_string(),
         paper: PaperNumbers {
             cost: p.cost,

@@ -137,15 +137,46 @@ fn reproduce_writes_the_report_and_resumes() {
         .map(|s| s["skipped"].as_bool().unwrap())
         .collect();
     assert_eq!(
-        &skipped[..2],
-        &[true, true],
-        "evolve and moth are done: {again}"
+        skipped,
+        [true, true, true, true],
+        "evolve, moth, comparison and analyses are done: {again}"
     );
     assert_eq!(
         std::fs::read(out.join("low/evolve/results.json")).unwrap(),
         before
     );
-    assert_eq!(again["presets"]["low"]["best"], low["best"], "same numbers");
+    // every number reloaded, none recomputed differently
+    assert_eq!(again["presets"], r["presets"], "same numbers");
+    let md2 = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert_eq!(
+        md2,
+        md.replace(&wall_line(&md), &wall_line(&md2)),
+        "the same report but its wall-time line"
+    );
+    // an output edited after the fact: the two stages run again, and say why
+    let grid = out.join("low/analyses/grid/grid.json");
+    let mut text = std::fs::read_to_string(&grid).unwrap();
+    text.push(' ');
+    std::fs::write(&grid, text).unwrap();
+    let rerun = run();
+    ok(&rerun);
+    assert!(
+        String::from_utf8_lossy(&rerun.stderr).contains("grid.json was changed"),
+        "{}",
+        String::from_utf8_lossy(&rerun.stderr)
+    );
+    let third = report("report.json");
+    let skipped: Vec<bool> = third["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["skipped"].as_bool().unwrap())
+        .collect();
+    assert_eq!(skipped, [true, true, false, false], "{third}");
+    assert_eq!(
+        third["presets"], r["presets"],
+        "recomputed: the same numbers"
+    );
 
     // the cost balance of every evolution adds up to its test cost
     for e in low["evolutions"].as_array().unwrap() {
@@ -233,4 +264,12 @@ fn reproduce_with_the_filament_model_evolves_on_it() {
         let n = e.unwrap().file_name().into_string().unwrap();
         assert!(!n.contains("-field-"), "{n}");
     }
+}
+
+/// The report's wall-time line ("Wall time ..."), which differs between runs.
+fn wall_line(md: &str) -> String {
+    md.lines()
+        .find(|l| l.starts_with("Wall time"))
+        .unwrap_or_default()
+        .to_string()
 }
