@@ -63,7 +63,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
         ],
     ),
     ("robot", &["mod", "types", "world", "step", "robots_step"]),
-    ("gym", &["mod", "world", "policy", "render"]),
+    ("gym", &["mod", "exec", "world", "policy", "render"]),
     (
         "eval",
         &[
