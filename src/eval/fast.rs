@@ -8,8 +8,10 @@
 //!
 //! What is its own here: the gathers of the concentration frame and the
 //! wind grid (the only per-lane work), the accumulators as lane masks, the
-//! prefetch of the next frame, and the check that sends the rare lanes that
-//! left the world to the scalar toroid (`robot::toroid`). Every value of the
+//! prefetch plans (what a group will read of the next tile, asked for
+//! while the group before it steps: [`PrefetchPlan`]), and the check that
+//! sends the rare lanes that left the world to the scalar toroid
+//! (`robot::toroid`). Every value of the
 //! step is one vector (`[V; N_HID]` of them stay in registers) and branches
 //! are selects, which LLVM does not reliably make of the twin's loops over
 //! lanes.
