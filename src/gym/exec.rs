@@ -78,6 +78,9 @@ struct Shared {
 pub struct SpinPool {
     shared: Arc<Shared>,
     workers: Vec<JoinHandle<()>>,
+    /// The process that started the workers: a forked child has none of
+    /// them and runs its steps inline.
+    pid: u32,
 }
 
 impl SpinPool {
@@ -102,7 +105,11 @@ impl SpinPool {
                     .spawn(move || worker(&s))?,
             );
         }
-        Ok(SpinPool { shared, workers })
+        Ok(SpinPool {
+            shared,
+            workers,
+            pid: std::process::id(),
+        })
     }
 
     /// Threads in all, the caller included.
@@ -114,7 +121,7 @@ impl SpinPool {
 impl Exec for SpinPool {
     fn run(&self, n: usize, f: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
-        if self.workers.is_empty() || n <= 1 {
+        if self.workers.is_empty() || n <= 1 || std::process::id() != self.pid {
             return Inline.run(n, f);
         }
         // SAFETY (of the erased lifetime): every worker checks in before
@@ -150,8 +157,14 @@ impl Drop for SpinPool {
             self.shared.stop.store(true, Ordering::SeqCst);
             self.shared.wake.notify_all();
         }
+        let forked = std::process::id() != self.pid;
         for w in self.workers.drain(..) {
-            let _ = w.join();
+            if forked {
+                // (the threads exist only in the parent)
+                std::mem::forget(w);
+            } else {
+                let _ = w.join();
+            }
         }
     }
 }
