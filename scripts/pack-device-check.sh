@@ -9,7 +9,7 @@
 # of what would travel (tracked files + the pack), each of which must stay
 # within 64 MiB.
 #
-#   scripts/pack-device-check.sh            # then send device-check-pack/ (device tool: carry)
+#   scripts/pack-device-check.sh            # then copy device-check-pack/ to the GPU machine
 #   PACK=/some/dir scripts/pack-device-check.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
