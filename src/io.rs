@@ -2,7 +2,9 @@
 //! fsync, rename), CRC-32 checksums in the project's hex form, advisory
 //! locks on run folders and cache entries (released by the OS when the
 //! process ends, however it ends), and messages to stderr that never panic
-//! ([`stderr_write`], behind the crate's `eprintln!`).
+//! ([`stderr_write`], behind the crate's `eprintln!`), and framed files
+//! ([`write_framed`], [`read_framed`]): a JSON header line and a body the
+//! header's CRC-32 covers (run checkpoints, reproduce's stage files).
 
 use std::io::Write;
 use std::path::Path;
@@ -146,6 +148,72 @@ pub fn crc32_hex(bytes: &[u8]) -> String {
 pub fn f32s_checksum(values: &[f32]) -> String {
     let bytes: Vec<u8> = values.iter().flat_map(|g| g.to_le_bytes()).collect();
     crc32_hex(&bytes)
+}
+
+/// The header line of a framed file.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct FrameHeader {
+    format: String,
+    version: u32,
+    crc32: u32,
+    bytes: u64,
+}
+
+/// Writes `body` to `path` atomically as a framed file: one JSON header
+/// line `{"format", "version", "crc32", "bytes"}`, then the body.
+pub fn write_framed(path: &Path, format: &str, version: u32, body: &[u8]) -> Result<()> {
+    let header = FrameHeader {
+        format: format.into(),
+        version,
+        crc32: crc32fast::hash(body),
+        bytes: body.len() as u64,
+    };
+    let mut out = serde_json::to_vec(&header).expect("header serialises");
+    out.push(b'\n');
+    out.extend_from_slice(body);
+    write_atomic(path, &out)
+}
+
+/// The body of framed file `bytes` of `format` and `version` (`noun`
+/// names the kind of file in the messages), or why it cannot be used.
+pub fn read_framed<'a>(
+    bytes: &'a [u8],
+    format: &str,
+    version: u32,
+    noun: &str,
+) -> std::result::Result<&'a [u8], String> {
+    let nl = bytes
+        .iter()
+        .position(|&b| b == b'\n')
+        .ok_or("no header line")?;
+    let h: FrameHeader =
+        serde_json::from_slice(&bytes[..nl]).map_err(|_| format!("not a gpuevo {noun}"))?;
+    if h.format != format {
+        return Err(format!("not a gpuevo {noun}"));
+    }
+    if h.version != version {
+        return Err(format!(
+            "{noun} version {} is not supported (expected {version})",
+            h.version
+        ));
+    }
+    let body = &bytes[nl + 1..];
+    // the checksum first: an edited file is "edited", not "truncated"
+    if crc32fast::hash(body) != h.crc32 {
+        return Err(format!(
+            "checksum mismatch: the file was edited or is corrupt ({} bytes; the header records {})",
+            body.len(),
+            h.bytes
+        ));
+    }
+    if body.len() as u64 != h.bytes {
+        return Err(format!(
+            "the header records {} bytes but the body has {}",
+            h.bytes,
+            body.len()
+        ));
+    }
+    Ok(body)
 }
 
 #[cfg(test)]

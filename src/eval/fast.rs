@@ -186,7 +186,7 @@ fn over<V: Simd>(x: V, d: V, inv: Option<V>) -> V {
 
 /// WGSL's `mix(a, b, t) = a * (1 - t) + b * t` (as `plume::mix`).
 #[inline(always)]
-fn mix<V: Simd>(a: V, b: V, t: V) -> V {
+pub(crate) fn mix<V: Simd>(a: V, b: V, t: V) -> V {
     a * (V::splat(1.0) - t) + b * t
 }
 

@@ -562,16 +562,8 @@ impl VecWorld {
     /// One chunk of a step: groups of envs on SIMD lanes where they can
     /// (`lanes`), the others one by one.
     fn run_task(&self, t: Task, dim: usize, sdim: usize) {
-        let Task {
-            first,
-            es,
-            ob,
-            fo,
-            sn,
-            os,
-            acts,
-            rs,
-        } = t;
+        let (first, es, ob, fo, sn, os, acts, rs) =
+            (t.first, t.es, t.ob, t.fo, t.sn, t.os, t.acts, t.rs);
         let mut j0 = 0;
         while j0 < es.len() {
             let j1 = (j0 + lanes::GROUP).min(es.len());

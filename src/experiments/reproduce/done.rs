@@ -4,8 +4,8 @@
 //! a finished reproduction verifies and reloads it instead of running the
 //! two stages again.
 //!
-//! The file is a header line `{"format", "version", "crc32", "bytes"}` and
-//! a JSON body, as the run folders' checkpoints. It is used only when
+//! The file is framed as the run folders' checkpoints (`io::write_framed`:
+//! a header line with the body's CRC-32, then a JSON body). It is used only when
 //! everything agrees: its checksum, the fingerprint (options, preset,
 //! backend, the evolve folder's manifest, the moth file, the gpuevo build)
 //! and every listed file. Otherwise the stages run again and say why.
@@ -36,14 +36,6 @@ pub struct StageNumbers {
     pub sensed_fraction: f64,
     pub sensed_fraction_world: f64,
     pub analyses: Numbers,
-}
-
-#[derive(Serialize, Deserialize)]
-struct Header {
-    format: String,
-    version: u32,
-    crc32: u32,
-    bytes: u64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -113,16 +105,7 @@ pub fn save(
         numbers: numbers.clone(),
     })
     .expect("stage numbers serialise");
-    let header = Header {
-        format: FORMAT.into(),
-        version: VERSION,
-        crc32: crc32fast::hash(&body),
-        bytes: body.len() as u64,
-    };
-    let mut out = serde_json::to_vec(&header).expect("header serialises");
-    out.push(b'\n');
-    out.extend_from_slice(&body);
-    crate::io::write_atomic(&pdir.join(FILE), &out)
+    crate::io::write_framed(&pdir.join(FILE), FORMAT, VERSION, &body)
 }
 
 /// What [`load`] found.
@@ -153,21 +136,7 @@ fn verify(
     bytes: &[u8],
     fingerprint: &serde_json::Value,
 ) -> std::result::Result<StageNumbers, String> {
-    let nl = bytes
-        .iter()
-        .position(|&b| b == b'\n')
-        .ok_or("no header line")?;
-    let h: Header = serde_json::from_slice(&bytes[..nl]).map_err(|_| "not a stages file")?;
-    if h.format != FORMAT || h.version != VERSION {
-        return Err(format!(
-            "format {} version {} (expected {FORMAT} {VERSION})",
-            h.format, h.version
-        ));
-    }
-    let body = &bytes[nl + 1..];
-    if crc32fast::hash(body) != h.crc32 || body.len() as u64 != h.bytes {
-        return Err("checksum mismatch: the file was edited or is corrupt".into());
-    }
+    let body = crate::io::read_framed(bytes, FORMAT, VERSION, "stages file")?;
     let b: Body = serde_json::from_slice(body).map_err(|e| format!("corrupt body: {e}"))?;
     if &b.fingerprint != fingerprint {
         return Err(changed(&b.fingerprint, fingerprint));

@@ -18,6 +18,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{EnvOut, EnvState, RewardMode, VecWorld, ACT_DIM, OBS_PAPER};
+use crate::eval::fast::mix;
 use crate::eval::simd::{prefetch_t0, Simd, MAX_L};
 use crate::robot::step::{self, StepConsts};
 use crate::robot::toroid;
@@ -274,10 +275,4 @@ impl VecWorld {
         }
         (rd, up)
     }
-}
-
-/// `plume::mix` in lanes: a * (1 - t) + b * t.
-#[inline(always)]
-fn mix<V: Simd>(a: V, b: V, t: V) -> V {
-    a * (V::splat(1.0) - t) + b * t
 }
