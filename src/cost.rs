@@ -119,6 +119,18 @@ impl RunResult {
     }
 }
 
+/// The distance numbers of a set of runs, embedded (serde `flatten`) in
+/// every result that reports them: d_T's mean and standard deviation (m)
+/// and P(d_T <= 6 m).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Distances {
+    #[serde(rename = "d_T_mean")]
+    pub d_t_mean: f64,
+    #[serde(rename = "d_T_std")]
+    pub d_t_std: f64,
+    pub p_within_6m: f64,
+}
+
 /// The terms of Eq. 12 averaged over runs (Eq. 11), in cost points: what
 /// each component adds to the mean cost. Eq. 11-12 are linear in the
 /// components, so `total()` is the mean cost of the runs up to rounding.

@@ -23,6 +23,8 @@
 //! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks, messages
 //!   to stderr that never panic.
 //! * [`provenance`] — version, commit, date and host of every result.
+//! * [`table`] — the one table layer of every report (Markdown, CSV, the
+//!   number formats) and the JSON writer that attaches the provenance.
 //! * [`figures`] — plotters figures with an embedded font (line plots,
 //!   histograms, stacked panels, maps of the world with colour bars).
 //! * [`config`] — parameters of plume, robot and cost; built-in presets
@@ -113,5 +115,6 @@ pub mod resources;
 pub mod rng;
 pub mod robot;
 pub mod strategies;
+pub mod table;
 
 pub use error::{Error, Result};

@@ -8,20 +8,12 @@
 //! prints it (its own precision). Everything that sets our results beside
 //! the paper's reads them here.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::PresetKind;
 use crate::strategies::moth::MothParams;
 
-/// A distance: mean and standard deviation (m), and P(d_T <= 6 m).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Distances {
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub p_within_6m: f64,
-}
+pub use crate::cost::Distances;
 
 /// A row of Table 1 or 2: mean (std) of C, d_T and I/H, and P.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -294,7 +286,7 @@ pub fn implied_c_mean_no_bonuses(r: &TableRow, w: &crate::config::CostParams) ->
 /// Eq. 12 with a non-negative concentration under any share passed
 /// (`consistent` false). Without the bonuses: one value (`no_bonuses`),
 /// consistent when it is non-negative.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpliedConcentration {
     /// The paper's robot (evolution) number, 1-6.
     pub robot: u32,

@@ -110,13 +110,8 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         eprintln!("wrote {}", p.display());
     }
     if a.json {
-        let mut v = serde_json::to_value(&c)?;
-        let prov = crate::provenance::Provenance::now(backend.name(), &ev.describe());
-        if let (Some(o), serde_json::Value::Object(p)) =
-            (v.as_object_mut(), serde_json::to_value(prov)?)
-        {
-            o.extend(p);
-        }
+        // the same document as `reproduce`'s compare.json
+        let v = c.json(backend.name(), &ev.describe());
         outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         outln!(
@@ -137,9 +132,9 @@ pub fn compare(a: CompareArgs) -> Result<()> {
                 "{:<10} {:<7} {:>9.2} (+-{:>5.2}) {:>14.3}",
                 r.strategy,
                 r.start,
-                r.d_t_mean,
-                r.d_t_std,
-                r.p_within_6m
+                r.dist.d_t_mean,
+                r.dist.d_t_std,
+                r.dist.p_within_6m
             );
         }
         outln!(

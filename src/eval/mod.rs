@@ -349,6 +349,15 @@ pub fn summarize(r: &[RunResult]) -> Summary {
 }
 
 impl Summary {
+    /// d_T's mean and standard deviation and P(d_T <= 6 m).
+    pub fn distances(&self) -> crate::cost::Distances {
+        crate::cost::Distances {
+            d_t_mean: self.d_t_mean,
+            d_t_std: self.d_t_std,
+            p_within_6m: self.p_within_6m,
+        }
+    }
+
     /// The terms of Eq. 12 that make up `cost_mean` (`cost::Balance`).
     pub fn balance(&self, p: &CostParams) -> cost::Balance {
         cost::Balance::of(

@@ -1,9 +1,15 @@
 //! The comparison of paper 3.2 / 4.2: an evolved champion against the
 //! optimised silkworm moth (`experiments::optimize`) and the preset's FSM on the
 //! test scenario, with the same starts for every strategy, and a
-//! single-sided bootstrap test.
+//! single-sided bootstrap test. Each row records what ran it (`ran_on`:
+//! the CTRNN on the evaluator of the chosen backend, the moth and FSM on
+//! the scalar CPU runner), and [`Comparison::json`] is the one document of
+//! `compare --json` and of `reproduce`'s `compare.json`.
 
 use serde::Serialize;
+
+use crate::paper::Distances;
+use crate::provenance::Provenance;
 
 use crate::cost::RunResult;
 use crate::eval::{self, Evaluator, RunPlan, StartMode};
@@ -16,23 +22,26 @@ use crate::strategies::{run_plan, Controller, Strategy, StrategyKind};
 pub struct Row {
     pub strategy: StrategyKind,
     pub start: StartMode,
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub p_within_6m: f64,
+    /// d_T (m) and P(d_T <= 6 m).
+    #[serde(flatten)]
+    pub dist: Distances,
     pub runs: usize,
+    /// What ran the strategy: the evaluator's description for the CTRNN,
+    /// [`SCALAR_RUNNER`] for the moth and the FSM.
+    pub ran_on: String,
 }
 
-fn row(strategy: StrategyKind, start: StartMode, r: &[RunResult]) -> Row {
+/// What runs the moth and the FSMs: the scalar runner on the CPU.
+pub const SCALAR_RUNNER: &str = "cpu runner (strategies::run_one)";
+
+fn row(strategy: StrategyKind, start: StartMode, r: &[RunResult], ran_on: &str) -> Row {
     let s = eval::summarize(r);
     Row {
         strategy,
         start,
-        d_t_mean: s.d_t_mean,
-        d_t_std: s.d_t_std,
-        p_within_6m: s.p_within_6m,
+        dist: s.distances(),
         runs: s.runs,
+        ran_on: ran_on.into(),
     }
 }
 
@@ -82,6 +91,12 @@ pub struct RunRecord {
 }
 
 impl Comparison {
+    /// The comparison as JSON with the provenance of its run under
+    /// `provenance` (`backend` ran the CTRNN; each row says what ran it).
+    pub fn json(&self, backend: &str, adapter: &str) -> serde_json::Value {
+        crate::table::with_provenance(self, &Provenance::now(backend, adapter))
+    }
+
     /// The per-run CSV (`eval::RUNS_CSV_HEADER`; scenario = the test seed).
     pub fn runs_csv(&self, test_seed: u64) -> String {
         let mut s = String::from(crate::eval::RUNS_CSV_HEADER);
@@ -108,7 +123,7 @@ impl Comparison {
                 Series {
                     label: format!(
                         "{} from {} starts: P(d_T <= 6 m) = {:.3}",
-                        row.strategy, row.start, row.p_within_6m
+                        row.strategy, row.start, row.dist.p_within_6m
                     ),
                     color: PALETTE[i % PALETTE.len()],
                     points: crate::figures::cdf(&d),
@@ -139,6 +154,7 @@ pub fn compare(
     fsm_genes: Option<Vec<f32>>,
 ) -> crate::error::Result<Comparison> {
     let setup = test.setup().clone();
+    let ctrnn_on = test.describe();
     let key = rng::key_from_seed(seed);
     let mut rows = Vec::new();
     let mut records = Vec::new();
@@ -160,7 +176,7 @@ pub fn compare(
             &setup.robot,
         );
         let rc = test.evaluate(std::slice::from_ref(champion), &plan)?;
-        rows.push(row(StrategyKind::Ctrnn, start, &rc));
+        rows.push(row(StrategyKind::Ctrnn, start, &rc, &ctrnn_on));
         let mut keep = |strategy: StrategyKind, res: &[RunResult]| {
             records.extend(plan.runs.iter().zip(res).map(|(spec, result)| RunRecord {
                 strategy,
@@ -174,13 +190,13 @@ pub fn compare(
             let rm = run_plan(&setup, &plan, &|_| {
                 Box::new(Moth::new(moth)) as Box<dyn Controller>
             });
-            rows.push(row(StrategyKind::Moth, start, &rm));
+            rows.push(row(StrategyKind::Moth, start, &rm, SCALAR_RUNNER));
             keep(StrategyKind::Moth, &rm);
             ctrnn_plume = rc.iter().map(|r| r.d_t).collect();
             moth_plume = rm.iter().map(|r| r.d_t).collect();
         }
         let rf = run_plan(&setup, &plan, &|_| fsm.controller(&setup));
-        rows.push(row(fsm_kind, start, &rf));
+        rows.push(row(fsm_kind, start, &rf, SCALAR_RUNNER));
         keep(fsm_kind, &rf);
     }
     let resamples = 10_000;

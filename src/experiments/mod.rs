@@ -6,6 +6,8 @@
 //!   single-sided bootstrap);
 //! * [`calibrate`] — a plume preset measured against the paper's
 //!   strategies over fresh seeds (`plume calibrate`);
+//! * [`report`] — the typed results of a reproduction (`report.json`)
+//!   and the paper check's rows, read back by the golden tests;
 //! * [`paper_check`] — every quantitative result of the paper beside ours,
 //!   with its tolerance and verdict;
 //! * [`reproduce`] — the paper's whole protocol per preset, as one call;
@@ -20,5 +22,6 @@ pub mod calibrate;
 pub mod compare;
 pub mod optimize;
 pub mod paper_check;
+pub mod report;
 pub mod reproduce;
 pub mod robustness;

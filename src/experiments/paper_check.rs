@@ -3,8 +3,10 @@
 //! the bootstrap, the sensed fractions and every number of its analyses in
 //! sections 3.2, 3.3 and 4.2), our value beside it, the tolerance used and
 //! the verdict (matched / differs / missing). The paper's numbers come from
-//! `crate::paper`; ours from a reproduction ([`Ours`], filled by
-//! `gpuevo reproduce`).
+//! `crate::paper`; ours from a reproduction's report
+//! (`experiments::report::PresetReport`), read directly: one short function
+//! per section of the paper, each row built from the section's source and
+//! note (`Rows::at`).
 //!
 //! The tolerances are fixed here, before any number is seen, by what a
 //! number is: a probability from 1000 runs +-0.05; a mean distance
@@ -28,15 +30,17 @@
 //! (`paper::implied_concentrations`) is `Inconsistent` (in the paper): it
 //! is listed, and left out of the matched share ([`Counts::share`]).
 
-use std::fmt::Write as _;
-
 use serde::Serialize;
 
 use crate::analysis::replace::PaperTest;
-use crate::analysis::suite::{Numbers, Spread};
+use crate::analysis::suite::{Numbers, Spread, TimedNumbers};
 use crate::config::PresetKind;
 use crate::cost::Reading;
-use crate::paper::{implied_concentrations, paper, Distances, ImpliedConcentration, TableRow};
+use crate::paper::{implied_concentrations, paper, ImpliedConcentration, Paper, TableRow};
+use crate::table::{short, Num, Table};
+
+pub use super::report::{Check, Verdict};
+use super::report::{EvolutionRow, PresetReport};
 
 /// How close ours must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,109 +91,133 @@ impl Tol {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Verdict {
-    Matched,
-    Differs,
-    /// We have no number for it (a stage or analysis did not give one).
-    Missing,
-    /// The paper's own row cannot hold (a Table row's C that neither
-    /// reading of Eq. 12 produces with c >= 0): left out of the share.
-    Inconsistent,
-}
-
-/// One row of the check.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Check {
-    /// Where the paper states it ("Table 1", "3.2.1", "Fig. 20", ...).
-    pub source: String,
-    pub quantity: String,
-    /// The paper's value as printed.
-    pub paper: String,
-    pub ours: Option<f64>,
-    pub tolerance: String,
-    pub verdict: Verdict,
-    /// For a cost: the reading(s) of Eq. 12 it was checked under, and
-    /// (when matched) the one(s) it matches, e.g. `without B1, B2`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reading: Option<String>,
-    /// What ours is (which run, which sample).
-    pub note: String,
-}
-
-/// One evolution's test results (random starts, R = 1000).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EvoNumbers {
-    pub evolution: u32,
-    /// C as printed (what evolution minimised) and without B1, B2.
-    pub cost: f64,
-    pub cost_no_bonuses: f64,
-    pub cost_std: f64,
-    pub d_t: f64,
-    pub d_t_std: f64,
-    pub p: f64,
-    pub mi: f64,
-    pub mi_std: f64,
-}
-
-/// Our side of the check.
-pub struct Ours<'a> {
-    pub evolutions: Vec<EvoNumbers>,
-    /// Index of the champion in `evolutions`.
-    pub champion: usize,
-    /// The champion from plume starts.
-    pub plume: Distances,
-    pub moth_paper_params: Distances,
-    pub moth_optimised: Option<Distances>,
-    pub fsm_p: Option<f64>,
-    pub p_value: f64,
-    /// Sensed fraction of the test scenario over the plume area and over
-    /// the world (border included).
-    pub sensed_area: Option<f64>,
-    pub sensed_world: Option<f64>,
-    pub analyses: Option<&'a Numbers>,
-}
-
-struct Rows(Vec<Check>);
-
-impl EvoNumbers {
-    fn cost_under(&self, r: Reading) -> f64 {
+impl EvolutionRow {
+    /// C under a reading of Eq. 12: as printed (what evolution minimised)
+    /// or without the bonuses B1, B2.
+    pub fn cost_under(&self, r: Reading) -> f64 {
         match r {
-            Reading::Printed => self.cost,
-            Reading::NoBonuses => self.cost_no_bonuses,
+            Reading::Printed => self.cost_mean,
+            Reading::NoBonuses => self.cost_mean - self.balance.passed - self.balance.ended,
         }
     }
 }
 
+struct Rows(Vec<Check>);
+
+/// The rows of one place in the paper: they share its source and a note.
+struct At<'a> {
+    rows: &'a mut Rows,
+    source: String,
+    note: String,
+}
+
 impl Rows {
-    #[allow(clippy::too_many_arguments)]
-    fn add(
+    /// Rows from `source`, each noted with `note` (what ours is).
+    fn at(&mut self, source: impl Into<String>, note: impl Into<String>) -> At<'_> {
+        At {
+            rows: self,
+            source: source.into(),
+            note: note.into(),
+        }
+    }
+
+    fn push(
         &mut self,
         source: &str,
         quantity: &str,
         paper: f64,
         printed: Option<String>,
-        ours: Option<f64>,
-        tol: Tol,
-        note: &str,
-    ) {
+    ) -> Pending<'_> {
+        Pending {
+            rows: self,
+            source: source.into(),
+            quantity: quantity.into(),
+            paper,
+            printed,
+        }
+    }
+}
+
+/// A row that waits for our value and its tolerance.
+struct Pending<'a> {
+    rows: &'a mut Rows,
+    source: String,
+    quantity: String,
+    paper: f64,
+    printed: Option<String>,
+}
+
+impl Pending<'_> {
+    fn ours(self, ours: Option<f64>, tol: Tol, note: &str) {
         let ours = ours.filter(|x| x.is_finite());
         let verdict = match ours {
             None => Verdict::Missing,
-            Some(o) if tol.holds(paper, o) => Verdict::Matched,
+            Some(o) if tol.holds(self.paper, o) => Verdict::Matched,
             Some(_) => Verdict::Differs,
         };
-        self.0.push(Check {
-            source: source.into(),
-            quantity: quantity.into(),
-            paper: printed.unwrap_or_else(|| short(paper)),
+        self.rows.0.push(Check {
+            source: self.source,
+            quantity: self.quantity,
+            paper: self.printed.unwrap_or_else(|| short(self.paper)),
             ours,
             tolerance: tol.describe(),
             verdict,
             reading: None,
             note: note.into(),
         });
+    }
+}
+
+impl At<'_> {
+    /// `quantity`: the paper's `paper` against `ours` within `tol`.
+    fn num(&mut self, quantity: &str, paper: f64, ours: Option<f64>, tol: Tol) -> &mut Self {
+        self.rows
+            .push(&self.source, quantity, paper, None)
+            .ours(ours, tol, &self.note);
+        self
+    }
+
+    /// The same, where the paper prints its value as `printed`.
+    fn printed(
+        &mut self,
+        quantity: &str,
+        paper: f64,
+        printed: impl Into<String>,
+        ours: Option<f64>,
+        tol: Tol,
+    ) -> &mut Self {
+        self.rows
+            .push(&self.source, quantity, paper, Some(printed.into()))
+            .ours(ours, tol, &self.note);
+        self
+    }
+
+    /// The following rows' note.
+    fn note(&mut self, note: impl Into<String>) -> &mut Self {
+        self.note = note.into();
+        self
+    }
+
+    /// A one-run number of the paper against our sample's spread.
+    fn spread(&mut self, quantity: &str, paper: f64, s: Option<&Spread>) -> &mut Self {
+        match s.and_then(|s| s.q10.zip(s.q90).map(|b| (s, b))) {
+            Some((s, (lo, hi))) => {
+                let note = format!("{}; ours: the median of {} runs", self.note, s.n);
+                self.rows.push(&self.source, quantity, paper, None).ours(
+                    s.median,
+                    Tol::PaperIn(lo, hi),
+                    &note,
+                );
+            }
+            None => {
+                self.rows.push(&self.source, quantity, paper, None).ours(
+                    None,
+                    Tol::PaperIn(f64::NAN, f64::NAN),
+                    &self.note,
+                );
+            }
+        }
+        self
     }
 
     /// A Table row's C: ours under each reading of Eq. 12 against the
@@ -198,12 +226,10 @@ impl Rows {
     /// under neither.
     fn cost(
         &mut self,
-        source: &str,
         paper: f64,
         implied: Option<&ImpliedConcentration>,
         ours_under: Option<&dyn Fn(Reading) -> f64>,
-        note: &str,
-    ) {
+    ) -> &mut Self {
         let tol = Tol::Rel(0.25);
         let consistent: Vec<Reading> = Reading::BOTH
             .into_iter()
@@ -250,51 +276,17 @@ impl Rows {
                 short(i.no_bonuses)
             )
         });
-        self.0.push(Check {
-            source: source.into(),
+        self.rows.0.push(Check {
+            source: self.source.clone(),
             quantity: "C mean".into(),
             paper: short(paper),
             ours: ours(shown),
             tolerance: tol.describe(),
             verdict,
             reading: Some(reading),
-            note: format!("{note}{both}{imp}"),
+            note: format!("{}{both}{imp}", self.note),
         });
-    }
-
-    /// A one-run number of the paper against our sample's spread.
-    fn spread(&mut self, source: &str, quantity: &str, paper: f64, s: Option<&Spread>, note: &str) {
-        match s.and_then(|s| s.q10.zip(s.q90).map(|b| (s, b))) {
-            Some((s, (lo, hi))) => self.add(
-                source,
-                quantity,
-                paper,
-                None,
-                s.median,
-                Tol::PaperIn(lo, hi),
-                &format!("{note}; ours: the median of {} runs", s.n),
-            ),
-            None => self.add(
-                source,
-                quantity,
-                paper,
-                None,
-                None,
-                Tol::PaperIn(f64::NAN, f64::NAN),
-                note,
-            ),
-        }
-    }
-}
-
-/// A number as the paper would print it (up to 3 significant decimals).
-fn short(x: f64) -> String {
-    let t = format!("{x:.3}");
-    let t = t.trim_end_matches('0').trim_end_matches('.');
-    if t == "-0" {
-        "0".into()
-    } else {
-        t.into()
+        self
     }
 }
 
@@ -302,599 +294,633 @@ fn dist_tol(paper: f64) -> Tol {
     Tol::Abs((0.3 * paper).max(2.0))
 }
 
-/// Every check of preset `kind`.
-pub fn checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
-    let p = paper(kind);
-    let tname = match kind {
+/// The name of the preset's table in the paper.
+fn table_name(kind: PresetKind) -> &'static str {
+    match kind {
         PresetKind::Low => "Table 1",
         PresetKind::High => "Table 2",
+    }
+}
+
+/// What every section reads: the preset, the paper's numbers, ours.
+struct Ctx<'a> {
+    kind: PresetKind,
+    p: Paper,
+    r: &'a PresetReport,
+}
+
+impl Ctx<'_> {
+    fn pick<T>(&self, low: T, high: T) -> T {
+        match self.kind {
+            PresetKind::Low => low,
+            PresetKind::High => high,
+        }
+    }
+
+    /// The champion's row (the best evolution by post-evaluation cost).
+    fn champion(&self) -> Option<&EvolutionRow> {
+        let r = self.r;
+        let i = r
+            .evolutions
+            .iter()
+            .position(|e| e.evolution == r.best.evolution)
+            .unwrap_or(0);
+        r.evolutions.get(i)
+    }
+
+    fn analyses(&self) -> &Numbers {
+        &self.r.analyses
+    }
+}
+
+/// Every check of preset `kind` on its report `r` (the report's own
+/// `paper_check` rows are not read).
+pub fn checks(kind: PresetKind, r: &PresetReport) -> Vec<Check> {
+    let c = Ctx {
+        kind,
+        p: paper(kind),
+        r,
     };
-    let mut r = Rows(Vec::new());
-    // Tables 1-2 by rank of C
-    let mut pt: Vec<TableRow> = p.table.to_vec();
+    let mut rows = Rows(Vec::new());
+    let sections: [fn(&Ctx, &mut Rows); 14] = [
+        tables_by_rank,
+        best_robot,
+        strategies,
+        sensed,
+        typical_run,
+        plume_search,
+        gradient,
+        grid_maps,
+        correlations,
+        static_plume,
+        identification,
+        replacements,
+        intervals,
+        puffs,
+    ];
+    for section in sections {
+        section(&c, &mut rows);
+    }
+    rows.0
+}
+
+/// Tables 1-2 by rank of C: the paper's row of rank k beside our
+/// evolution of rank k.
+fn tables_by_rank(c: &Ctx, rows: &mut Rows) {
+    let mut pt: Vec<TableRow> = c.p.table.to_vec();
     pt.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    let mut ev = o.evolutions.clone();
-    ev.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    let implied = implied_concentrations(kind);
+    let mut ev: Vec<&EvolutionRow> = c.r.evolutions.iter().collect();
+    ev.sort_by(|a, b| a.cost_mean.total_cmp(&b.cost_mean));
+    let implied = implied_concentrations(c.kind);
     for (k, row) in pt.iter().enumerate() {
-        let e = ev.get(k);
-        let src = format!("{tname}, robot {}", row.robot);
+        let e = ev.get(k).copied();
         let note = e.map_or("no evolution of this rank".into(), |e| {
             format!("rank {} by C: our evolution {}", k + 1, e.evolution)
         });
-        let under = e.map(|e| move |r| e.cost_under(r));
-        r.cost(
-            &src,
-            row.cost,
-            implied.iter().find(|i| i.robot == row.robot),
-            under.as_ref().map(|f| f as &dyn Fn(Reading) -> f64),
-            &note,
-        );
-        r.add(
-            &src,
-            "d_T mean (m)",
-            row.d_t_mean,
-            None,
-            e.map(|e| e.d_t),
-            dist_tol(row.d_t_mean),
-            &note,
-        );
-        r.add(
-            &src,
-            "P(d_T <= 6 m)",
-            row.p_within_6m,
-            None,
-            e.map(|e| e.p),
-            Tol::Abs(0.05),
-            &note,
-        );
-        r.add(
-            &src,
-            "I/H",
-            row.mi_norm_mean,
-            None,
-            e.map(|e| e.mi),
-            Tol::Abs(0.1),
-            &note,
-        );
+        let under = e.map(|e| move |rd| e.cost_under(rd));
+        rows.at(format!("{}, robot {}", table_name(c.kind), row.robot), note)
+            .cost(
+                row.cost,
+                implied.iter().find(|i| i.robot == row.robot),
+                under.as_ref().map(|f| f as &dyn Fn(Reading) -> f64),
+            )
+            .num(
+                "d_T mean (m)",
+                row.d_t_mean,
+                e.map(|e| e.dist.d_t_mean),
+                dist_tol(row.d_t_mean),
+            )
+            .num(
+                "P(d_T <= 6 m)",
+                row.p_within_6m,
+                e.map(|e| e.dist.p_within_6m),
+                Tol::Abs(0.05),
+            )
+            .num(
+                "I/H",
+                row.mi_norm_mean,
+                e.map(|e| e.mi_norm_mean),
+                Tol::Abs(0.1),
+            );
     }
-    // the best robot: spreads, plume starts
-    let best = o.evolutions.get(o.champion);
-    let bsrc = format!("{tname}, best robot");
-    let bnote = "our champion (best post-evaluation cost)";
-    r.add(
-        &bsrc,
+}
+
+/// The best robot's spreads over its test runs.
+fn best_robot(c: &Ctx, rows: &mut Rows) {
+    let p = &c.p;
+    let best = c.champion();
+    let paper_best = p.table.iter().find(|t| t.cost == p.cost);
+    rows.at(
+        format!("{}, best robot", table_name(c.kind)),
+        "our champion (best post-evaluation cost)",
+    )
+    .num(
         "std of C",
-        p.table
-            .iter()
-            .find(|t| t.cost == p.cost)
-            .map_or(f64::NAN, |t| t.cost_std),
-        None,
+        paper_best.map_or(f64::NAN, |t| t.cost_std),
         best.map(|b| b.cost_std),
         Tol::Rel(0.5),
-        bnote,
-    );
-    r.add(
-        &bsrc,
+    )
+    .num(
         "std of d_T (m)",
         p.random.d_t_std,
-        None,
-        best.map(|b| b.d_t_std),
+        best.map(|b| b.dist.d_t_std),
         dist_tol(p.random.d_t_std),
-        bnote,
-    );
-    r.add(
-        &bsrc,
+    )
+    .num(
         "std of I/H",
-        p.table
-            .iter()
-            .find(|t| t.cost == p.cost)
-            .map_or(f64::NAN, |t| t.mi_norm_std),
-        None,
-        best.map(|b| b.mi_std),
+        paper_best.map_or(f64::NAN, |t| t.mi_norm_std),
+        best.map(|b| b.mi_norm_std),
         Tol::Abs(0.1),
-        bnote,
     );
-    let sec = match kind {
-        PresetKind::Low => "3.1",
-        PresetKind::High => "4.2",
-    };
-    let pl = "our champion from the plume box x 40-60, y 25-55";
-    r.add(
-        sec,
-        "best robot from plume starts: d_T mean (m)",
-        p.plume.d_t_mean,
-        None,
-        Some(o.plume.d_t_mean),
-        dist_tol(p.plume.d_t_mean),
-        pl,
+}
+
+/// The best robot from plume starts, the moth (the paper's parameters and
+/// ours), the bootstrap and the FSM.
+fn strategies(c: &Ctx, rows: &mut Rows) {
+    let (p, r) = (&c.p, c.r);
+    let (pl, mp) = (&r.best_plume, &r.moth_paper_params.dist);
+    let opt = r.moth.map(|m| m.dist);
+    let sec = c.pick("3.1", "4.2");
+    rows.at(sec, "our champion from the plume box x 40-60, y 25-55")
+        .num(
+            "best robot from plume starts: d_T mean (m)",
+            p.plume.d_t_mean,
+            Some(pl.d_t_mean),
+            dist_tol(p.plume.d_t_mean),
+        )
+        .num(
+            "best robot from plume starts: std of d_T (m)",
+            p.plume.d_t_std,
+            Some(pl.d_t_std),
+            dist_tol(p.plume.d_t_std),
+        )
+        .num(
+            "best robot from plume starts: P(d_T <= 6 m)",
+            p.plume.p_within_6m,
+            Some(pl.p_within_6m),
+            Tol::Abs(0.05),
+        )
+        .note("the paper's moth parameters on our plume, plume starts")
+        .num(
+            "moth: d_T mean (m)",
+            p.moth.d_t_mean,
+            Some(mp.d_t_mean),
+            dist_tol(p.moth.d_t_mean),
+        )
+        .num(
+            "moth: std of d_T (m)",
+            p.moth.d_t_std,
+            Some(mp.d_t_std),
+            dist_tol(p.moth.d_t_std),
+        )
+        .num(
+            "moth: P(d_T <= 6 m)",
+            p.moth.p_within_6m,
+            Some(mp.p_within_6m),
+            Tol::Abs(0.05),
+        )
+        .note("the moth optimised by our GA on our plume, plume starts")
+        .num(
+            "optimised moth: d_T mean (m)",
+            p.moth.d_t_mean,
+            opt.map(|m| m.d_t_mean),
+            dist_tol(p.moth.d_t_mean),
+        )
+        .num(
+            "optimised moth: P(d_T <= 6 m)",
+            p.moth.p_within_6m,
+            opt.map(|m| m.p_within_6m),
+            Tol::Abs(0.05),
+        )
+        .note("single-sided bootstrap, 10 000 resamples, plume starts")
+        .printed(
+            "bootstrap p (best robot closer than the optimised moth)",
+            p.p_value_below,
+            format!("< {}", short(p.p_value_below)),
+            Some(r.p_value_ctrnn_vs_moth),
+            Tol::Below(p.p_value_below),
+        );
+    let (fsec, fname) = c.pick(
+        ("3.2.2, Fig. 11", "FSM-low"),
+        ("4.2.2, Fig. 22", "FSM-high"),
     );
-    r.add(
-        sec,
-        "best robot from plume starts: std of d_T (m)",
-        p.plume.d_t_std,
-        None,
-        Some(o.plume.d_t_std),
-        dist_tol(p.plume.d_t_std),
-        pl,
-    );
-    r.add(
-        sec,
-        "best robot from plume starts: P(d_T <= 6 m)",
-        p.plume.p_within_6m,
-        None,
-        Some(o.plume.p_within_6m),
-        Tol::Abs(0.05),
-        pl,
-    );
-    let mn = "the paper's moth parameters on our plume, plume starts";
-    r.add(
-        sec,
-        "moth: d_T mean (m)",
-        p.moth.d_t_mean,
-        None,
-        Some(o.moth_paper_params.d_t_mean),
-        dist_tol(p.moth.d_t_mean),
-        mn,
-    );
-    r.add(
-        sec,
-        "moth: std of d_T (m)",
-        p.moth.d_t_std,
-        None,
-        Some(o.moth_paper_params.d_t_std),
-        dist_tol(p.moth.d_t_std),
-        mn,
-    );
-    r.add(
-        sec,
-        "moth: P(d_T <= 6 m)",
-        p.moth.p_within_6m,
-        None,
-        Some(o.moth_paper_params.p_within_6m),
-        Tol::Abs(0.05),
-        mn,
-    );
-    let on = "the moth optimised by our GA on our plume, plume starts";
-    r.add(
-        sec,
-        "optimised moth: d_T mean (m)",
-        p.moth.d_t_mean,
-        None,
-        o.moth_optimised.map(|m| m.d_t_mean),
-        dist_tol(p.moth.d_t_mean),
-        on,
-    );
-    r.add(
-        sec,
-        "optimised moth: P(d_T <= 6 m)",
-        p.moth.p_within_6m,
-        None,
-        o.moth_optimised.map(|m| m.p_within_6m),
-        Tol::Abs(0.05),
-        on,
-    );
-    r.add(
-        sec,
-        "bootstrap p (best robot closer than the optimised moth)",
-        p.p_value_below,
-        Some(format!("< {}", short(p.p_value_below))),
-        Some(o.p_value),
-        Tol::Below(p.p_value_below),
-        "single-sided bootstrap, 10 000 resamples, plume starts",
-    );
-    let (fsec, fname) = match kind {
-        PresetKind::Low => ("3.2.2, Fig. 11", "FSM-low"),
-        PresetKind::High => ("4.2.2, Fig. 22", "FSM-high"),
-    };
-    r.add(
-        fsec,
+    rows.at(fsec, "random starts, R = 1000").num(
         &format!("{fname}: P(d_T <= 6 m)"),
         p.fsm_p_within_6m,
-        None,
-        o.fsm_p,
+        r.fsm.map(|f| f.dist.p_within_6m),
         Tol::Abs(0.05),
-        "random starts, R = 1000",
     );
-    let ssec = match kind {
-        PresetKind::Low => "3",
-        PresetKind::High => "4, Fig. 16",
-    };
-    r.add(
-        ssec,
-        "sensed fraction of the environment (plume area)",
-        p.analyses.sensed_fraction,
-        None,
-        o.sensed_area,
-        Tol::Rel(0.3),
+}
+
+/// The sensed fractions of the test scenario, and (high) how many
+/// evolutions identify the source.
+fn sensed(c: &Ctx, rows: &mut Rows) {
+    let (p, r) = (&c.p, c.r);
+    let f = p.analyses.sensed_fraction;
+    rows.at(
+        c.pick("3", "4, Fig. 16"),
         "test scenario, 80 x 80 m plume area",
-    );
-    r.add(
-        ssec,
-        "sensed fraction of the environment (world incl. border)",
-        p.analyses.sensed_fraction,
-        None,
-        o.sensed_world,
+    )
+    .num(
+        "sensed fraction of the environment (plume area)",
+        f,
+        Some(r.sensed_fraction),
         Tol::Rel(0.3),
-        "test scenario, 120 x 120 m world (the SPEC's reading of the paper's denominator)",
+    )
+    .note("test scenario, 120 x 120 m world (the SPEC's reading of the paper's denominator)")
+    .num(
+        "sensed fraction of the environment (world incl. border)",
+        f,
+        Some(r.sensed_fraction_world),
+        Tol::Rel(0.3),
     );
-    if kind == PresetKind::High {
-        let good = o.evolutions.iter().filter(|e| e.mi >= 0.3).count() as f64;
-        r.add(
-            "4.1",
-            "evolutions (of six) with good identification (I/H >= 0.3)",
-            p.analyses.good_identifiers.map_or(f64::NAN, |g| g as f64),
-            None,
-            Some(good),
-            Tol::Abs(1.0),
-            "Table 2: robots 1 and 6 (I/H 0.439, 0.308)",
-        );
+    if c.kind == PresetKind::High {
+        let good = r
+            .evolutions
+            .iter()
+            .filter(|e| e.mi_norm_mean >= 0.3)
+            .count() as f64;
+        rows.at("4.1", "Table 2: robots 1 and 6 (I/H 0.439, 0.308)")
+            .num(
+                "evolutions (of six) with good identification (I/H >= 0.3)",
+                p.analyses.good_identifiers.map_or(f64::NAN, |g| g as f64),
+                Some(good),
+                Tol::Abs(1.0),
+            );
     }
-    let Some(a) = o.analyses else {
-        return r.0;
-    };
-    let pa = p.analyses;
-    // the typical run
-    let (fig, first) = match kind {
-        PresetKind::Low => ("Fig. 6", "3.1"),
-        PresetKind::High => ("Fig. 17", "4.1"),
-    };
-    let src = format!("{first}, {fig}");
-    r.spread(
-        &src,
+}
+
+/// The typical run's times against the pool of successful runs.
+fn typical_run(c: &Ctx, rows: &mut Rows) {
+    let (pa, a) = (c.p.analyses, c.analyses());
+    let (fig, first) = c.pick(("Fig. 6", "3.1"), ("Fig. 17", "4.1"));
+    let mut at = rows.at(format!("{first}, {fig}"), "pool of successful runs");
+    at.spread(
         "typical run: first odor (s)",
         pa.typical_first_odor_s,
         Some(&a.typical.pool_first_odor_s),
-        "pool of successful runs",
     );
     if let Some(t) = pa.typical_first_near_s {
-        r.spread(
-            &src,
+        at.spread(
             "typical run: first within 6 m (s)",
             t,
             Some(&a.typical.pool_first_near_s),
-            "pool of successful runs",
         );
     }
-    // plume search
-    let wsec = match kind {
-        PresetKind::Low => "3.2.1, Fig. 8",
-        PresetKind::High => "4.2.1",
-    };
+}
+
+/// Plume search: the wind angle without odor.
+fn plume_search(c: &Ctx, rows: &mut Rows) {
+    let (p, a) = (&c.p, c.analyses());
     let wn = "the champion, 10 runs without odor, t > 200 s";
-    r.add(
-        wsec,
-        "wind angle while searching: circular mean (deg)",
-        p.wind_angle_deg,
-        None,
-        a.wind_angle_mean_deg,
-        Tol::Abs(15.0),
-        wn,
-    );
-    r.add(
-        wsec,
-        "wind angle while searching: |circular mean| (deg)",
-        p.wind_angle_deg.abs(),
-        None,
-        a.wind_angle_mean_deg.map(f64::abs),
-        Tol::Abs(15.0),
-        &format!("{wn} (the side of the wind left free)"),
-    );
-    r.add(
-        wsec,
-        "wind angle while searching: standard deviation (deg)",
-        pa.wind_angle_sd_deg,
-        None,
-        a.wind_angle_std_deg,
-        Tol::Abs((0.5 * pa.wind_angle_sd_deg).max(5.0)),
-        wn,
-    );
-    // gradient
-    match pa.gradient_peak_deg {
+    let sd = p.analyses.wind_angle_sd_deg;
+    rows.at(c.pick("3.2.1, Fig. 8", "4.2.1"), wn)
+        .num(
+            "wind angle while searching: circular mean (deg)",
+            p.wind_angle_deg,
+            a.wind_angle_mean_deg,
+            Tol::Abs(15.0),
+        )
+        .note(format!("{wn} (the side of the wind left free)"))
+        .num(
+            "wind angle while searching: |circular mean| (deg)",
+            p.wind_angle_deg.abs(),
+            a.wind_angle_mean_deg.map(f64::abs),
+            Tol::Abs(15.0),
+        )
+        .note(wn)
+        .num(
+            "wind angle while searching: standard deviation (deg)",
+            sd,
+            a.wind_angle_std_deg,
+            Tol::Abs((0.5 * sd).max(5.0)),
+        );
+}
+
+/// The heading against the concentration gradient.
+fn gradient(c: &Ctx, rows: &mut Rows) {
+    let a = c.analyses();
+    match c.p.analyses.gradient_peak_deg {
         Some((lo, hi)) => {
             let t = Tol::Within(lo - 5.0, hi + 5.0);
-            r.add(
+            let range = format!("~{}-{}", short(lo), short(hi));
+            rows.at(
                 "3.2.2, Fig. 9",
+                "30 runs; the centre of the fullest 10 deg bin (range +- half a bin)",
+            )
+            .printed(
                 "heading vs gradient: peak of |psi_c| (deg), steps in odor",
                 0.5 * (lo + hi),
-                Some(format!("~{}-{}", short(lo), short(hi))),
+                range.clone(),
                 a.gradient_in_odor.peak_abs_deg,
                 t,
-                "30 runs; the centre of the fullest 10 deg bin (range +- half a bin)",
-            );
-            r.add(
-                "3.2.2, Fig. 9",
+            )
+            .note("30 runs, every step at v > 0.01 m/s with a gradient")
+            .printed(
                 "heading vs gradient: peak of |psi_c| (deg), entire run",
                 0.5 * (lo + hi),
-                Some(format!("~{}-{}", short(lo), short(hi))),
+                range,
                 a.gradient_entire_run.peak_abs_deg,
                 t,
-                "30 runs, every step at v > 0.01 m/s with a gradient",
             );
         }
         None => {
-            r.add(
-                "4.2.2, Fig. 19",
-                "heading vs gradient over the entire run: resultant length R",
-                0.0,
-                Some("close to uniform".into()),
-                a.gradient_entire_run.resultant_length,
-                Tol::Below(0.15),
-                "30 runs; R of psi_c (0: uniform)",
-            );
+            rows.at("4.2.2, Fig. 19", "30 runs; R of psi_c (0: uniform)")
+                .printed(
+                    "heading vs gradient over the entire run: resultant length R",
+                    0.0,
+                    "close to uniform",
+                    a.gradient_entire_run.resultant_length,
+                    Tol::Below(0.15),
+                );
         }
     }
-    // grid maps
-    let gsec = match kind {
-        PresetKind::Low => "3.1, Fig. 7",
-        PresetKind::High => "4.1, Fig. 18",
-    };
+}
+
+/// The generalisation maps on the toroid and in an infinite world.
+fn grid_maps(c: &Ctx, rows: &mut Rows) {
+    let (pa, a) = (c.p.analyses, c.analyses());
     let gt = &a.grid_toroid;
     let runs = (gt.ends + gt.passes_only + gt.never) as f64;
+    let mut at = rows.at(
+        c.pick("3.1, Fig. 7", "4.1, Fig. 18"),
+        "one start per 1 m cell, random headings",
+    );
     if let Some(f) = pa.grid_toroid_failures {
-        let pf = 1.0 - f as f64 / 6400.0;
-        r.add(
-            gsec,
+        at.printed(
             "grid, toroid: fraction of the 6400 starts that end at the source",
-            pf,
-            Some(format!("all but {f} of 6400")),
+            1.0 - f as f64 / 6400.0,
+            format!("all but {f} of 6400"),
             Some(gt.ends as f64 / runs.max(1.0)),
             Tol::Abs(0.05),
-            "one start per 1 m cell, random headings",
         );
     }
-    r.add(
-        gsec,
+    at.note("one start per 1 m cell").num(
         "grid, toroid: largest d_T (m)",
         pa.grid_toroid_d_t_max,
-        None,
         Some(gt.d_t_max),
         Tol::Factor(2.0),
-        "one start per 1 m cell",
     );
     if let Some(m) = pa.grid_infinite_d_t_max {
-        r.add(
-            gsec,
+        at.note("one start per 1 m cell, one plume, no wrap").num(
             "grid, infinite world: largest d_T (m)",
             m,
-            None,
             Some(a.grid_infinite.d_t_max),
             Tol::Factor(2.0),
-            "one start per 1 m cell, one plume, no wrap",
         );
     }
-    // correlations
-    if let Some(cs) = pa.correlations {
-        let mirrored = a
-            .wind_angle_mean_deg
-            .is_some_and(|m| m.signum() != p.wind_angle_deg.signum());
-        let cnote = if mirrored {
-            "Pearson r over a run's steps, per run of the pool; our champion searches with upwind \
-             on the other side (a mirror image of the paper's: o1 and o2 swap roles)"
-        } else {
-            "Pearson r over a run's steps, per run of the pool"
-        };
-        let pairs = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)];
-        for (&(i, j), &pv) in pairs.iter().zip(&cs) {
-            let pair = a
-                .correlations
-                .iter()
-                .find(|q| q.input == format!("s{}", i + 1) && q.output == format!("o{}", j + 1));
-            let s = pair.map(|q| Spread {
-                q10: q.r_q10,
-                median: q.r_median,
-                q90: q.r_q90,
-                n: a.typical.pool_runs,
-            });
-            r.spread(
-                "3.2.2",
-                &format!("r(s{}, o{})", i + 1, j + 1),
-                pv,
-                s.as_ref(),
-                cnote,
-            );
-        }
-    }
-    // static plume
-    if let Some(l) = pa.static_level {
-        for s in &a.static_plume {
-            let kind = serde_json::to_value(s.plume).expect("serialises");
-            r.add(
-                "3.2.2, Fig. 10",
-                &format!(
-                    "static {} plume: isoline level followed",
-                    kind.as_str().unwrap_or("")
-                ),
-                l,
-                Some(format!("~{}", short(l))),
-                s.pool_level_median,
-                Tol::Rel(0.5),
-                "median over 50 plume-box runs of each run's median reading while following",
-            );
-        }
-    }
-    // identification
-    let isec = match kind {
-        PresetKind::Low => "3.3, Fig. 15",
-        PresetKind::High => "4.2.3, Fig. 24",
+}
+
+/// The correlations of inputs and outputs against the pool's spread.
+fn correlations(c: &Ctx, rows: &mut Rows) {
+    let (p, a) = (&c.p, c.analyses());
+    let Some(cs) = p.analyses.correlations else {
+        return;
     };
-    r.add(isec, "o4 lower within 6 m than farther away: mean o4 outside - inside", 0.0, Some("> 0 (o4 low at the source)".into()), a.o4_pool.mean_gap, Tol::Above(0.0), "pooled steps of the pool of successes; our robots may learn either sign (I/H does not care)");
-    let rsec = match kind {
-        PresetKind::Low => "3.3",
-        PresetKind::High => "4.2.3",
+    let mirrored = a
+        .wind_angle_mean_deg
+        .is_some_and(|m| m.signum() != p.wind_angle_deg.signum());
+    let cnote = if mirrored {
+        "Pearson r over a run's steps, per run of the pool; our champion searches with upwind \
+         on the other side (a mirror image of the paper's: o1 and o2 swap roles)"
+    } else {
+        "Pearson r over a run's steps, per run of the pool"
     };
-    r.spread(
-        rsec,
+    let mut at = rows.at("3.2.2", cnote);
+    let pairs = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)];
+    for (&(i, j), &pv) in pairs.iter().zip(&cs) {
+        let pair = a
+            .correlations
+            .iter()
+            .find(|q| q.input == format!("s{}", i + 1) && q.output == format!("o{}", j + 1));
+        let s = pair.map(|q| Spread {
+            q10: q.r_q10,
+            median: q.r_median,
+            q90: q.r_q90,
+            n: a.typical.pool_runs,
+        });
+        at.spread(&format!("r(s{}, o{})", i + 1, j + 1), pv, s.as_ref());
+    }
+}
+
+/// The isoline level followed on a static plume.
+fn static_plume(c: &Ctx, rows: &mut Rows) {
+    let Some(l) = c.p.analyses.static_level else {
+        return;
+    };
+    let mut at = rows.at(
+        "3.2.2, Fig. 10",
+        "median over 50 plume-box runs of each run's median reading while following",
+    );
+    for s in &c.analyses().static_plume {
+        let kind = serde_json::to_value(s.plume).expect("serialises");
+        at.printed(
+            &format!(
+                "static {} plume: isoline level followed",
+                kind.as_str().unwrap_or("")
+            ),
+            l,
+            format!("~{}", short(l)),
+            s.pool_level_median,
+            Tol::Rel(0.5),
+        );
+    }
+}
+
+/// o4 at the source.
+fn identification(c: &Ctx, rows: &mut Rows) {
+    rows.at(
+        c.pick("3.3, Fig. 15", "4.2.3, Fig. 24"),
+        "pooled steps of the pool of successes; our robots may learn either sign (I/H does not care)",
+    )
+    .printed(
+        "o4 lower within 6 m than farther away: mean o4 outside - inside",
+        0.0,
+        "> 0 (o4 low at the source)",
+        c.analyses().o4_pool.mean_gap,
+        Tol::Above(0.0),
+    );
+}
+
+/// The paper's replacements of inputs on the shadow network.
+fn replacements(c: &Ctx, rows: &mut Rows) {
+    let (pa, a) = (c.p.analyses, c.analyses());
+    let rp = &a.replace_pool;
+    let mut at = rows.at(c.pick("3.3", "4.2.3"), "per run of the pool of successes");
+    at.spread(
         "I/H of the replacement test's run",
         pa.replace_normal,
         Some(&a.typical.pool_mi_norm),
-        "per run of the pool of successes",
-    );
-    let rp = &a.replace_pool;
-    let rnote = format!("mean over the pool's {} runs, shadow network", rp.runs);
-    r.add(
-        rsec,
+    )
+    .note(format!(
+        "mean over the pool's {} runs, shadow network",
+        rp.runs
+    ))
+    .num(
         "I/H with s1 = -1 where s1 < 1.5",
         pa.replace_s1_baseline,
-        None,
         rp.mi(Some(PaperTest::S1Baseline)),
         Tol::Abs(0.1),
-        &rnote,
-    );
-    r.add(
-        rsec,
+    )
+    .num(
         "I/H with s2 = -1",
         pa.replace_s2_low,
-        None,
         rp.mi(Some(PaperTest::S2Low)),
         Tol::Abs(0.1),
-        &rnote,
     );
     if let Some(wd) = pa.replace_wind_delayed {
         let ratio = rp
             .mi(Some(PaperTest::WindDelayed))
             .zip(rp.mi(None))
             .and_then(|(x, n)| (n > 0.0).then_some(x / n));
-        r.add(
-            rsec,
+        at.printed(
             "I/H with s3, s4 delayed 500 s after 700 s, relative to normal",
             wd / pa.replace_normal,
-            Some(format!("{} / {}", short(wd), short(pa.replace_normal))),
+            format!("{} / {}", short(wd), short(pa.replace_normal)),
             ratio,
             Tol::Abs(0.2),
-            &rnote,
         );
     }
+}
+
+/// The replacements for an interval only.
+fn intervals(c: &Ctx, rows: &mut Rows) {
+    let (pa, a) = (c.p.analyses, c.analyses());
+    let mut at = rows.at(
+        c.pick("3.3", "4.2.3"),
+        "pool: the shortest D from which on >= half the onsets flip o4",
+    );
     if let Some(d) = pa.interval_s1_s2_s {
         for t in [PaperTest::S1Baseline, PaperTest::S2Low] {
-            r.add(
-                rsec,
+            at.printed(
                 &format!("shortest replacement of {} that moves o4 (s)", t.name()),
                 d,
-                Some(format!("> {}", short(d))),
+                format!("> {}", short(d)),
                 a.interval_pool_s(t).map(|x| x as f64),
                 Tol::Factor(2.0),
-                "pool: the shortest D from which on >= half the onsets flip o4",
             );
         }
     }
     if let Some(d) = pa.interval_wind_s {
-        r.add(
-            rsec,
-            &format!("a {} s wind replacement has an effect: fraction of onsets it flips", short(d)),
+        at.note(
+            "pool; s3, s4 from 500 s earlier for 1 s on the shadow copy; an effect: o4 leaves the \
+             source state in at least one onset in ten",
+        )
+        .printed(
+            &format!(
+                "a {} s wind replacement has an effect: fraction of onsets it flips",
+                short(d)
+            ),
             d,
-            Some(format!("{} s has an effect", short(d))),
+            format!("{} s has an effect", short(d)),
             a.interval_pool_flipped(PaperTest::WindDelayed, d as f32),
             Tol::Above(0.1),
-            "pool; s3, s4 from 500 s earlier for 1 s on the shadow copy; an effect: o4 leaves the source state in at least one onset in ten",
         );
     }
-    // puffs (the high robot)
-    if let (Some(tm), Some(normal)) = (pa.puff_turn_max, a.timed("normal")) {
-        let pn = "median over 50 starts, no plume, puffs c = 30 at 200, 350, 380, 456 s";
-        r.add(
-            "4.2.2, Fig. 20",
-            "first puff: largest turn rate in 10 s (rad/s)",
-            tm,
-            None,
-            normal.turn_max_median,
-            Tol::Abs(0.15),
-            pn,
+}
+
+/// The high robot's answers to artificial puffs (Figs. 20-21).
+fn puffs(c: &Ctx, rows: &mut Rows) {
+    let (pa, a) = (c.p.analyses, c.analyses());
+    let (Some(tm), Some(normal)) = (pa.puff_turn_max, a.timed("normal")) else {
+        return;
+    };
+    let pn = "median over 50 starts, no plume, puffs c = 30 at 200, 350, 380, 456 s";
+    let mut at = rows.at("4.2.2, Fig. 20", pn);
+    at.num(
+        "first puff: largest turn rate in 10 s (rad/s)",
+        tm,
+        normal.turn_max_median,
+        Tol::Abs(0.15),
+    );
+    if let Some(v) = pa.puff_turn_min {
+        at.num(
+            "loops: smallest turn rate (rad/s)",
+            v,
+            normal.turn_min_median,
+            Tol::Abs(0.1),
         );
-        if let Some(v) = pa.puff_turn_min {
-            r.add(
-                "4.2.2, Fig. 20",
-                "loops: smallest turn rate (rad/s)",
-                v,
-                None,
-                normal.turn_min_median,
-                Tol::Abs(0.1),
-                pn,
-            );
-        }
-        if let Some(v) = pa.puff_loops {
-            r.add(
-                "4.2.2, Fig. 20",
-                "loops after the first puff (200-350 s)",
-                v,
-                None,
-                normal.loops_median,
-                Tol::Abs(0.75),
-                pn,
-            );
-        }
-        if let Some(v) = pa.puff_effect_s {
-            r.add(
-                "4.2.2, Fig. 20",
+    }
+    if let Some(v) = pa.puff_loops {
+        at.num(
+            "loops after the first puff (200-350 s)",
+            v,
+            normal.loops_median,
+            Tol::Abs(0.75),
+        );
+    }
+    if let Some(v) = pa.puff_effect_s {
+        at.note(format!("{pn}; runs whose search resumed before 350 s"))
+            .num(
                 "duration of the first puff's effect (s)",
                 v,
-                None,
                 normal.effect_s_median,
                 Tol::Rel(0.4),
-                &format!("{pn}; runs whose search resumed before 350 s"),
-            );
-        }
-        let moving = |v: &crate::analysis::suite::TimedNumbers| {
-            v.moving_median.map_or(String::new(), |m| {
-                format!(
-                    "; the robot moves in {:.0}% of the steps (median)",
-                    100.0 * m
-                )
-            })
-        };
-        if let (Some(cf), Some(n)) = (a.timed("c_f held at 0"), normal.turn_max_median) {
-            r.add(
-                "4.2.2, Fig. 20",
-                "c_f held at 0: first puff's largest turn rate, relative to normal",
-                1.0,
-                Some("~1 (initial steering intact)".into()),
-                cf.turn_max_median
-                    .and_then(|x| (n.abs() > 1e-9).then(|| x / n)),
-                Tol::Abs(0.3),
-                pn,
-            );
-        }
-        if let Some(cf) = a.timed("c_f held at 0") {
-            r.add(
-                "4.2.2, Fig. 20",
+            )
+            .note(pn);
+    }
+    puff_knockouts(a, normal, pn, &mut at);
+    let mut at = rows.at("4.2.2, Fig. 21", "");
+    for s in &a.puffs_source {
+        at.note(format!(
+            "fraction of 50 starts with a puff in the last 100 s (median final distance {:.1} m)",
+            s.final_distance_median.unwrap_or(f64::NAN)
+        ))
+        .printed(
+            &format!(
+                "artificial source, c = {}: runs still circling it at the end",
+                s.level
+            ),
+            1.0,
+            "keeps circling it",
+            Some(s.p_circling),
+            Tol::Above(0.5),
+        );
+    }
+}
+
+/// The timed puffs with c_f held at 0 and with s2 clamped to 0.
+fn puff_knockouts(a: &Numbers, normal: &TimedNumbers, pn: &str, at: &mut At) {
+    let moving = |v: &TimedNumbers| {
+        v.moving_median.map_or(String::new(), |m| {
+            format!(
+                "; the robot moves in {:.0}% of the steps (median)",
+                100.0 * m
+            )
+        })
+    };
+    if let (Some(cf), Some(n)) = (a.timed("c_f held at 0"), normal.turn_max_median) {
+        at.printed(
+            "c_f held at 0: first puff's largest turn rate, relative to normal",
+            1.0,
+            "~1 (initial steering intact)",
+            cf.turn_max_median
+                .and_then(|x| (n.abs() > 1e-9).then(|| x / n)),
+            Tol::Abs(0.3),
+        );
+    }
+    if let Some(cf) = a.timed("c_f held at 0") {
+        at.note(format!("{pn}; c_f at its floor from 200 s{}", moving(cf)))
+            .printed(
                 "c_f held at 0: loops after the first puff",
                 0.0,
-                Some("~0 (circling removed)".into()),
+                "~0 (circling removed)",
                 cf.loops_median,
                 Tol::Below(0.5),
-                &format!("{pn}; c_f at its floor from 200 s{}", moving(cf)),
-            );
-        }
-        if let (Some(s2), Some(n)) = (a.timed("s2 clamped to 0"), normal.loops_median) {
-            r.add(
-                "4.2.2, Fig. 20",
+            )
+            .note(pn);
+    }
+    if let (Some(s2), Some(n)) = (a.timed("s2 clamped to 0"), normal.loops_median) {
+        at.note(format!("{pn}; s2 = 0 from 200 s{}", moving(s2)))
+            .printed(
                 "s2 clamped to 0: change of the loops",
                 0.0,
-                Some("negligible".into()),
+                "negligible",
                 s2.loops_median.map(|l| (l - n).abs()),
                 Tol::Below(0.5),
-                &format!("{pn}; s2 = 0 from 200 s{}", moving(s2)),
-            );
-        }
-        for s in &a.puffs_source {
-            r.add(
-                "4.2.2, Fig. 21",
-                &format!(
-                    "artificial source, c = {}: runs still circling it at the end",
-                    s.level
-                ),
-                1.0,
-                Some("keeps circling it".into()),
-                Some(s.p_circling),
-                Tol::Above(0.5),
-                &format!(
-                    "fraction of 50 starts with a puff in the last 100 s (median final distance {:.1} m)",
-                    s.final_distance_median.unwrap_or(f64::NAN)
-                ),
-            );
-        }
+            )
+            .note(pn);
     }
-    r.0
 }
 
 /// How many rows of a check have each verdict.
@@ -934,83 +960,98 @@ pub fn counts(rows: &[Check]) -> Counts {
 /// the rank-paired check; C under both readings of Eq. 12 (ours sorted
 /// under each), where the paper's k-th lowest C comes from a row that is
 /// consistent under that reading.
-pub fn set_checks(kind: PresetKind, o: &Ours) -> Vec<Check> {
+pub fn set_checks(kind: PresetKind, r: &PresetReport) -> Vec<Check> {
     let p = paper(kind);
-    let tname = match kind {
-        PresetKind::Low => "Table 1",
-        PresetKind::High => "Table 2",
-    };
-    let src = format!("{tname} as sets");
+    let src = format!("{} as sets", table_name(kind));
+    let mut rows = Rows(Vec::new());
+    set_costs(kind, r, &src, &mut rows);
+    type Col = (
+        &'static str,
+        fn(&TableRow) -> f64,
+        fn(&EvolutionRow) -> f64,
+        fn(f64) -> Tol,
+    );
+    let cols: [Col; 3] = [
+        (
+            "d_T mean (m)",
+            |t| t.d_t_mean,
+            |e| e.dist.d_t_mean,
+            dist_tol,
+        ),
+        (
+            "P(d_T <= 6 m)",
+            |t| t.p_within_6m,
+            |e| e.dist.p_within_6m,
+            |_| Tol::Abs(0.05),
+        ),
+        (
+            "I/H",
+            |t| t.mi_norm_mean,
+            |e| e.mi_norm_mean,
+            |_| Tol::Abs(0.1),
+        ),
+    ];
+    for (name, paper_of, ours_of, tol) in cols {
+        let ps = sorted(p.table.iter().map(paper_of).collect());
+        let os = sorted(r.evolutions.iter().map(ours_of).collect());
+        for (k, &pv) in ps.iter().enumerate() {
+            rows.push(&src, &format!("{name}, {}", nth(k)), pv, None)
+                .ours(
+                    os.get(k).copied(),
+                    tol(pv),
+                    &format!("the paper's {} against our {}", nth(k), nth(k)),
+                );
+        }
+    }
+    rows.0
+}
+
+/// C as sets: the paper's rows sorted by C, with the readings they allow,
+/// against ours sorted under each reading.
+fn set_costs(kind: PresetKind, r: &PresetReport, src: &str, rows: &mut Rows) {
     let implied = implied_concentrations(kind);
-    let mut r = Rows(Vec::new());
-    let sorted = |mut v: Vec<f64>| {
-        v.sort_by(|a, b| a.total_cmp(b));
-        v
-    };
-    let nth = |k: usize| match k {
-        0 => "lowest".to_string(),
-        k => format!("{} lowest", ordinal(k + 1)),
-    };
-    // C: the paper's rows sorted by C, with the readings they allow
-    let mut pt: Vec<TableRow> = p.table.to_vec();
+    let mut pt: Vec<TableRow> = paper(kind).table.to_vec();
     pt.sort_by(|a, b| a.cost.total_cmp(&b.cost));
     let ours_c: Vec<Vec<f64>> = Reading::BOTH
         .iter()
-        .map(|&rd| sorted(o.evolutions.iter().map(|e| e.cost_under(rd)).collect()))
+        .map(|&rd| sorted(r.evolutions.iter().map(|e| e.cost_under(rd)).collect()))
         .collect();
     for (k, row) in pt.iter().enumerate() {
         let under = (ours_c[0].len() > k).then(|| {
             let oc = &ours_c;
             move |rd: Reading| oc[(rd == Reading::NoBonuses) as usize][k]
         });
-        r.cost(
-            &src,
-            row.cost,
-            implied.iter().find(|i| i.robot == row.robot),
-            under.as_ref().map(|f| f as &dyn Fn(Reading) -> f64),
-            &format!(
+        rows.at(
+            src,
+            format!(
                 "{} C (the paper's robot {}) against our {} under each reading",
                 nth(k),
                 row.robot,
                 nth(k)
             ),
+        )
+        .cost(
+            row.cost,
+            implied.iter().find(|i| i.robot == row.robot),
+            under.as_ref().map(|f| f as &dyn Fn(Reading) -> f64),
         );
-        if let Some(c) = r.0.last_mut() {
+        if let Some(c) = rows.0.last_mut() {
             c.quantity = format!("C mean, {}", nth(k));
         }
     }
-    type Col = (
-        &'static str,
-        fn(&TableRow) -> f64,
-        fn(&EvoNumbers) -> f64,
-        fn(f64) -> Tol,
-    );
-    let cols: [Col; 3] = [
-        ("d_T mean (m)", |t| t.d_t_mean, |e| e.d_t, dist_tol),
-        (
-            "P(d_T <= 6 m)",
-            |t| t.p_within_6m,
-            |e| e.p,
-            |_| Tol::Abs(0.05),
-        ),
-        ("I/H", |t| t.mi_norm_mean, |e| e.mi, |_| Tol::Abs(0.1)),
-    ];
-    for (name, paper_of, ours_of, tol) in cols {
-        let ps = sorted(p.table.iter().map(paper_of).collect());
-        let os = sorted(o.evolutions.iter().map(ours_of).collect());
-        for (k, &pv) in ps.iter().enumerate() {
-            r.add(
-                &src,
-                &format!("{name}, {}", nth(k)),
-                pv,
-                None,
-                os.get(k).copied(),
-                tol(pv),
-                &format!("the paper's {} against our {}", nth(k), nth(k)),
-            );
-        }
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v
+}
+
+/// `lowest`, `2nd lowest`, ... for rank k (from 0).
+fn nth(k: usize) -> String {
+    match k {
+        0 => "lowest".to_string(),
+        k => format!("{} lowest", ordinal(k + 1)),
     }
-    r.0
 }
 
 fn ordinal(n: usize) -> String {
@@ -1024,6 +1065,18 @@ fn ordinal(n: usize) -> String {
     format!("{n}{suffix}")
 }
 
+/// A verdict as the report prints it, with its reading.
+fn verdict_text(r: &Check) -> String {
+    match (r.verdict, &r.reading) {
+        (Verdict::Matched, Some(rd)) => format!("matched ({rd})"),
+        (Verdict::Matched, None) => "matched".into(),
+        (Verdict::Differs, Some(rd)) => format!("**differs** ({rd})"),
+        (Verdict::Differs, None) => "**differs**".into(),
+        (Verdict::Missing, _) => "missing".into(),
+        (Verdict::Inconsistent, _) => "inconsistent in the paper".into(),
+    }
+}
+
 /// The check as a Markdown table with a count line.
 pub fn markdown(rows: &[Check]) -> String {
     let c = counts(rows);
@@ -1035,44 +1088,42 @@ pub fn markdown(rows: &[Check]) -> String {
     } else {
         String::new()
     };
-    let mut s = format!(
-        "{} of {} consistent rows matched ({:.0}%; {} differ, {} missing{inconsistent}).\n\n| source | quantity | paper | ours | tolerance | verdict | ours is |\n|---|---|---|---|---|---|---|\n",
+    let mut t = Table::new([
+        ("source", Num::Plain),
+        ("quantity", Num::Plain),
+        ("paper", Num::Plain),
+        ("ours", Num::Adaptive),
+        ("tolerance", Num::Plain),
+        ("verdict", Num::Plain),
+        ("ours is", Num::Plain),
+    ]);
+    for r in rows {
+        t.push(vec![
+            r.source.as_str().into(),
+            r.quantity.as_str().into(),
+            r.paper.as_str().into(),
+            r.ours.into(),
+            r.tolerance.as_str().into(),
+            verdict_text(r).into(),
+            r.note.as_str().into(),
+        ]);
+    }
+    format!(
+        "{} of {} consistent rows matched ({:.0}%; {} differ, {} missing{inconsistent}).\n\n{}",
         c.matched,
         c.consistent(),
         100.0 * c.share(),
         c.differs,
         c.missing,
-    );
-    for r in rows {
-        let ours = r.ours.map_or("-".into(), |v| {
-            if v.abs() >= 100.0 || v == v.round() {
-                format!("{v:.1}")
-            } else if v.abs() >= 0.01 || v == 0.0 {
-                format!("{v:.3}")
-            } else {
-                format!("{v:.4}")
-            }
-        });
-        let v = match (r.verdict, &r.reading) {
-            (Verdict::Matched, Some(rd)) => format!("matched ({rd})"),
-            (Verdict::Matched, None) => "matched".into(),
-            (Verdict::Differs, Some(rd)) => format!("**differs** ({rd})"),
-            (Verdict::Differs, None) => "**differs**".into(),
-            (Verdict::Missing, _) => "missing".into(),
-            (Verdict::Inconsistent, _) => "inconsistent in the paper".into(),
-        };
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {ours} | {} | {v} | {} |",
-            r.source, r.quantity, r.paper, r.tolerance, r.note
-        );
-    }
-    s
+        t.markdown()
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cost::Distances;
+    use crate::experiments::report::Report;
 
     #[test]
     fn tolerances_decide_as_described() {
@@ -1089,38 +1140,44 @@ mod tests {
         assert_eq!(Tol::Below(0.001).describe(), "< 0.001");
     }
 
+    /// A report to change: the golden reproduction's (tests/golden).
+    fn fixture(preset: &str) -> PresetReport {
+        let r: Report =
+            serde_json::from_str(include_str!("../../tests/golden/reproduce/report.json"))
+                .expect("the golden report reads back");
+        r.presets[preset].clone()
+    }
+
+    /// An evolution with C `cost` as printed and `no_bonuses` without B1, B2.
+    fn evo(e: u32, cost: f64, no_bonuses: f64, d_t: f64, p: f64, mi: f64) -> EvolutionRow {
+        let mut row = fixture("low").evolutions[0];
+        row.evolution = e;
+        row.cost_mean = cost;
+        row.balance.passed = 0.5 * (cost - no_bonuses);
+        row.balance.ended = 0.5 * (cost - no_bonuses);
+        row.cost_std = 60.0;
+        row.dist = Distances {
+            d_t_mean: d_t,
+            d_t_std: 15.0,
+            p_within_6m: p,
+        };
+        row.mi_norm_mean = mi;
+        row.mi_norm_std = 0.1;
+        row
+    }
+
     #[test]
     fn tables_are_compared_by_rank_and_missing_numbers_say_so() {
-        let evo = |e: u32, cost: f64, p: f64| EvoNumbers {
-            evolution: e,
-            cost,
-            cost_no_bonuses: cost + 50.0 + 50.0 * p,
-            cost_std: 70.0,
-            d_t: 2.5,
-            d_t_std: 8.0,
-            p,
-            mi: 0.7,
-            mi_std: 0.15,
-        };
-        let d = Distances {
-            d_t_mean: 1.6,
-            d_t_std: 2.5,
-            p_within_6m: 0.99,
-        };
-        let ours = Ours {
-            // evolution 1 is the best by C: it stands beside robot 2 (-289)
-            evolutions: vec![evo(0, -200.0, 0.89), evo(1, -290.0, 0.975)],
-            champion: 1,
-            plume: d,
-            moth_paper_params: d,
-            moth_optimised: None,
-            fsm_p: Some(0.95),
-            p_value: 0.0001,
-            sensed_area: None,
-            sensed_world: None,
-            analyses: None,
-        };
-        let rows = checks(PresetKind::Low, &ours);
+        let mut r = fixture("low");
+        // evolution 1 is the best by C: it stands beside robot 2 (-289)
+        r.evolutions = vec![
+            evo(0, -200.0, -200.0 + 50.0 + 44.5, 2.5, 0.89, 0.7),
+            evo(1, -290.0, -290.0 + 50.0 + 48.75, 2.5, 0.975, 0.7),
+        ];
+        r.best.evolution = 1;
+        r.moth = None;
+        r.p_value_ctrnn_vs_moth = 0.0001;
+        let rows = checks(PresetKind::Low, &r);
         let first: Vec<&Check> = rows
             .iter()
             .filter(|r| r.source == "Table 1, robot 2")
@@ -1149,50 +1206,17 @@ mod tests {
         ));
     }
 
-    fn high_ours(evos: Vec<EvoNumbers>) -> Ours<'static> {
-        let d = Distances {
-            d_t_mean: 5.0,
-            d_t_std: 10.0,
-            p_within_6m: 0.9,
-        };
-        Ours {
-            evolutions: evos,
-            champion: 0,
-            plume: d,
-            moth_paper_params: d,
-            moth_optimised: None,
-            fsm_p: None,
-            p_value: 0.5,
-            sensed_area: None,
-            sensed_world: None,
-            analyses: None,
-        }
-    }
-
-    fn evo(e: u32, cost: f64, no_bonuses: f64, d_t: f64, p: f64, mi: f64) -> EvoNumbers {
-        EvoNumbers {
-            evolution: e,
-            cost,
-            cost_no_bonuses: no_bonuses,
-            cost_std: 60.0,
-            d_t,
-            d_t_std: 15.0,
-            p,
-            mi,
-            mi_std: 0.1,
-        }
-    }
-
     /// A Table 2 row's C is matched under the reading that produces it and
     /// says so; the other rows' C under neither differ, naming both.
     #[test]
     fn costs_are_checked_under_both_readings() {
         // rank 1 (robot 1, C -137): -230 as printed, -140 without the bonuses
-        let ours = high_ours(vec![
+        let mut r = fixture("high");
+        r.evolutions = vec![
             evo(0, -230.0, -140.0, 7.0, 0.85, 0.45),
             evo(1, -100.0, -60.0, 10.0, 0.77, 0.0),
-        ]);
-        let rows = checks(PresetKind::High, &ours);
+        ];
+        let rows = checks(PresetKind::High, &r);
         let c = |robot: u32| {
             rows.iter()
                 .find(|r| r.source == format!("Table 2, robot {robot}") && r.quantity == "C mean")
@@ -1239,9 +1263,11 @@ mod tests {
             consistent_no_bonuses: false,
         };
         let f = |_: Reading| -100.0;
-        r.cost("Table X, robot 9", -100.0, Some(&bad), Some(&f), "test");
-        r.add("x", "P", 0.5, None, Some(0.9), Tol::Abs(0.05), "");
-        r.add("x", "P", 0.5, None, Some(0.5), Tol::Abs(0.05), "");
+        r.at("Table X, robot 9", "test")
+            .cost(-100.0, Some(&bad), Some(&f));
+        r.at("x", "note")
+            .num("P", 0.5, Some(0.9), Tol::Abs(0.05))
+            .num("P", 0.5, Some(0.5), Tol::Abs(0.05));
         assert_eq!(r.0[0].verdict, Verdict::Inconsistent);
         let n = counts(&r.0);
         assert_eq!(
@@ -1258,13 +1284,14 @@ mod tests {
     fn tables_as_sets_sort_both_sides() {
         // the paper's Table 2 P sorted: 0.407 0.523 0.706 0.746 0.774 0.843
         let ps = [0.843, 0.774, 0.706, 0.407, 0.746, 0.523];
-        let evos = ps
+        let mut r = fixture("high");
+        r.evolutions = ps
             .iter()
             .enumerate()
             .map(|(k, &p)| evo(k as u32, -50.0 - k as f64, -20.0, 10.0, p + 0.01, 0.1))
             .rev()
             .collect();
-        let rows = set_checks(PresetKind::High, &high_ours(evos));
+        let rows = set_checks(PresetKind::High, &r);
         let p: Vec<&Check> = rows
             .iter()
             .filter(|r| r.quantity.starts_with("P(d_T"))

@@ -30,29 +30,26 @@
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use serde::{Deserialize, Serialize};
-
 mod done;
+mod markdown;
 use done::StageNumbers;
+pub use markdown::{balance_markdown, preset_markdown, readings_markdown};
 
 use crate::analysis::suite::{self, Numbers, SuiteOpts};
-use crate::analysis::write_json;
 use crate::config::{Preset, PresetKind};
-use crate::cost;
-use crate::cost::Reading;
 use crate::error::{Error, Result};
 use crate::eval::{self, EvalSetup, RunPlan, StartMode};
 use crate::experiments::compare::{self, Comparison};
 use crate::experiments::optimize::{self, OptimizeSettings, OPTIMIZE_DEFAULTS};
-use crate::experiments::paper_check::{self, Check, EvoNumbers, Ours};
+use crate::experiments::paper_check;
 use crate::gpu::{Backend, BackendChoice};
-use crate::paper::{implied_concentrations, paper, Distances, ImpliedConcentration};
+use crate::paper::{implied_concentrations, paper};
 use crate::plume::cache;
+use crate::protocol::evolve::EvoResult;
 use crate::protocol::job::{self, GenerationDone, Hooks};
 use crate::protocol::report::Results;
 use crate::protocol::run_config::{Overrides, RunConfig};
@@ -60,9 +57,14 @@ use crate::protocol::run_dir::{self, Resumed, RunDir};
 use crate::protocol::transport::Solo;
 use crate::provenance::Provenance;
 use crate::rng;
-use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::moth::Moth;
 use crate::strategies::params::MothFile;
 use crate::strategies::{run_plan, Controller, StrategyKind};
+
+pub use super::report::{
+    Best, CompareRow, EvolutionRow, PaperMoth, PaperNumbers, PresetReport, Report, Stage,
+    REPORT_FORMAT, REPORT_VERSION,
+};
 
 /// What to reproduce.
 #[derive(Clone, Debug)]
@@ -138,156 +140,6 @@ pub trait Observer {
 
 /// The seed the analyses use (the analysis commands' default).
 pub const ANALYSIS_SEED: u64 = 1;
-
-/// A row of the comparison.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-pub struct CompareRow {
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub p_within_6m: f64,
-    pub runs: usize,
-}
-
-/// The best evolution on the test scenario from random starts.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
-pub struct Best {
-    pub evolution: u32,
-    pub cost_mean: f64,
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub p_within_6m: f64,
-    pub mi_norm_mean: f64,
-}
-
-/// One evolution's test results (random starts unless named `plume_`),
-/// with every component of its cost (Eq. 12) and the post-evaluation
-/// cost on the training scenarios that chose its champion.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
-pub struct EvolutionRow {
-    pub evolution: u32,
-    pub p_within_6m: f64,
-    pub mi_norm_mean: f64,
-    pub mi_norm_std: f64,
-    pub cost_mean: f64,
-    pub cost_std: f64,
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub plume_p_within_6m: f64,
-    pub c_mean_mean: f64,
-    pub p_passed: f64,
-    /// The terms of Eq. 12 that add up to `cost_mean`.
-    pub balance: cost::Balance,
-    /// Mean cost of the champion's post-evaluation (training scenarios).
-    pub post_cost_mean: f64,
-    /// Its cost on the re-ranking's fresh training runs, where re-ranking
-    /// chose it (`--post-rerank`).
-    pub selection_cost_mean: Option<f64>,
-    pub plume_c_mean_mean: f64,
-}
-
-/// The moth with the paper's parameters, from plume starts.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
-pub struct PaperMoth {
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub p_within_6m: f64,
-    pub runs: usize,
-    pub params: MothParams,
-}
-
-/// The paper's numbers as the report lists them.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
-pub struct PaperNumbers {
-    pub cost: f64,
-    #[serde(rename = "d_T_mean")]
-    pub d_t_mean: f64,
-    #[serde(rename = "d_T_std")]
-    pub d_t_std: f64,
-    pub p_within_6m: f64,
-    pub mi_norm_mean: f64,
-    pub plume: Distances,
-    pub moth: Distances,
-    pub fsm_p_within_6m: f64,
-    /// The bootstrap's bound as printed: p < this.
-    pub p_value_below: f64,
-}
-
-/// One preset's reproduction beside the paper.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct PresetReport {
-    pub best: Best,
-    pub best_plume: Distances,
-    pub evolutions: Vec<EvolutionRow>,
-    pub moth: Option<CompareRow>,
-    pub moth_params: MothParams,
-    pub moth_paper_params: PaperMoth,
-    pub ctrnn_plume: Option<CompareRow>,
-    pub fsm: Option<CompareRow>,
-    pub fsm_plume: Option<CompareRow>,
-    pub p_value_ctrnn_vs_moth: f64,
-    pub wind_angle_mean_deg: Option<f64>,
-    pub wind_angle_std_deg: Option<f64>,
-    pub grid_p_mean: f64,
-    /// Sensed fraction of the test scenario at the preset's threshold, over
-    /// the plume area and over the world (border included).
-    pub sensed_fraction: f64,
-    pub sensed_fraction_world: f64,
-    /// The plume model of the preset (`field` or `filaments`).
-    pub model: String,
-    pub paper: PaperNumbers,
-    /// The mean concentration Eq. 12 implies for each row of the paper's
-    /// table (`paper::implied_concentrations`).
-    pub paper_implied_c_mean: Vec<ImpliedConcentration>,
-    /// Every analysis's numbers (`analysis::suite`).
-    pub analyses: Numbers,
-    /// Every quantitative result of the paper beside ours.
-    pub paper_check: Vec<Check>,
-    pub paper_check_matched: usize,
-    pub paper_check_differs: usize,
-    pub paper_check_missing: usize,
-    /// Rows the paper's own numbers cannot satisfy (left out of the share).
-    pub paper_check_inconsistent: usize,
-    /// Matched over the consistent rows.
-    pub paper_check_share: f64,
-    /// Tables 1-2 as sets (`paper_check::set_checks`), beside the
-    /// rank-paired rows of `paper_check`.
-    pub paper_check_sets: Vec<Check>,
-    pub paper_check_sets_matched: usize,
-}
-
-/// How long a stage took, and whether its outputs were there already.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Stage {
-    pub name: String,
-    pub seconds: f64,
-    pub skipped: bool,
-}
-
-/// `DIR/report.json`.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Report {
-    pub format: String,
-    pub version: u32,
-    pub presets: BTreeMap<String, PresetReport>,
-    pub evolutions: u32,
-    pub seed: u64,
-    pub generations: u64,
-    pub test_runs: u32,
-    pub stages: Vec<Stage>,
-    pub wall_s: f64,
-    pub provenance: Provenance,
-}
-
-pub const REPORT_FORMAT: &str = "gpuevo-report";
-pub const REPORT_VERSION: u32 = 1;
 
 /// Runs (or continues) the reproduction `o`; writes `report.json` and
 /// `report.md` into `o.out` and returns the report and its Markdown.
@@ -482,15 +334,12 @@ fn moth_stage(
     f.save(path)?;
     Ok((f, false))
 }
-
 fn row(c: &Comparison, st: StrategyKind, start: StartMode) -> Option<CompareRow> {
     c.rows
         .iter()
         .find(|r| r.strategy == st && r.start == start)
         .map(|r| CompareRow {
-            d_t_mean: r.d_t_mean,
-            d_t_std: r.d_t_std,
-            p_within_6m: r.p_within_6m,
+            dist: r.dist,
             runs: r.runs,
         })
 }
@@ -528,34 +377,48 @@ fn fingerprint(
     }))
 }
 
-/// Stages 3 and 4 of a preset: the comparison (with the paper-parameter
-/// moth on the same starts) and every analysis of the champion.
-#[allow(clippy::too_many_arguments)]
-fn compare_and_analyse(
+/// Runs stage `name` of a reproduction (`f` returns its value and whether
+/// its outputs were there already) and records how long it took.
+fn timed<T>(
+    stages: &mut Vec<Stage>,
+    name: String,
+    f: impl FnOnce() -> Result<(T, bool)>,
+) -> Result<T> {
+    let t = Instant::now();
+    let (v, skipped) = f()?;
+    stages.push(Stage {
+        name,
+        seconds: t.elapsed().as_secs_f64(),
+        skipped,
+    });
+    Ok(v)
+}
+
+/// What the comparison stage leaves for the report.
+struct Compared {
+    moth: Option<CompareRow>,
+    ctrnn_plume: Option<CompareRow>,
+    fsm: Option<CompareRow>,
+    fsm_plume: Option<CompareRow>,
+    p_value_ctrnn_vs_moth: f64,
+    paper_moth: CompareRow,
+}
+
+/// Stage 3: the champion against the optimised moth and the preset's FSM
+/// on the test scenario, and the moth with the paper's parameters on the
+/// same plume starts (`compare.json`, `compare_runs.csv`,
+/// `compare_cdf.png`).
+fn compare_stage(
     o: &Opts,
     kind: PresetKind,
     preset: &Preset,
+    setup: &EvalSetup,
     edir: &Path,
-    results: &Results,
     moth: &MothFile,
     backend: &Backend,
-    obs: &mut dyn Observer,
-    stages: &mut Vec<Stage>,
-) -> Result<StageNumbers> {
+) -> Result<Compared> {
     let name = kind.name();
     let pdir = o.out.join(name);
-    let p = paper(kind);
-    // 3. comparison (and the paper-parameter moth on the same starts)
-    let t = Instant::now();
-    obs.stage(&format!("comparison ({name}) ..."));
-    let test = cache::load_all(
-        &o.cache,
-        preset,
-        &[preset.test_seed],
-        backend,
-        &mut |s, f, n| obs.frames(s, f, n),
-    )?;
-    let setup = EvalSetup::new(preset, test)?;
     let mut ev = eval::evaluator(backend, setup.clone())?;
     let (champion, _) = run_dir::champion(edir, None)?;
     let fsm = StrategyKind::fsm_for(Some(kind));
@@ -579,36 +442,61 @@ fn compare_and_analyse(
         StartMode::Plume,
         &setup.robot,
     );
-    let pm = p.moth_params;
-    let paper_moth = eval::summarize(&run_plan(&setup, &plan, &|_| {
+    let pm = paper(kind).moth_params;
+    let paper_moth = eval::summarize(&run_plan(setup, &plan, &|_| {
         Box::new(Moth::new(pm)) as Box<dyn Controller>
     }));
-    write_json(&pdir.join("compare.json"), &c)?;
+    let doc = c.json(backend.name(), &ev.describe());
+    crate::io::write_atomic(
+        &pdir.join("compare.json"),
+        format!(
+            "{}\n",
+            serde_json::to_string_pretty(&doc).expect("serialises")
+        )
+        .as_bytes(),
+    )?;
     crate::io::write_atomic(
         &pdir.join("compare_runs.csv"),
         c.runs_csv(preset.test_seed).as_bytes(),
     )?;
     c.write_cdf_png(&pdir.join("compare_cdf.png"))?;
-    stages.push(Stage {
-        name: format!("{name}: comparison"),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped: false,
-    });
+    Ok(Compared {
+        moth: row(&c, StrategyKind::Moth, StartMode::Plume),
+        ctrnn_plume: row(&c, StrategyKind::Ctrnn, StartMode::Plume),
+        fsm: row(&c, fsm, StartMode::Random),
+        fsm_plume: row(&c, fsm, StartMode::Plume),
+        p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
+        paper_moth: CompareRow {
+            dist: paper_moth.distances(),
+            runs: paper_moth.runs,
+        },
+    })
+}
 
-    // 4. every analysis of the champion, with the analysis commands' defaults
-    let t = Instant::now();
+/// Stage 4: every analysis of the champion with the analysis commands'
+/// defaults (`DIR/<preset>/analyses`).
+fn analyses_stage(
+    o: &Opts,
+    kind: PresetKind,
+    preset: &Preset,
+    setup: &EvalSetup,
+    edir: &Path,
+    results: &Results,
+    obs: &mut dyn Observer,
+) -> Result<Numbers> {
+    let name = kind.name();
     obs.stage(&format!("analyses ({name}): the typical run, wind angle, gradient, grids, replacements, puffs, correlations, static plumes, o4 ..."));
-    let adir = pdir.join("analyses");
+    let (champion, _) = run_dir::champion(edir, None)?;
     let label = format!("ctrnn ({name}, champion)");
     let evolutions = results
         .evolutions
         .iter()
         .map(|e| Ok((e.evolution, run_dir::champion(edir, Some(e.evolution))?.0)))
         .collect::<Result<Vec<_>>>()?;
-    let numbers = suite::run(
-        &setup,
+    suite::run(
+        setup,
         &champion,
-        &adir,
+        &o.out.join(name).join("analyses"),
         &SuiteOpts {
             kind: Some(kind),
             label: &label,
@@ -617,32 +505,114 @@ fn compare_and_analyse(
             evolutions,
         },
         &mut |what| obs.stage(&format!("analyses ({name}): {what}")),
+    )
+}
+
+/// What a preset's evolutions and moth are (stages 1-2) and where they are.
+struct Evolved<'a> {
+    kind: PresetKind,
+    preset: &'a Preset,
+    edir: &'a Path,
+    results: &'a Results,
+    moth: &'a MothFile,
+}
+
+/// Stages 3 and 4 of a preset: the comparison and every analysis of the
+/// champion, each timed.
+fn compare_and_analyse(
+    o: &Opts,
+    e: &Evolved,
+    backend: &Backend,
+    obs: &mut dyn Observer,
+    stages: &mut Vec<Stage>,
+) -> Result<StageNumbers> {
+    let (kind, preset) = (e.kind, e.preset);
+    let name = kind.name();
+    let t = Instant::now();
+    obs.stage(&format!("comparison ({name}) ..."));
+    let test = cache::load_all(
+        &o.cache,
+        preset,
+        &[preset.test_seed],
+        backend,
+        &mut |s, f, n| obs.frames(s, f, n),
     )?;
-    let stats = crate::plume::stats::compute(&setup.scenarios[0], setup.c_thr);
+    let setup = EvalSetup::new(preset, test)?;
+    let c = compare_stage(o, kind, preset, &setup, e.edir, e.moth, backend)?;
     stages.push(Stage {
-        name: format!("{name}: analyses"),
+        name: format!("{name}: comparison"),
         seconds: t.elapsed().as_secs_f64(),
         skipped: false,
     });
-
+    let numbers = timed(stages, format!("{name}: analyses"), || {
+        Ok((
+            analyses_stage(o, kind, preset, &setup, e.edir, e.results, obs)?,
+            false,
+        ))
+    })?;
+    let stats = crate::plume::stats::compute(&setup.scenarios[0], setup.c_thr);
     Ok(StageNumbers {
-        moth: row(&c, StrategyKind::Moth, StartMode::Plume),
-        ctrnn_plume: row(&c, StrategyKind::Ctrnn, StartMode::Plume),
-        fsm: row(&c, fsm, StartMode::Random),
-        fsm_plume: row(&c, fsm, StartMode::Plume),
+        moth: c.moth,
+        ctrnn_plume: c.ctrnn_plume,
+        fsm: c.fsm,
+        fsm_plume: c.fsm_plume,
         p_value_ctrnn_vs_moth: c.p_value_ctrnn_vs_moth,
-        paper_moth: CompareRow {
-            d_t_mean: paper_moth.d_t_mean,
-            d_t_std: paper_moth.d_t_std,
-            p_within_6m: paper_moth.p_within_6m,
-            runs: paper_moth.runs,
-        },
+        paper_moth: c.paper_moth,
         sensed_fraction: stats.sensed_fraction,
         sensed_fraction_world: stats.sensed_fraction_world,
         analyses: numbers,
     })
 }
 
+/// Stages 3-4, or their numbers reloaded from a finished reproduction
+/// (`done`): they then count as skipped, the comparison with the time
+/// the reload took.
+fn compared_or_reloaded(
+    o: &Opts,
+    e: &Evolved,
+    backend: &Backend,
+    obs: &mut dyn Observer,
+    stages: &mut Vec<Stage>,
+) -> Result<StageNumbers> {
+    let name = e.kind.name();
+    let pdir = o.out.join(name);
+    let fp = fingerprint(o, e.preset, backend, e.edir, &pdir.join("moth.json"))?;
+    let t = Instant::now();
+    match done::load(&pdir, &fp) {
+        done::Loaded::Done(n) => {
+            let seconds = t.elapsed().as_secs_f64();
+            for (what, seconds) in [("comparison", seconds), ("analyses", 0.0)] {
+                stages.push(Stage {
+                    name: format!("{name}: {what}"),
+                    seconds,
+                    skipped: true,
+                });
+            }
+            Ok(*n)
+        }
+        found => {
+            if let done::Loaded::Stale(why) = found {
+                obs.stage(&format!(
+                    "{name}/{}: {why}; running the comparison and the analyses again",
+                    done::FILE
+                ));
+            }
+            let n = compare_and_analyse(o, e, backend, obs, stages)?;
+            done::save(&pdir, &fp, &STAGE_OUTPUTS, &n)?;
+            Ok(n)
+        }
+    }
+}
+
+/// The preset `kind` of this reproduction (its plume model included).
+fn preset_of(o: &Opts, kind: PresetKind) -> Result<Preset> {
+    match o.model {
+        Some(m) => Preset::builtin_with_model(kind, m),
+        None => Preset::builtin(kind),
+    }
+}
+
+/// One preset's four stages and its report.
 fn one_preset(
     o: &Opts,
     kind: PresetKind,
@@ -654,107 +624,53 @@ fn one_preset(
     let name = kind.name();
     let pdir = o.out.join(name);
     std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
-    let preset = match o.model {
-        Some(m) => Preset::builtin_with_model(kind, m)?,
-        None => Preset::builtin(kind)?,
-    };
-    let p = paper(kind);
-
-    // 1. evolve
-    let t = Instant::now();
+    let preset = preset_of(o, kind)?;
     let edir = pdir.join("evolve");
     let finished = run_dir::is_finished(&edir);
-    let results = evolve_stage(o, &preset, &edir, backend, stop, obs)?;
-    stages.push(Stage {
-        name: format!("{name}: evolve"),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped: finished,
-    });
-    let best = results.best();
-
-    // 2. the moth optimised by the same GA
-    let t = Instant::now();
-    let (moth, skipped) = moth_stage(o, &preset, &pdir.join("moth.json"), backend, obs)?;
-    stages.push(Stage {
-        name: format!("{name}: moth"),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped,
-    });
-
-    // 3-4. the comparison and the analyses, or their numbers reloaded
-    // from a finished reproduction
-    let fp = fingerprint(o, &preset, backend, &edir, &pdir.join("moth.json"))?;
-    let t = Instant::now();
-    let (n, reloaded) = match done::load(&pdir, &fp) {
-        done::Loaded::Done(n) => (*n, true),
-        found => {
-            if let done::Loaded::Stale(why) = found {
-                obs.stage(&format!(
-                    "{name}/{}: {why}; running the comparison and the analyses again",
-                    done::FILE
-                ));
-            }
-            let n = compare_and_analyse(
-                o, kind, &preset, &edir, &results, &moth, backend, obs, stages,
-            )?;
-            done::save(&pdir, &fp, &STAGE_OUTPUTS, &n)?;
-            (n, false)
-        }
+    let results = timed(stages, format!("{name}: evolve"), || {
+        Ok((
+            evolve_stage(o, &preset, &edir, backend, stop, obs)?,
+            finished,
+        ))
+    })?;
+    let moth = timed(stages, format!("{name}: moth"), || {
+        moth_stage(o, &preset, &pdir.join("moth.json"), backend, obs)
+    })?;
+    let e = Evolved {
+        kind,
+        preset: &preset,
+        edir: &edir,
+        results: &results,
+        moth: &moth,
     };
-    if reloaded {
-        let seconds = t.elapsed().as_secs_f64();
-        for what in ["comparison", "analyses"] {
-            stages.push(Stage {
-                name: format!("{name}: {what}"),
-                seconds: if what == "comparison" { seconds } else { 0.0 },
-                skipped: true,
-            });
-        }
-    }
-    let numbers = n.analyses;
+    let n = compared_or_reloaded(o, &e, backend, obs, stages)?;
+    Ok(preset_report(&e, n).checked(kind))
+}
 
-    let (tr, tp) = (&best.test_random, &best.test_plume);
-    Ok(PresetReport {
+/// The report of one preset from its stages' results (the paper check
+/// still empty: `PresetReport::checked`).
+fn preset_report(e: &Evolved, n: StageNumbers) -> PresetReport {
+    let (kind, results) = (e.kind, e.results);
+    let p = paper(kind);
+    let best = results.best();
+    let tr = &best.test_random;
+    PresetReport {
         best: Best {
             evolution: results.best_evolution,
             cost_mean: tr.cost_mean,
-            d_t_mean: tr.d_t_mean,
-            d_t_std: tr.d_t_std,
-            p_within_6m: tr.p_within_6m,
+            dist: tr.distances(),
             mi_norm_mean: tr.mi_norm_mean,
         },
-        best_plume: Distances {
-            d_t_mean: tp.d_t_mean,
-            d_t_std: tp.d_t_std,
-            p_within_6m: tp.p_within_6m,
-        },
+        best_plume: best.test_plume.distances(),
         evolutions: results
             .evolutions
             .iter()
-            .map(|e| EvolutionRow {
-                evolution: e.evolution,
-                p_within_6m: e.test_random.p_within_6m,
-                mi_norm_mean: e.test_random.mi_norm_mean,
-                mi_norm_std: e.test_random.mi_norm_std,
-                cost_mean: e.test_random.cost_mean,
-                cost_std: e.test_random.cost_std,
-                d_t_mean: e.test_random.d_t_mean,
-                d_t_std: e.test_random.d_t_std,
-                plume_p_within_6m: e.test_plume.p_within_6m,
-                c_mean_mean: e.test_random.c_mean_mean,
-                p_passed: e.test_random.p_passed,
-                balance: e.test_random.balance(&preset.cost),
-                post_cost_mean: e.post_cost_mean,
-                selection_cost_mean: e.selection_cost_mean,
-                plume_c_mean_mean: e.test_plume.c_mean_mean,
-            })
+            .map(|ev| evolution_row(ev, &e.preset.cost))
             .collect(),
         moth: n.moth,
-        moth_params: moth.body.params,
+        moth_params: e.moth.body.params,
         moth_paper_params: PaperMoth {
-            d_t_mean: n.paper_moth.d_t_mean,
-            d_t_std: n.paper_moth.d_t_std,
-            p_within_6m: n.paper_moth.p_within_6m,
+            dist: n.paper_moth.dist,
             runs: n.paper_moth.runs,
             params: p.moth_params,
         },
@@ -762,17 +678,15 @@ fn one_preset(
         fsm: n.fsm,
         fsm_plume: n.fsm_plume,
         p_value_ctrnn_vs_moth: n.p_value_ctrnn_vs_moth,
-        wind_angle_mean_deg: numbers.wind_angle_mean_deg,
-        wind_angle_std_deg: numbers.wind_angle_std_deg,
-        grid_p_mean: numbers.grid_toroid.p_mean,
+        wind_angle_mean_deg: n.analyses.wind_angle_mean_deg,
+        wind_angle_std_deg: n.analyses.wind_angle_std_deg,
+        grid_p_mean: n.analyses.grid_toroid.p_mean,
         sensed_fraction: n.sensed_fraction,
         sensed_fraction_world: n.sensed_fraction_world,
-        model: preset.plume.model.to_string(),
+        model: e.preset.plume.model.to_string(),
         paper: PaperNumbers {
             cost: p.cost,
-            d_t_mean: p.random.d_t_mean,
-            d_t_std: p.random.d_t_std,
-            p_within_6m: p.random.p_within_6m,
+            random: p.random,
             mi_norm_mean: p.mi_norm_mean,
             plume: p.plume,
             moth: p.moth,
@@ -780,7 +694,7 @@ fn one_preset(
             p_value_below: p.p_value_below,
         },
         paper_implied_c_mean: implied_concentrations(kind),
-        analyses: numbers,
+        analyses: n.analyses,
         paper_check: Vec::new(),
         paper_check_matched: 0,
         paper_check_differs: 0,
@@ -790,54 +704,33 @@ fn one_preset(
         paper_check_sets: Vec::new(),
         paper_check_sets_matched: 0,
     }
-    .checked(kind))
+}
+
+/// One evolution's row of the report.
+fn evolution_row(e: &EvoResult, cost: &crate::config::CostParams) -> EvolutionRow {
+    let t = &e.test_random;
+    EvolutionRow {
+        evolution: e.evolution,
+        dist: t.distances(),
+        mi_norm_mean: t.mi_norm_mean,
+        mi_norm_std: t.mi_norm_std,
+        cost_mean: t.cost_mean,
+        cost_std: t.cost_std,
+        plume_p_within_6m: e.test_plume.p_within_6m,
+        c_mean_mean: t.c_mean_mean,
+        p_passed: t.p_passed,
+        balance: t.balance(cost),
+        post_cost_mean: e.post_cost_mean,
+        selection_cost_mean: e.selection_cost_mean,
+        plume_c_mean_mean: e.test_plume.c_mean_mean,
+    }
 }
 
 impl PresetReport {
-    /// The report with its paper check filled in.
+    /// The report with its paper check filled in (from the report itself).
     pub fn checked(mut self, kind: PresetKind) -> PresetReport {
-        let dist = |r: &CompareRow| Distances {
-            d_t_mean: r.d_t_mean,
-            d_t_std: r.d_t_std,
-            p_within_6m: r.p_within_6m,
-        };
-        let champion = self
-            .evolutions
-            .iter()
-            .position(|e| e.evolution == self.best.evolution)
-            .unwrap_or(0);
-        let ours = Ours {
-            evolutions: self
-                .evolutions
-                .iter()
-                .map(|e| EvoNumbers {
-                    evolution: e.evolution,
-                    cost: e.cost_mean,
-                    cost_no_bonuses: e.cost_mean - e.balance.passed - e.balance.ended,
-                    cost_std: e.cost_std,
-                    d_t: e.d_t_mean,
-                    d_t_std: e.d_t_std,
-                    p: e.p_within_6m,
-                    mi: e.mi_norm_mean,
-                    mi_std: e.mi_norm_std,
-                })
-                .collect(),
-            champion,
-            plume: self.best_plume,
-            moth_paper_params: Distances {
-                d_t_mean: self.moth_paper_params.d_t_mean,
-                d_t_std: self.moth_paper_params.d_t_std,
-                p_within_6m: self.moth_paper_params.p_within_6m,
-            },
-            moth_optimised: self.moth.as_ref().map(dist),
-            fsm_p: self.fsm.map(|f| f.p_within_6m),
-            p_value: self.p_value_ctrnn_vs_moth,
-            sensed_area: Some(self.sensed_fraction),
-            sensed_world: Some(self.sensed_fraction_world),
-            analyses: Some(&self.analyses),
-        };
-        let rows = paper_check::checks(kind, &ours);
-        let sets = paper_check::set_checks(kind, &ours);
+        let rows = paper_check::checks(kind, &self);
+        let sets = paper_check::set_checks(kind, &self);
         let c = paper_check::counts(&rows);
         (
             self.paper_check_matched,
@@ -851,310 +744,4 @@ impl PresetReport {
         self.paper_check_sets = sets;
         self
     }
-}
-
-/// A number with 3 decimals, `-` when there is none (not finite).
-fn f3(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.3}")
-    } else {
-        "-".into()
-    }
-}
-
-/// A number with 2 decimals, `-` when there is none (not finite).
-fn f2(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.2}")
-    } else {
-        "-".into()
-    }
-}
-
-/// One preset's section of `report.md`.
-pub fn preset_markdown(kind: PresetKind, r: &PresetReport) -> String {
-    let name = kind.name();
-    let p = &r.paper;
-    let nan = f64::NAN;
-    let part = |row: &Option<CompareRow>| {
-        row.map_or((nan, nan, nan), |w| (w.d_t_mean, w.d_t_std, w.p_within_6m))
-    };
-    let (b, bp) = (&r.best, &r.best_plume);
-    let mut s = format!("\n## Preset {name} ({} model)\n\n", r.model);
-    s += "| | ours | paper |\n|---|---|---|\n";
-    let _ = writeln!(
-        s,
-        "| best evolved robot: C mean | {} | {} |",
-        f2(b.cost_mean),
-        f2(p.cost)
-    );
-    let _ = writeln!(
-        s,
-        "| d_T (+-std), random starts (m) | {} (+-{}) | {} (+-{}) |",
-        f2(b.d_t_mean),
-        f2(b.d_t_std),
-        f2(p.d_t_mean),
-        f2(p.d_t_std)
-    );
-    let _ = writeln!(
-        s,
-        "| P(d_T <= 6 m), random starts | {} | {} |",
-        f3(b.p_within_6m),
-        f3(p.p_within_6m)
-    );
-    let _ = writeln!(
-        s,
-        "| I(Q;O4)/H(Q) | {} | {} |",
-        f3(b.mi_norm_mean),
-        f3(p.mi_norm_mean)
-    );
-    let _ = writeln!(
-        s,
-        "| d_T (+-std), plume starts (m) | {} (+-{}) | {} (+-{}) |",
-        f2(bp.d_t_mean),
-        f2(bp.d_t_std),
-        f2(p.plume.d_t_mean),
-        f2(p.plume.d_t_std)
-    );
-    let _ = writeln!(
-        s,
-        "| P(d_T <= 6 m), plume starts | {} | {} |",
-        f3(bp.p_within_6m),
-        f3(p.plume.p_within_6m)
-    );
-    let m = part(&r.moth);
-    let _ = writeln!(
-        s,
-        "| optimised moth, plume starts: d_T, P | {} (+-{}), {} | {} (+-{}), {} |",
-        f2(m.0),
-        f2(m.1),
-        f3(m.2),
-        f2(p.moth.d_t_mean),
-        f2(p.moth.d_t_std),
-        f3(p.moth.p_within_6m)
-    );
-    let mp = &r.moth_paper_params;
-    let _ = writeln!(
-        s,
-        "| moth with the paper's parameters: d_T, P | {} (+-{}), {} | {} (+-{}), {} |",
-        f2(mp.d_t_mean),
-        f2(mp.d_t_std),
-        f3(mp.p_within_6m),
-        f2(p.moth.d_t_mean),
-        f2(p.moth.d_t_std),
-        f3(p.moth.p_within_6m)
-    );
-    let _ = writeln!(
-        s,
-        "| FSM, random starts: P | {} | {} |",
-        f3(part(&r.fsm).2),
-        f3(p.fsm_p_within_6m)
-    );
-    let pv = r.p_value_ctrnn_vs_moth;
-    let _ = writeln!(
-        s,
-        "| bootstrap p (CTRNN closer than moth, plume starts) | {} | < {} |",
-        if pv.is_finite() {
-            format!("{pv:.4}")
-        } else {
-            "-".into()
-        },
-        p.p_value_below
-    );
-    let _ = writeln!(
-        s,
-        "| wind angle while searching (deg, circular mean +- sd) | {} (+-{}) | {:.1} (+-{:.1}) |",
-        f2(r.wind_angle_mean_deg.unwrap_or(nan)),
-        f2(r.wind_angle_std_deg.unwrap_or(nan)),
-        paper(kind).wind_angle_deg,
-        paper(kind).analyses.wind_angle_sd_deg
-    );
-    let _ = writeln!(
-        s,
-        "| generalisation map, toroid: mean P | {} | |",
-        f3(r.grid_p_mean)
-    );
-    let _ = write!(
-        s,
-        "\nEvery evolution (random starts; {}):\n\n| evolution | P(d_T <= 6 m) | I/H | C mean | P plume |\n|---|---|---|---|---|\n",
-        paper(kind).evolutions_note
-    );
-    for e in &r.evolutions {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} |",
-            e.evolution,
-            f3(e.p_within_6m),
-            f3(e.mi_norm_mean),
-            f2(e.cost_mean),
-            f3(e.plume_p_within_6m)
-        );
-    }
-    s += &balance_markdown(kind, r);
-    let a = &r.analyses;
-    let t = &a.typical;
-    let o = |x: Option<f64>| x.map_or("-".into(), f2);
-    let of = |x: Option<f32>| x.map_or("-".into(), |v| format!("{v:.1}"));
-    let _ = write!(
-        s,
-        "\nThe typical successful run ({}){}: start {} of {} ({} successes), d_T {} m, I/H {}, first odor at {} s, \
-         within 6 m from {} s; over the pool of {} successes: first odor {} s, within 6 m {} s (median).\n",
-        t.rule,
-        if t.fallback {
-            " - none succeeded, so the run that ends nearest the source"
-        } else {
-            ""
-        },
-        t.index.map_or("-".into(), |i| i.to_string()),
-        t.candidates,
-        t.successes,
-        o(t.d_t),
-        o(t.mi_norm),
-        of(t.first_odor_s),
-        of(t.first_near_s),
-        t.pool_runs,
-        o(t.pool_first_odor_s.median),
-        o(t.pool_first_near_s.median),
-    );
-    let _ = write!(
-        s,
-        "\n### Paper check ({name})\n\n{}\nTables 1-2 as sets (our k-th lowest beside the paper's k-th lowest of each column, \
-         beside the rank-paired rows above; not in the share above): {}",
-        paper_check::markdown(&r.paper_check),
-        paper_check::markdown(&r.paper_check_sets)
-    );
-    s += &format!(
-        "\nFigures: [trajectory]({name}/analyses/trace/trajectory.png) ([animation]({name}/analyses/trace/trajectory.gif)), \
-         [activations]({name}/analyses/trace/activations.png), \
-         [wind angle]({name}/analyses/wind-angle/wind_angle.png) ([every evolution]({name}/analyses/wind-angle/wind_angle_evolutions.png)), \
-         [gradient]({name}/analyses/gradient/gradient.png), \
-         generalisation maps: [P]({name}/analyses/grid/grid.png), [d_T]({name}/analyses/grid/grid_d_T.png), [classes]({name}/analyses/grid/grid_class.png), \
-         infinite world [P]({name}/analyses/grid-infinite/grid.png), [d_T]({name}/analyses/grid-infinite/grid_d_T.png), [classes]({name}/analyses/grid-infinite/grid_class.png), \
-         [replacements]({name}/analyses/replace/pool/replace.png), [interval replacements]({name}/analyses/interval-replace/interval_replace.png), \
-         [timed puffs]({name}/analyses/puffs/puffs_timed.png) ([turn rate]({name}/analyses/puffs/puffs_timed_turn.png)), \
-         [artificial source c = 30]({name}/analyses/puffs/puffs_c30.png), [c = 75]({name}/analyses/puffs/puffs_c75.png), \
-         [correlations]({name}/analyses/correlations/correlations.png), \
-         [static snapshot]({name}/analyses/static-plume/static_snapshot.png), [static artificial plume]({name}/analyses/static-plume/static_artificial.png), \
-         [o4 histogram]({name}/analyses/o4-histogram/o4_histogram.png) ([pool]({name}/analyses/o4-histogram/o4_histogram_pool.png)), \
-         [fitness]({name}/evolve/fitness.png), [d_T of every strategy]({name}/compare_cdf.png).\n"
-    );
-    s
-}
-
-/// The cost balance of every evolution (test scenario, random starts):
-/// each term of Eq. 12 in cost points, the components behind them, the
-/// training cost that chose the champion; then the concentration that
-/// Eq. 12 implies for each row of the paper's table.
-pub fn balance_markdown(kind: PresetKind, r: &PresetReport) -> String {
-    let mut s = String::from(
-        "\nCost balance (Eq. 12, test scenario, random starts; terms in cost points, they add up to C): \
-         `c` is the mean reading over a run, `passed` the share of runs that came within 6 m, \
-         `post C` the champion's mean cost in post-evaluation on the training scenarios, \
-         `rerank C` its cost on the fresh training runs of the re-ranking that chose it.\n\n\
-         | evolution | C | d_T | -2 c | -50 passed | -50 P | -150 I/H | c | passed | P | I/H | post C | rerank C | c, plume starts |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for e in &r.evolutions {
-        let b = &e.balance;
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            e.evolution,
-            f2(e.cost_mean),
-            f2(b.distance),
-            f2(b.concentration),
-            f2(b.passed),
-            f2(b.ended),
-            f2(b.identification),
-            f2(e.c_mean_mean),
-            f3(e.p_passed),
-            f3(e.p_within_6m),
-            f3(e.mi_norm_mean),
-            f2(e.post_cost_mean),
-            f2(e.selection_cost_mean.unwrap_or(f64::NAN)),
-            f2(e.plume_c_mean_mean),
-        );
-    }
-    s += "\nThe paper's table inverted under both readings of Eq. 12 (as printed: c = (d_T - C - 50 passed - 50 P - \
-          150 I/H) / 2, where the paper does not report the share passed: `all` assumes every run passed, `ended` \
-          only those that ended within 6 m; without the bonuses B1, B2: c = (d_T - C - 150 I/H) / 2):\n\n\
-          | paper evolution | C | d_T | P | I/H | c (all passed) | c (passed = P) | c >= 0 possible | c without B1, B2 | c >= 0 possible without B1, B2 |\n\
-          |---|---|---|---|---|---|---|---|---|---|\n";
-    let yes = |b: bool| if b { "yes" } else { "no" };
-    for (row, c) in crate::paper::table(kind)
-        .iter()
-        .zip(&r.paper_implied_c_mean)
-    {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            row.robot,
-            row.cost,
-            row.d_t_mean,
-            row.p_within_6m,
-            row.mi_norm_mean,
-            f2(c.passed_all),
-            f2(c.passed_ended),
-            yes(c.consistent),
-            f2(c.no_bonuses),
-            yes(c.consistent_no_bonuses),
-        );
-    }
-    s + &readings_markdown(kind, r)
-}
-
-/// Eq. 12's two readings row by row: the paper's rows ranked by C beside
-/// our evolution of the same rank, our C as printed and without B1, B2,
-/// the c the paper's row implies under each, ours, and the paper check's
-/// verdict of that C (which reading it matches).
-pub fn readings_markdown(kind: PresetKind, r: &PresetReport) -> String {
-    let mut s = String::from(
-        "\nEq. 12's two readings (the paper's rows ranked by C beside our evolution of the same rank; \
-         evolution minimises the printed form):\n\n\
-         | rank | paper robot | paper C | our evolution | our C as printed | our C without B1, B2 | \
-         paper's c as printed (all passed..passed = P) | paper's c without B1, B2 | our c | verdict |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    let mut pt = crate::paper::table(kind).to_vec();
-    pt.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    let mut ev: Vec<&EvolutionRow> = r.evolutions.iter().collect();
-    ev.sort_by(|a, b| a.cost_mean.total_cmp(&b.cost_mean));
-    let tname = match kind {
-        PresetKind::Low => "Table 1",
-        PresetKind::High => "Table 2",
-    };
-    for (k, row) in pt.iter().enumerate() {
-        let imp = r.paper_implied_c_mean.iter().find(|c| c.robot == row.robot);
-        let e = ev.get(k);
-        let src = format!("{tname}, robot {}", row.robot);
-        let verdict = r
-            .paper_check
-            .iter()
-            .find(|c| c.source == src && c.quantity == "C mean")
-            .map_or("-".to_string(), |c| match (c.verdict, &c.reading) {
-                (paper_check::Verdict::Matched, Some(rd)) => format!("matched ({rd})"),
-                (paper_check::Verdict::Inconsistent, _) => "inconsistent in the paper".into(),
-                (v, _) => format!("{v:?}").to_lowercase(),
-            });
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {verdict} |",
-            k + 1,
-            row.robot,
-            row.cost,
-            e.map_or("-".into(), |e| e.evolution.to_string()),
-            e.map_or("-".into(), |e| f2(e.balance.total_under(Reading::Printed))),
-            e.map_or("-".into(), |e| f2(e
-                .balance
-                .total_under(Reading::NoBonuses))),
-            imp.map_or("-".into(), |c| format!(
-                "{}..{}",
-                f2(c.passed_all),
-                f2(c.passed_ended)
-            )),
-            imp.map_or("-".into(), |c| f2(c.no_bonuses)),
-            e.map_or("-".into(), |e| f2(e.c_mean_mean)),
-        );
-    }
-    s
 }

@@ -10,6 +10,7 @@ mod evolve;
 mod field;
 mod files;
 mod ga_fidelity;
+mod golden;
 mod gpu_batch;
 mod gym;
 mod islands;

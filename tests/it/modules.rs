@@ -14,12 +14,13 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Top-level modules, each allowed to use only those before it.
-const ORDER: [&str; 24] = [
+const ORDER: [&str; 25] = [
     "error",
     "rng",
     "fastmath",
     "io",
     "provenance",
+    "table",
     "figures",
     "config",
     "resources",
@@ -108,6 +109,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "optimize",
             "compare",
             "calibrate",
+            "report",
             "paper_check",
             "reproduce",
             "robustness",
