@@ -149,7 +149,7 @@ impl Cell {
 
     fn csv(&self) -> String {
         match self {
-            Cell::Text(t) if t.contains([',', '"', '\n']) => {
+            Cell::Text(t) if t.contains([',', '"', '\n', '\r']) => {
                 format!("\"{}\"", t.replace('"', "\"\""))
             }
             Cell::Text(t) => t.clone(),

@@ -20,6 +20,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::experiments::reproduce::{self, Observer, Opts, PresetReport, Report};
+use crate::table::{Num, Table};
 
 /// The folder of seed `s` inside a multi-seed reproduction.
 pub fn seed_dir(out: &Path, s: u64) -> PathBuf {
@@ -292,21 +293,6 @@ fn list(v: &[f64], digits: usize) -> String {
         .join(" ")
 }
 
-fn opt(x: Option<f64>, digits: usize) -> String {
-    x.filter(|v| v.is_finite())
-        .map_or("-".into(), |v| format!("{v:.digits$}"))
-}
-
-fn pval(p: f64) -> String {
-    if !p.is_finite() {
-        "-".into()
-    } else if p < 0.001 {
-        format!("{p:.4} (< 0.001)")
-    } else {
-        format!("{p:.4}")
-    }
-}
-
 /// The table as Markdown: one section per preset, a row per seed, then the
 /// spread over seeds.
 pub fn markdown(r: &SeedsReport) -> String {
@@ -326,35 +312,10 @@ pub fn markdown(r: &SeedsReport) -> String {
     for sp in &r.spread {
         let _ = write!(
             s,
-            "\n## Preset {}\n\n| seed | six P | six I/H | six c | six P, plume starts | champion | C | P | P plume | c | I/H | p vs moth | moth P (d_T) | moth, paper's parameters: P | FSM P | \\|wind angle\\| | paper check matched |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-            sp.preset
+            "\n## Preset {}\n\n{}",
+            sp.preset,
+            seeds_table(r.rows.iter().filter(|w| w.preset == sp.preset)).markdown()
         );
-        for w in r.rows.iter().filter(|w| w.preset == sp.preset) {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} | {:.1} | {:.3} | {:.3} | {:.1} | {:.3} | {} | {} ({}) | {:.3} | {} | {} | {} of {} ({:.0}%) |",
-                w.seed,
-                list(&w.p, 3),
-                list(&w.mi_norm, 3),
-                list(&w.c_mean, 0),
-                list(&w.plume_p, 3),
-                w.champion,
-                w.champion_cost,
-                w.champion_p,
-                w.champion_plume_p,
-                w.champion_c_mean,
-                w.champion_mi_norm,
-                pval(w.p_value_ctrnn_vs_moth),
-                opt(w.moth_p, 3),
-                opt(w.moth_d_t_mean, 2),
-                w.moth_paper_params_p,
-                opt(w.fsm_p, 3),
-                opt(w.wind_angle_abs_deg, 1),
-                w.paper_check_matched,
-                w.paper_check_consistent,
-                100.0 * w.paper_check_share,
-            );
-        }
         let _ = write!(
             s,
             "\nOver {} seeds: champion P mean {:.3} (best {:.3}, worst {:.3}); lowest P of any of the {} evolutions {:.3} \
@@ -392,31 +353,99 @@ pub fn markdown(r: &SeedsReport) -> String {
     s
 }
 
+/// A preset's rows of the Markdown table, one per seed.
+fn seeds_table<'a>(rows: impl Iterator<Item = &'a SeedRow>) -> Table {
+    let (f1, f3) = (Num::Fixed(1), Num::Fixed(3));
+    let mut t = Table::new([
+        ("seed", Num::Plain),
+        ("six P", Num::Plain),
+        ("six I/H", Num::Plain),
+        ("six c", Num::Plain),
+        ("six P, plume starts", Num::Plain),
+        ("champion", Num::Plain),
+        ("C", f1),
+        ("P", f3),
+        ("P plume", f3),
+        ("c", f1),
+        ("I/H", f3),
+        ("p vs moth", Num::PFlagged),
+        ("moth P (d_T)", Num::Plain),
+        ("moth, paper's parameters: P", f3),
+        ("FSM P", f3),
+        ("\\|wind angle\\|", f1),
+        ("paper check matched", Num::Plain),
+    ]);
+    for w in rows {
+        t.push(vec![
+            w.seed.into(),
+            list(&w.p, 3).into(),
+            list(&w.mi_norm, 3).into(),
+            list(&w.c_mean, 0).into(),
+            list(&w.plume_p, 3).into(),
+            w.champion.into(),
+            w.champion_cost.into(),
+            w.champion_p.into(),
+            w.champion_plume_p.into(),
+            w.champion_c_mean.into(),
+            w.champion_mi_norm.into(),
+            w.p_value_ctrnn_vs_moth.into(),
+            format!(
+                "{} ({})",
+                f3.opt(w.moth_p.filter(|v| v.is_finite())),
+                Num::Fixed(2).opt(w.moth_d_t_mean.filter(|v| v.is_finite()))
+            )
+            .into(),
+            w.moth_paper_params_p.into(),
+            w.fsm_p.filter(|v| v.is_finite()).into(),
+            w.wind_angle_abs_deg.filter(|v| v.is_finite()).into(),
+            format!(
+                "{} of {} ({:.0}%)",
+                w.paper_check_matched,
+                w.paper_check_consistent,
+                100.0 * w.paper_check_share
+            )
+            .into(),
+        ]);
+    }
+    t
+}
+
 /// One row per seed, preset and evolution, for pandas.
 pub fn csv(r: &SeedsReport) -> String {
-    let mut s = String::from(
-        "seed,preset,evolution,champion,p_within_6m,mi_norm_mean,c_mean_mean,plume_p_within_6m,p_value_ctrnn_vs_moth,moth_p_within_6m,moth_paper_params_p_within_6m,fsm_p_within_6m\n",
+    let mut t = Table::uniform(
+        [
+            "seed",
+            "preset",
+            "evolution",
+            "champion",
+            "p_within_6m",
+            "mi_norm_mean",
+            "c_mean_mean",
+            "plume_p_within_6m",
+            "p_value_ctrnn_vs_moth",
+            "moth_p_within_6m",
+            "moth_paper_params_p_within_6m",
+            "fsm_p_within_6m",
+        ],
+        Num::Plain,
     );
-    let o = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
     for w in &r.rows {
         for e in 0..w.p.len() {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
-                w.seed,
-                w.preset,
-                e,
-                e as u32 == w.champion,
-                w.p[e],
-                w.mi_norm[e],
-                w.c_mean[e],
-                w.plume_p[e],
-                w.p_value_ctrnn_vs_moth,
-                o(w.moth_p),
-                w.moth_paper_params_p,
-                o(w.fsm_p),
-            );
+            t.push(vec![
+                w.seed.into(),
+                w.preset.as_str().into(),
+                e.into(),
+                (e as u32 == w.champion).into(),
+                w.p[e].into(),
+                w.mi_norm[e].into(),
+                w.c_mean[e].into(),
+                w.plume_p[e].into(),
+                w.p_value_ctrnn_vs_moth.into(),
+                w.moth_p.into(),
+                w.moth_paper_params_p.into(),
+                w.fsm_p.into(),
+            ]);
         }
     }
-    s
+    t.csv()
 }

@@ -10,7 +10,6 @@
 //! manifests' CRC-32, the rows) and `manifest.json` (sizes and CRC-32 of
 //! the three), each written atomically.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -19,6 +18,7 @@ use super::migration::Migration;
 use super::run_dir;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
+use crate::table::{Num, Table};
 
 pub const FORMAT: &str = "gpuevo-merge";
 pub const VERSION: u32 = 1;
@@ -135,14 +135,6 @@ pub fn read_runs(dirs: &[PathBuf]) -> Result<Vec<Run>> {
 }
 
 /// A CSV field: quoted when it holds a comma, quote or line break.
-fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 fn schedule(m: &Option<Migration>) -> (String, String, String) {
     match m {
         Some(m) => (
@@ -161,45 +153,41 @@ p_within_6m,mi_norm_mean,plume_d_T_mean_m,plume_p_within_6m";
 /// `merged.csv`: one row per run and evolution; the migration columns are
 /// empty for independent evolutions.
 pub fn csv(rows: &[Row]) -> String {
-    let mut s = format!("{CSV_HEADER}\n");
+    let mut t = Table::uniform(CSV_HEADER.split(','), Num::Plain);
     for r in rows {
         let (every, migrants, topology) = schedule(&r.migration);
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{every},{migrants},{topology},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            field(&r.run),
-            r.preset,
-            r.seed,
-            r.evolution,
-            r.evolutions,
-            r.migration.is_some(),
-            r.generations,
-            r.pop,
-            r.runs,
-            r.crn,
-            r.champion_generation,
-            r.post_cost_mean,
-            r.test_runs,
-            r.cost_mean,
-            r.d_t_mean,
-            r.d_t_std,
-            r.p_within_6m,
-            r.mi_norm_mean,
-            r.plume_d_t_mean,
-            r.plume_p_within_6m
-        );
+        t.push(vec![
+            r.run.as_str().into(),
+            r.preset.as_str().into(),
+            r.seed.into(),
+            r.evolution.into(),
+            r.evolutions.into(),
+            r.migration.is_some().into(),
+            every.into(),
+            migrants.into(),
+            topology.into(),
+            r.generations.into(),
+            r.pop.into(),
+            r.runs.into(),
+            r.crn.into(),
+            r.champion_generation.into(),
+            r.post_cost_mean.into(),
+            r.test_runs.into(),
+            r.cost_mean.into(),
+            r.d_t_mean.into(),
+            r.d_t_std.into(),
+            r.p_within_6m.into(),
+            r.mi_norm_mean.into(),
+            r.plume_d_t_mean.into(),
+            r.plume_p_within_6m.into(),
+        ]);
     }
-    s
+    t.csv()
 }
 
-/// The printed table: every row, then per run the best and the mean over
-/// its evolutions of P(d_T <= 6 m) and I/H (test scenario, random starts).
-pub fn markdown(runs: &[Run]) -> String {
-    let mut s = String::from(
-        "| run | preset | seed | evolution | islands | C mean | d_T | P(d_T <= 6 m) | I/H | P (plume start) |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    let kind = |r: &Row| match &r.migration {
+/// How a row's evolutions ran: `no` (independent) or the archipelago.
+fn islands(r: &Row) -> String {
+    match &r.migration {
         Some(m) => format!(
             "{} ({}, every {}, {} migrant{})",
             r.evolutions,
@@ -209,30 +197,49 @@ pub fn markdown(runs: &[Run]) -> String {
             if m.migrants == 1 { "" } else { "s" }
         ),
         None => "no".to_string(),
-    };
-    for run in runs {
-        for r in &run.rows {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {:.1} | {:.2} (+-{:.2}) | {:.3} | {:.3} | {:.3} |",
-                r.run,
-                r.preset,
-                r.seed,
-                r.evolution,
-                kind(r),
-                r.cost_mean,
-                r.d_t_mean,
-                r.d_t_std,
-                r.p_within_6m,
-                r.mi_norm_mean,
-                r.plume_p_within_6m
-            );
-        }
     }
-    s.push_str(
-        "\n| run | preset | evolutions | islands | best P(d_T <= 6 m) | mean P | best I/H | mean I/H |\n\
-         |---|---|---|---|---|---|---|---|\n",
-    );
+}
+
+/// The printed table: every row, then per run the best and the mean over
+/// its evolutions of P(d_T <= 6 m) and I/H (test scenario, random starts).
+pub fn markdown(runs: &[Run]) -> String {
+    let f3 = Num::Fixed(3);
+    let mut rows = Table::new([
+        ("run", Num::Plain),
+        ("preset", Num::Plain),
+        ("seed", Num::Plain),
+        ("evolution", Num::Plain),
+        ("islands", Num::Plain),
+        ("C mean", Num::Fixed(1)),
+        ("d_T", Num::Plain),
+        ("P(d_T <= 6 m)", f3),
+        ("I/H", f3),
+        ("P (plume start)", f3),
+    ]);
+    for r in runs.iter().flat_map(|run| &run.rows) {
+        rows.push(vec![
+            r.run.as_str().into(),
+            r.preset.as_str().into(),
+            r.seed.into(),
+            r.evolution.into(),
+            islands(r).into(),
+            r.cost_mean.into(),
+            Num::Fixed(2).pm(r.d_t_mean, r.d_t_std).into(),
+            r.p_within_6m.into(),
+            r.mi_norm_mean.into(),
+            r.plume_p_within_6m.into(),
+        ]);
+    }
+    let mut per_run = Table::new([
+        ("run", Num::Plain),
+        ("preset", Num::Plain),
+        ("evolutions", Num::Plain),
+        ("islands", Num::Plain),
+        ("best P(d_T <= 6 m)", f3),
+        ("mean P", f3),
+        ("best I/H", f3),
+        ("mean I/H", f3),
+    ]);
     for run in runs {
         let Some(first) = run.rows.first() else {
             continue;
@@ -240,20 +247,18 @@ pub fn markdown(runs: &[Run]) -> String {
         let n = run.rows.len() as f64;
         let best = |f: fn(&Row) -> f64| run.rows.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
         let mean = |f: fn(&Row) -> f64| run.rows.iter().map(f).sum::<f64>() / n;
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
-            first.run,
-            first.preset,
-            run.rows.len(),
-            kind(first),
-            best(|r| r.p_within_6m),
-            mean(|r| r.p_within_6m),
-            best(|r| r.mi_norm_mean),
-            mean(|r| r.mi_norm_mean)
-        );
+        per_run.push(vec![
+            first.run.as_str().into(),
+            first.preset.as_str().into(),
+            run.rows.len().into(),
+            islands(first).into(),
+            best(|r| r.p_within_6m).into(),
+            mean(|r| r.p_within_6m).into(),
+            best(|r| r.mi_norm_mean).into(),
+            mean(|r| r.mi_norm_mean).into(),
+        ]);
     }
-    s
+    format!("{}\n{}", rows.markdown(), per_run.markdown())
 }
 
 #[derive(Serialize)]
@@ -321,8 +326,10 @@ mod tests {
 
     #[test]
     fn csv_fields_with_commas_are_quoted() {
-        assert_eq!(field("runs/a"), "runs/a");
-        assert_eq!(field("a,b"), "\"a,b\"");
-        assert_eq!(field("a\"b"), "\"a\"\"b\"");
+        let mut t = Table::uniform(["run"], Num::Plain);
+        for run in ["runs/a", "a,b", "a\"b", "a\rb"] {
+            t.push(vec![run.into()]);
+        }
+        assert_eq!(t.csv(), "run\nruns/a\n\"a,b\"\n\"a\"\"b\"\n\"a\rb\"\n");
     }
 }

@@ -16,14 +16,14 @@ use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
 use crate::figures::{line_plot, Series};
 use crate::provenance::Provenance;
+use crate::table::{Num, Table};
 
 pub const GEN_CSV_HEADER: &str =
     "evolution,generation,best_cost,mean_cost,worst_cost,best_d_T,best_c_mean,best_p_passed,best_p_within_6m,best_mi_norm";
 
 /// The text of `generations.csv` for a run's state.
 pub fn generations_csv(state: &RunState) -> String {
-    let mut s = String::from(GEN_CSV_HEADER);
-    s.push('\n');
+    let mut t = Table::uniform(GEN_CSV_HEADER.split(','), Num::Plain);
     let n = state
         .evolutions
         .iter()
@@ -31,26 +31,22 @@ pub fn generations_csv(state: &RunState) -> String {
         .max()
         .unwrap_or(0);
     for g in 0..n {
-        for e in &state.evolutions {
-            if let Some(r) = e.rows.get(g) {
-                let _ = writeln!(
-                    s,
-                    "{},{},{},{},{},{},{},{},{},{}",
-                    r.evolution,
-                    r.generation,
-                    r.best_cost,
-                    r.mean_cost,
-                    r.worst_cost,
-                    r.best_d_t,
-                    r.best_c_mean,
-                    r.best_p_passed,
-                    r.best_p_within_6m,
-                    r.best_mi_norm
-                );
-            }
+        for r in state.evolutions.iter().filter_map(|e| e.rows.get(g)) {
+            t.push(vec![
+                r.evolution.into(),
+                r.generation.into(),
+                r.best_cost.into(),
+                r.mean_cost.into(),
+                r.worst_cost.into(),
+                r.best_d_t.into(),
+                r.best_c_mean.into(),
+                r.best_p_passed.into(),
+                r.best_p_within_6m.into(),
+                r.best_mi_norm.into(),
+            ]);
         }
     }
-    s
+    t.csv()
 }
 
 /// The text of `best_per_generation.jsonl` for a run's state.
@@ -229,70 +225,94 @@ pub fn champion_doc(state: &RunState, r: &EvoResult) -> Result<serde_json::Value
 /// kind (test scenario), for pandas. Distances in m; cost and c_mean in
 /// the paper's units (cost points, u8 concentration).
 pub fn results_csv(res: &[EvoResult]) -> String {
-    let mut s = String::from(
-        "evolution,seed,start,champion_generation,post_cost_mean,post_runs,runs,cost_mean,cost_std,\
-         d_T_mean_m,d_T_std_m,c_mean_mean,p_passed,p_within_6m,mi_norm_mean,mi_norm_std\n",
+    let mut t = Table::uniform(
+        [
+            "evolution",
+            "seed",
+            "start",
+            "champion_generation",
+            "post_cost_mean",
+            "post_runs",
+            "runs",
+            "cost_mean",
+            "cost_std",
+            "d_T_mean_m",
+            "d_T_std_m",
+            "c_mean_mean",
+            "p_passed",
+            "p_within_6m",
+            "mi_norm_mean",
+            "mi_norm_std",
+        ],
+        Num::Plain,
     );
     for r in res {
-        for (start, t) in [("random", &r.test_random), ("plume", &r.test_plume)] {
-            let _ = writeln!(
-                s,
-                "{},{},{start},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.evolution,
-                r.seed,
-                r.champion_generation,
-                r.post_cost_mean,
-                r.post_runs,
-                t.runs,
-                t.cost_mean,
-                t.cost_std,
-                t.d_t_mean,
-                t.d_t_std,
-                t.c_mean_mean,
-                t.p_passed,
-                t.p_within_6m,
-                t.mi_norm_mean,
-                t.mi_norm_std
-            );
+        for (start, s) in [("random", &r.test_random), ("plume", &r.test_plume)] {
+            t.push(vec![
+                r.evolution.into(),
+                r.seed.into(),
+                start.into(),
+                r.champion_generation.into(),
+                r.post_cost_mean.into(),
+                r.post_runs.into(),
+                s.runs.into(),
+                s.cost_mean.into(),
+                s.cost_std.into(),
+                s.d_t_mean.into(),
+                s.d_t_std.into(),
+                s.c_mean_mean.into(),
+                s.p_passed.into(),
+                s.p_within_6m.into(),
+                s.mi_norm_mean.into(),
+                s.mi_norm_std.into(),
+            ]);
         }
     }
-    s
+    t.csv()
 }
 
 /// The paper's Table 1 columns, one row per evolution.
 pub fn table_markdown(state: &RunState, res: &[EvoResult]) -> String {
     let c = &state.config;
     let n = c.test_runs;
-    let mut s = format!(
-        "# gpuevo evolve: {} turbulence, seed {}, {} generations, pop {}, R = {}\n\n\
-         Test scenario (seed {}), R = {n} from random starts; the last two columns start inside the plume.\n\n\
-         | evolution | champion gen | C mean | d_T | P(d_T <= 6 m) | I/H | d_T (plume start) | P (plume start) |\n\
-         |---|---|---|---|---|---|---|---|\n",
-        c.preset.name, c.seed, c.ga.generations, c.ga.pop, c.runs, c.preset.test_seed
-    );
+    let mut t = Table::new([
+        ("evolution", Num::Plain),
+        ("champion gen", Num::Plain),
+        ("C mean", Num::Fixed(1)),
+        ("d_T", Num::Plain),
+        ("P(d_T <= 6 m)", Num::Fixed(3)),
+        ("I/H", Num::Plain),
+        ("d_T (plume start)", Num::Plain),
+        ("P (plume start)", Num::Fixed(3)),
+    ]);
     for r in res {
-        let (t, p) = (&r.test_random, &r.test_plume);
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.1} | {:.2} (+-{:.2}) | {:.3} | {:.3} (+-{:.3}) | {:.2} (+-{:.2}) | {:.3} |",
-            r.evolution,
-            r.champion_generation,
-            t.cost_mean,
-            t.d_t_mean,
-            t.d_t_std,
-            t.p_within_6m,
-            t.mi_norm_mean,
-            t.mi_norm_std,
-            p.d_t_mean,
-            p.d_t_std,
-            p.p_within_6m
-        );
+        let (s, p) = (&r.test_random, &r.test_plume);
+        t.push(vec![
+            r.evolution.into(),
+            r.champion_generation.into(),
+            s.cost_mean.into(),
+            Num::Fixed(2).pm(s.d_t_mean, s.d_t_std).into(),
+            s.p_within_6m.into(),
+            Num::Fixed(3).pm(s.mi_norm_mean, s.mi_norm_std).into(),
+            Num::Fixed(2).pm(p.d_t_mean, p.d_t_std).into(),
+            p.p_within_6m.into(),
+        ]);
     }
     // the paper's row of the preset of that name (low's for a preset of one's own)
     let kind = c.preset.kind().unwrap_or(crate::config::PresetKind::Low);
     let paper = crate::paper::paper(kind).table_row;
-    let _ = writeln!(s, "{paper}");
-    s
+    format!(
+        "# gpuevo evolve: {} turbulence, seed {}, {} generations, pop {}, R = {}\n\n\
+         Test scenario (seed {}), R = {n} from random starts; the last two columns start inside the plume.\n\n\
+         {}{paper}\n",
+        c.preset.name,
+        c.seed,
+        c.ga.generations,
+        c.ga.pop,
+        c.runs,
+        c.preset.test_seed,
+        t.markdown()
+    )
 }
 
 /// A plain-text version of the table for the terminal.

@@ -84,36 +84,46 @@ fn the_paper_check_recomputed_from_the_report_is_the_golden_one() {
     }
 }
 
-/// Every golden verdict follows from its value and tolerance: a value
-/// that is there matched exactly when its tolerance (parsed back from the
-/// text the report prints) holds; a row without a value is missing.
+/// Every golden verdict follows from its value and tolerance.
 #[test]
 fn every_golden_verdict_is_consistent_with_its_value_and_tolerance() {
     let r = report();
-    let mut decided = 0;
-    for (kind, name) in kinds() {
-        let p = &r.presets[name];
-        let rows = p.paper_check.iter().chain(&p.paper_check_sets);
-        for c in rows {
-            let Some(ours) = c.ours else {
-                assert!(
-                    matches!(c.verdict, Verdict::Missing | Verdict::Inconsistent),
-                    "{name}: {c:?}"
-                );
-                continue;
-            };
-            let Some(holds) = tolerance_holds(&c.tolerance, &c.paper, ours) else {
-                continue;
-            };
-            decided += 1;
-            let matched = c.verdict == Verdict::Matched;
-            // a cost matched under one reading shows that reading's value
-            assert_eq!(matched, holds, "{kind:?} {}: {c:?}", c.quantity);
-        }
+    for (_, name) in kinds() {
+        assert_verdicts_consistent(name, &r.presets[name], 30);
     }
-    assert!(decided > 60, "only {decided} rows checked");
     let counts = paper_check::counts(&r.presets["low"].paper_check);
     assert!(counts.matched > 0 && counts.differs > 0, "{counts:?}");
+}
+
+/// Each paper-check row of `p` (rank-paired and as sets): a value that is
+/// there matched exactly when its tolerance (parsed back from the text the
+/// report prints) holds; a row without a value is missing (or the paper's
+/// own row is inconsistent). At least `least` rows must be decidable from
+/// their printed forms.
+pub fn assert_verdicts_consistent(name: &str, p: &PresetReport, least: usize) {
+    let mut decided = 0;
+    for c in p.paper_check.iter().chain(&p.paper_check_sets) {
+        let Some(ours) = c.ours else {
+            assert!(
+                matches!(c.verdict, Verdict::Missing | Verdict::Inconsistent),
+                "{name}: {c:?}"
+            );
+            continue;
+        };
+        assert_ne!(c.verdict, Verdict::Missing, "{name}: {c:?}");
+        let Some(holds) = tolerance_holds(&c.tolerance, &c.paper, ours) else {
+            continue;
+        };
+        decided += 1;
+        // (a cost shows the value of the reading it matched)
+        assert_eq!(
+            c.verdict == Verdict::Matched,
+            holds,
+            "{name} {}: {c:?}",
+            c.quantity
+        );
+    }
+    assert!(decided >= least, "{name}: only {decided} rows decidable");
 }
 
 /// Whether `ours` is within tolerance `tol` (as printed) of `paper` (as

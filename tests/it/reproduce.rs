@@ -127,6 +127,11 @@ fn reproduce_writes_the_report_and_resumes() {
     assert!(md.contains("### Paper check (low)"), "{md}");
     assert!(md.contains("| < 0.001 |"), "the paper's bound as printed");
     assert!(low["analyses"]["typical"]["candidates"].as_u64() == Some(200));
+    // every verdict follows from its value and tolerance
+    let typed: gpuevo::experiments::reproduce::Report =
+        serde_json::from_value(r.clone()).expect("report.json reads back as the typed report");
+    crate::golden::assert_verdicts_consistent("low", &typed.presets["low"], 40);
+    same_numbers_as_the_commands(&out, &cache, low);
     let before = std::fs::read(out.join("low/evolve/results.json")).unwrap();
     ok(&run());
     let again = report("report.json");
@@ -264,6 +269,102 @@ fn reproduce_with_the_filament_model_evolves_on_it() {
         let n = e.unwrap().file_name().into_string().unwrap();
         assert!(!n.contains("-field-"), "{n}");
     }
+}
+
+/// The report's numbers against the commands a user would run on the
+/// same folder: `gpuevo compare` on the champion and the optimised moth
+/// with the same seed and runs gives compare.json's rows exactly (what ran
+/// them included), and the report's moth and FSM rows are those rows;
+/// `gpuevo eval` of the champion on 400 fresh test runs gives its P and
+/// d_T within sampling error of the report's 20.
+fn same_numbers_as_the_commands(
+    out: &std::path::Path,
+    cache: &std::path::Path,
+    low: &serde_json::Value,
+) {
+    let cmp = bin()
+        .args(["compare", "--run"])
+        .arg(out.join("low/evolve"))
+        .arg("--moth")
+        .arg(out.join("low/moth.json"))
+        .args([
+            "--runs",
+            "20",
+            "--seed",
+            "3",
+            "--json",
+            "--backend",
+            "cpu",
+            "--cache",
+        ])
+        .arg(cache)
+        .output()
+        .unwrap();
+    ok(&cmp);
+    let mut by_cmd: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
+    let mut in_dir: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("low/compare.json")).unwrap())
+            .unwrap();
+    for v in [&mut by_cmd, &mut in_dir] {
+        let prov = v.as_object_mut().unwrap().remove("provenance").unwrap();
+        assert_eq!(prov["backend_used"], "cpu", "{prov}");
+    }
+    assert_eq!(by_cmd, in_dir, "compare --json and compare.json");
+    let row = |strategy: &str, start: &str| {
+        in_dir["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["strategy"] == strategy && r["start"] == start)
+            .unwrap_or_else(|| panic!("{strategy} {start} in {in_dir}"))
+            .clone()
+    };
+    let ran_on = |r: &serde_json::Value| r["ran_on"].as_str().unwrap().to_string();
+    assert!(ran_on(&row("ctrnn", "plume")).contains("cpu"), "{in_dir}");
+    assert_eq!(
+        ran_on(&row("moth", "plume")),
+        "cpu runner (strategies::run_one)"
+    );
+    for (key, strategy, start) in [
+        ("moth", "moth", "plume"),
+        ("ctrnn_plume", "ctrnn", "plume"),
+        ("fsm", "fsm-low", "random"),
+    ] {
+        for k in ["d_T_mean", "d_T_std", "p_within_6m", "runs"] {
+            assert_eq!(low[key][k], row(strategy, start)[k], "{key}.{k}");
+        }
+    }
+    // the champion on fresh runs: the same robot within sampling error
+    let ev = bin()
+        .arg("eval")
+        .arg(out.join("low/evolve/champion.json"))
+        .args([
+            "--runs",
+            "400",
+            "--seed",
+            "11",
+            "--json",
+            "--backend",
+            "cpu",
+            "--cache",
+        ])
+        .arg(cache)
+        .output()
+        .unwrap();
+    ok(&ev);
+    let e: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    let best = &low["best"];
+    let (p1, p2) = (f(best, "p_within_6m"), f(&e, "p_within_6m"));
+    let pp = 0.5 * (p1 + p2);
+    let se = (pp * (1.0 - pp) * (1.0 / 20.0 + 1.0 / 400.0))
+        .sqrt()
+        .max(0.02);
+    assert!((p1 - p2).abs() <= 4.0 * se, "P: report {p1}, eval {p2}");
+    let (d1, d2) = (f(best, "d_T_mean"), f(&e, "d_T_mean"));
+    let sd = f(best, "d_T_std").max(f(&e, "d_T_std")).max(1.0);
+    let se = sd * (1.0 / 20.0 + 1.0 / 400.0f64).sqrt();
+    assert!((d1 - d2).abs() <= 4.0 * se, "d_T: report {d1}, eval {d2}");
 }
 
 /// The report's wall-time line ("Wall time ..."), which differs between runs.
