@@ -29,6 +29,8 @@ pub enum Num {
     P,
     /// A p value that says when it is below 0.001: `0.0001 (< 0.001)`.
     PFlagged,
+    /// 1 decimal from 10 on, 3 below (the calibration's table).
+    Tenths,
     /// By size: 1 decimal from 100 on and for whole numbers, 3 decimals
     /// from 0.01 on (and 0), 4 below (the paper check's `ours`).
     Adaptive,
@@ -45,6 +47,8 @@ impl Num {
             Num::P => format!("{x:.4}"),
             Num::PFlagged if x < 0.001 => format!("{x:.4} (< 0.001)"),
             Num::PFlagged => format!("{x:.4}"),
+            Num::Tenths if x.abs() >= 10.0 => format!("{x:.1}"),
+            Num::Tenths => format!("{x:.3}"),
             Num::Adaptive if x.abs() >= 100.0 || x == x.round() => format!("{x:.1}"),
             Num::Adaptive if x.abs() >= 0.01 || x == 0.0 => format!("{x:.3}"),
             Num::Adaptive => format!("{x:.4}"),
@@ -330,6 +334,10 @@ mod tests {
         assert_eq!(Num::Adaptive.show(0.974), "0.974");
         assert_eq!(Num::Adaptive.show(0.0012), "0.0012");
         assert_eq!(Num::Fixed(2).pm(1.234, 0.5), "1.23 (+-0.50)");
+        assert_eq!(
+            (Num::Tenths.show(16.26), Num::Tenths.show(0.6141)),
+            ("16.3".into(), "0.614".into())
+        );
         assert_eq!(Num::Fixed(1).opt(None), "-");
     }
 

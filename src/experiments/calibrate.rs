@@ -15,6 +15,7 @@ use crate::plume::{stats, Scenario};
 use crate::rng;
 use crate::strategies::moth::MothParams;
 use crate::strategies::{run_plan, Strategy, StrategyKind};
+use crate::table::{Num, Table};
 
 /// One seed's row of the calibration table.
 #[derive(Clone, Debug, Serialize)]
@@ -184,41 +185,31 @@ impl Calibration {
 
     /// A Markdown table: one row per seed, then mean +- std and min-max.
     pub fn to_markdown(&self) -> String {
-        let mut out = format!(
-            "preset {} ({} model, C_thr {}), {} runs per strategy and seed; moth with the paper's parameters from plume starts, {} from random starts\n\n| seed |",
-            self.preset, self.model, self.c_thr, self.runs, self.fsm
+        let f = Num::Tenths;
+        let mut t = Table::new(
+            std::iter::once(("seed", Num::Plain)).chain(COLUMNS.iter().map(|(n, _)| (*n, f))),
         );
-        for (n, _) in COLUMNS {
-            out.push_str(&format!(" {n} |"));
-        }
-        out.push_str("\n|---|");
-        for _ in COLUMNS {
-            out.push_str("---|");
-        }
-        out.push('\n');
-        let fmt = |v: f64| {
-            if v.abs() >= 10.0 {
-                format!("{v:.1}")
-            } else {
-                format!("{v:.3}")
-            }
-        };
         for r in &self.rows {
-            out.push_str(&format!("| {} |", r.seed));
-            for (_, get) in COLUMNS {
-                out.push_str(&format!(" {} |", get(r).map_or("-".into(), fmt)));
-            }
-            out.push('\n');
+            t.push(
+                std::iter::once(r.seed.into())
+                    .chain(COLUMNS.iter().map(|(_, get)| get(r).into()))
+                    .collect(),
+            );
         }
-        out.push_str("| mean +- std |");
-        for (_, s) in &self.summary {
-            out.push_str(&format!(" {} +- {} |", fmt(s.mean), fmt(s.std)));
-        }
-        out.push_str("\n| min - max |");
-        for (_, s) in &self.summary {
-            out.push_str(&format!(" {} - {} |", fmt(s.min), fmt(s.max)));
-        }
-        out.push('\n');
-        out
+        let summary = |label: &str, cell: &dyn Fn(&Spread) -> String| {
+            std::iter::once(label.into())
+                .chain(self.summary.iter().map(|(_, s)| cell(s).into()))
+                .collect()
+        };
+        t.push(summary("mean +- std", &|s| {
+            format!("{} +- {}", f.show(s.mean), f.show(s.std))
+        }));
+        t.push(summary("min - max", &|s| {
+            format!("{} - {}", f.show(s.min), f.show(s.max))
+        }));
+        format!(
+            "preset {} ({} model, C_thr {}), {} runs per strategy and seed; moth with the paper's parameters from plume starts, {} from random starts\n\n{}",
+            self.preset, self.model, self.c_thr, self.runs, self.fsm, t.markdown()
+        )
     }
 }
