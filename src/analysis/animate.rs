@@ -61,6 +61,32 @@ pub struct AnimInfo {
     pub bytes: usize,
 }
 
+impl AnimInfo {
+    /// What was written to `path`, for a log: "PATH (300 frames, 320x382,
+    /// 2.1 MB)".
+    pub fn describe(&self, path: &Path) -> String {
+        format!(
+            "{} ({} frames, {}x{}, {:.1} MB)",
+            path.display(),
+            self.frames,
+            self.width,
+            self.height,
+            self.bytes as f64 / 1e6
+        )
+    }
+}
+
+/// An error unless `path` names a GIF file (`--animate`).
+pub fn check_path(path: &Path) -> Result<()> {
+    if path.extension().and_then(|e| e.to_str()) != Some("gif") {
+        return Err(Error::Input(format!(
+            "--animate {}: the file name must end in .gif",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// The palette: the plume colour map's levels, then white, black, red and
 /// the area's outline (dark grey).
 fn anim_palette() -> Vec<u8> {

@@ -13,11 +13,12 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::typical::Runs;
 use super::{quantile, write_json};
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures;
-use crate::strategies::{run_all, Env, MakeController, Step};
+use crate::strategies::{MakeController, Step};
 
 /// The output columns.
 pub const OUTPUTS: [&str; 5] = ["o1", "o2", "o3", "o4", "psi_dot"];
@@ -117,10 +118,8 @@ pub fn correlations(
     pool: &[RunSpec],
     paper: bool,
 ) -> Correlations {
-    let env = Env::standard();
-    let t = run_all(setup, typical, make, &env, true);
-    let p = run_all(setup, pool, make, &env, true);
-    from_runs(&t, &p, paper)
+    let runs = Runs::record(setup, make, typical, pool);
+    from_runs(&runs.typical, &runs.pool, paper)
 }
 
 /// [`correlations`] of recorded runs: the typical run (`typical[0]`) and
@@ -158,6 +157,14 @@ pub fn from_runs(
         pool_runs: p.len(),
         pairs,
     }
+}
+
+/// The correlations of recorded runs, written into `dir` ([`write`];
+/// titled after `label`); `paper`: beside the paper's (low robot).
+pub fn run(dir: &Path, runs: &Runs, paper: bool, label: &str) -> Result<Correlations> {
+    let c = from_runs(&runs.typical, &runs.pool, paper);
+    write(dir, &c, &format!("{label}: inputs against outputs"))?;
+    Ok(c)
 }
 
 impl Correlations {

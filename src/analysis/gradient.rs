@@ -29,6 +29,21 @@ pub struct GradientOpts {
     pub scenarios: Vec<u32>,
 }
 
+impl GradientOpts {
+    /// `runs` runs from `start` cycling through `scenarios`, the gradient
+    /// over +-1 m, the histogram in 36 bins (10 deg).
+    pub fn new(runs: u32, key: u32, start: StartMode, scenarios: Vec<u32>) -> Self {
+        GradientOpts {
+            runs,
+            key,
+            start,
+            h: 1.0,
+            bins: 36,
+            scenarios,
+        }
+    }
+}
+
 /// One sample of psi_c.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct GradientSample {
@@ -121,6 +136,43 @@ pub fn gradient(setup: &EvalSetup, make: MakeController, o: &GradientOpts) -> Gr
         entire_run: sample(&all, o.bins),
         runs: o.runs,
         bin_deg: 360.0 / o.bins as f64,
+    }
+}
+
+/// The test of `make`'s controller, written into `dir` ([`write`]; titled
+/// after `label`).
+pub fn run(
+    setup: &EvalSetup,
+    make: MakeController,
+    o: &GradientOpts,
+    dir: &Path,
+    label: &str,
+) -> Result<Gradient> {
+    let g = gradient(setup, make, o);
+    write(
+        dir,
+        &g,
+        &format!("{label}: heading relative to the gradient"),
+    )?;
+    Ok(g)
+}
+
+impl GradientSample {
+    fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "mean_deg": self.mean_deg, "frac_within_45deg": self.frac_within_45deg,
+            "frac_perpendicular": self.frac_perpendicular, "resultant_length": self.resultant_length,
+            "peak_abs_deg": self.peak_abs_deg, "samples": self.samples,
+        })
+    }
+}
+
+impl Gradient {
+    /// The numbers `gpuevo analyze gradient` prints.
+    pub fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "in_odor": self.in_odor.summary(), "entire_run": self.entire_run.summary(),
+        })
     }
 }
 

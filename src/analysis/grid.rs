@@ -35,6 +35,21 @@ pub struct GridOpts {
     pub scenario: u32,
 }
 
+impl GridOpts {
+    /// `runs_per_cell` runs from every `cell` m cell on scenario 0 in its
+    /// own wind.
+    pub fn new(cell: f32, runs_per_cell: u32, key: u32, world: World) -> Self {
+        GridOpts {
+            cell,
+            runs_per_cell,
+            key,
+            world,
+            wind: None,
+            scenario: 0,
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct GridCell {
     pub x: f32,
@@ -137,6 +152,37 @@ pub fn grid(setup: &EvalSetup, make: MakeController, o: &GridOpts) -> Result<Gri
         d_t_max: res.iter().map(|x| x.0.d_t).fold(0.0, f64::max),
         cells,
     })
+}
+
+/// The map of `make`'s controller, written into `dir` ([`write`]).
+pub fn run(
+    setup: &EvalSetup,
+    make: MakeController,
+    o: &GridOpts,
+    dir: &Path,
+    title: &str,
+) -> Result<Grid> {
+    let g = grid(setup, make, o)?;
+    write(dir, &g, setup, title)?;
+    Ok(g)
+}
+
+/// What a map's world is called in titles.
+pub fn world_name(world: World) -> &'static str {
+    match world {
+        World::Toroid => "random toroid",
+        World::Infinite => "infinite world",
+    }
+}
+
+impl Grid {
+    /// The numbers `gpuevo analyze grid` prints.
+    pub fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "p_mean": self.p_mean, "world": self.world, "cells": self.cells.len(), "runs_per_cell": self.runs_per_cell,
+            "ends": self.ends, "passes_only": self.passes_only, "never": self.never, "d_T_max": self.d_t_max,
+        })
+    }
 }
 
 /// `grid.png` (P per start cell), `grid_d_T.png` (mean d_T per cell, white

@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use super::replace::PaperTest;
 use super::write_json;
 use crate::ctrnn::Genome;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Series, PALETTE};
 use crate::strategies::ctrnn::{replay_shadows, Recorded};
@@ -60,6 +60,22 @@ impl Default for IntervalOpts {
             spacing_s: 10.0,
             after_s: 5.0,
         }
+    }
+}
+
+impl IntervalOpts {
+    /// An error unless every duration is a positive number of seconds.
+    pub fn check(&self) -> Result<()> {
+        if self
+            .durations_s
+            .iter()
+            .any(|d| !(d.is_finite() && *d > 0.0))
+        {
+            return Err(Error::Input(
+                "--durations: every duration must be a positive number of seconds".into(),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -298,6 +314,34 @@ pub fn interval(
         after_s: o.after_s,
         typical: sample(setup, genome, typical, &o),
         pool: sample(setup, genome, pool, &o),
+    }
+}
+
+/// Both samples on `genome`, written into `dir` ([`write`]; titled after
+/// `label`).
+pub fn run(
+    setup: &EvalSetup,
+    genome: &Genome,
+    typical: &[RunSpec],
+    pool: &[RunSpec],
+    o: &IntervalOpts,
+    dir: &Path,
+    label: &str,
+) -> Result<IntervalReport> {
+    o.check()?;
+    let r = interval(setup, genome, typical, pool, o);
+    let title = format!("{label}: inputs replaced for D s on a shadow network");
+    write(dir, &r, &title)?;
+    Ok(r)
+}
+
+impl IntervalReport {
+    /// The numbers `gpuevo analyze interval-replace` prints.
+    pub fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "typical": self.typical.shortest_effective_s, "pool": self.pool.shortest_effective_s,
+            "pool_runs_with_onsets": self.pool.runs_with_onsets,
+        })
     }
 }
 

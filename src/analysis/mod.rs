@@ -1,7 +1,9 @@
 //! The paper's analyses of a controller (sections 3.2 and 4.2): what it
 //! does along one run and why it works. Each analysis is a pure function of
 //! a setup, a controller and its options and returns a serialisable report;
-//! `write` functions put its PNG, CSV and JSON into a folder. Every run is
+//! `write` functions put its PNG, CSV and JSON into a folder, and each
+//! module's `run` does both: the one function `gpuevo analyze` and
+//! [`suite`] (`gpuevo reproduce`) call. Every run is
 //! the scalar runner's (`strategies::run_one`, with its switches: odor off,
 //! puffs, constant wind, infinite world, a record of every step).
 //!
@@ -20,6 +22,9 @@
 //! * [`static_plume`] — runs on a plume held still (Fig. 10).
 //! * [`o4_hist`] — o4 inside and outside 6 m of the source (Figs. 15, 24).
 //! * [`animate`] — a run as an animated GIF over the moving plume.
+//! * [`subject`] — the controller an analysis command runs on (a run's
+//!   champion, a genome, the moth, an FSM), its setup and label, and the
+//!   run `gpuevo trace` records.
 //! * [`suite`] — every analysis of one champion with the defaults, as
 //!   `gpuevo reproduce` runs them, and the numbers the paper check reads.
 
@@ -32,6 +37,7 @@ pub mod o4_hist;
 pub mod puffs;
 pub mod replace;
 pub mod static_plume;
+pub mod subject;
 pub mod suite;
 pub mod trace;
 pub mod typical;

@@ -9,11 +9,12 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::typical::Runs;
 use super::write_json;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, HistSample};
-use crate::strategies::{run_all, Env, MakeController, Step};
+use crate::strategies::{MakeController, Step};
 
 /// Bins over [-1, 1].
 pub const BINS: usize = 40;
@@ -88,19 +89,49 @@ pub fn sample(runs: &[(crate::cost::RunResult, Vec<Step>)], radius: f32) -> O4Sa
     }
 }
 
+/// The histograms of recorded runs, written into `dir` ([`write`];
+/// `radius`: the near-source circle).
+pub fn run(dir: &Path, runs: &Runs, radius: f32, title: &str) -> Result<O4Hist> {
+    let h = from_runs(runs, radius);
+    write(dir, &h, title)?;
+    Ok(h)
+}
+
+impl O4Sample {
+    fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "runs": self.runs, "mi_norm_mean": self.mi_norm_mean, "mean_gap": self.mean_gap,
+            "inside_mean": self.inside.mean, "outside_mean": self.outside.mean,
+            "inside_frac_nonnegative": self.inside.frac_nonnegative,
+            "outside_frac_nonnegative": self.outside.frac_nonnegative,
+        })
+    }
+}
+
+impl O4Hist {
+    /// The numbers `gpuevo analyze o4-histogram` prints.
+    pub fn summary(&self) -> serde_json::Value {
+        serde_json::json!({"typical": self.typical.summary(), "pool": self.pool.summary()})
+    }
+}
+
 pub fn o4_hist(
     setup: &EvalSetup,
     make: MakeController,
     typical: &[RunSpec],
     pool: &[RunSpec],
 ) -> O4Hist {
-    let env = Env::standard();
-    let r = setup.robot.near_radius;
+    let runs = Runs::record(setup, make, typical, pool);
+    from_runs(&runs, setup.robot.near_radius)
+}
+
+/// Both samples of recorded runs (`radius`: the near-source circle).
+pub fn from_runs(runs: &Runs, radius: f32) -> O4Hist {
     O4Hist {
-        radius_m: r,
+        radius_m: radius,
         bin_width: 2.0 / BINS as f64,
-        typical: sample(&run_all(setup, typical, make, &env, true), r),
-        pool: sample(&run_all(setup, pool, make, &env, true), r),
+        typical: sample(&runs.typical, radius),
+        pool: sample(&runs.pool, radius),
     }
 }
 

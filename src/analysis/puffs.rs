@@ -38,9 +38,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{circular_stats_deg, quantile, wrap_pi, write_json};
 use crate::ctrnn::Genome;
-use crate::error::Result;
-use crate::eval::{EvalSetup, RunSpec};
+use crate::error::{Error, Result};
+use crate::eval::{EvalSetup, RunPlan, RunSpec, StartMode};
 use crate::figures::{self, Dots, Map, Series, PALETTE};
+use crate::strategies::runner::MAX_SCHEDULED_PUFFS;
 use crate::strategies::{
     run_one, Controller, CtrnnController, Env, MakeController, Odor, PuffSchedule, Puffs, Replace,
     ReplaceOn, Step, World,
@@ -67,6 +68,25 @@ pub struct PuffOpts {
     pub onset_level: f32,
     /// The CTRNN, for the variants of the timed test (None: no variants).
     pub genome: Option<Genome>,
+}
+
+impl PuffOpts {
+    /// The paper's tests (c = 30 and 75 around the artificial source from
+    /// t = 200 s, the timed puffs of Fig. 20) from `starts` (the figures'
+    /// run: the first; an error for none) in a wind of `wind` m/s.
+    pub fn paper(starts: Vec<RunSpec>, wind: f32, genome: Option<Genome>) -> Result<Self> {
+        let first = starts.first().copied();
+        Ok(PuffOpts {
+            levels: vec![30.0, 75.0],
+            spec: first.ok_or_else(|| Error::Input("the puffs need a start".into()))?,
+            pool: starts,
+            wind,
+            t_first: 200.0,
+            onsets: PAPER_ONSETS_S.to_vec(),
+            onset_level: PAPER_LEVEL,
+            genome,
+        })
+    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -407,6 +427,37 @@ pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffRepor
         onset_level: o.onset_level,
         timed,
     }
+}
+
+/// `n` random starts of key `key` on scenario 0: the figures' run is the
+/// first, the distributions' pool all of them.
+pub fn starts(setup: &EvalSetup, key: u32, n: u32) -> Vec<RunSpec> {
+    RunPlan::round_robin(key, 0, 1, &[0], n, StartMode::Random, &setup.robot).runs
+}
+
+/// An error unless the timed test's onsets fit a puff schedule.
+pub fn check_onsets(onsets: &[f32]) -> Result<()> {
+    if onsets.len() > MAX_SCHEDULED_PUFFS {
+        return Err(Error::Input(format!(
+            "--onsets: {} onsets, at most {MAX_SCHEDULED_PUFFS}",
+            onsets.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Both tests of `make`'s controller, written into `dir` ([`write`]).
+pub fn run(
+    setup: &EvalSetup,
+    make: MakeController,
+    o: &PuffOpts,
+    dir: &Path,
+    title: &str,
+) -> Result<PuffReport> {
+    check_onsets(&o.onsets)?;
+    let r = puffs(setup, make, o);
+    write(dir, &r, title)?;
+    Ok(r)
 }
 
 /// "200, 350, 380, 456".

@@ -249,6 +249,27 @@ fn short(input: &str) -> String {
         .map_or(input.to_string(), |t| t.name().to_string())
 }
 
+/// What a title says of the network that saw the replaced inputs.
+pub fn network_text(on: ReplaceOn) -> &'static str {
+    match on {
+        ReplaceOn::Shadow => "inputs replaced on a shadow network (o4 scored)",
+        ReplaceOn::Driving => "inputs replaced on the driving network",
+    }
+}
+
+/// The replacements on `genome`, written into `dir` ([`write`]).
+pub fn run(
+    setup: &EvalSetup,
+    genome: &Genome,
+    o: &ReplaceOpts,
+    dir: &Path,
+    title: &str,
+) -> Result<ReplaceReport> {
+    let r = replace(setup, genome, o);
+    write(dir, &r, title)?;
+    Ok(r)
+}
+
 /// `replace.json`, `replace.csv` and `replace.png`: on the shadow network
 /// (every trajectory as evolved) the I/H of every row as bars, on the
 /// driving network the CDF of d_T per row.

@@ -275,6 +275,19 @@ pub fn static_plume(setup: &EvalSetup, make: MakeController, o: &StaticOpts) -> 
     }
 }
 
+/// The static plumes of `make`'s controller, written into `dir` ([`write`]).
+pub fn run(
+    setup: &EvalSetup,
+    make: MakeController,
+    o: &StaticOpts,
+    dir: &Path,
+    title: &str,
+) -> Result<StaticReport> {
+    let r = static_plume(setup, make, o);
+    write(dir, &r, setup, title)?;
+    Ok(r)
+}
+
 /// Cells of `frame` where the concentration crosses `level` between a cell
 /// and its right or upper neighbour: the isoline, as points (m).
 fn isoline(frame: &[u8], nx: usize, ny: usize, cell: f64, level: f64) -> Vec<(f64, f64)> {

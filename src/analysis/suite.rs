@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::replace::{PaperTest, ReplaceOpts, With};
+use super::typical::Runs;
 use super::{
     animate, correlations, gradient, grid, interval_replace, o4_hist, puffs, quantile, replace,
     static_plume, trace, typical, wind_angle,
@@ -28,9 +29,9 @@ use super::{
 use crate::config::PresetKind;
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
-use crate::eval::{EvalSetup, RunPlan, StartMode};
+use crate::eval::{EvalSetup, RunSpec, StartMode};
 use crate::strategies::{
-    run_all, Controller, CtrnnController, Env, MakeController, ReplaceOn, World,
+    Controller, CtrnnController, MakeController, ReplaceOn, StrategyKind, World,
 };
 
 /// Runs of the static-plume pool and starts of the puffs' distributions.
@@ -242,6 +243,36 @@ impl Numbers {
     }
 }
 
+impl From<&puffs::TimedVariant> for TimedNumbers {
+    fn from(v: &puffs::TimedVariant) -> Self {
+        TimedNumbers {
+            variant: v.variant.clone(),
+            run: v.run.clone(),
+            turn_max_median: v.turn_max_median,
+            turn_min_median: v.turn_min_median,
+            loops_median: v.loops_median,
+            moving_median: v.moving_median,
+            effect_s_median: v.effect_s_median,
+            resumed: v.resumed,
+        }
+    }
+}
+
+impl From<&static_plume::PlumeRuns> for StaticNumbers {
+    fn from(p: &static_plume::PlumeRuns) -> Self {
+        StaticNumbers {
+            plume: p.kind,
+            high_level: p.high_low.first().and_then(|r| r.level_median),
+            low_level: p.high_low.get(1).and_then(|r| r.level_median),
+            pool_level_median: p.pool_level_median,
+            pool_level_q25: p.pool_level_q25,
+            pool_level_q75: p.pool_level_q75,
+            pool_odor_fraction_median: p.pool_odor_fraction_median,
+            pool_p_within_6m: p.pool_p_within_6m,
+        }
+    }
+}
+
 /// A run's first odor and first entry into the near-source circle (s).
 type Times = (Option<f32>, Option<f32>);
 
@@ -249,6 +280,23 @@ fn sub(dir: &Path, name: &str) -> Result<PathBuf> {
     let d = dir.join(name);
     std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
     Ok(d)
+}
+
+/// What every stage reads.
+struct Ctx<'a> {
+    setup: &'a EvalSetup,
+    genome: &'a Genome,
+    make: MakeController<'a>,
+    dir: &'a Path,
+    o: &'a SuiteOpts<'a>,
+}
+
+/// The rule's choice, the typical run's start (where no run succeeds, the
+/// nearest run's) and the typical run and the pool, recorded.
+struct Chosen {
+    t: typical::Successes,
+    spec: RunSpec,
+    runs: Runs,
 }
 
 /// Runs every analysis of `genome` into `dir`; `stage` hears of each.
@@ -261,50 +309,110 @@ pub fn run(
 ) -> Result<Numbers> {
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
     let make = |_: usize| Box::new(CtrnnController::new(genome, rs, cf)) as Box<dyn Controller>;
-    let make: MakeController = &make;
-    let label = o.label;
-    let radius = setup.robot.near_radius;
-
+    let c = Ctx {
+        setup,
+        genome,
+        make: &make,
+        dir,
+        o,
+    };
     stage("the typical run and the pool of successes");
-    let t = typical::successes(setup, make, o.key, typical::CANDIDATES, 0, typical::POOL);
+    let chosen = choose(&c)?;
+    let typical = trace_stage(&c, &chosen)?;
+    stage("wind angle (the champion and every evolution)");
+    let (w, all) = wind_angle_stage(&c)?;
+    stage("gradient");
+    let g = gradient_stage(&c)?;
+    stage("generalisation maps (toroid, infinite world)");
+    let [grid_toroid, grid_infinite] = grid_stage(&c)?;
+    stage("sensor replacements on a shadow network (typical run, pool)");
+    let [replace_typical, replace_pool] = replace_stage(&c, &chosen)?;
+    stage("interval replacements");
+    let iv = interval_stage(&c, &chosen)?;
+    stage("artificial puffs");
+    let pf = puffs_stage(&c)?;
+    stage("correlations, static plumes, o4 histograms");
+    let low = o.kind == Some(PresetKind::Low);
+    let corr = correlations::run(&sub(dir, "correlations")?, &chosen.runs, low, o.label)?;
+    let st = static_stage(&c)?;
+    let radius = setup.robot.near_radius;
+    let h = o4_hist::run(&sub(dir, "o4-histogram")?, &chosen.runs, radius, o.label)?;
+    Ok(Numbers {
+        typical,
+        wind_angle_mean_deg: w.mean_deg,
+        wind_angle_std_deg: w.std_deg,
+        wind_angle_evolutions: all,
+        gradient_in_odor: (&g.in_odor).into(),
+        gradient_entire_run: (&g.entire_run).into(),
+        grid_toroid,
+        grid_infinite,
+        replace_typical,
+        replace_pool,
+        interval_typical: iv.typical.shortest_effective_s,
+        interval_pool: iv.pool.shortest_effective_s,
+        interval_pool_cells: iv.pool.cells,
+        puffs_timed: pf.timed.iter().map(TimedNumbers::from).collect(),
+        puffs_source: pf.source_pool,
+        correlations: corr.pairs,
+        static_plume: st.plumes.iter().map(StaticNumbers::from).collect(),
+        o4_typical: (&h.typical).into(),
+        o4_pool: (&h.pool).into(),
+    })
+}
+
+/// The typical run and the pool of successes (`typical`), recorded.
+fn choose(c: &Ctx) -> Result<Chosen> {
+    let t = typical::successes(
+        c.setup,
+        c.make,
+        c.o.key,
+        typical::CANDIDATES,
+        0,
+        typical::POOL,
+    );
     // a controller without a success: its nearest run stands in (flagged
     // in trace.json and the numbers), the pool is empty
-    let tspec = match (t.typical_spec, t.nearest_spec) {
+    let spec = match (t.typical_spec, t.nearest_spec) {
         (Some(s), _) | (None, Some(s)) => s,
         (None, None) => return Err(Error::Input("no candidate runs".into())),
     };
-    let env = Env::standard();
-    let trun = run_all(setup, &[tspec], make, &env, true);
-    let prun = run_all(setup, &t.pool_specs, make, &env, true);
-    let tdir = sub(dir, "trace")?;
-    let (tres, tsteps) = &trun[0];
-    trace::write(
+    let runs = Runs::record(c.setup, c.make, &[spec], &t.pool_specs);
+    Ok(Chosen { t, spec, runs })
+}
+
+/// `trace/`: the typical run's trace and animation; its numbers and the
+/// pool's.
+fn trace_stage(c: &Ctx, ch: &Chosen) -> Result<TypicalNumbers> {
+    let radius = c.setup.robot.near_radius;
+    let tdir = sub(c.dir, "trace")?;
+    let (tres, tsteps) = &ch.runs.typical[0];
+    trace::run(
         &tdir,
-        setup,
-        &tspec,
-        crate::strategies::StrategyKind::Ctrnn,
-        tres,
-        tsteps,
-        label,
-        Some(&t),
-    )?;
-    animate::animate(
-        &setup.scenarios[tspec.scenario as usize],
-        tsteps,
-        radius,
-        label,
-        &animate::AnimOpts::default(),
-        &tdir.join("trajectory.gif"),
+        c.setup,
+        &trace::Traced {
+            spec: ch.spec,
+            kind: StrategyKind::Ctrnn,
+            result: *tres,
+            steps: tsteps,
+            label: c.o.label,
+            typical: Some(&ch.t),
+        },
+        Some(&trace::Gif {
+            path: &tdir.join("trajectory.gif"),
+            opts: animate::AnimOpts::default(),
+        }),
     )?;
     let (first_odor, first_near) = trace::first_times(tsteps, radius);
-    let times: Vec<Times> = prun
+    let pool = &ch.runs.pool;
+    let times: Vec<Times> = pool
         .iter()
         .map(|(_, st)| trace::first_times(st, radius))
         .collect();
     let col = |f: &dyn Fn(&Times) -> Option<f32>| -> Vec<f64> {
         times.iter().filter_map(f).map(|x| x as f64).collect()
     };
-    let typical_numbers = TypicalNumbers {
+    let t = &ch.t;
+    Ok(TypicalNumbers {
         rule: typical::RULE.to_string(),
         candidates: t.candidates,
         successes: t.successes,
@@ -314,226 +422,107 @@ pub fn run(
         mi_norm: Some(tres.mi_norm),
         first_odor_s: first_odor,
         first_near_s: first_near,
-        pool_runs: prun.len(),
+        pool_runs: pool.len(),
         pool_first_odor_s: Spread::of(&col(&|x| x.0)),
         pool_first_near_s: Spread::of(&col(&|x| x.1)),
-        pool_mi_norm: Spread::of(&prun.iter().map(|r| r.0.mi_norm).collect::<Vec<_>>()),
-    };
+        pool_mi_norm: Spread::of(&pool.iter().map(|r| r.0.mi_norm).collect::<Vec<_>>()),
+    })
+}
 
-    stage("wind angle (the champion and every evolution)");
-    let wopts = wind_angle::WindAngleOpts {
-        runs: wind_angle::PAPER_RUNS,
-        key: o.key,
-        t_min: wind_angle::PAPER_T_MIN_S,
-        wind: o.wind,
-        bins: wind_angle::BINS,
-    };
-    let paper = o.kind.map(|k| {
-        let p = crate::paper::paper(k);
-        (p.wind_angle_deg, p.analyses.wind_angle_sd_deg)
-    });
-    let wdir = sub(dir, "wind-angle")?;
-    let w = wind_angle::wind_angle(setup, make, &wopts);
-    wind_angle::write(
-        &wdir,
-        &w,
-        &format!("{label}: wind angle during plume search"),
-        paper,
-    )?;
-    let all = wind_angle::all_evolutions(setup, &o.evolutions, &wopts);
-    let preset = o.kind.map_or("", |k| k.name());
-    wind_angle::write_all(
-        &wdir,
-        &all,
-        &format!("ctrnn ({preset}): wind angle of every evolution"),
-        paper,
-    )?;
+/// `wind-angle/`: the champion's plume search and every evolution's.
+fn wind_angle_stage(c: &Ctx) -> Result<(wind_angle::WindAngle, wind_angle::AllEvolutions)> {
+    let (runs, t_min) = (wind_angle::PAPER_RUNS, wind_angle::PAPER_T_MIN_S);
+    let o = &wind_angle::WindAngleOpts::new(runs, c.o.key, t_min, c.o.wind);
+    let (wdir, kind) = (sub(c.dir, "wind-angle")?, c.o.kind);
+    let w = wind_angle::run(c.setup, c.make, o, &wdir, c.o.label, kind)?;
+    let preset = kind.map_or("", |k| k.name());
+    let evolutions = &c.o.evolutions;
+    let all = wind_angle::run_evolutions(c.setup, evolutions, o, &wdir, preset, kind)?;
+    Ok((w, all))
+}
 
-    stage("gradient");
-    let g = gradient::gradient(
-        setup,
-        make,
-        &gradient::GradientOpts {
-            runs: 30,
-            key: o.key,
+/// `gradient/`: 30 random starts on the test scenario.
+fn gradient_stage(c: &Ctx) -> Result<gradient::Gradient> {
+    let o = gradient::GradientOpts::new(30, c.o.key, StartMode::Random, vec![0]);
+    gradient::run(c.setup, c.make, &o, &sub(c.dir, "gradient")?, c.o.label)
+}
+
+/// `grid/` and `grid-infinite/`: the paper's maps.
+fn grid_stage(c: &Ctx) -> Result<[GridNumbers; 2]> {
+    let one = |world: World, name: &str| -> Result<GridNumbers> {
+        let (cell, runs) = (grid::PAPER_CELL_M, grid::PAPER_RUNS_PER_CELL);
+        let o = grid::GridOpts::new(cell, runs, c.o.key, world);
+        let title = format!("{}, {}", c.o.label, grid::world_name(world));
+        let g = grid::run(c.setup, c.make, &o, &sub(c.dir, name)?, &title)?;
+        Ok(GridNumbers::from(&g))
+    };
+    Ok([
+        one(World::Toroid, "grid")?,
+        one(World::Infinite, "grid-infinite")?,
+    ])
+}
+
+/// `replace/typical/` and `replace/pool/`: the paper's three
+/// replacements on a shadow network.
+fn replace_stage(c: &Ctx, ch: &Chosen) -> Result<[ReplaceNumbers; 2]> {
+    let rdir = sub(c.dir, "replace")?;
+    let one = |name: &str, specs: Vec<RunSpec>| -> Result<ReplaceNumbers> {
+        let o = ReplaceOpts {
+            runs: specs.len() as u32,
+            key: c.o.key,
             start: StartMode::Random,
-            h: 1.0,
-            bins: 36,
             scenarios: vec![0],
-        },
-    );
-    gradient::write(
-        &sub(dir, "gradient")?,
-        &g,
-        &format!("{label}: heading relative to the gradient"),
-    )?;
-
-    stage("generalisation maps (toroid, infinite world)");
-    let mut grids = Vec::new();
-    for (world, name, what) in [
-        (World::Toroid, "grid", "random toroid"),
-        (World::Infinite, "grid-infinite", "infinite world"),
-    ] {
-        let gr = grid::grid(
-            setup,
-            make,
-            &grid::GridOpts {
-                cell: grid::PAPER_CELL_M,
-                runs_per_cell: grid::PAPER_RUNS_PER_CELL,
-                key: o.key,
-                world,
-                wind: None,
-                scenario: 0,
-            },
-        )?;
-        grid::write(&sub(dir, name)?, &gr, setup, &format!("{label}, {what}"))?;
-        grids.push(GridNumbers::from(&gr));
-    }
-
-    stage("sensor replacements on a shadow network (typical run, pool)");
-    let rdir = sub(dir, "replace")?;
-    let mut reps = Vec::new();
-    for (name, specs) in [("typical", vec![tspec]), ("pool", t.pool_specs.clone())] {
-        let rep = replace::replace(
-            setup,
-            genome,
-            &ReplaceOpts {
-                runs: specs.len() as u32,
-                key: o.key,
-                start: StartMode::Random,
-                scenarios: vec![0],
-                inputs: vec![],
-                with: With::Papers,
-                on: ReplaceOn::Shadow,
-                specs: Some(specs),
-            },
+            inputs: vec![],
+            with: With::Papers,
+            on: ReplaceOn::Shadow,
+            specs: Some(specs),
+        };
+        let title = format!(
+            "{}: the paper's replacements on a shadow network ({name})",
+            c.o.label
         );
-        replace::write(
-            &sub(&rdir, name)?,
-            &rep,
-            &format!("{label}: the paper's replacements on a shadow network ({name})"),
-        )?;
-        reps.push(ReplaceNumbers {
+        let rep = replace::run(c.setup, c.genome, &o, &sub(&rdir, name)?, &title)?;
+        Ok(ReplaceNumbers {
             runs: rep.runs,
             rows: rep.rows,
-        });
-    }
-
-    stage("interval replacements");
-    let iv = interval_replace::interval(
-        setup,
-        genome,
-        &[tspec],
-        &t.pool_specs,
-        &interval_replace::IntervalOpts::default(),
-    );
-    interval_replace::write(
-        &sub(dir, "interval-replace")?,
-        &iv,
-        &format!("{label}: inputs replaced for D s on a shadow network"),
-    )?;
-
-    stage("artificial puffs");
-    let pplan = RunPlan::round_robin(
-        o.key,
-        0,
-        1,
-        &[0],
-        PUFF_STARTS,
-        StartMode::Random,
-        &setup.robot,
-    );
-    let pf = puffs::puffs(
-        setup,
-        make,
-        &puffs::PuffOpts {
-            levels: vec![30.0, 75.0],
-            spec: pplan.runs[0],
-            pool: pplan.runs.clone(),
-            wind: o.wind,
-            t_first: 200.0,
-            onsets: puffs::PAPER_ONSETS_S.to_vec(),
-            onset_level: puffs::PAPER_LEVEL,
-            genome: Some(genome.clone()),
-        },
-    );
-    puffs::write(&sub(dir, "puffs")?, &pf, label)?;
-
-    stage("correlations, static plumes, o4 histograms");
-    let c = correlations::from_runs(&trun, &prun, o.kind == Some(PresetKind::Low));
-    correlations::write(
-        &sub(dir, "correlations")?,
-        &c,
-        &format!("{label}: inputs against outputs"),
-    )?;
-    let st = static_plume::static_plume(
-        setup,
-        make,
-        &static_plume::StaticOpts {
-            kinds: vec![
-                static_plume::PlumeKind::Snapshot,
-                static_plume::PlumeKind::Artificial,
-            ],
-            frame: static_plume::SNAPSHOT_FRAME,
-            pool_runs: STATIC_RUNS,
-            key: o.key,
-        },
-    );
-    static_plume::write(&sub(dir, "static-plume")?, &st, setup, label)?;
-    let h = o4_hist::O4Hist {
-        radius_m: radius,
-        bin_width: 2.0 / o4_hist::BINS as f64,
-        typical: o4_hist::sample(&trun, radius),
-        pool: o4_hist::sample(&prun, radius),
+        })
     };
-    o4_hist::write(&sub(dir, "o4-histogram")?, &h, label)?;
+    Ok([
+        one("typical", vec![ch.spec])?,
+        one("pool", ch.t.pool_specs.clone())?,
+    ])
+}
 
-    let [rt, rp]: [ReplaceNumbers; 2] = reps.try_into().expect("two samples");
-    Ok(Numbers {
-        typical: typical_numbers,
-        wind_angle_mean_deg: w.mean_deg,
-        wind_angle_std_deg: w.std_deg,
-        wind_angle_evolutions: all,
-        gradient_in_odor: (&g.in_odor).into(),
-        gradient_entire_run: (&g.entire_run).into(),
-        grid_toroid: grids[0],
-        grid_infinite: grids[1],
-        replace_typical: rt,
-        replace_pool: rp,
-        interval_typical: iv.typical.shortest_effective_s.clone(),
-        interval_pool: iv.pool.shortest_effective_s.clone(),
-        interval_pool_cells: iv.pool.cells.clone(),
-        puffs_timed: pf
-            .timed
-            .iter()
-            .map(|v| TimedNumbers {
-                variant: v.variant.clone(),
-                run: v.run.clone(),
-                turn_max_median: v.turn_max_median,
-                turn_min_median: v.turn_min_median,
-                loops_median: v.loops_median,
-                moving_median: v.moving_median,
-                effect_s_median: v.effect_s_median,
-                resumed: v.resumed,
-            })
-            .collect(),
-        puffs_source: pf.source_pool.clone(),
-        correlations: c.pairs,
-        static_plume: st
-            .plumes
-            .iter()
-            .map(|p| StaticNumbers {
-                plume: p.kind,
-                high_level: p.high_low.first().and_then(|r| r.level_median),
-                low_level: p.high_low.get(1).and_then(|r| r.level_median),
-                pool_level_median: p.pool_level_median,
-                pool_level_q25: p.pool_level_q25,
-                pool_level_q75: p.pool_level_q75,
-                pool_odor_fraction_median: p.pool_odor_fraction_median,
-                pool_p_within_6m: p.pool_p_within_6m,
-            })
-            .collect(),
-        o4_typical: (&h.typical).into(),
-        o4_pool: (&h.pool).into(),
-    })
+/// `interval-replace/`: the replacements for intervals.
+fn interval_stage(c: &Ctx, ch: &Chosen) -> Result<interval_replace::IntervalReport> {
+    interval_replace::run(
+        c.setup,
+        c.genome,
+        &[ch.spec],
+        &ch.t.pool_specs,
+        &interval_replace::IntervalOpts::default(),
+        &sub(c.dir, "interval-replace")?,
+        c.o.label,
+    )
+}
+
+/// `puffs/`: the timed puffs and the artificial source.
+fn puffs_stage(c: &Ctx) -> Result<puffs::PuffReport> {
+    let starts = puffs::starts(c.setup, c.o.key, PUFF_STARTS);
+    let o = puffs::PuffOpts::paper(starts, c.o.wind, Some(c.genome.clone()))?;
+    puffs::run(c.setup, c.make, &o, &sub(c.dir, "puffs")?, c.o.label)
+}
+
+/// `static-plume/`: the snapshot and the artificial plume.
+fn static_stage(c: &Ctx) -> Result<static_plume::StaticReport> {
+    let o = static_plume::StaticOpts {
+        kinds: vec![
+            static_plume::PlumeKind::Snapshot,
+            static_plume::PlumeKind::Artificial,
+        ],
+        frame: static_plume::SNAPSHOT_FRAME,
+        pool_runs: STATIC_RUNS,
+        key: c.o.key,
+    };
+    static_plume::run(c.setup, c.make, &o, &sub(c.dir, "static-plume")?, c.o.label)
 }

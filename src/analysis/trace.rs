@@ -11,6 +11,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::animate::{self, AnimInfo, AnimOpts};
 use super::typical::Successes;
 use super::write_json;
 use crate::cost::RunResult;
@@ -157,41 +158,79 @@ pub fn first_times(steps: &[Step], radius: f32) -> (Option<f32>, Option<f32>) {
     )
 }
 
-/// Writes the trace's files into `dir`; `label` names the controller in
-/// titles; `typical`: the rule's choice the run is (recorded in trace.json).
-#[allow(clippy::too_many_arguments)]
-pub fn write(
+/// A recorded run and what names it.
+pub struct Traced<'a> {
+    pub spec: RunSpec,
+    pub kind: StrategyKind,
+    pub result: RunResult,
+    pub steps: &'a [Step],
+    /// Names the controller in titles.
+    pub label: &'a str,
+    /// The rule's choice the run is (recorded in trace.json).
+    pub typical: Option<&'a Successes>,
+}
+
+/// Where the run's animation goes and how it is drawn.
+pub struct Gif<'a> {
+    pub path: &'a Path,
+    pub opts: AnimOpts,
+}
+
+/// The trace's files ([`write`]) and, with `gif`, the run's animation
+/// (`animate::animate`; the file's folder is created when missing).
+pub fn run(
     dir: &Path,
     setup: &EvalSetup,
-    spec: &RunSpec,
-    kind: StrategyKind,
-    result: &RunResult,
-    steps: &[Step],
-    label: &str,
-    typical: Option<&Successes>,
-) -> Result<()> {
-    let (first_odor_s, first_near_s) = first_times(steps, setup.robot.near_radius);
-    let scen = &setup.scenarios[spec.scenario as usize];
-    let info = &scen.info;
-    crate::io::write_atomic(&dir.join("trace.csv"), csv(steps).as_bytes())?;
+    t: &Traced,
+    gif: Option<&Gif>,
+) -> Result<Option<AnimInfo>> {
+    write(dir, setup, t)?;
+    let Some(g) = gif else { return Ok(None) };
+    if let Some(d) = g.path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).map_err(|e| crate::Error::io(d, e))?;
+    }
+    let scen = &setup.scenarios[t.spec.scenario as usize];
+    let radius = setup.robot.near_radius;
+    animate::animate(scen, t.steps, radius, t.label, &g.opts, g.path).map(Some)
+}
+
+/// Writes the trace's files into `dir`: `trace.csv`, `trace.json`,
+/// `trajectory.png`, `activations.png`.
+pub fn write(dir: &Path, setup: &EvalSetup, t: &Traced) -> Result<()> {
+    crate::io::write_atomic(&dir.join("trace.csv"), csv(t.steps).as_bytes())?;
+    write_summary(dir, setup, t)?;
+    trajectory_png(dir, setup, t)?;
+    activations_png(dir, setup, t)
+}
+
+/// `trace.json`.
+fn write_summary(dir: &Path, setup: &EvalSetup, t: &Traced) -> Result<()> {
+    let (first_odor_s, first_near_s) = first_times(t.steps, setup.robot.near_radius);
+    let info = &setup.scenarios[t.spec.scenario as usize].info;
     write_json(
         &dir.join("trace.json"),
         &Summary {
-            strategy: kind,
+            strategy: t.kind,
             preset: &info.preset,
             scenario_seed: info.seed,
-            start: [spec.x0, spec.y0, spec.psi0],
-            steps: steps.len(),
-            result: *result,
+            start: [t.spec.x0, t.spec.y0, t.spec.psi0],
+            steps: t.steps.len(),
+            result: t.result,
             first_odor_s,
             first_near_s,
-            typical: typical.map(|t| Typical {
+            typical: t.typical.map(|s| Typical {
                 rule: super::typical::RULE,
-                successes: t,
+                successes: s,
             }),
         },
-    )?;
-    // trajectory over the last frame
+    )
+}
+
+/// `trajectory.png`: the path over the plume frame at the end.
+fn trajectory_png(dir: &Path, setup: &EvalSetup, t: &Traced) -> Result<()> {
+    let (steps, result) = (t.steps, &t.result);
+    let scen = &setup.scenarios[t.spec.scenario as usize];
+    let info = &scen.info;
     let last = steps.len().saturating_sub(1) as u32;
     let frame = scen.frame(last);
     let values: Vec<f64> = frame.iter().map(|&v| v as f64).collect();
@@ -213,10 +252,18 @@ pub fn write(
             .collect()
     };
     let start = steps.first().map(|s| (s.x as f64, s.y as f64));
+    let dots = |points, rgb: [u8; 3], label: &str| Dots {
+        points,
+        fill: rgb,
+        stroke: rgb,
+        size: 2,
+        label: label.into(),
+    };
     figures::map(
         &Map {
             title: format!(
-                "{label}: d_T = {:.1} m, I/H = {:.2} (t = 0-{:.0} s)",
+                "{}: d_T = {:.1} m, I/H = {:.2} (t = 0-{:.0} s)",
+                t.label,
                 result.d_t,
                 result.mi_norm,
                 steps.last().map_or(0.0, |s| s.t)
@@ -236,20 +283,8 @@ pub fn write(
             }),
             paths: vec![],
             dots: vec![
-                Dots {
-                    points: pts(true),
-                    fill: [255, 255, 255],
-                    stroke: [255, 255, 255],
-                    size: 2,
-                    label: "o4 >= 0".into(),
-                },
-                Dots {
-                    points: pts(false),
-                    fill: [0, 0, 0],
-                    stroke: [0, 0, 0],
-                    size: 2,
-                    label: "o4 < 0".into(),
-                },
+                dots(pts(true), [255, 255, 255], "o4 >= 0"),
+                dots(pts(false), [0, 0, 0], "o4 < 0"),
                 Dots {
                     points: start.into_iter().collect(),
                     fill: [40, 90, 230],
@@ -264,30 +299,38 @@ pub fn write(
             area: a,
         },
         &dir.join("trajectory.png"),
-    )?;
-    // activations, stacked as Fig. 26
-    let line = |label: String, i: usize, f: &dyn Fn(&Step) -> f64| Series {
+    )
+}
+
+/// A series of `f` over the run's time, in palette colour `i`.
+fn series(steps: &[Step], label: String, i: usize, f: &dyn Fn(&Step) -> f64) -> Series {
+    Series {
         label,
         color: PALETTE[i % PALETTE.len()],
         points: steps.iter().map(|s| (s.t as f64, f(s))).collect(),
-    };
-    let pdm = setup.robot.psi_dot_max as f64;
-    let mut panels = Vec::new();
-    if steps.first().is_some_and(|s| s.o.is_some()) {
-        let mut outs: Vec<Series> = (0..4)
-            .map(|i| {
-                line(format!("o{}", i + 1), i, &|s| {
-                    s.o.map_or(f64::NAN, |o| o[i] as f64)
-                })
+    }
+}
+
+/// A network's panels: outputs with psi_dot, hidden neurons, inputs.
+fn network_panels(steps: &[Step], psi_dot_max: f64) -> Vec<Panel> {
+    let line = |label, i, f: &dyn Fn(&Step) -> f64| series(steps, label, i, f);
+    let mut outs: Vec<Series> = (0..4)
+        .map(|i| {
+            line(format!("o{}", i + 1), i, &|s| {
+                s.o.map_or(f64::NAN, |o| o[i] as f64)
             })
-            .collect();
-        outs.push(line("psi_dot / max".into(), 4, &|s| s.psi_dot as f64 / pdm));
-        panels.push(Panel {
+        })
+        .collect();
+    outs.push(line("psi_dot / max".into(), 4, &|s| {
+        s.psi_dot as f64 / psi_dot_max
+    }));
+    vec![
+        Panel {
             ylabel: "outputs".into(),
             series: outs,
             y: Some((-1.05, 1.05)),
-        });
-        panels.push(Panel {
+        },
+        Panel {
             ylabel: "hidden activations".into(),
             series: (0..N_HID)
                 .map(|j| {
@@ -297,8 +340,8 @@ pub fn write(
                 })
                 .collect(),
             y: Some((-1.05, 1.05)),
-        });
-        panels.push(Panel {
+        },
+        Panel {
             ylabel: "inputs (s1 clipped to [-1, 3])".into(),
             series: (0..4)
                 .map(|i| {
@@ -308,33 +351,50 @@ pub fn write(
                 })
                 .collect(),
             y: Some((-1.05, 3.05)),
-        });
-    } else {
-        panels.push(Panel {
+        },
+    ]
+}
+
+/// A controller without a network: turn rate with o4, speed.
+fn plain_panels(steps: &[Step]) -> Vec<Panel> {
+    let line = |label: &str, i, f: &dyn Fn(&Step) -> f64| series(steps, label.into(), i, f);
+    vec![
+        Panel {
             ylabel: "turn rate (rad/s), o4".into(),
             series: vec![
-                line("psi_dot".into(), 4, &|s| s.psi_dot as f64),
-                line("o4 >= 0".into(), 3, &|s| s.o4 as u8 as f64),
+                line("psi_dot", 4, &|s| s.psi_dot as f64),
+                line("o4 >= 0", 3, &|s| s.o4 as u8 as f64),
             ],
             y: None,
-        });
-        panels.push(Panel {
+        },
+        Panel {
             ylabel: "speed (m/s)".into(),
-            series: vec![line("v".into(), 2, &|s| s.v as f64)],
+            series: vec![line("v", 2, &|s| s.v as f64)],
             y: None,
-        });
-    }
+        },
+    ]
+}
+
+/// `activations.png`, stacked as Fig. 26, with odor and distance last.
+fn activations_png(dir: &Path, setup: &EvalSetup, t: &Traced) -> Result<()> {
+    let steps = t.steps;
+    let mut panels = if steps.first().is_some_and(|s| s.o.is_some()) {
+        network_panels(steps, setup.robot.psi_dot_max as f64)
+    } else {
+        plain_panels(steps)
+    };
+    let line = |label: &str, i, f: &dyn Fn(&Step) -> f64| series(steps, label.into(), i, f);
     panels.push(Panel {
         ylabel: "odor, distance".into(),
         series: vec![
-            line("c".into(), 0, &|s| s.c as f64),
-            line("c_f".into(), 1, &|s| s.c_f as f64),
-            line("d (m)".into(), 7, &|s| s.d as f64),
+            line("c", 0, &|s| s.c as f64),
+            line("c_f", 1, &|s| s.c_f as f64),
+            line("d (m)", 7, &|s| s.d as f64),
         ],
         y: None,
     });
     figures::stacked(
-        &format!("{label}: activity over time"),
+        &format!("{}: activity over time", t.label),
         "time t (s)",
         &panels,
         &dir.join("activations.png"),

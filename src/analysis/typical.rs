@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::cost::RunResult;
 use crate::eval::{EvalSetup, RunPlan, RunSpec, StartMode};
-use crate::strategies::{run_all, Env, MakeController};
+use crate::strategies::{run_all, Env, MakeController, Step};
 
 /// Candidate starts of the rule (and of `gpuevo trace --typical`).
 pub const CANDIDATES: u32 = 200;
@@ -115,7 +115,47 @@ pub fn successes(
     choose(&plan, &res, max_pool)
 }
 
+/// The typical run(s) and the pool, recorded step by step in the standard
+/// world: what the correlations and the o4 histograms read.
+pub struct Runs {
+    pub typical: Vec<(RunResult, Vec<Step>)>,
+    pub pool: Vec<(RunResult, Vec<Step>)>,
+}
+
+impl Runs {
+    /// Runs `typical` and `pool` with a record of every step.
+    pub fn record(
+        setup: &EvalSetup,
+        make: MakeController,
+        typical: &[RunSpec],
+        pool: &[RunSpec],
+    ) -> Runs {
+        let env = Env::standard();
+        Runs {
+            typical: run_all(setup, typical, make, &env, true),
+            pool: run_all(setup, pool, make, &env, true),
+        }
+    }
+}
+
 impl Successes {
+    /// One line for a log: the typical run's index, the successes, their
+    /// median d_T and the pool.
+    pub fn describe(&self) -> String {
+        let pool = if self.pool.is_empty() {
+            String::new()
+        } else {
+            format!("; pool: the first {} successes", self.pool.len())
+        };
+        format!(
+            "typical run: start {} of {} ({} successes, median d_T {}){pool}",
+            self.typical.map_or("-".into(), |i| i.to_string()),
+            self.candidates,
+            self.successes,
+            self.median_d_t.map_or("-".into(), |m| format!("{m:.2} m")),
+        )
+    }
+
     /// The typical run's spec, or an error saying that none succeeded.
     pub fn typical_or_err(&self) -> crate::error::Result<RunSpec> {
         self.typical_spec.ok_or_else(|| {

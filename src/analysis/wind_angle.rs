@@ -11,6 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::{angle_histogram, circular_stats_deg, finite, histogram_csv, write_json};
+use crate::config::PresetKind;
 use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
@@ -31,6 +32,20 @@ pub struct WindAngleOpts {
     /// Constant wind speed toward +x (m/s).
     pub wind: f32,
     pub bins: usize,
+}
+
+impl WindAngleOpts {
+    /// `runs` runs of key `key`, samples after `t_min` (s), a wind of
+    /// `wind` m/s, the histogram in [`BINS`] bins.
+    pub fn new(runs: u32, key: u32, t_min: f32, wind: f32) -> Self {
+        WindAngleOpts {
+            runs,
+            key,
+            t_min,
+            wind,
+            bins: BINS,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -75,6 +90,55 @@ pub fn wind_angle(setup: &EvalSetup, make: MakeController, o: &WindAngleOpts) ->
         bin_deg: 360.0 / o.bins as f64,
         counts: angle_histogram(&angles, o.bins),
         angles,
+    }
+}
+
+/// The paper's circular mean and standard deviation of preset `kind` (deg).
+pub fn paper(kind: Option<PresetKind>) -> Option<(f64, f64)> {
+    kind.map(|k| {
+        let p = crate::paper::paper(k);
+        (p.wind_angle_deg, p.analyses.wind_angle_sd_deg)
+    })
+}
+
+/// The test of `make`'s controller, written into `dir` ([`write`]; titled
+/// after `label`, the paper's numbers of `kind` marked).
+pub fn run(
+    setup: &EvalSetup,
+    make: MakeController,
+    o: &WindAngleOpts,
+    dir: &Path,
+    label: &str,
+    kind: Option<PresetKind>,
+) -> Result<WindAngle> {
+    let w = wind_angle(setup, make, o);
+    let title = format!("{label}: wind angle during plume search");
+    write(dir, &w, &title, paper(kind))?;
+    Ok(w)
+}
+
+/// The test of every evolution's champion, written into `dir`
+/// ([`write_all`]; `preset` names the preset in the title).
+pub fn run_evolutions(
+    setup: &EvalSetup,
+    genomes: &[(u32, Genome)],
+    o: &WindAngleOpts,
+    dir: &Path,
+    preset: &str,
+    kind: Option<PresetKind>,
+) -> Result<AllEvolutions> {
+    let all = all_evolutions(setup, genomes, o);
+    let title = format!("ctrnn ({preset}): wind angle of every evolution");
+    write_all(dir, &all, &title, paper(kind))?;
+    Ok(all)
+}
+
+impl WindAngle {
+    /// The numbers `gpuevo analyze wind-angle` prints.
+    pub fn summary(&self) -> serde_json::Value {
+        serde_json::json!({
+            "mean_deg": self.mean_deg, "std_deg": self.std_deg, "samples": self.samples, "runs": self.runs,
+        })
     }
 }
 

@@ -6,11 +6,15 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::analysis::replace::{PaperTest, With};
+use crate::analysis::subject::Source;
 use crate::config::{PresetKind, ScenarioSet};
+use crate::error::Error;
 use crate::eval::StartMode;
 use crate::experiments::optimize::OPTIMIZE_DEFAULTS;
 use crate::gpu::BackendChoice;
 use crate::protocol::run_config::Overrides;
+use crate::strategies::StrategyKind;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -663,6 +667,22 @@ pub struct StrategyArgs {
     pub backend: BackendArg,
 }
 
+impl StrategyArgs {
+    /// The controller the flags name.
+    pub fn source(&self) -> crate::error::Result<Source<'_>> {
+        let fsm = self.fsm.map(|f| match f {
+            FsmChoice::Low => StrategyKind::FsmLow,
+            FsmChoice::High => StrategyKind::FsmHigh,
+        });
+        let (run, genome, moth) = (
+            self.run.as_deref(),
+            self.genome.as_deref(),
+            self.moth.as_deref(),
+        );
+        Source::from_flags(run, self.evolution, genome, moth, fsm)
+    }
+}
+
 #[derive(Args, Debug)]
 #[command(
     after_help = "Angles in radians (psi = 0 faces +x, downwind; 3.1416 faces upwind). \
@@ -709,6 +729,31 @@ pub struct TraceArgs {
     /// With --animate: frames per second of the animation.
     #[arg(long, default_value_t = 15.0, value_parser = parse_fps)]
     pub fps: f32,
+}
+
+impl TraceArgs {
+    /// `--start` as (x, y, psi).
+    pub fn start_pose(&self) -> crate::error::Result<Option<[f32; 3]>> {
+        let Some(s) = self.start.as_deref() else {
+            return Ok(None);
+        };
+        let bad = || Error::Input(format!("--start {s}: expected three numbers x,y,psi"));
+        let v: Vec<f32> = s
+            .split(',')
+            .map(|p| p.trim().parse::<f32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad())?;
+        if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+            return Err(bad());
+        }
+        Ok(Some([v[0], v[1], v[2]]))
+    }
+
+    /// Where `--animate` or `--gif` puts the animation.
+    pub fn gif_path(&self) -> Option<PathBuf> {
+        let gif = || self.gif.then(|| self.strategy.out.join("trajectory.gif"));
+        self.animate.clone().or_else(gif)
+    }
 }
 
 fn parse_fps(s: &str) -> Result<f32, String> {
@@ -771,6 +816,16 @@ pub struct IntervalArgs {
     /// Onsets per run (inside 6 m, o4 in the source state, 10 s apart).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     pub onsets: u32,
+}
+
+impl IntervalArgs {
+    /// The tests named (default all three).
+    pub fn tests(&self) -> Vec<PaperTest> {
+        match self.test.is_empty() {
+            true => PaperTest::ALL.to_vec(),
+            false => self.test.clone(),
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -910,6 +965,28 @@ pub struct ReplaceArgs {
     /// Start positions.
     #[arg(long, value_enum, default_value_t = StartMode::Random)]
     pub start: StartMode,
+}
+
+impl ReplaceArgs {
+    /// The inputs replaced in turn (0 = s1).
+    pub fn inputs(&self) -> Vec<usize> {
+        match self.input.is_empty() {
+            true => (0..4).collect(),
+            false => self.input.iter().map(|i| *i as usize).collect(),
+        }
+    }
+
+    /// What replaces them.
+    pub fn with(&self) -> With {
+        match (self.paper, self.constant) {
+            (Some(PaperChoice::S1Baseline), _) => With::Paper(PaperTest::S1Baseline),
+            (Some(PaperChoice::S2Low), _) => With::Paper(PaperTest::S2Low),
+            (Some(PaperChoice::WindDelayed), _) => With::Paper(PaperTest::WindDelayed),
+            (Some(PaperChoice::All), _) => With::Papers,
+            (None, Some(v)) => With::Constant(v),
+            (None, None) => With::Independent,
+        }
+    }
 }
 
 #[derive(Args, Debug)]

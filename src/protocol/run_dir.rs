@@ -175,6 +175,16 @@ pub fn champion(dir: &Path, evolution: Option<u32>) -> Result<(Genome, Option<Pr
     Ok((genome, recorded_preset(&path)))
 }
 
+/// Every evolution's champion of a finished run folder, in the order of
+/// its results.
+pub fn champions(dir: &Path) -> Result<Vec<(u32, Genome)>> {
+    read_results(dir)?
+        .evolutions
+        .iter()
+        .map(|e| Ok((e.evolution, champion(dir, Some(e.evolution))?.0)))
+        .collect()
+}
+
 /// The preset a genome or champion file records (its `"preset"` field).
 pub fn recorded_preset(path: &Path) -> Option<PresetKind> {
     let text = std::fs::read_to_string(path).ok()?;

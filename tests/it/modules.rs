@@ -118,6 +118,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
         &[
             "mod",
             "typical",
+            "animate",
             "trace",
             "wind_angle",
             "gradient",
@@ -128,7 +129,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "puffs",
             "correlations",
             "o4_hist",
-            "animate",
+            "subject",
             "suite",
         ],
     ),
