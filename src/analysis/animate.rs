@@ -190,6 +190,179 @@ fn text_mask(w: u32, items: &[(&str, i32, i32, u32)]) -> Result<Vec<bool>> {
     Ok(buf.chunks_exact(3).map(|p| p[0] < 140).collect())
 }
 
+/// What a frame shows: the square [lo, lo + side] m on both axes (the
+/// plume area, or the world with its border when the path leaves the
+/// area), `mw` pixels wide, under the header.
+struct View {
+    lo: f32,
+    side: f32,
+    outside: bool,
+    mw: u32,
+    w: u32,
+    h: u32,
+}
+
+impl View {
+    fn of(scen: &Scenario, steps: &[Step]) -> View {
+        let (a, b) = (scen.info.area, scen.info.border);
+        let outside = steps
+            .iter()
+            .any(|s| s.x < 0.0 || s.y < 0.0 || s.x > a || s.y > a);
+        let (lo, side) = if outside { (-b, a + 2.0 * b) } else { (0.0, a) };
+        let mw = (side * PPM).round() as u32;
+        View {
+            lo,
+            side,
+            outside,
+            mw,
+            w: mw,
+            h: mw + HEADER,
+        }
+    }
+
+    /// World (m) to pixel.
+    fn to_px(&self, x: f32, y: f32) -> (f64, f64) {
+        (
+            ((x - self.lo) * PPM) as f64,
+            (HEADER as f32 + (self.lo + self.side - y) * PPM) as f64,
+        )
+    }
+}
+
+/// The steps drawn: every `every`-th of the first `last` and the last one.
+fn frame_steps(last: usize, every: usize) -> Vec<usize> {
+    let mut ks: Vec<usize> = (0..last)
+        .step_by(every)
+        .chain(std::iter::once(last - 1))
+        .collect();
+    ks.dedup();
+    ks
+}
+
+/// The palette level of concentration `c` (0: none, else a square-root
+/// response up to `vmax`).
+fn level(c: u8, vmax: f32) -> u8 {
+    if c == 0 {
+        0
+    } else {
+        (1.0 + ((c as f32 / vmax).sqrt() * (LEVELS - 2) as f32).round()).min((LEVELS - 1) as f32)
+            as u8
+    }
+}
+
+/// The concentration of frame `k` (the border reads 0).
+fn draw_plume(cv: &mut Canvas, scen: &Scenario, v: &View, k: usize, vmax: f32) {
+    let info = &scen.info;
+    let a = info.area;
+    let f = scen.frame(k as u32);
+    for py in 0..v.mw {
+        let y = v.lo + v.side - (py as f32 + 0.5) / PPM;
+        for pxx in 0..v.mw {
+            let x = v.lo + (pxx as f32 + 0.5) / PPM;
+            let c = if x >= 0.0 && y >= 0.0 && x < a && y < a {
+                let cx = ((x / info.cell) as u32).min(info.nx - 1);
+                let cy = ((y / info.cell) as u32).min(info.ny - 1);
+                f[(cy * info.nx + cx) as usize]
+            } else {
+                0
+            };
+            cv.px[((py + HEADER) * v.w + pxx) as usize] = level(c, vmax);
+        }
+    }
+}
+
+/// The area's outline (when the border shows), the `radius` circle
+/// (dashed) and the source.
+fn draw_source(cv: &mut Canvas, v: &View, scen: &Scenario, radius: f32) {
+    let info = &scen.info;
+    let a = info.area;
+    if v.outside {
+        let c = [
+            v.to_px(0.0, 0.0),
+            v.to_px(a, 0.0),
+            v.to_px(a, a),
+            v.to_px(0.0, a),
+        ];
+        for i in 0..4 {
+            cv.line(c[i], c[(i + 1) % 4], 0, IO);
+        }
+    }
+    let (sx, sy) = v.to_px(info.source[0], info.source[1]);
+    let rp = (radius * PPM) as f64;
+    for i in 0..360 {
+        if i % 20 < 12 {
+            let t = std::f64::consts::TAU * i as f64 / 360.0;
+            for r in [rp, rp + 1.0] {
+                let p = (sx + r * t.cos(), sy - r * t.sin());
+                cv.put(p.0.round() as i64, p.1.round() as i64, IR);
+            }
+        }
+    }
+    for (r, c) in [(1, IB), (0, IR)] {
+        cv.line((sx - 5.0, sy - 5.0), (sx + 5.0, sy + 5.0), r, c);
+        cv.line((sx - 5.0, sy + 5.0), (sx + 5.0, sy - 5.0), r, c);
+    }
+}
+
+/// The path up to step `k` (white where o4 >= 0, black else) and the robot.
+fn draw_path(cv: &mut Canvas, v: &View, steps: &[Step], k: usize) {
+    for s in &steps[..=k] {
+        let (x, y) = v.to_px(s.x, s.y);
+        cv.square(x as i64, y as i64, 1, if s.o4 { IW } else { IB });
+    }
+    let (x, y) = v.to_px(steps[k].x, steps[k].y);
+    cv.disc(x as i64, y as i64, 4, IB);
+    cv.disc(x as i64, y as i64, 3, IR);
+}
+
+/// The wind the robot reads (downwind = -up), in the header's right
+/// corner, its length the speed relative to the run's largest `ws`.
+fn draw_wind(cv: &mut Canvas, w: u32, s: &Step, ws: f32) {
+    let c = (w as f64 - 24.0, 12.0);
+    let l = 20.0 * (s.up[0].hypot(s.up[1]) / ws) as f64;
+    let (ux, uy) = (-s.up[0] as f64, -s.up[1] as f64);
+    let n = ux.hypot(uy).max(1e-12);
+    let (hx, hy) = (0.5 * l * ux / n, -0.5 * l * uy / n);
+    cv.arrow((c.0 - hx, c.1 - hy), (c.0 + hx, c.1 + hy));
+}
+
+/// The header: the fixed text (`legend`), the time, distance and o4 of
+/// step `s`, the legend's markers and the rule below.
+fn draw_header(cv: &mut Canvas, w: u32, legend: &[bool], s: &Step) -> Result<()> {
+    let o4 = s
+        .o4_scored
+        .map_or(if s.o4 { "o4 >= 0" } else { "o4 < 0" }.to_string(), |v| {
+            format!("o4 = {v:+.2}")
+        });
+    let now = text_mask(
+        w,
+        &[(
+            &format!("t = {:.0} s   d = {:.1} m   {o4}", s.t, s.d),
+            6,
+            22,
+            15,
+        )],
+    )?;
+    for (i, (&l1, &l2)) in legend.iter().zip(&now).enumerate() {
+        if l1 || l2 {
+            cv.px[i] = IB;
+        }
+    }
+    cv.square(12, 50, 3, IB);
+    cv.square(12, 50, 2, IW);
+    cv.square(78, 50, 3, IB);
+    cv.disc(138, 50, 4, IB);
+    cv.disc(138, 50, 3, IR);
+    cv.line((196.0, 50.0), (206.0, 50.0), 0, IR);
+    cv.line(
+        (0.0, (HEADER - 1) as f64),
+        (w as f64, (HEADER - 1) as f64),
+        0,
+        IO,
+    );
+    Ok(())
+}
+
 /// Writes the animation of `steps` (a recorded run on `scen`) to `path`;
 /// `radius` is the near-source circle, `title` the header's first words.
 pub fn animate(
@@ -203,44 +376,16 @@ pub fn animate(
     if steps.is_empty() {
         return Err(Error::Input("the run has no steps to animate".into()));
     }
-    let info = &scen.info;
-    let (a, b) = (info.area, info.border);
-    let outside = steps
-        .iter()
-        .any(|s| s.x < 0.0 || s.y < 0.0 || s.x > a || s.y > a);
-    let (lo, side) = if outside { (-b, a + 2.0 * b) } else { (0.0, a) };
-    let mw = (side * PPM).round() as u32;
-    let (w, h) = (mw, mw + HEADER);
-    // world (m) to pixel
-    let to_px = |x: f32, y: f32| -> (f64, f64) {
-        (
-            ((x - lo) * PPM) as f64,
-            (HEADER as f32 + (lo + side - y) * PPM) as f64,
-        )
-    };
-    let every = o.every.max(1) as usize;
-    let last = steps.len().min(info.frames as usize);
-    let ks: Vec<usize> = (0..last)
-        .step_by(every)
-        .chain(std::iter::once(last - 1))
-        .collect();
-    let mut ks = ks;
-    ks.dedup();
+    let v = View::of(scen, steps);
+    let w = v.w;
+    let last = steps.len().min(scen.info.frames as usize);
+    let ks = frame_steps(last, o.every.max(1) as usize);
     let vmax = ks
         .iter()
         .flat_map(|&k| scen.frame(k as u32).iter().copied())
         .max()
         .unwrap_or(1)
         .max(1) as f32;
-    let level = |c: u8| -> u8 {
-        if c == 0 {
-            0
-        } else {
-            (1.0 + ((c as f32 / vmax).sqrt() * (LEVELS - 2) as f32).round())
-                .min((LEVELS - 1) as f32) as u8
-        }
-    };
-    // the header's fixed text and legend
     let legend = text_mask(
         w,
         &[
@@ -252,8 +397,7 @@ pub fn animate(
             ("wind", w as i32 - 76, 4, 13),
         ],
     )?;
-    let mut anim = GifAnim::new(w, h, &anim_palette(), o.fps)?;
-    let mut frames = 0;
+    let mut anim = GifAnim::new(w, v.h, &anim_palette(), o.fps)?;
     let ws = steps
         .iter()
         .map(|s| s.up[0].hypot(s.up[1]))
@@ -262,105 +406,22 @@ pub fn animate(
     for (fi, &k) in ks.iter().enumerate() {
         let mut cv = Canvas {
             w: w as i64,
-            h: h as i64,
-            px: vec![IW; (w * h) as usize],
+            h: v.h as i64,
+            px: vec![IW; (w * v.h) as usize],
         };
-        // the concentration of frame k (the border reads 0)
-        let f = scen.frame(k as u32);
-        for py in 0..mw {
-            let y = lo + side - (py as f32 + 0.5) / PPM;
-            for pxx in 0..mw {
-                let x = lo + (pxx as f32 + 0.5) / PPM;
-                let c = if x >= 0.0 && y >= 0.0 && x < a && y < a {
-                    let cx = ((x / info.cell) as u32).min(info.nx - 1);
-                    let cy = ((y / info.cell) as u32).min(info.ny - 1);
-                    f[(cy * info.nx + cx) as usize]
-                } else {
-                    0
-                };
-                cv.px[((py + HEADER) * w + pxx) as usize] = level(c);
-            }
-        }
-        if outside {
-            let c = [to_px(0.0, 0.0), to_px(a, 0.0), to_px(a, a), to_px(0.0, a)];
-            for i in 0..4 {
-                cv.line(c[i], c[(i + 1) % 4], 0, IO);
-            }
-        }
-        // the 6 m circle, dashed, and the source
-        let (sx, sy) = to_px(info.source[0], info.source[1]);
-        let rp = (radius * PPM) as f64;
-        for i in 0..360 {
-            if i % 20 < 12 {
-                let t = std::f64::consts::TAU * i as f64 / 360.0;
-                for r in [rp, rp + 1.0] {
-                    let p = (sx + r * t.cos(), sy - r * t.sin());
-                    cv.put(p.0.round() as i64, p.1.round() as i64, IR);
-                }
-            }
-        }
-        for (r, c) in [(1, IB), (0, IR)] {
-            cv.line((sx - 5.0, sy - 5.0), (sx + 5.0, sy + 5.0), r, c);
-            cv.line((sx - 5.0, sy + 5.0), (sx + 5.0, sy - 5.0), r, c);
-        }
-        // the path so far
-        for s in &steps[..=k] {
-            let (x, y) = to_px(s.x, s.y);
-            cv.square(x as i64, y as i64, 1, if s.o4 { IW } else { IB });
-        }
-        let s = &steps[k];
-        let (x, y) = to_px(s.x, s.y);
-        cv.disc(x as i64, y as i64, 4, IB);
-        cv.disc(x as i64, y as i64, 3, IR);
-        // the wind the robot reads (downwind = -up), in the header's
-        // right corner, its length the speed relative to the run's largest
-        let c = (w as f64 - 24.0, 12.0);
-        let l = 20.0 * (s.up[0].hypot(s.up[1]) / ws) as f64;
-        let (ux, uy) = (-s.up[0] as f64, -s.up[1] as f64);
-        let n = ux.hypot(uy).max(1e-12);
-        let (hx, hy) = (0.5 * l * ux / n, -0.5 * l * uy / n);
-        cv.arrow((c.0 - hx, c.1 - hy), (c.0 + hx, c.1 + hy));
-        // the header: fixed text, legend markers, the time
-        let o4 = s
-            .o4_scored
-            .map_or(if s.o4 { "o4 >= 0" } else { "o4 < 0" }.to_string(), |v| {
-                format!("o4 = {v:+.2}")
-            });
-        let now = text_mask(
-            w,
-            &[(
-                &format!("t = {:.0} s   d = {:.1} m   {o4}", s.t, s.d),
-                6,
-                22,
-                15,
-            )],
-        )?;
-        for (i, (&l1, &l2)) in legend.iter().zip(&now).enumerate() {
-            if l1 || l2 {
-                cv.px[i] = IB;
-            }
-        }
-        cv.square(12, 50, 3, IB);
-        cv.square(12, 50, 2, IW);
-        cv.square(78, 50, 3, IB);
-        cv.disc(138, 50, 4, IB);
-        cv.disc(138, 50, 3, IR);
-        cv.line((196.0, 50.0), (206.0, 50.0), 0, IR);
-        cv.line(
-            (0.0, (HEADER - 1) as f64),
-            (w as f64, (HEADER - 1) as f64),
-            0,
-            IO,
-        );
+        draw_plume(&mut cv, scen, &v, k, vmax);
+        draw_source(&mut cv, &v, scen, radius);
+        draw_path(&mut cv, &v, steps, k);
+        draw_wind(&mut cv, w, &steps[k], ws);
+        draw_header(&mut cv, w, &legend, &steps[k])?;
         let hold = (fi + 1 == ks.len()).then_some(200);
         anim.frame(cv.px, hold)?;
-        frames += 1;
     }
     anim.finish(path)?;
     Ok(AnimInfo {
-        frames,
+        frames: ks.len(),
         width: w,
-        height: h,
+        height: v.h,
         bytes: std::fs::metadata(path).map_or(0, |m| m.len() as usize),
     })
 }

@@ -490,6 +490,22 @@ fn around(pts: &[(f64, f64)], extra: (f64, f64)) -> [f64; 4] {
 /// the first timed puff to 100 s after the last, onsets marked) in `dir`.
 pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
     write_json(&dir.join("puffs.json"), r)?;
+    crate::io::write_atomic(&dir.join("puffs.csv"), csv(r).as_bytes())?;
+    for run in &r.runs {
+        if let Some(src) = run.source {
+            source_png(dir, r, run, src, title)?;
+        }
+    }
+    if let (Some(first), Some(last)) = (r.onsets_s.first(), r.onsets_s.last()) {
+        let (t0, t1) = (first - 20.0, last + 100.0);
+        timed_png(dir, r, t0, t1, title)?;
+        timed_turn_png(dir, r, t0, t1, title)?;
+    }
+    Ok(())
+}
+
+/// `puffs.csv`: each variant's run and pool medians, each level's.
+fn csv(r: &PuffReport) -> String {
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
     let mut csv = String::from(
         "test,variant_or_level,sample,turn_max,turn_min,loops,moving,effect_s,final_distance,puffs,p_within_6m,p_circling\n",
@@ -532,143 +548,149 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
             pool.p_circling
         ));
     }
-    crate::io::write_atomic(&dir.join("puffs.csv"), csv.as_bytes())?;
-    for run in &r.runs {
-        let Some(src) = run.source else { continue };
-        let after: Vec<&Step> = run.steps.iter().filter(|s| s.t >= r.t_first_s).collect();
-        let pts: Vec<(f64, f64)> = after.iter().map(|s| (s.x as f64, s.y as f64)).collect();
-        let onsets: Vec<(f64, f64)> = after
-            .windows(2)
-            .filter(|w| w[1].c > 0.0 && w[0].c == 0.0)
-            .map(|w| (w[1].x as f64, w[1].y as f64))
-            .chain(after.first().map(|s| (s.x as f64, s.y as f64)))
-            .collect();
-        figures::map(
-            &Map {
-                title: format!(
-                    "{title}: artificial source, puffs c = {}, {} puffs, {:.1} loops",
-                    run.level, run.puffs, run.loops
-                ),
-                extent: around(&pts, (src[0] as f64, src[1] as f64)),
-                raster: None,
-                paths: vec![Series {
-                    label: format!("robot from t = {} s", r.t_first_s),
-                    color: PALETTE[0],
-                    points: pts,
-                }],
-                dots: vec![Dots {
-                    points: onsets,
-                    fill: [255, 200, 0],
-                    stroke: [0, 0, 0],
-                    size: 5,
-                    label: "puff onset".into(),
-                }],
-                source: [src[0] as f64, src[1] as f64],
-                radius: 0.3,
-                wind: [1.0, 0.0],
-                area: 0.0,
-            },
-            &dir.join(format!("puffs_c{}.png", run.level)),
-        )?;
+    csv
+}
+
+/// Puff onsets as yellow dots.
+fn onset_dots(points: Vec<(f64, f64)>) -> Dots {
+    Dots {
+        points,
+        fill: [255, 200, 0],
+        stroke: [0, 0, 0],
+        size: 5,
+        label: "puff onset".into(),
     }
-    if let (Some(first), Some(last)) = (r.onsets_s.first(), r.onsets_s.last()) {
-        let (t0, t1) = (first - 20.0, last + 100.0);
-        let mut all = Vec::new();
-        let mut paths = Vec::new();
-        for (i, v) in r.timed.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = v
-                .steps
-                .iter()
-                .filter(|s| s.t >= t0 && s.t <= t1)
-                .map(|s| (s.x as f64, s.y as f64))
-                .collect();
-            all.extend(pts.iter().copied());
-            let n = &v.run;
-            paths.push(Series {
-                label: format!(
-                    "{}: {:.1} loops, moving {:.0}%, turn {} to {} rad/s",
-                    v.variant,
-                    n.loops.unwrap_or(f64::NAN),
-                    100.0 * n.moving.unwrap_or(f64::NAN),
-                    n.turn_max.map_or("-".into(), |x| format!("{x:.2}")),
-                    n.turn_min.map_or("-".into(), |x| format!("{x:.2}"))
-                ),
-                color: PALETTE[i % PALETTE.len()],
+}
+
+/// `puffs_c<level>.png`: the artificial-source run after the first puff.
+fn source_png(dir: &Path, r: &PuffReport, run: &PuffRun, src: [f32; 2], title: &str) -> Result<()> {
+    let after: Vec<&Step> = run.steps.iter().filter(|s| s.t >= r.t_first_s).collect();
+    let pts: Vec<(f64, f64)> = after.iter().map(|s| (s.x as f64, s.y as f64)).collect();
+    let onsets: Vec<(f64, f64)> = after
+        .windows(2)
+        .filter(|w| w[1].c > 0.0 && w[0].c == 0.0)
+        .map(|w| (w[1].x as f64, w[1].y as f64))
+        .chain(after.first().map(|s| (s.x as f64, s.y as f64)))
+        .collect();
+    figures::map(
+        &Map {
+            title: format!(
+                "{title}: artificial source, puffs c = {}, {} puffs, {:.1} loops",
+                run.level, run.puffs, run.loops
+            ),
+            extent: around(&pts, (src[0] as f64, src[1] as f64)),
+            raster: None,
+            paths: vec![Series {
+                label: format!("robot from t = {} s", r.t_first_s),
+                color: PALETTE[0],
                 points: pts,
-            });
-        }
-        let onsets: Vec<(f64, f64)> = r
+            }],
+            dots: vec![onset_dots(onsets)],
+            source: [src[0] as f64, src[1] as f64],
+            radius: 0.3,
+            wind: [1.0, 0.0],
+            area: 0.0,
+        },
+        &dir.join(format!("puffs_c{}.png", run.level)),
+    )
+}
+
+/// The timed test's title: "TITLE: puffs c = 30, 5 s, at 200, 350 s".
+fn timed_title(r: &PuffReport, title: &str) -> String {
+    format!(
+        "{title}: puffs c = {}, {PUFF_S} s, at {} s",
+        r.onset_level,
+        onsets_text(&r.onsets_s)
+    )
+}
+
+/// `puffs_timed.png`: every variant's path from `t0` to `t1` (s).
+fn timed_png(dir: &Path, r: &PuffReport, t0: f32, t1: f32, title: &str) -> Result<()> {
+    let mut all = Vec::new();
+    let mut paths = Vec::new();
+    for (i, v) in r.timed.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = v
+            .steps
+            .iter()
+            .filter(|s| s.t >= t0 && s.t <= t1)
+            .map(|s| (s.x as f64, s.y as f64))
+            .collect();
+        all.extend(pts.iter().copied());
+        let n = &v.run;
+        paths.push(Series {
+            label: format!(
+                "{}: {:.1} loops, moving {:.0}%, turn {} to {} rad/s",
+                v.variant,
+                n.loops.unwrap_or(f64::NAN),
+                100.0 * n.moving.unwrap_or(f64::NAN),
+                n.turn_max.map_or("-".into(), |x| format!("{x:.2}")),
+                n.turn_min.map_or("-".into(), |x| format!("{x:.2}"))
+            ),
+            color: PALETTE[i % PALETTE.len()],
+            points: pts,
+        });
+    }
+    let onsets: Vec<(f64, f64)> = r
+        .timed
+        .iter()
+        .flat_map(|v| {
+            r.onsets_s.iter().filter_map(|&a| {
+                v.steps
+                    .iter()
+                    .find(|s| s.t >= a)
+                    .map(|s| (s.x as f64, s.y as f64))
+            })
+        })
+        .collect();
+    let c = all.first().copied().unwrap_or((0.0, 0.0));
+    figures::map(
+        &Map {
+            title: timed_title(r, title),
+            extent: around(&all, c),
+            raster: None,
+            paths,
+            dots: vec![onset_dots(onsets)],
+            source: [f64::NAN, f64::NAN],
+            radius: 0.0,
+            wind: [1.0, 0.0],
+            area: 0.0,
+        },
+        &dir.join("puffs_timed.png"),
+    )
+}
+
+/// `puffs_timed_turn.png`: every variant's turn rate, wind angle and speed
+/// from `t0` to `t1` (s).
+fn timed_turn_png(dir: &Path, r: &PuffReport, t0: f32, t1: f32, title: &str) -> Result<()> {
+    let panel = |ylabel: &str, f: &dyn Fn(&Step) -> f64| figures::Panel {
+        ylabel: ylabel.into(),
+        series: r
             .timed
             .iter()
-            .flat_map(|v| {
-                r.onsets_s.iter().filter_map(|&a| {
-                    v.steps
-                        .iter()
-                        .find(|s| s.t >= a)
-                        .map(|s| (s.x as f64, s.y as f64))
-                })
+            .enumerate()
+            .map(|(i, v)| Series {
+                label: v.variant.clone(),
+                color: PALETTE[i % PALETTE.len()],
+                points: v
+                    .steps
+                    .iter()
+                    .filter(|s| s.t >= t0 && s.t <= t1)
+                    .map(|s| (s.t as f64, f(s)))
+                    .collect(),
             })
-            .collect();
-        let c = all.first().copied().unwrap_or((0.0, 0.0));
-        figures::map(
-            &Map {
-                title: format!(
-                    "{title}: puffs c = {}, {PUFF_S} s, at {} s",
-                    r.onset_level,
-                    onsets_text(&r.onsets_s)
-                ),
-                extent: around(&all, c),
-                raster: None,
-                paths,
-                dots: vec![Dots {
-                    points: onsets,
-                    fill: [255, 200, 0],
-                    stroke: [0, 0, 0],
-                    size: 5,
-                    label: "puff onset".into(),
-                }],
-                source: [f64::NAN, f64::NAN],
-                radius: 0.0,
-                wind: [1.0, 0.0],
-                area: 0.0,
-            },
-            &dir.join("puffs_timed.png"),
-        )?;
-        let panel = |ylabel: &str, f: &dyn Fn(&Step) -> f64| figures::Panel {
-            ylabel: ylabel.into(),
-            series: r
-                .timed
-                .iter()
-                .enumerate()
-                .map(|(i, v)| Series {
-                    label: v.variant.clone(),
-                    color: PALETTE[i % PALETTE.len()],
-                    points: v
-                        .steps
-                        .iter()
-                        .filter(|s| s.t >= t0 && s.t <= t1)
-                        .map(|s| (s.t as f64, f(s)))
-                        .collect(),
-                })
-                .collect(),
-            y: None,
-        };
-        figures::stacked(
-            &format!(
-                "{title}: puffs c = {}, {PUFF_S} s, at {} s",
-                r.onset_level,
-                onsets_text(&r.onsets_s)
-            ),
-            "time t (s)",
-            &[
-                panel("turn rate psi_dot (rad/s, + = left)", &|s| s.psi_dot as f64),
-                panel("wind angle (deg, + = upwind on the left)", &|s| {
-                    (s.wind_angle() as f64).to_degrees()
-                }),
-                panel("speed v (m/s)", &|s| s.v as f64),
-            ],
-            &dir.join("puffs_timed_turn.png"),
-        )?;
-    }
-    Ok(())
+            .collect(),
+        y: None,
+    };
+    figures::stacked(
+        &timed_title(r, title),
+        "time t (s)",
+        &[
+            panel("turn rate psi_dot (rad/s, + = left)", &|s| s.psi_dot as f64),
+            panel("wind angle (deg, + = upwind on the left)", &|s| {
+                (s.wind_angle() as f64).to_degrees()
+            }),
+            panel("speed v (m/s)", &|s| s.v as f64),
+        ],
+        &dir.join("puffs_timed_turn.png"),
+    )
 }
