@@ -3,7 +3,8 @@
 //! JSON of the analysis command), and the numbers the paper check reads
 //! ([`Numbers`]). The single-run tests run on the typical successful run and
 //! on the pool of successes of [`super::typical`], with the analysis seed's
-//! starts on the test scenario.
+//! starts on the test scenario. Each stage calls the analysis's `run`, the
+//! function `gpuevo analyze` calls too.
 //!
 //! | folder | what |
 //! |---|---|

@@ -4,7 +4,8 @@
 //! source and the wind), `activations.png` (outputs with psi_dot, hidden
 //! neurons, inputs, concentration over time, stacked as Fig. 26) and
 //! `trace.json` (the run's start, cost components, the times it first
-//! smelled odor and first came within 6 m, and how it was chosen).
+//! smelled odor and first came within 6 m, and how it was chosen);
+//! [`run`] adds the run's animation (`animate`).
 
 use std::fmt::Write as _;
 use std::path::Path;

@@ -12,7 +12,8 @@
 //! all successes (ties: the earliest start). The **pool** is the first
 //! `max_pool` successes in start order. Where no candidate succeeds (a
 //! poor controller), [`Successes::nearest`] is the run that ends nearest
-//! the source, flagged as such, and the pool is empty.
+//! the source, flagged as such, and the pool is empty. [`Runs`]: those
+//! runs recorded step by step.
 
 use serde::Serialize;
 
