@@ -120,6 +120,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
         &[
             "mod",
             "typical",
+            "animate",
             "trace",
             "wind_angle",
             "gradient",
@@ -130,7 +131,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "puffs",
             "correlations",
             "o4_hist",
-            "animate",
+            "subject",
             "suite",
         ],
     ),
