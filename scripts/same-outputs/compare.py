@@ -5,7 +5,10 @@ Byte for byte, except: JSON files (and JSON printed on stdout) are compared
 without the keys that carry time or build identity (date, commit, timing_s,
 wall_s, seconds); manifest.json without the entry of results.json (its
 timings change its CRC); merged.json without manifest_crc32; report.md and
-stdout without the wall-time lines.  Prints every difference; exit 1 if any.
+stdout without the wall-time lines; reproduce's framed stages.json by its
+body: the numbers and the fingerprint without the build and the evolve
+manifest's CRC, and the names of the files it sums (their CRCs follow the
+dates inside them).  Prints every difference; exit 1 if any.
 """
 import json
 import os
@@ -24,6 +27,17 @@ def scrub(v):
 
 def norm(path, data):
     name = os.path.basename(path)
+    if name == "stages.json":
+        head, _, body = data.partition(b"\n")
+        try:
+            d = json.loads(body)
+        except ValueError:
+            return data
+        fp = d.get("fingerprint", {})
+        for k in ("gpuevo", "evolve_manifest_crc32", "moth_crc32"):
+            fp.pop(k, None)
+        d["files"] = sorted(d.get("files", {}))
+        return json.dumps(scrub(d), sort_keys=True).encode()
     if name == "manifest.json":
         d = json.loads(data)
         d["files"].pop("results.json", None)

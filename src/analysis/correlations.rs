@@ -19,6 +19,7 @@ use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures;
 use crate::strategies::{MakeController, Step};
+use crate::table::{Num, Table};
 
 /// The output columns.
 pub const OUTPUTS: [&str; 5] = ["o1", "o2", "o3", "o4", "psi_dot"];
@@ -177,25 +178,36 @@ impl Correlations {
 /// `correlations.csv`, `.json` and `.png` (the pairs of o1 and o2: the
 /// typical run, the pool's median with its quartiles, the paper) in `dir`.
 pub fn write(dir: &Path, c: &Correlations, title: &str) -> Result<()> {
-    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-    let mut csv =
-        String::from("input,output,r_typical,r_pooled,r_median,r_q25,r_q75,r_q10,r_q90,paper\n");
+    let mut t = Table::uniform(
+        [
+            "input",
+            "output",
+            "r_typical",
+            "r_pooled",
+            "r_median",
+            "r_q25",
+            "r_q75",
+            "r_q10",
+            "r_q90",
+            "paper",
+        ],
+        Num::Plain,
+    );
     for p in &c.pairs {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
-            p.input,
-            p.output,
-            opt(p.r_typical),
-            opt(p.r_pooled),
-            opt(p.r_median),
-            opt(p.r_q25),
-            opt(p.r_q75),
-            opt(p.r_q10),
-            opt(p.r_q90),
-            opt(p.paper)
-        ));
+        t.push(vec![
+            p.input.as_str().into(),
+            p.output.as_str().into(),
+            p.r_typical.into(),
+            p.r_pooled.into(),
+            p.r_median.into(),
+            p.r_q25.into(),
+            p.r_q75.into(),
+            p.r_q10.into(),
+            p.r_q90.into(),
+            p.paper.into(),
+        ]);
     }
-    crate::io::write_atomic(&dir.join("correlations.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("correlations.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("correlations.json"), c)?;
     let shown: Vec<&Pair> = c
         .pairs

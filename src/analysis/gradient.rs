@@ -16,6 +16,7 @@ use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
 use crate::figures::{HistSample, PALETTE};
 use crate::strategies::{run_all, Env, MakeController};
+use crate::table::{Num, Table};
 
 #[derive(Clone, Debug)]
 pub struct GradientOpts {
@@ -206,8 +207,11 @@ pub fn write(dir: &Path, r: &Gradient, title: &str) -> Result<()> {
         &marks,
         &dir.join("gradient.png"),
     )?;
-    let mut csv = String::from("bin_lo_deg,bin_hi_deg,count,count_entire_run\n");
-    for (i, (a, b)) in r
+    let mut t = Table::uniform(
+        ["bin_lo_deg", "bin_hi_deg", "count", "count_entire_run"],
+        Num::Plain,
+    );
+    for (i, (&a, &b)) in r
         .in_odor
         .counts
         .iter()
@@ -215,8 +219,8 @@ pub fn write(dir: &Path, r: &Gradient, title: &str) -> Result<()> {
         .enumerate()
     {
         let lo = -180.0 + r.bin_deg * i as f64;
-        csv.push_str(&format!("{lo},{},{a},{b}\n", lo + r.bin_deg));
+        t.push(vec![lo.into(), (lo + r.bin_deg).into(), a.into(), b.into()]);
     }
-    crate::io::write_atomic(&dir.join("gradient.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("gradient.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("gradient.json"), r)
 }

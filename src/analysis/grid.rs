@@ -19,6 +19,7 @@ use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Colormap, Map, Raster};
 use crate::rng::{self, purpose};
 use crate::strategies::{run_all, Env, MakeController, World};
+use crate::table::{Num, Table};
 
 /// The paper's map: a start in every 1 m x 1 m cell of the area.
 pub const PAPER_CELL_M: f32 = 1.0;
@@ -189,20 +190,30 @@ impl Grid {
 /// 0 to black at the largest), `grid_class.png` (ends / passes / never),
 /// `grid.csv`, `grid.json` in `dir`; `title` names the controller and world.
 pub fn write(dir: &Path, g: &Grid, setup: &EvalSetup, title: &str) -> Result<()> {
-    let mut csv = String::from("x,y,p_within_6m,p_passed,class,d_T_mean,d_T_max\n");
+    let mut t = Table::uniform(
+        [
+            "x",
+            "y",
+            "p_within_6m",
+            "p_passed",
+            "class",
+            "d_T_mean",
+            "d_T_max",
+        ],
+        Num::Plain,
+    );
     for c in &g.cells {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
-            c.x,
-            c.y,
-            c.p_within_6m,
-            c.p_passed,
-            c.class(),
-            c.d_t_mean,
-            c.d_t_max
-        ));
+        t.push(vec![
+            c.x.into(),
+            c.y.into(),
+            c.p_within_6m.into(),
+            c.p_passed.into(),
+            c.class().into(),
+            c.d_t_mean.into(),
+            c.d_t_max.into(),
+        ]);
     }
-    crate::io::write_atomic(&dir.join("grid.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("grid.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("grid.json"), g)?;
     let info = &setup.scenarios[0].info;
     let runs = g.ends + g.passes_only + g.never;

@@ -35,6 +35,7 @@ use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Series, PALETTE};
 use crate::strategies::ctrnn::{replay_shadows, Recorded};
 use crate::strategies::{run_one, CtrnnController, Env, Replace, Step};
+use crate::table::{Num, Table};
 
 /// The durations tried by default (s).
 pub const DURATIONS_S: [f32; 10] = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 10.0, 20.0];
@@ -348,21 +349,30 @@ impl IntervalReport {
 /// `interval_replace.csv`, `.json` and `.png` (fraction of onsets whose o4
 /// flips against the duration of the replacement) in `dir`.
 pub fn write(dir: &Path, r: &IntervalReport, title: &str) -> Result<()> {
-    let mut csv = String::from("sample,test,duration_s,onsets,flipped_fraction,mean_peak_change\n");
-    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let mut t = Table::uniform(
+        [
+            "sample",
+            "test",
+            "duration_s",
+            "onsets",
+            "flipped_fraction",
+            "mean_peak_change",
+        ],
+        Num::Plain,
+    );
     for (name, s) in [("typical", &r.typical), ("pool", &r.pool)] {
         for c in &s.cells {
-            csv.push_str(&format!(
-                "{name},{},{},{},{},{}\n",
-                c.test,
-                c.duration_s,
-                c.onsets,
-                opt(c.flipped_fraction),
-                opt(c.mean_peak_change)
-            ));
+            t.push(vec![
+                name.into(),
+                c.test.to_string().into(),
+                c.duration_s.into(),
+                c.onsets.into(),
+                c.flipped_fraction.into(),
+                c.mean_peak_change.into(),
+            ]);
         }
     }
-    crate::io::write_atomic(&dir.join("interval_replace.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("interval_replace.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("interval_replace.json"), r)?;
     let mut series = Vec::new();
     for (si, (name, s)) in [("typical run", &r.typical), ("pool", &r.pool)]

@@ -48,7 +48,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::io::write_atomic;
+use crate::table::{Num, Table};
 
 /// Wraps an angle to (-pi, pi].
 pub fn wrap_pi(a: f64) -> f64 {
@@ -92,27 +92,22 @@ pub fn angle_histogram(angles: &[f64], bins: usize) -> Vec<f64> {
 /// `bin_lo_deg,bin_hi_deg,count` rows.
 pub fn histogram_csv(counts: &[f64]) -> String {
     let w = 360.0 / counts.len() as f64;
-    let mut s = String::from("bin_lo_deg,bin_hi_deg,count\n");
-    for (i, c) in counts.iter().enumerate() {
+    let mut t = Table::uniform(["bin_lo_deg", "bin_hi_deg", "count"], Num::Plain);
+    for (i, &c) in counts.iter().enumerate() {
         let lo = -180.0 + w * i as f64;
-        s.push_str(&format!("{lo},{},{c}\n", lo + w));
+        t.push(vec![lo.into(), (lo + w).into(), c.into()]);
     }
-    s
+    t.csv()
 }
 
-/// Writes an analysis result as JSON, with the provenance of the run (the
-/// analyses run on the CPU runner) beside its own keys.
+/// What runs every analysis: the scalar runner on the CPU (whatever
+/// backend evolved the controller).
+pub const RUNNER: &str = "cpu runner (strategies::run_one)";
+
+/// Writes an analysis result as JSON, with the provenance of its runs
+/// (the scalar CPU runner) under `provenance` (`table::write_json`).
 pub fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
-    let mut doc = serde_json::to_value(v).expect("serialises");
-    if let Some(o) = doc.as_object_mut() {
-        let prov = crate::provenance::Provenance::now("cpu", "cpu runner (strategies::run_one)");
-        o.insert(
-            "provenance".into(),
-            serde_json::to_value(prov).expect("serialises"),
-        );
-    }
-    let text = serde_json::to_string_pretty(&doc).expect("serialises");
-    write_atomic(path, format!("{text}\n").as_bytes())
+    crate::table::write_json(path, v, &crate::provenance::Provenance::now("cpu", RUNNER))
 }
 
 /// NaN as JSON null.

@@ -15,6 +15,7 @@ use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, HistSample};
 use crate::strategies::{MakeController, Step};
+use crate::table::{Num, Table};
 
 /// Bins over [-1, 1].
 pub const BINS: usize = 40;
@@ -138,16 +139,22 @@ pub fn from_runs(runs: &Runs, radius: f32) -> O4Hist {
 /// `o4_histogram.csv`, `.json` and `o4_histogram.png` (typical run) and
 /// `o4_histogram_pool.png` in `dir`.
 pub fn write(dir: &Path, h: &O4Hist, title: &str) -> Result<()> {
-    let mut csv = String::from("sample,side,bin_lo,bin_hi,count\n");
+    let mut t = Table::uniform(["sample", "side", "bin_lo", "bin_hi", "count"], Num::Plain);
     for (name, s) in [("typical", &h.typical), ("pool", &h.pool)] {
         for (sname, sd) in [("inside", &s.inside), ("outside", &s.outside)] {
-            for (i, c) in sd.counts.iter().enumerate() {
+            for (i, &c) in sd.counts.iter().enumerate() {
                 let lo = -1.0 + h.bin_width * i as f64;
-                csv.push_str(&format!("{name},{sname},{lo},{},{c}\n", lo + h.bin_width));
+                t.push(vec![
+                    name.into(),
+                    sname.into(),
+                    lo.into(),
+                    (lo + h.bin_width).into(),
+                    c.into(),
+                ]);
             }
         }
     }
-    crate::io::write_atomic(&dir.join("o4_histogram.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("o4_histogram.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("o4_histogram.json"), h)?;
     for (s, file, what) in [
         (&h.typical, "o4_histogram.png", "typical run".to_string()),

@@ -46,6 +46,7 @@ use crate::strategies::{
     run_one, Controller, CtrnnController, Env, MakeController, Odor, PuffSchedule, Puffs, Replace,
     ReplaceOn, Step, World,
 };
+use crate::table::{Cell, Num, Table};
 
 /// The paper's puff onsets of Fig. 20 (s), level and duration.
 pub const PAPER_ONSETS_S: [f32; 4] = [200.0, 350.0, 380.0, 456.0];
@@ -506,49 +507,81 @@ pub fn write(dir: &Path, r: &PuffReport, title: &str) -> Result<()> {
 
 /// `puffs.csv`: each variant's run and pool medians, each level's.
 fn csv(r: &PuffReport) -> String {
-    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-    let mut csv = String::from(
-        "test,variant_or_level,sample,turn_max,turn_min,loops,moving,effect_s,final_distance,puffs,p_within_6m,p_circling\n",
+    let mut t = Table::uniform(
+        [
+            "test",
+            "variant_or_level",
+            "sample",
+            "turn_max",
+            "turn_min",
+            "loops",
+            "moving",
+            "effect_s",
+            "final_distance",
+            "puffs",
+            "p_within_6m",
+            "p_circling",
+        ],
+        Num::Plain,
     );
+    let none = || Cell::None;
     for v in &r.timed {
         let n = &v.run;
-        csv.push_str(&format!(
-            "timed,{},run,{},{},{},{},{},,,,\n",
-            v.variant,
-            opt(n.turn_max),
-            opt(n.turn_min),
-            opt(n.loops),
-            opt(n.moving),
-            opt(n.effect_s)
-        ));
-        csv.push_str(&format!(
-            "timed,{},pool_median,{},{},{},{},{},,,,\n",
-            v.variant,
-            opt(v.turn_max_median),
-            opt(v.turn_min_median),
-            opt(v.loops_median),
-            opt(v.moving_median),
-            opt(v.effect_s_median)
-        ));
+        let rows = [
+            (
+                "run",
+                [n.turn_max, n.turn_min, n.loops, n.moving, n.effect_s],
+            ),
+            (
+                "pool_median",
+                [
+                    v.turn_max_median,
+                    v.turn_min_median,
+                    v.loops_median,
+                    v.moving_median,
+                    v.effect_s_median,
+                ],
+            ),
+        ];
+        for (sample, values) in rows {
+            let mut row: Vec<Cell> =
+                vec!["timed".into(), v.variant.to_string().into(), sample.into()];
+            row.extend(values.map(Cell::from));
+            row.extend([none(), none(), none(), none()]);
+            t.push(row);
+        }
     }
     for (run, pool) in r.runs.iter().zip(&r.source_pool) {
-        csv.push_str(&format!(
-            "source,{},run,,,{},,,{},{},,\n",
-            run.level,
-            run.loops,
-            opt(run.final_distance),
-            run.puffs
-        ));
-        csv.push_str(&format!(
-            "source,{},pool_median,,,,,,{},{},{},{}\n",
-            pool.level,
-            opt(pool.final_distance_median),
-            opt(pool.puffs_median),
-            pool.p_within_6m,
-            pool.p_circling
-        ));
+        t.push(vec![
+            "source".into(),
+            run.level.into(),
+            "run".into(),
+            none(),
+            none(),
+            run.loops.into(),
+            none(),
+            none(),
+            run.final_distance.into(),
+            run.puffs.into(),
+            none(),
+            none(),
+        ]);
+        t.push(vec![
+            "source".into(),
+            pool.level.into(),
+            "pool_median".into(),
+            none(),
+            none(),
+            none(),
+            none(),
+            none(),
+            pool.final_distance_median.into(),
+            pool.puffs_median.into(),
+            pool.p_within_6m.into(),
+            pool.p_circling.into(),
+        ]);
     }
-    csv
+    t.csv()
 }
 
 /// Puff onsets as yellow dots.

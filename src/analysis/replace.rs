@@ -28,6 +28,7 @@ use crate::eval::{self, EvalSetup, RunPlan, RunSpec, StartMode};
 use crate::figures::{self, Series, PALETTE};
 use crate::rng;
 use crate::strategies::{run_all, Controller, CtrnnController, Env, Replace, ReplaceOn};
+use crate::table::{Num, Table};
 
 /// The paper's replacements.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -300,14 +301,19 @@ pub fn write(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {
 }
 
 fn write_csv(dir: &Path, r: &ReplaceReport) -> Result<()> {
-    let mut csv = String::from("input,p_within_6m,mi_norm_mean,d_T_mean\n");
+    let mut t = Table::uniform(
+        ["input", "p_within_6m", "mi_norm_mean", "d_T_mean"],
+        Num::Plain,
+    );
     for w in &r.rows {
-        csv.push_str(&format!(
-            "{},{},{},{}\n",
-            w.input, w.p_within_6m, w.mi_norm_mean, w.d_t_mean
-        ));
+        t.push(vec![
+            w.input.as_str().into(),
+            w.p_within_6m.into(),
+            w.mi_norm_mean.into(),
+            w.d_t_mean.into(),
+        ]);
     }
-    crate::io::write_atomic(&dir.join("replace.csv"), csv.as_bytes())
+    crate::io::write_atomic(&dir.join("replace.csv"), t.csv().as_bytes())
 }
 
 fn write_driving_png(dir: &Path, r: &ReplaceReport, title: &str) -> Result<()> {

@@ -31,6 +31,7 @@ use crate::eval::{EvalSetup, RunPlan, RunSpec, StartMode};
 use crate::figures::{self, Colormap, Dots, Map, Raster, Series, PALETTE};
 use crate::plume::Scenario;
 use crate::strategies::{run_all, Env, MakeController, Step, World};
+use crate::table::{Num, Table};
 
 /// The paper's isoline level (Fig. 10).
 pub const PAPER_LEVEL: f64 = 20.0;
@@ -309,32 +310,45 @@ fn isoline(frame: &[u8], nx: usize, ny: usize, cell: f64, level: f64) -> Vec<(f6
 /// isoline at the paper's level 20 and at the runs' median level, the two
 /// runs) in `dir`.
 pub fn write(dir: &Path, r: &StaticReport, setup: &EvalSetup, title: &str) -> Result<()> {
-    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-    let optf = |x: Option<f32>| x.map_or(String::new(), |v| v.to_string());
-    let mut csv = String::from(
-        "plume,run,x0,y0,psi0,d_T,ended,first_odor_s,first_near_s,level_median,level_q25,level_q75,odor_fraction\n",
+    let mut t = Table::uniform(
+        [
+            "plume",
+            "run",
+            "x0",
+            "y0",
+            "psi0",
+            "d_T",
+            "ended",
+            "first_odor_s",
+            "first_near_s",
+            "level_median",
+            "level_q25",
+            "level_q75",
+            "odor_fraction",
+        ],
+        Num::Plain,
     );
     for p in &r.plumes {
         let kind = serde_json::to_value(p.kind).expect("serialises");
         for (run, s) in ["high", "low"].iter().zip(&p.high_low) {
-            csv.push_str(&format!(
-                "{},{run},{},{},{},{},{},{},{},{},{},{},{}\n",
-                kind.as_str().unwrap_or(""),
-                s.start[0],
-                s.start[1],
-                s.start[2],
-                s.d_t,
-                s.ended,
-                optf(s.first_odor_s),
-                optf(s.first_near_s),
-                opt(s.level_median),
-                opt(s.level_q25),
-                opt(s.level_q75),
-                opt(s.odor_fraction)
-            ));
+            t.push(vec![
+                kind.as_str().unwrap_or("").into(),
+                (*run).into(),
+                s.start[0].into(),
+                s.start[1].into(),
+                s.start[2].into(),
+                s.d_t.into(),
+                s.ended.into(),
+                s.first_odor_s.into(),
+                s.first_near_s.into(),
+                s.level_median.into(),
+                s.level_q25.into(),
+                s.level_q75.into(),
+                s.odor_fraction.into(),
+            ]);
         }
     }
-    crate::io::write_atomic(&dir.join("static_plume.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("static_plume.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("static_plume.json"), r)?;
     let info = &setup.scenarios[0].info;
     let (nx, ny, cell) = (info.nx as usize, info.ny as usize, info.cell as f64);

@@ -7,7 +7,6 @@
 //! smelled odor and first came within 6 m, and how it was chosen);
 //! [`run`] adds the run's animation (`animate`).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use serde::Serialize;
@@ -21,6 +20,7 @@ use crate::error::Result;
 use crate::eval::{EvalSetup, RunSpec};
 use crate::figures::{self, Colormap, Dots, Map, Panel, Raster, Series, PALETTE};
 use crate::strategies::{Step, StrategyKind};
+use crate::table::{Cell, Num, Table};
 
 pub const CSV_HEADER: &str =
     "t,x,y,psi,c,c_f,s1,s2,s3,s4,h1,h2,h3,h4,h5,h6,h7,h8,h9,h10,o1,o2,o3,o4,v,psi_dot,d";
@@ -28,31 +28,22 @@ pub const CSV_HEADER: &str =
 /// The CSV text of a trace (angles in rad, psi_dot in rad/s, distances in
 /// m; hidden and output columns empty for controllers without them).
 pub fn csv(steps: &[Step]) -> String {
-    let mut s = String::with_capacity(steps.len() * 200);
-    s.push_str(CSV_HEADER);
-    s.push('\n');
+    let mut t = Table::uniform(CSV_HEADER.split(','), Num::Plain);
+    // n cells of `v`, empty ones for a controller without them
+    let opt = |row: &mut Vec<Cell>, v: Option<&[f32]>, n: usize| {
+        row.extend((0..n).map(|i| v.map(|v| v[i]).into()));
+    };
     for st in steps {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{}",
-            st.t, st.x, st.y, st.psi, st.c, st.c_f
-        );
-        let opt = |s: &mut String, v: Option<&[f32]>, n: usize| {
-            for i in 0..n {
-                match v {
-                    Some(v) => {
-                        let _ = write!(s, ",{}", v[i]);
-                    }
-                    None => s.push(','),
-                }
-            }
-        };
-        opt(&mut s, st.s.as_ref().map(|v| &v[..]), 4);
-        opt(&mut s, st.h.as_ref().map(|v| &v[..]), N_HID);
-        opt(&mut s, st.o.as_ref().map(|v| &v[..]), 4);
-        let _ = writeln!(s, ",{},{},{}", st.v, st.psi_dot, st.d);
+        let mut row: Vec<Cell> = [st.t, st.x, st.y, st.psi, st.c, st.c_f]
+            .map(Cell::from)
+            .to_vec();
+        opt(&mut row, st.s.as_ref().map(|v| &v[..]), 4);
+        opt(&mut row, st.h.as_ref().map(|v| &v[..]), N_HID);
+        opt(&mut row, st.o.as_ref().map(|v| &v[..]), 4);
+        row.extend([st.v, st.psi_dot, st.d].map(Cell::from));
+        t.push(row);
     }
-    s
+    t.csv()
 }
 
 /// The columns of [`csv`] (names of [`CSV_HEADER`], in order), one value

@@ -16,6 +16,7 @@ use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::eval::{EvalSetup, RunPlan, StartMode};
 use crate::strategies::{run_all, Controller, CtrnnController, Env, MakeController, Odor, World};
+use crate::table::{Num, Table};
 
 /// The paper's runs (10) and its time after which samples count (200 s).
 pub const PAPER_RUNS: u32 = 10;
@@ -235,18 +236,19 @@ pub fn write_all(
     title: &str,
     paper: Option<(f64, f64)>,
 ) -> Result<()> {
-    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-    let mut csv = String::from("evolution,mean_deg,std_deg,abs_mean_deg\n");
+    let mut t = Table::uniform(
+        ["evolution", "mean_deg", "std_deg", "abs_mean_deg"],
+        Num::Plain,
+    );
     for w in &r.rows {
-        csv.push_str(&format!(
-            "{},{},{},{}\n",
-            w.evolution,
-            opt(w.mean_deg),
-            opt(w.std_deg),
-            opt(w.abs_mean_deg)
-        ));
+        t.push(vec![
+            w.evolution.into(),
+            w.mean_deg.into(),
+            w.std_deg.into(),
+            w.abs_mean_deg.into(),
+        ]);
     }
-    crate::io::write_atomic(&dir.join("wind_angle_evolutions.csv"), csv.as_bytes())?;
+    crate::io::write_atomic(&dir.join("wind_angle_evolutions.csv"), t.csv().as_bytes())?;
     write_json(&dir.join("wind_angle_evolutions.json"), r)?;
     let mut cats: Vec<String> = r
         .rows

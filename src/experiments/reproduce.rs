@@ -481,18 +481,13 @@ fn analyses_stage(
     preset: &Preset,
     setup: &EvalSetup,
     edir: &Path,
-    results: &Results,
     obs: &mut dyn Observer,
 ) -> Result<Numbers> {
     let name = kind.name();
     obs.stage(&format!("analyses ({name}): the typical run, wind angle, gradient, grids, replacements, puffs, correlations, static plumes, o4 ..."));
     let (champion, _) = run_dir::champion(edir, None)?;
     let label = format!("ctrnn ({name}, champion)");
-    let evolutions = results
-        .evolutions
-        .iter()
-        .map(|e| Ok((e.evolution, run_dir::champion(edir, Some(e.evolution))?.0)))
-        .collect::<Result<Vec<_>>>()?;
+    let evolutions = run_dir::champions(edir)?;
     suite::run(
         setup,
         &champion,
@@ -545,10 +540,7 @@ fn compare_and_analyse(
         skipped: false,
     });
     let numbers = timed(stages, format!("{name}: analyses"), || {
-        Ok((
-            analyses_stage(o, kind, preset, &setup, e.edir, e.results, obs)?,
-            false,
-        ))
+        Ok((analyses_stage(o, kind, preset, &setup, e.edir, obs)?, false))
     })?;
     let stats = crate::plume::stats::compute(&setup.scenarios[0], setup.c_thr);
     Ok(StageNumbers {
