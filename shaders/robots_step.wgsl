@@ -2,7 +2,7 @@
 // one page by steps [dp.k0, dp.k1): sensors, CTRNN, cost accumulators,
 // kinematics, random toroid. One invocation per robot slot; each step of
 // its loop is the CPU twin robot::Lanes::robots_step
-// (src/robot/robots_step.rs). The CTRNN (load_weights, w_*, ctrnn_*) is
+// (src/robot/cpu.rs). The CTRNN (load_weights, w_*, ctrnn_*) is
 // generated from Rust (gpu::shaders::ctrnn_wgsl), unrolled, in one of two
 // variants: weights in private memory or in workgroup memory.
 

@@ -39,7 +39,8 @@
 //! * [`robot`] — the world every controller lives in (sensing, toroid,
 //!   accumulators), the robot step's arithmetic written once for the CPU
 //!   ([`robot::step`], generic over `Real`) and the `robots_step` kernel
-//!   ([`robot::robots_step`]: CPU twin, bind layout, GPU driver).
+//!   (its CPU twin [`robot::cpu`], its bind layout and GPU driver
+//!   [`robot::gpu`]).
 //! * [`cost`] — cost components and mutual information.
 //! * [`eval`] — run plans (starts and toroid streams as data) and the
 //!   [`eval::Evaluator`] trait with its CPU and GPU backends (the CPU fast

@@ -1,5 +1,5 @@
 //! GPU backend: an [`Evaluator`] over the `robots_step` kernel's driver
-//! (`robot::robots_step::RobotsStepGpu`). The scenarios are uploaded once
+//! (`robot::gpu::RobotsStepGpu`). The scenarios are uploaded once
 //! into pages and stay resident, and so do the batch buffers: an
 //! evaluation uploads the genomes and the plan (each robot's genome row,
 //! scenario and initial state), runs the whole time loop in bounded chunks
@@ -16,10 +16,10 @@ use crate::ctrnn::Genome;
 use crate::error::Result;
 use crate::gpu::shaders::Weights;
 use crate::gpu::GpuContext;
-use crate::robot::robots_step::{RobotsStepGpu, StepOptions};
+use crate::robot::gpu::{RobotsStepGpu, StepOptions};
 use crate::robot::RobotState;
 
-pub use crate::robot::robots_step::StepOptions as GpuOptions;
+pub use crate::robot::gpu::StepOptions as GpuOptions;
 
 pub struct GpuEvaluator {
     ctx: Arc<GpuContext>,

@@ -6,7 +6,7 @@
 //! [`constants`], generated from their Rust definitions (`ctrnn`, `rng`,
 //! [`WORKGROUP_SIZE`], `fastmath`'s pi constants); a test fails when one of them appears as a literal in
 //! a `.wgsl` file. The registry depends only on those leaf modules, so the
-//! kernel drivers (`plume::gpu`, `robot::robots_step`) use it without an
+//! kernel drivers (`plume::gpu`, `robot::gpu`) use it without an
 //! import circle.
 //!
 //! Every kernel is `constants() + common parts + its own file`:

@@ -31,15 +31,20 @@
 //! * [`types`] — the structs the kernel and its twin share;
 //! * [`world`] — readings, wind sensor, accumulators, toroid (one robot);
 //! * [`step`] — the step's phases, generic over `Real`;
-//! * [`robots_step`] — the kernel's CPU twin ([`Lanes`]), bind layout and
-//!   GPU driver.
+//! * [`cpu`] — the kernel's CPU twin ([`Lanes::robots_step`], beside
+//!   `shaders/robots_step.wgsl`);
+//! * [`gpu`] — the kernel's bind layout and GPU driver ([`RobotsStepGpu`]).
+//!
+//! As in `plume`, `cpu.rs` holds the twin and `gpu.rs` the driver.
 
-pub mod robots_step;
+pub mod cpu;
+pub mod gpu;
 pub mod step;
 pub mod types;
 pub mod world;
 
-pub use robots_step::{Lanes, RobotsStepGpu};
+pub use cpu::Lanes;
+pub use gpu::{RobotsStepGpu, StepOptions};
 pub use step::StepConsts;
 pub use types::{
     FrameView, RobotChunk, RobotDispatch, RobotState, RobotStatic, ScenarioSlot, CHUNK_STEPS,

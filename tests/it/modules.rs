@@ -62,7 +62,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "render",
         ],
     ),
-    ("robot", &["mod", "types", "world", "step", "robots_step"]),
+    ("robot", &["mod", "types", "world", "step", "cpu", "gpu"]),
     ("gym", &["mod", "exec", "world", "policy", "render"]),
     (
         "eval",
