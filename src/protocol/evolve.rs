@@ -623,7 +623,9 @@ pub fn post_and_test(
 }
 
 /// [`post_and_test`] of evolutions `active` only (an MPI rank's block),
-/// with the results they get in the whole batch.
+/// with the results they get in the whole batch: the post-evaluation
+/// ([`post_evaluate`]), with `post_rerank` > 0 the re-ranking ([`rerank`]),
+/// then the test ([`test_champions`]).
 pub fn post_and_test_of(
     state: &RunState,
     active: Range<usize>,
@@ -632,6 +634,131 @@ pub fn post_and_test_of(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<EvoResult>> {
+    let cfg = &state.config;
+    let test_total = 2 * active.len() * cfg.test_runs as usize;
+    let rerank_total = active.len() * cfg.post_rerank as usize * cfg.post_rerank_runs as usize;
+    let mut stages = Stages {
+        done: 0,
+        stop,
+        progress,
+    };
+    let post = post_evaluate(state, &active, ev, &mut stages, rerank_total + test_total)?;
+    let mut champions = post.champions(&active);
+    if cfg.post_rerank > 0 {
+        champions = rerank(state, &active, ev, &post, &mut stages, test_total)?;
+    }
+    let tres = test_champions(state, &active, test, &champions, &mut stages)?;
+    let per = cfg.test_runs as usize;
+    Ok(state.evolutions[active.clone()]
+        .iter()
+        .enumerate()
+        .map(|(i, st)| {
+            let e = active.start + i;
+            let c = champions[i];
+            let base = i * 2 * per;
+            EvoResult {
+                evolution: e as u32,
+                seed: cfg.seed + e as u64,
+                champion_generation: st.bests[c.best].generation,
+                post_cost_mean: c.post_cost,
+                post_runs: cfg.post_runs,
+                selection_cost_mean: c.selection_cost,
+                restarts: st.restarts.clone(),
+                test_random: eval::summarize(&tres[base..base + per]),
+                test_plume: eval::summarize(&tres[base + per..base + 2 * per]),
+            }
+        })
+        .collect())
+}
+
+/// The stages of [`post_and_test_of`] in turn: the runs done so far, the
+/// caller's progress report and its stop flag.
+struct Stages<'a> {
+    done: usize,
+    stop: &'a AtomicBool,
+    progress: &'a mut dyn FnMut(usize, usize),
+}
+
+impl Stages<'_> {
+    /// Runs one stage's `plan` in chunks of `chunk` runs, reporting its
+    /// runs after those done before, out of those plus `later` (the runs
+    /// the stages after it will have); `Error::Interrupted` when stopped.
+    fn run(
+        &mut self,
+        ev: &mut dyn Evaluator,
+        genomes: &[Genome],
+        plan: &RunPlan,
+        chunk: usize,
+        later: usize,
+    ) -> Result<Vec<RunResult>> {
+        let (before, total) = (self.done, self.done + plan.len() + later);
+        let (progress, stop) = (&mut *self.progress, self.stop);
+        let mut between = |done: usize, _: usize| {
+            progress(before + done, total);
+            !stop.load(Ordering::SeqCst)
+        };
+        let res = eval::evaluate_in_chunks(ev, genomes, plan, chunk, &mut between)?.ok_or_else(
+            || {
+                Error::Interrupted(
+                    "Ctrl-C during post-evaluation; the evolution itself is complete and checkpointed: \
+                     `gpuevo evolve --resume DIR` post-evaluates and tests again"
+                        .into(),
+                )
+            },
+        )?;
+        self.done += res.len();
+        Ok(res)
+    }
+}
+
+/// An evolution's champion: its best of generation index `best`, the mean
+/// cost of that best in the post-evaluation and, after re-ranking, its
+/// mean cost over the re-ranking's runs.
+#[derive(Clone, Copy)]
+struct Champion {
+    best: usize,
+    post_cost: f64,
+    selection_cost: Option<f64>,
+}
+
+/// What the post-evaluation ran and found.
+struct PostEvaluation {
+    /// The distinct genomes of every evolution's bests.
+    genomes: Vec<Genome>,
+    /// `slots[e][i]`: where best i of evolution e sits in `genomes`.
+    slots: Vec<Vec<usize>>,
+    /// Per genome, its mean cost components over its runs.
+    comp: Vec<[f64; 6]>,
+}
+
+impl PostEvaluation {
+    /// The paper's rule: each active evolution's best with the lowest
+    /// post-evaluation cost.
+    fn champions(&self, active: &Range<usize>) -> Vec<Champion> {
+        self.slots[active.clone()]
+            .iter()
+            .map(|slot| {
+                let costs: Vec<f64> = slot.iter().map(|&i| self.comp[i][0]).collect();
+                let w = ga::best_index(&costs);
+                Champion {
+                    best: w,
+                    post_cost: costs[w],
+                    selection_cost: None,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Post-evaluation: every generation's best of the active evolutions on
+/// `post_runs` runs of the training scenarios, in one batch.
+fn post_evaluate(
+    state: &RunState,
+    active: &Range<usize>,
+    ev: &mut dyn Evaluator,
+    stages: &mut Stages,
+    later: usize,
+) -> Result<PostEvaluation> {
     let cfg = &state.config;
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let mut genomes = Vec::new();
@@ -674,93 +801,98 @@ pub fn post_and_test_of(
         }
         slots.push(slot);
     }
-    let test_total = 2 * active.len() * cfg.test_runs as usize;
-    let rerank_total = active.len() * cfg.post_rerank as usize * cfg.post_rerank_runs as usize;
-    let total_runs = plan.len() + rerank_total + test_total;
-    let interrupted = || {
-        Error::Interrupted(
-            "Ctrl-C during post-evaluation; the evolution itself is complete and checkpointed: \
-             `gpuevo evolve --resume DIR` post-evaluates and tests again"
-                .into(),
-        )
-    };
-    let mut between = |done: usize, _: usize| {
-        progress(done, total_runs);
-        !stop.load(Ordering::SeqCst)
-    };
     let chunk = ev.batch_runs();
-    let res = eval::evaluate_in_chunks(ev, &genomes, &plan, chunk, &mut between)?
-        .ok_or_else(interrupted)?;
-    let mut post_done = res.len();
+    let res = stages.run(ev, &genomes, &plan, chunk, later)?;
     let comp = per_genome(&res, &plan, genomes.len());
-    let mut champions = Vec::new();
-    for slot in &slots[active.clone()] {
-        let costs: Vec<f64> = slot.iter().map(|&i| comp[i][0]).collect();
-        let w = ga::best_index(&costs);
-        champions.push((w, costs[w], None));
+    Ok(PostEvaluation {
+        genomes,
+        slots,
+        comp,
+    })
+}
+
+/// Re-ranking: the best `post_rerank` distinct candidates of each active
+/// evolution run again on `post_rerank_runs` fresh training runs, and the
+/// lowest of those costs picks the champion (the lowest of hundreds of
+/// 30-run means is biased low by the noise: the winner's curse).
+fn rerank(
+    state: &RunState,
+    active: &Range<usize>,
+    ev: &mut dyn Evaluator,
+    post: &PostEvaluation,
+    stages: &mut Stages,
+    later: usize,
+) -> Result<Vec<Champion>> {
+    let cfg = &state.config;
+    let (k, rr) = (cfg.post_rerank as usize, cfg.post_rerank_runs);
+    let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
+    let (comp, slots) = (&post.comp, &post.slots);
+    let mut rgenomes = Vec::new();
+    let mut rplan = RunPlan { runs: Vec::new() };
+    let mut picks: Vec<Vec<usize>> = Vec::new();
+    for e in active.clone() {
+        let slot = &slots[e];
+        let mut order: Vec<usize> = (0..slot.len()).collect();
+        order.sort_by(|&a, &b| {
+            comp[slot[a]][0]
+                .total_cmp(&comp[slot[b]][0])
+                .then(a.cmp(&b))
+        });
+        let mut seen = std::collections::HashSet::new();
+        let pick: Vec<usize> = order
+            .into_iter()
+            .filter(|&w| seen.insert(slot[w]))
+            .take(k)
+            .collect();
+        let g0 = rgenomes.len();
+        rgenomes.extend(pick.iter().map(|&w| post.genomes[slot[w]].clone()));
+        rplan.extend(plan_for(
+            cfg.crn,
+            rng::derive_key(evo_key(cfg, e as u32), TAG_RERANK),
+            g0 as u32,
+            pick.len() as u32,
+            &scen,
+            rr,
+            StartMode::Random,
+            &ev.setup().robot,
+            e * k * rr as usize,
+        ));
+        picks.push(pick);
     }
-    // re-ranking: the best `post_rerank` distinct candidates of each
-    // evolution run again on `post_rerank_runs` fresh training runs, and
-    // the lowest of those costs picks the champion (the lowest of hundreds
-    // of 30-run means is biased low by the noise: the winner's curse)
-    if cfg.post_rerank > 0 {
-        let (k, rr) = (cfg.post_rerank as usize, cfg.post_rerank_runs);
-        let mut rgenomes = Vec::new();
-        let mut rplan = RunPlan { runs: Vec::new() };
-        let mut picks: Vec<Vec<usize>> = Vec::new();
-        for e in active.clone() {
-            let slot = &slots[e];
-            let mut order: Vec<usize> = (0..slot.len()).collect();
-            order.sort_by(|&a, &b| {
-                comp[slot[a]][0]
-                    .total_cmp(&comp[slot[b]][0])
-                    .then(a.cmp(&b))
-            });
-            let mut seen = std::collections::HashSet::new();
-            let pick: Vec<usize> = order
-                .into_iter()
-                .filter(|&w| seen.insert(slot[w]))
-                .take(k)
-                .collect();
-            let g0 = rgenomes.len();
-            rgenomes.extend(pick.iter().map(|&w| genomes[slot[w]].clone()));
-            rplan.extend(plan_for(
-                cfg.crn,
-                rng::derive_key(evo_key(cfg, e as u32), TAG_RERANK),
-                g0 as u32,
-                pick.len() as u32,
-                &scen,
-                rr,
-                StartMode::Random,
-                &ev.setup().robot,
-                e * k * rr as usize,
-            ));
-            picks.push(pick);
-        }
-        let total_rerank = rplan.len();
-        let mut between = |done: usize, _: usize| {
-            progress(post_done + done, post_done + total_rerank + test_total);
-            !stop.load(Ordering::SeqCst)
-        };
-        let rres = eval::evaluate_in_chunks(ev, &rgenomes, &rplan, eval::CHUNK_RUNS, &mut between)?
-            .ok_or_else(interrupted)?;
-        post_done += rres.len();
-        let rcomp = per_genome(&rres, &rplan, rgenomes.len());
-        let mut g0 = 0;
-        for (i, pick) in picks.iter().enumerate() {
-            let costs: Vec<f64> = (0..pick.len()).map(|j| rcomp[g0 + j][0]).collect();
-            let j = ga::best_index(&costs);
-            let w = pick[j];
-            champions[i] = (w, comp[slots[active.start + i][w]][0], Some(costs[j]));
-            g0 += pick.len();
-        }
+    let rres = stages.run(ev, &rgenomes, &rplan, eval::CHUNK_RUNS, later)?;
+    let rcomp = per_genome(&rres, &rplan, rgenomes.len());
+    let mut g0 = 0;
+    let mut champions = Vec::with_capacity(picks.len());
+    for (i, pick) in picks.iter().enumerate() {
+        let costs: Vec<f64> = (0..pick.len()).map(|j| rcomp[g0 + j][0]).collect();
+        let j = ga::best_index(&costs);
+        let w = pick[j];
+        champions.push(Champion {
+            best: w,
+            post_cost: comp[slots[active.start + i][w]][0],
+            selection_cost: Some(costs[j]),
+        });
+        g0 += pick.len();
     }
-    // test: every champion, random starts and inside the plume, one batch
+    Ok(champions)
+}
+
+/// The test: every active evolution's champion on `test_runs` random starts
+/// and as many inside the plume of the test scenario, in one batch (per
+/// evolution its random runs, then its plume runs).
+fn test_champions(
+    state: &RunState,
+    active: &Range<usize>,
+    test: &mut dyn Evaluator,
+    champions: &[Champion],
+    stages: &mut Stages,
+) -> Result<Vec<RunResult>> {
+    let cfg = &state.config;
     let champ_genomes = genomes_of(
         state.evolutions[active.clone()]
             .iter()
-            .zip(&champions)
-            .map(|(st, &(w, _, _))| &st.bests[w].genes),
+            .zip(champions)
+            .map(|(st, c)| &st.bests[c.best].genes),
     )?;
     let mut tplan = RunPlan { runs: Vec::new() };
     let per = cfg.test_runs as usize;
@@ -787,33 +919,8 @@ pub fn post_and_test_of(
             );
         }
     }
-    let mut between = |done: usize, _: usize| {
-        progress(post_done + done, post_done + test_total);
-        !stop.load(Ordering::SeqCst)
-    };
     let chunk = test.batch_runs();
-    let tres = eval::evaluate_in_chunks(test, &champ_genomes, &tplan, chunk, &mut between)?
-        .ok_or_else(interrupted)?;
-    Ok(state.evolutions[active.clone()]
-        .iter()
-        .enumerate()
-        .map(|(i, st)| {
-            let e = active.start + i;
-            let (w, c, sel) = champions[i];
-            let base = i * 2 * per;
-            EvoResult {
-                evolution: e as u32,
-                seed: cfg.seed + e as u64,
-                champion_generation: st.bests[w].generation,
-                post_cost_mean: c,
-                post_runs: cfg.post_runs,
-                selection_cost_mean: sel,
-                restarts: st.restarts.clone(),
-                test_random: eval::summarize(&tres[base..base + per]),
-                test_plume: eval::summarize(&tres[base + per..base + 2 * per]),
-            }
-        })
-        .collect())
+    stages.run(test, &champ_genomes, &tplan, chunk, 0)
 }
 
 /// Opens the training and test evaluators.
