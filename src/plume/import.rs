@@ -113,8 +113,29 @@ fn bad(m: String) -> Error {
 }
 
 /// The scenario of `movie` for `preset`'s robot (its dt and steps) and
-/// plume parameters (the header's `params`, with the movie's geometry).
+/// plume parameters (the header's `params`, with the movie's geometry):
+/// the movie's checks in the order of the module docs (shape, time, space,
+/// wind, memory, values), then its frames, wind and header.
 pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
+    check_shape(movie)?;
+    let time = Timing::of(movie, preset.robot.dt, preset.robot.steps as usize)?;
+    let space = Space::of(movie, preset, time.out_frames)?;
+    let grid = WindGrid::of(movie, &space)?;
+    // memory: the frames, the wind, and the file's bytes while it is written
+    let wind_nodes = time.out_frames as u64 * (grid.wnx * grid.wny) as u64;
+    crate::resources::check(
+        "this import",
+        2 * space.cells + 2 * wind_nodes * 8 + movie.conc.len() as u64,
+    )?;
+    let (scale, max_in) = sensor_scale(movie)?;
+    let conc = conc_frames(movie, &time, &space, scale);
+    let wind = wind_frames(movie, &time, &grid, wind_nodes);
+    let info = header(movie, preset, &time, &space, grid, scale, max_in);
+    Ok(Scenario { info, conc, wind })
+}
+
+/// The movie's shape against its values, and its dt and cell.
+fn check_shape(movie: &Movie) -> Result<()> {
     let [f_in, h, w] = movie.shape;
     if f_in == 0 || h == 0 || w == 0 {
         return Err(bad(format!(
@@ -133,148 +154,234 @@ pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
             return Err(bad(format!("{name} must be a positive number, got {v}")));
         }
     }
-    let robot = &preset.robot;
-    let steps = robot.steps as usize;
-    // time: which movie frame each scenario frame shows
-    let same_dt = (movie.dt - robot.dt).abs() <= 1e-6 * robot.dt;
-    if !same_dt && !movie.resample {
-        return Err(bad(format!(
-            "the movie's frame interval is {} s but the robot senses every {} s: resample it explicitly (--resample / resample=True: the nearest frame in time)",
-            movie.dt, robot.dt
-        )));
+    Ok(())
+}
+
+/// Time: which movie frame each scenario frame shows.
+struct Timing {
+    /// The movie's frames.
+    f_in: usize,
+    same_dt: bool,
+    looped: bool,
+    /// Robot dt / movie dt.
+    ratio: f64,
+    /// The scenario's frames.
+    out_frames: usize,
+}
+
+impl Timing {
+    /// The time mapping of `movie` for a robot of `steps` steps of `dt`.
+    fn of(movie: &Movie, dt: f32, steps: usize) -> Result<Self> {
+        let f_in = movie.shape[0];
+        let same_dt = (movie.dt - dt).abs() <= 1e-6 * dt;
+        if !same_dt && !movie.resample {
+            return Err(bad(format!(
+                "the movie's frame interval is {} s but the robot senses every {} s: resample it explicitly (--resample / resample=True: the nearest frame in time)",
+                movie.dt, dt
+            )));
+        }
+        let t = Timing {
+            f_in,
+            same_dt,
+            looped: movie.looped,
+            ratio: dt as f64 / movie.dt as f64,
+            out_frames: if same_dt && !movie.looped {
+                f_in
+            } else {
+                steps
+            },
+        };
+        let last_needed = t.needed_in(steps - 1);
+        if last_needed >= f_in && !movie.looped {
+            return Err(bad(format!(
+                "the movie has {f_in} frames of {} s ({:.1} s) but a run of {} steps of {} s needs {} frames: loop it explicitly (--loop / loop=True) or give a longer movie",
+                movie.dt,
+                f_in as f64 * movie.dt as f64,
+                steps,
+                dt,
+                last_needed + 1
+            )));
+        }
+        Ok(t)
     }
-    let ratio = robot.dt as f64 / movie.dt as f64;
-    let needed_in = |k: usize| -> usize {
-        if same_dt {
+
+    /// The movie frame scenario frame `k` shows, before looping.
+    fn needed_in(&self, k: usize) -> usize {
+        if self.same_dt {
             k
         } else {
-            (k as f64 * ratio).round() as usize
+            (k as f64 * self.ratio).round() as usize
         }
-    };
-    let out_frames = if same_dt && !movie.looped {
-        f_in
-    } else {
-        steps
-    };
-    let last_needed = needed_in(steps - 1);
-    if last_needed >= f_in && !movie.looped {
-        return Err(bad(format!(
-            "the movie has {f_in} frames of {} s ({:.1} s) but a run of {} steps of {} s needs {} frames: loop it explicitly (--loop / loop=True) or give a longer movie",
-            movie.dt,
-            f_in as f64 * movie.dt as f64,
-            steps,
-            robot.dt,
-            last_needed + 1
-        )));
     }
-    let frame_of = |k: usize| -> usize { needed_in(k) % f_in };
-    // space
-    if h != w && !movie.pad {
-        return Err(bad(format!(
-            "the plume area is square but the movie is {h} x {w} (H x W): pad it explicitly (--pad / pad=True: zeros up to {} x {})",
-            h.max(w),
-            h.max(w)
-        )));
+
+    /// The movie frame scenario frame `k` shows.
+    fn frame_of(&self, k: usize) -> usize {
+        self.needed_in(k) % self.f_in
     }
-    let n = h.max(w);
-    let cells = out_frames as u64 * (n * n) as u64;
-    if cells > MAX_IMPORTED_CELLS {
-        return Err(bad(format!(
-            "{out_frames} frames of {n} x {n} cells is more than an imported scenario may hold ({MAX_IMPORTED_CELLS} cells)"
-        )));
-    }
-    let area = n as f32 * movie.cell;
-    let border = movie.border.unwrap_or(preset.plume.border);
-    if !(border.is_finite() && border >= 0.0) {
-        return Err(bad(format!("border must be >= 0 m, got {border}")));
-    }
-    let [sx, sy] = movie.source;
-    if !(sx >= 0.0 && sy >= 0.0 && sx <= area && sy <= area) {
-        return Err(bad(format!(
-            "the source ({sx}, {sy}) lies outside the plume area [0, {area}] x [0, {area}] m"
-        )));
-    }
-    // wind grid
-    let (wnx, wny, wx0, wy0, wdx, wind_frames, wind_desc) = match movie.wind {
-        Wind::Constant(u) => {
-            if !(u[0].is_finite() && u[1].is_finite()) {
-                return Err(bad(format!(
-                    "the constant wind ({}, {}) must be finite",
-                    u[0], u[1]
-                )));
-            }
-            (
-                2usize,
-                2usize,
-                -border,
-                -border,
-                area + 2.0 * border,
-                1usize,
-                format!("constant ({}, {}) m/s", u[0], u[1]),
-            )
+
+    /// The header's words for the mapping.
+    fn describe(&self) -> &'static str {
+        match (self.same_dt, self.looped) {
+            (true, false) => "as recorded",
+            (true, true) => "looped",
+            (false, false) => "resampled (nearest frame)",
+            (false, true) => "resampled (nearest frame), looped",
         }
-        Wind::Grid { data, shape } => {
-            let [wf, wh, ww] = shape;
-            if wf != f_in && wf != 1 {
-                return Err(bad(format!(
-                    "the wind movie has {wf} frames but the concentration movie {f_in}: give one wind frame per concentration frame, or one steady field"
-                )));
-            }
-            if wh < 2 || ww < 2 {
-                return Err(bad(format!(
-                    "the wind grid must have at least 2 x 2 nodes, got {wh} x {ww}"
-                )));
-            }
-            if data.len() != wf * wh * ww * 2 {
-                return Err(bad(format!(
-                    "the wind movie has {} values, not frames x H' x W' x 2 = {wf} x {wh} x {ww} x 2",
-                    data.len()
-                )));
-            }
-            if let Some(i) = data.iter().position(|v| !v.is_finite()) {
-                return Err(bad(format!(
-                    "the wind movie has a non-finite value ({}) at frame {}",
-                    data[i],
-                    i / (wh * ww * 2)
-                )));
-            }
-            let (x0, y0) = match movie.wind_origin {
-                Some([x, y]) => (x, y),
-                None => (0.0, 0.0),
-            };
-            let s = match movie.wind_cell {
-                Some(s) => s,
-                None => {
-                    let sx = w as f32 * movie.cell / (ww - 1) as f32;
-                    let sy = h as f32 * movie.cell / (wh - 1) as f32;
-                    if (sx - sy).abs() > 1e-4 * sx {
-                        return Err(bad(format!(
-                            "a wind grid of {wh} x {ww} nodes spanning the movie has spacings {sy} m (y) and {sx} m (x): give its node spacing (--wind-cell) and origin (--wind-origin)"
-                        )));
-                    }
-                    sx
+    }
+}
+
+/// Space: the square plume area the movie is padded to, its border and
+/// the scenario's cells.
+struct Space {
+    /// Cells per side.
+    n: usize,
+    /// Cells of all frames.
+    cells: u64,
+    area: f32,
+    border: f32,
+}
+
+impl Space {
+    fn of(movie: &Movie, preset: &Preset, out_frames: usize) -> Result<Self> {
+        let [_, h, w] = movie.shape;
+        if h != w && !movie.pad {
+            return Err(bad(format!(
+                "the plume area is square but the movie is {h} x {w} (H x W): pad it explicitly (--pad / pad=True: zeros up to {} x {})",
+                h.max(w),
+                h.max(w)
+            )));
+        }
+        let n = h.max(w);
+        let cells = out_frames as u64 * (n * n) as u64;
+        if cells > MAX_IMPORTED_CELLS {
+            return Err(bad(format!(
+                "{out_frames} frames of {n} x {n} cells is more than an imported scenario may hold ({MAX_IMPORTED_CELLS} cells)"
+            )));
+        }
+        let area = n as f32 * movie.cell;
+        let border = movie.border.unwrap_or(preset.plume.border);
+        if !(border.is_finite() && border >= 0.0) {
+            return Err(bad(format!("border must be >= 0 m, got {border}")));
+        }
+        let [sx, sy] = movie.source;
+        if !(sx >= 0.0 && sy >= 0.0 && sx <= area && sy <= area) {
+            return Err(bad(format!(
+                "the source ({sx}, {sy}) lies outside the plume area [0, {area}] x [0, {area}] m"
+            )));
+        }
+        Ok(Space {
+            n,
+            cells,
+            area,
+            border,
+        })
+    }
+}
+
+/// The scenario's wind grid: nodes, origin, spacing, the movie's wind
+/// frames (1: steady) and the header's description.
+struct WindGrid {
+    wnx: usize,
+    wny: usize,
+    x0: f32,
+    y0: f32,
+    dx: f32,
+    frames: usize,
+    desc: String,
+}
+
+impl WindGrid {
+    fn of(movie: &Movie, space: &Space) -> Result<Self> {
+        let (f_in, h, w) = (movie.shape[0], movie.shape[1], movie.shape[2]);
+        let (area, border) = (space.area, space.border);
+        match movie.wind {
+            Wind::Constant(u) => {
+                if !(u[0].is_finite() && u[1].is_finite()) {
+                    return Err(bad(format!(
+                        "the constant wind ({}, {}) must be finite",
+                        u[0], u[1]
+                    )));
                 }
-            };
-            if !(s.is_finite() && s > 0.0 && x0.is_finite() && y0.is_finite()) {
-                return Err(bad(format!(
-                    "the wind grid's origin ({x0}, {y0}) and spacing {s} must be finite, the spacing positive"
-                )));
+                Ok(WindGrid {
+                    wnx: 2,
+                    wny: 2,
+                    x0: -border,
+                    y0: -border,
+                    dx: area + 2.0 * border,
+                    frames: 1,
+                    desc: format!("constant ({}, {}) m/s", u[0], u[1]),
+                })
             }
-            let desc = if wf == 1 {
-                format!("steady field {wh}x{ww}")
-            } else {
-                format!("movie {wh}x{ww}")
-            };
-            (ww, wh, x0, y0, s, wf, desc)
+            Wind::Grid { data, shape } => {
+                let [wf, wh, ww] = shape;
+                if wf != f_in && wf != 1 {
+                    return Err(bad(format!(
+                        "the wind movie has {wf} frames but the concentration movie {f_in}: give one wind frame per concentration frame, or one steady field"
+                    )));
+                }
+                if wh < 2 || ww < 2 {
+                    return Err(bad(format!(
+                        "the wind grid must have at least 2 x 2 nodes, got {wh} x {ww}"
+                    )));
+                }
+                if data.len() != wf * wh * ww * 2 {
+                    return Err(bad(format!(
+                        "the wind movie has {} values, not frames x H' x W' x 2 = {wf} x {wh} x {ww} x 2",
+                        data.len()
+                    )));
+                }
+                if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+                    return Err(bad(format!(
+                        "the wind movie has a non-finite value ({}) at frame {}",
+                        data[i],
+                        i / (wh * ww * 2)
+                    )));
+                }
+                let (x0, y0) = match movie.wind_origin {
+                    Some([x, y]) => (x, y),
+                    None => (0.0, 0.0),
+                };
+                let s = match movie.wind_cell {
+                    Some(s) => s,
+                    None => {
+                        let sx = w as f32 * movie.cell / (ww - 1) as f32;
+                        let sy = h as f32 * movie.cell / (wh - 1) as f32;
+                        if (sx - sy).abs() > 1e-4 * sx {
+                            return Err(bad(format!(
+                                "a wind grid of {wh} x {ww} nodes spanning the movie has spacings {sy} m (y) and {sx} m (x): give its node spacing (--wind-cell) and origin (--wind-origin)"
+                            )));
+                        }
+                        sx
+                    }
+                };
+                if !(s.is_finite() && s > 0.0 && x0.is_finite() && y0.is_finite()) {
+                    return Err(bad(format!(
+                        "the wind grid's origin ({x0}, {y0}) and spacing {s} must be finite, the spacing positive"
+                    )));
+                }
+                let desc = if wf == 1 {
+                    format!("steady field {wh}x{ww}")
+                } else {
+                    format!("movie {wh}x{ww}")
+                };
+                Ok(WindGrid {
+                    wnx: ww,
+                    wny: wh,
+                    x0,
+                    y0,
+                    dx: s,
+                    frames: wf,
+                    desc,
+                })
+            }
         }
-    };
-    // memory: the frames, the wind, and the file's bytes while it is written
-    let wind_nodes = out_frames as u64 * (wnx * wny) as u64;
-    crate::resources::check(
-        "this import",
-        2 * cells + 2 * wind_nodes * 8 + movie.conc.len() as u64,
-    )?;
-    // values: refused when NaN, infinite or negative; the scale
+    }
+}
+
+/// Values: refused when NaN, infinite or negative; the sensor's scale and
+/// the movie's largest value.
+fn sensor_scale(movie: &Movie) -> Result<(f64, f64)> {
+    let [_, h, w] = movie.shape;
     let mut max_in = 0f64;
     if !matches!(movie.conc, Conc::U8(_)) {
         for i in 0..movie.conc.len() {
@@ -315,11 +422,19 @@ pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
             }
         }
     };
+    Ok((scale, max_in))
+}
+
+/// The scenario's u8 frames: each movie frame it shows, scaled, padded
+/// with zeros to the square area.
+fn conc_frames(movie: &Movie, time: &Timing, space: &Space, scale: f64) -> Vec<u8> {
+    let [_, h, w] = movie.shape;
+    let n = space.n;
     let to_u8 = |v: f64| -> u8 { (v * scale).round().min(255.0) as u8 };
     let identity = matches!(movie.conc, Conc::U8(_)) && scale == 1.0;
-    let mut conc = huge_vec::<u8>(cells as usize);
-    for k in 0..out_frames {
-        let f = frame_of(k);
+    let mut conc = huge_vec::<u8>(space.cells as usize);
+    for k in 0..time.out_frames {
+        let f = time.frame_of(k);
         let base = f * h * w;
         for i in 0..n {
             if i >= h {
@@ -334,13 +449,23 @@ pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
             conc.extend(std::iter::repeat_n(0u8, n - w));
         }
     }
-    let mut wind = huge_vec::<[f32; 2]>(wind_nodes as usize);
-    for k in 0..out_frames {
+    conc
+}
+
+/// The scenario's wind: per frame, the nodes of the movie's wind frame it
+/// shows (its one frame when steady; 4 equal nodes for a constant wind).
+fn wind_frames(movie: &Movie, time: &Timing, grid: &WindGrid, nodes: u64) -> Vec<[f32; 2]> {
+    let mut wind = huge_vec::<[f32; 2]>(nodes as usize);
+    for k in 0..time.out_frames {
         match movie.wind {
             Wind::Constant(u) => wind.extend(std::iter::repeat_n(u, 4)),
             Wind::Grid { data, .. } => {
-                let wf = if wind_frames == 1 { 0 } else { frame_of(k) };
-                let m = wnx * wny;
+                let wf = if grid.frames == 1 {
+                    0
+                } else {
+                    time.frame_of(k)
+                };
+                let m = grid.wnx * grid.wny;
                 wind.extend(
                     data[wf * m * 2..(wf + 1) * m * 2]
                         .chunks_exact(2)
@@ -349,35 +474,45 @@ pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
             }
         }
     }
-    let time = match (same_dt, movie.looped) {
-        (true, false) => "as recorded",
-        (true, true) => "looped",
-        (false, false) => "resampled (nearest frame)",
-        (false, true) => "resampled (nearest frame), looped",
-    };
+    wind
+}
+
+/// The scenario's header: the preset's plume parameters with the movie's
+/// geometry, and how it was imported.
+fn header(
+    movie: &Movie,
+    preset: &Preset,
+    time: &Timing,
+    space: &Space,
+    grid: WindGrid,
+    scale: f64,
+    max_in: f64,
+) -> ScenarioInfo {
+    let [f_in, h, w] = movie.shape;
+    let (n, out_frames, dt) = (space.n, time.out_frames, preset.robot.dt);
     let mut params = preset.plume.clone();
-    params.area = area;
+    params.area = space.area;
     params.cell = movie.cell;
-    params.border = border;
+    params.border = space.border;
     params.source = movie.source;
     params.frames = out_frames as u32;
-    params.dt = robot.dt;
+    params.dt = dt;
     params.scenario_files = None;
-    let info = ScenarioInfo {
+    ScenarioInfo {
         preset: preset.name.clone(),
         seed: movie.seed,
         nx: n as u32,
         ny: n as u32,
         cell: movie.cell,
         frames: out_frames as u32,
-        dt: robot.dt,
-        wnx: wnx as u32,
-        wny: wny as u32,
-        wx0,
-        wy0,
-        wdx,
-        area,
-        border,
+        dt,
+        wnx: grid.wnx as u32,
+        wny: grid.wny as u32,
+        wx0: grid.x0,
+        wy0: grid.y0,
+        wdx: grid.dx,
+        area: space.area,
+        border: space.border,
         source: movie.source,
         params,
         backend: "import".into(),
@@ -391,11 +526,10 @@ pub fn import(movie: &Movie, preset: &Preset) -> Result<Scenario> {
             scale,
             max_in,
             padded: h != w,
-            time: time.into(),
-            wind: wind_desc,
+            time: time.describe().into(),
+            wind: grid.desc,
         }),
-    };
-    Ok(Scenario { info, conc, wind })
+    }
 }
 
 /// An array read from a `.npy` file: its shape and values.
