@@ -6,7 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{render, rgb, tick, Series, FAMILY};
+use plotters::coord::types::RangedCoordf64;
+
+use super::{render, rgb, tick, Area, DrawResult, Series, FAMILY};
 use crate::error::Result;
 
 /// How raster values become colours.
@@ -104,7 +106,13 @@ pub struct Map<'a> {
     pub area: f64,
 }
 
-/// Draws `m` to `path`.
+/// The chart of a map (metres on both axes).
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws `m` to `path`: the axes, then in this order the raster, the
+/// area's outline, the paths, the dots, the near-source circle and the
+/// source, the wind arrow, the legend, and the raster's colour bar.
 pub fn map(m: &Map, path: &Path) -> Result<()> {
     let [x0, x1, y0, y1] = m.extent;
     let bar_w = if m.raster.is_some() { 130 } else { 0 };
@@ -129,21 +137,7 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
             .y_label_formatter(&tick)
             .draw()?;
         if let Some(r) = &m.raster {
-            let span = (r.vmax - r.vmin).max(1e-12);
-            chart.draw_series((0..r.ny).flat_map(|j| {
-                (0..r.nx).filter_map(move |i| {
-                    let v = r.values[j * r.nx + i];
-                    if !v.is_finite() {
-                        return None;
-                    }
-                    let (a, b) = (r.x0 + i as f64 * r.cell, r.y0 + j as f64 * r.cell);
-                    let c = rgb(r.cmap.at((v - r.vmin) / span));
-                    Some(Rectangle::new(
-                        [(a, b), (a + r.cell, b + r.cell)],
-                        c.filled(),
-                    ))
-                })
-            }))?;
+            draw_raster(&mut chart, r)?;
         }
         if m.area > 0.0 && (x0 < 0.0 || x1 > m.area || y0 < 0.0 || y1 > m.area) {
             let a = m.area;
@@ -152,122 +146,10 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
                 RGBColor(90, 90, 90).stroke_width(1),
             )))?;
         }
-        for s in &m.paths {
-            let c = rgb(s.color);
-            // break the line where the random toroid moved the robot
-            let mut seg: Vec<(f64, f64)> = Vec::new();
-            let mut segs = Vec::new();
-            for &p in &s.points {
-                if let Some(&q) = seg.last() {
-                    let (dx, dy): (f64, f64) = (p.0 - q.0, p.1 - q.1);
-                    if dx.hypot(dy) > 5.0 {
-                        segs.push(std::mem::take(&mut seg));
-                    }
-                }
-                seg.push(p);
-            }
-            segs.push(seg);
-            for (k, sg) in segs.into_iter().enumerate() {
-                let d = chart.draw_series(LineSeries::new(sg, c.stroke_width(2)))?;
-                if k == 0 && !s.label.is_empty() {
-                    d.label(s.label.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                    });
-                }
-            }
-        }
-        for d in &m.dots {
-            let (f, s, size) = (rgb(d.fill), rgb(d.stroke), d.size);
-            let drawn = chart.draw_series(d.points.iter().map(|&p| {
-                EmptyElement::at(p)
-                    + Circle::new((0, 0), size, f.filled())
-                    + Circle::new((0, 0), size, s.stroke_width(1))
-            }))?;
-            if !d.label.is_empty() {
-                drawn.label(d.label.clone()).legend(move |(x, y)| {
-                    EmptyElement::at((x + 8, y))
-                        + Circle::new((0, 0), 5, f.filled())
-                        + Circle::new((0, 0), 5, s.stroke_width(1))
-                });
-            }
-        }
-        // the near-source circle, dashed, and the source (a NaN source: none)
-        let red = RGBColor(200, 20, 20);
-        let has_source = m.source[0].is_finite() && m.source[1].is_finite();
-        let n = 48;
-        let ring: Vec<PathElement<(f64, f64)>> = (0..n)
-            .step_by(2)
-            .map(|i| {
-                let a = |k: usize| std::f64::consts::TAU * k as f64 / n as f64;
-                let p = |k| {
-                    (
-                        m.source[0] + m.radius * a(k).cos(),
-                        m.source[1] + m.radius * a(k).sin(),
-                    )
-                };
-                PathElement::new(vec![p(i), p(i + 1)], red.stroke_width(2))
-            })
-            .collect();
-        if has_source && m.radius > 0.0 {
-            chart
-                .draw_series(ring)?
-                .label(format!("{} m around the source", m.radius))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2))
-                });
-        }
-        if has_source {
-            chart
-                .draw_series(std::iter::once(
-                    EmptyElement::at((m.source[0], m.source[1]))
-                        + Cross::new((0, 0), 7, red.stroke_width(3)),
-                ))?
-                .label("source")
-                .legend(move |(x, y)| Cross::new((x + 8, y), 5, red.stroke_width(2)));
-        }
-        // wind arrow in the top-left corner, 12% of the width long
-        let (wx, wy) = (m.wind[0], m.wind[1]);
-        let wl = wx.hypot(wy);
-        if wl > 0.0 {
-            let len = 0.12 * (x1 - x0);
-            let (ux, uy) = (wx / wl, wy / wl);
-            let a = (x0 + 0.05 * (x1 - x0), y1 - 0.06 * (y1 - y0));
-            let b = (a.0 + len * ux, a.1 + len * uy);
-            let head = 0.3 * len;
-            let side = |s: f64| {
-                let (c, sn) = ((150f64).to_radians().cos(), s * (150f64).to_radians().sin());
-                (
-                    b.0 + head * (ux * c - uy * sn),
-                    b.1 + head * (ux * sn + uy * c),
-                )
-            };
-            let (halo, k) = (WHITE.stroke_width(7), BLACK.stroke_width(3));
-            chart.draw_series(vec![
-                PathElement::new(vec![a, b], halo),
-                PathElement::new(vec![side(1.0), b, side(-1.0)], halo),
-                PathElement::new(vec![a, b], k),
-                PathElement::new(vec![side(1.0), b, side(-1.0)], k),
-            ])?;
-            // the label with a white halo, readable on dark rasters too
-            let at = (a.0, a.1 - 0.02 * (y1 - y0));
-            let (dx, dy) = (0.0015 * (x1 - x0), 0.0015 * (y1 - y0));
-            chart.draw_series(
-                [(-dx, 0.0), (dx, 0.0), (0.0, -dy), (0.0, dy)]
-                    .into_iter()
-                    .map(|(ox, oy)| {
-                        Text::new(
-                            "wind",
-                            (at.0 + ox, at.1 + oy),
-                            (FAMILY, 16).into_font().color(&WHITE),
-                        )
-                    }),
-            )?;
-            chart.draw_series(std::iter::once(Text::new(
-                "wind",
-                at,
-                (FAMILY, 16).into_font().color(&BLACK),
-            )))?;
-        }
+        draw_paths(&mut chart, &m.paths)?;
+        draw_dots(&mut chart, &m.dots)?;
+        draw_source(&mut chart, m.source, m.radius)?;
+        draw_wind(&mut chart, m.wind, m.extent)?;
         chart
             .configure_series_labels()
             .label_font((FAMILY, 14))
@@ -276,31 +158,196 @@ pub fn map(m: &Map, path: &Path) -> Result<()> {
             .position(SeriesLabelPosition::LowerLeft)
             .draw()?;
         if let Some(r) = &m.raster {
-            let mut bar = ChartBuilder::on(&right)
-                .margin_top(50)
-                .margin_bottom(62)
-                .margin_right(58)
-                .margin_left(6)
-                .y_label_area_size(0)
-                .right_y_label_area_size(52)
-                .build_cartesian_2d(0.0..1.0, r.vmin..r.vmax)?;
-            bar.configure_mesh()
-                .disable_mesh()
-                .disable_x_axis()
-                .y_desc(r.label.as_str())
-                .label_style((FAMILY, 14))
-                .axis_desc_style((FAMILY, 15))
-                .y_label_formatter(&tick)
-                .draw()?;
-            let steps = 120;
-            let span = r.vmax - r.vmin;
-            bar.draw_series((0..steps).map(|i| {
-                let a = r.vmin + span * i as f64 / steps as f64;
-                let b = r.vmin + span * (i + 1) as f64 / steps as f64;
-                let c = rgb(r.cmap.at((i as f64 + 0.5) / steps as f64));
-                Rectangle::new([(0.0, a), (1.0, b)], c.filled())
-            }))?;
+            colour_bar(&right, r)?;
         }
         Ok(())
     })
+}
+
+/// The raster's cells (NaN cells left blank).
+fn draw_raster<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, r: &Raster) -> DrawResult {
+    let span = (r.vmax - r.vmin).max(1e-12);
+    chart.draw_series((0..r.ny).flat_map(|j| {
+        (0..r.nx).filter_map(move |i| {
+            let v = r.values[j * r.nx + i];
+            if !v.is_finite() {
+                return None;
+            }
+            let (a, b) = (r.x0 + i as f64 * r.cell, r.y0 + j as f64 * r.cell);
+            let c = rgb(r.cmap.at((v - r.vmin) / span));
+            Some(Rectangle::new(
+                [(a, b), (a + r.cell, b + r.cell)],
+                c.filled(),
+            ))
+        })
+    }))?;
+    Ok(())
+}
+
+/// The paths, each broken where the random toroid moved the robot.
+fn draw_paths<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, paths: &[Series]) -> DrawResult {
+    for s in paths {
+        let c = rgb(s.color);
+        let mut seg: Vec<(f64, f64)> = Vec::new();
+        let mut segs = Vec::new();
+        for &p in &s.points {
+            if let Some(&q) = seg.last() {
+                let (dx, dy): (f64, f64) = (p.0 - q.0, p.1 - q.1);
+                if dx.hypot(dy) > 5.0 {
+                    segs.push(std::mem::take(&mut seg));
+                }
+            }
+            seg.push(p);
+        }
+        segs.push(seg);
+        for (k, sg) in segs.into_iter().enumerate() {
+            let d = chart.draw_series(LineSeries::new(sg, c.stroke_width(2)))?;
+            if k == 0 && !s.label.is_empty() {
+                d.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The dots, each kind with its legend entry.
+fn draw_dots<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, dots: &[Dots]) -> DrawResult {
+    for d in dots {
+        let (f, s, size) = (rgb(d.fill), rgb(d.stroke), d.size);
+        let drawn = chart.draw_series(d.points.iter().map(|&p| {
+            EmptyElement::at(p)
+                + Circle::new((0, 0), size, f.filled())
+                + Circle::new((0, 0), size, s.stroke_width(1))
+        }))?;
+        if !d.label.is_empty() {
+            drawn.label(d.label.clone()).legend(move |(x, y)| {
+                EmptyElement::at((x + 8, y))
+                    + Circle::new((0, 0), 5, f.filled())
+                    + Circle::new((0, 0), 5, s.stroke_width(1))
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The near-source circle of `radius`, dashed, and the source (a NaN
+/// source: neither).
+fn draw_source<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, source: [f64; 2], radius: f64) -> DrawResult {
+    let red = RGBColor(200, 20, 20);
+    let has_source = source[0].is_finite() && source[1].is_finite();
+    let n = 48;
+    let ring: Vec<PathElement<(f64, f64)>> = (0..n)
+        .step_by(2)
+        .map(|i| {
+            let a = |k: usize| std::f64::consts::TAU * k as f64 / n as f64;
+            let p = |k| {
+                (
+                    source[0] + radius * a(k).cos(),
+                    source[1] + radius * a(k).sin(),
+                )
+            };
+            PathElement::new(vec![p(i), p(i + 1)], red.stroke_width(2))
+        })
+        .collect();
+    if has_source && radius > 0.0 {
+        chart
+            .draw_series(ring)?
+            .label(format!("{} m around the source", radius))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
+    }
+    if has_source {
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at((source[0], source[1]))
+                    + Cross::new((0, 0), 7, red.stroke_width(3)),
+            ))?
+            .label("source")
+            .legend(move |(x, y)| Cross::new((x + 8, y), 5, red.stroke_width(2)));
+    }
+    Ok(())
+}
+
+/// The wind arrow in the top-left corner of `extent`, 12% of the width
+/// long, labelled with a white halo (readable on dark rasters too); none
+/// for a zero wind.
+fn draw_wind<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    wind: [f64; 2],
+    extent: [f64; 4],
+) -> DrawResult {
+    let [x0, x1, y0, y1] = extent;
+    let (wx, wy) = (wind[0], wind[1]);
+    let wl = wx.hypot(wy);
+    if wl <= 0.0 {
+        return Ok(());
+    }
+    let len = 0.12 * (x1 - x0);
+    let (ux, uy) = (wx / wl, wy / wl);
+    let a = (x0 + 0.05 * (x1 - x0), y1 - 0.06 * (y1 - y0));
+    let b = (a.0 + len * ux, a.1 + len * uy);
+    let head = 0.3 * len;
+    let side = |s: f64| {
+        let (c, sn) = ((150f64).to_radians().cos(), s * (150f64).to_radians().sin());
+        (
+            b.0 + head * (ux * c - uy * sn),
+            b.1 + head * (ux * sn + uy * c),
+        )
+    };
+    let (halo, k) = (WHITE.stroke_width(7), BLACK.stroke_width(3));
+    chart.draw_series(vec![
+        PathElement::new(vec![a, b], halo),
+        PathElement::new(vec![side(1.0), b, side(-1.0)], halo),
+        PathElement::new(vec![a, b], k),
+        PathElement::new(vec![side(1.0), b, side(-1.0)], k),
+    ])?;
+    let at = (a.0, a.1 - 0.02 * (y1 - y0));
+    let (dx, dy) = (0.0015 * (x1 - x0), 0.0015 * (y1 - y0));
+    chart.draw_series(
+        [(-dx, 0.0), (dx, 0.0), (0.0, -dy), (0.0, dy)]
+            .into_iter()
+            .map(|(ox, oy)| {
+                Text::new(
+                    "wind",
+                    (at.0 + ox, at.1 + oy),
+                    (FAMILY, 16).into_font().color(&WHITE),
+                )
+            }),
+    )?;
+    chart.draw_series(std::iter::once(Text::new(
+        "wind",
+        at,
+        (FAMILY, 16).into_font().color(&BLACK),
+    )))?;
+    Ok(())
+}
+
+/// The raster's colour bar, on `area` right of the map.
+fn colour_bar(area: &Area, r: &Raster) -> DrawResult {
+    let mut bar = ChartBuilder::on(area)
+        .margin_top(50)
+        .margin_bottom(62)
+        .margin_right(58)
+        .margin_left(6)
+        .y_label_area_size(0)
+        .right_y_label_area_size(52)
+        .build_cartesian_2d(0.0..1.0, r.vmin..r.vmax)?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(r.label.as_str())
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 15))
+        .y_label_formatter(&tick)
+        .draw()?;
+    let steps = 120;
+    let span = r.vmax - r.vmin;
+    bar.draw_series((0..steps).map(|i| {
+        let a = r.vmin + span * i as f64 / steps as f64;
+        let b = r.vmin + span * (i + 1) as f64 / steps as f64;
+        let c = rgb(r.cmap.at((i as f64 + 0.5) / steps as f64));
+        Rectangle::new([(0.0, a), (1.0, b)], c.filled())
+    }))?;
+    Ok(())
 }
