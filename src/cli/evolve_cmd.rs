@@ -285,76 +285,9 @@ fn run_steps(
     backend: &Backend,
     t_start: Instant,
 ) -> Result<Outcome> {
-    let root = dir.is_some();
     let cfg = state.config.clone();
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                eprintln!("\nsecond Ctrl-C: exiting without a checkpoint");
-                std::process::exit(EXIT_INTERRUPTED);
-            }
-            if !super::output::quiet() {
-                eprintln!("\nCtrl-C: stopping at the next safe point (end of a generation or of a chunk of runs) ...");
-            }
-        });
-    }
-    let total = cfg.ga.generations as u64;
-    // a bar on a terminal (fits 80 columns); off a terminal (nohup, a
-    // batch scheduler, `> log`) one plain line every few seconds
-    let pb = bar(total, "gen {pos}/{len} [{bar:20}] {msg} eta {eta}", "");
-    pb.set_position(state.next_generation as u64);
-    let t1 = Instant::now();
-    let k = cfg.evolutions;
-    let plain = !std::io::IsTerminal::is_terminal(&std::io::stderr()) && !super::output::quiet();
-    let mut last_line = Instant::now();
-    let mut best_so_far = state
-        .evolutions
-        .iter()
-        .flat_map(|e| e.rows.iter().map(|r| r.best_cost))
-        .fold(f64::INFINITY, f64::min);
-    let g_start = state.next_generation;
-    // For the kill-and-resume tests: after generation N, before its
-    // checkpoint, wait until killed or until Ctrl-C (which then checkpoints).
-    let pause_at: Option<u32> = std::env::var("GPUEVO_TEST_PAUSE_AT_GENERATION")
-        .ok()
-        .and_then(|v| v.parse().ok());
-    let stop_flag = stop.clone();
-    let mut generation = |p: GenerationDone| {
-        if !root {
-            return;
-        }
-        let g = p.done;
-        if pause_at == Some(g - 1) {
-            eprintln!("gpuevo-test: paused at generation {}", g - 1);
-            while !stop_flag.load(Ordering::SeqCst) {
-                std::thread::sleep(std::time::Duration::from_millis(20));
-            }
-        }
-        best_so_far = best_so_far.min(p.best);
-        pb.set_position(g as u64);
-        pb.set_message(format!(
-            "best {best_so_far:.1} mean {:.1} {:.1}M/s",
-            p.mean,
-            p.rate / 1e6
-        ));
-        if plain && (last_line.elapsed().as_secs_f64() >= 4.0 || g as usize == total as usize) {
-            last_line = Instant::now();
-            let per_gen = t1.elapsed().as_secs_f64() / (g - g_start).max(1) as f64;
-            eprintln!(
-                "generation {g}/{total}: best so far {best_so_far:.1}, mean {:.1} ({} evolution{}), {:.1} M robot-steps/s, eta {:.0} s",
-                p.mean,
-                k,
-                if k > 1 { "s" } else { "" },
-                p.rate / 1e6,
-                per_gen * (total as f64 - g as f64)
-            );
-        }
-        if g as u64 == total {
-            pb.finish_and_clear();
-        }
-    };
+    let stop = ctrl_c_flag();
+    let mut lines = GenerationLines::new(state, dir.is_some(), stop.clone());
     let post_bar = bar(
         0,
         "post-evaluation [{bar:20}] {pos}/{len} runs eta {eta}",
@@ -371,15 +304,139 @@ fn run_steps(
         Hooks {
             stop: &stop,
             frames: &mut |s, f, n| frames.update(s, f, n),
-            generation: &mut generation,
+            generation: &mut |p| lines.update(p),
             post: &mut |done, total| {
                 post_bar.set_length(total as u64);
                 post_bar.set_position(done as u64);
             },
         },
     );
-    pb.finish_and_clear();
+    lines.pb.finish_and_clear();
     post_bar.finish_and_clear();
+    let Some(res) = results_of(outcome, dir, state)? else {
+        return Ok(Outcome::Interrupted);
+    };
+    if let Some(dir) = dir {
+        print_results(&res, dir, state.robot_steps - steps_before, t_start);
+    }
+    Ok(Outcome::Done)
+}
+
+/// The flag Ctrl-C raises: the run stops at its next safe point; a second
+/// Ctrl-C exits at once, without a checkpoint.
+fn ctrl_c_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                eprintln!("\nsecond Ctrl-C: exiting without a checkpoint");
+                std::process::exit(EXIT_INTERRUPTED);
+            }
+            if !super::output::quiet() {
+                eprintln!("\nCtrl-C: stopping at the next safe point (end of a generation or of a chunk of runs) ...");
+            }
+        });
+    }
+    stop
+}
+
+/// The generations' progress on rank 0: a bar on a terminal (fits 80
+/// columns); off a terminal (nohup, a batch scheduler, `> log`) one plain
+/// line every few seconds.
+struct GenerationLines {
+    root: bool,
+    pb: indicatif::ProgressBar,
+    total: u64,
+    evolutions: u32,
+    t1: Instant,
+    plain: bool,
+    last_line: Instant,
+    best_so_far: f64,
+    g_start: u32,
+    /// For the kill-and-resume tests: after generation N, before its
+    /// checkpoint, wait until killed or until Ctrl-C (which then
+    /// checkpoints).
+    pause_at: Option<u32>,
+    stop: Arc<AtomicBool>,
+}
+
+impl GenerationLines {
+    fn new(state: &RunState, root: bool, stop: Arc<AtomicBool>) -> Self {
+        let cfg = &state.config;
+        let total = cfg.ga.generations as u64;
+        let pb = bar(total, "gen {pos}/{len} [{bar:20}] {msg} eta {eta}", "");
+        pb.set_position(state.next_generation as u64);
+        let t1 = Instant::now();
+        GenerationLines {
+            root,
+            pb,
+            total,
+            evolutions: cfg.evolutions,
+            t1,
+            plain: !std::io::IsTerminal::is_terminal(&std::io::stderr()) && !super::output::quiet(),
+            last_line: Instant::now(),
+            best_so_far: state
+                .evolutions
+                .iter()
+                .flat_map(|e| e.rows.iter().map(|r| r.best_cost))
+                .fold(f64::INFINITY, f64::min),
+            g_start: state.next_generation,
+            pause_at: std::env::var("GPUEVO_TEST_PAUSE_AT_GENERATION")
+                .ok()
+                .and_then(|v| v.parse().ok()),
+            stop,
+        }
+    }
+
+    fn update(&mut self, p: GenerationDone) {
+        if !self.root {
+            return;
+        }
+        let (g, total, k) = (p.done, self.total, self.evolutions);
+        if self.pause_at == Some(g - 1) {
+            eprintln!("gpuevo-test: paused at generation {}", g - 1);
+            while !self.stop.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        }
+        self.best_so_far = self.best_so_far.min(p.best);
+        let best_so_far = self.best_so_far;
+        self.pb.set_position(g as u64);
+        self.pb.set_message(format!(
+            "best {best_so_far:.1} mean {:.1} {:.1}M/s",
+            p.mean,
+            p.rate / 1e6
+        ));
+        if self.plain
+            && (self.last_line.elapsed().as_secs_f64() >= 4.0 || g as usize == total as usize)
+        {
+            self.last_line = Instant::now();
+            let per_gen = self.t1.elapsed().as_secs_f64() / (g - self.g_start).max(1) as f64;
+            eprintln!(
+                "generation {g}/{total}: best so far {best_so_far:.1}, mean {:.1} ({} evolution{}), {:.1} M robot-steps/s, eta {:.0} s",
+                p.mean,
+                k,
+                if k > 1 { "s" } else { "" },
+                p.rate / 1e6,
+                per_gen * (total as f64 - g as f64)
+            );
+        }
+        if g as u64 == total {
+            self.pb.finish_and_clear();
+        }
+    }
+}
+
+/// The results of a finished run; `None` when it was interrupted (with
+/// how to continue said on rank 0); a GPU error says that the folder keeps
+/// its checkpoint.
+fn results_of(
+    outcome: crate::error::Result<job::Outcome>,
+    dir: Option<&RunDir>,
+    state: &RunState,
+) -> Result<Option<Box<report::Results>>> {
+    let cfg = &state.config;
     let shown = dir
         .map_or(Path::new("DIR"), |d| d.path())
         .display()
@@ -392,28 +449,30 @@ fn run_steps(
         ))),
         o => o,
     };
-    let res = match outcome? {
-        job::Outcome::Done(res) => res,
+    Ok(match outcome? {
+        job::Outcome::Done(res) => Some(res),
         job::Outcome::Stopped => {
-            if root {
+            if dir.is_some() {
                 eprintln!(
                     "interrupted: checkpoint written at generation {} of {}; continue with: gpuevo evolve --resume {shown}",
                     state.next_generation, cfg.ga.generations,
                 );
             }
-            return Ok(Outcome::Interrupted);
+            None
         }
         job::Outcome::StoppedAfterEvolution => {
             eprintln!(
                 "interrupted: Ctrl-C during post-evaluation; the evolution itself is complete and checkpointed: \
                  `gpuevo evolve --resume {shown}` post-evaluates and tests again"
             );
-            return Ok(Outcome::Interrupted);
+            None
         }
-    };
-    let Some(dir) = dir else {
-        return Ok(Outcome::Done);
-    };
+    })
+}
+
+/// Rank 0's results on stdout: Table 1, the champion and the times
+/// (`steps`: the robot-steps this invocation ran).
+fn print_results(res: &report::Results, dir: &RunDir, steps: u64, t_start: Instant) {
     outln!("{}", report::table_text(&res.evolutions));
     let b = res.best();
     outln!(
@@ -428,9 +487,8 @@ fn run_steps(
         "time: scenarios {:.1} s, evolution {:.1} s ({:.1} M robot-steps/s), post-evaluation and test {:.1} s, total {:.1} s",
         tm.scenarios,
         tm.evolution,
-        (state.robot_steps - steps_before) as f64 / tm.evolution.max(1e-9) / 1e6,
+        steps as f64 / tm.evolution.max(1e-9) / 1e6,
         tm.post_and_test,
         t_start.elapsed().as_secs_f64()
     );
-    Ok(Outcome::Done)
 }
