@@ -8,6 +8,7 @@
 
 use wgpu::util::DeviceExt;
 
+use super::field_model::FieldModel;
 use super::{Filament, PlumeModel, PlumeStatic, PlumeStep, Scenario};
 use crate::error::{Error, Result};
 use crate::gpu::{layout_entry, shaders, GpuContext};
@@ -445,77 +446,11 @@ pub fn generate_field(
         .field
         .as_ref()
         .ok_or_else(|| Error::Gpu("generate_field needs a field-model scenario".into()))?;
-    let fs = &fm.stat;
     let plume = PlumePipelines::new(ctx)?;
     let pipes = FieldPipelines::new(ctx)?;
     let align = step_slot_align(ctx, model)?;
     let bufs = PlumeBuffers::new(ctx, model, &plume.layout, 0, align)?;
-    let cells = fm.cells() as u64;
-    let (bind0, binds1) = ctx.scoped("allocating field buffers", || {
-        let fstat = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("field static"),
-                contents: bytemuck::bytes_of(fs),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-        let stamp = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("release stamp"),
-                contents: bytemuck::cast_slice(&fm.stamp),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-        let vel = storage(
-            ctx,
-            "field velocity",
-            cells * 8,
-            wgpu::BufferUsages::empty(),
-        );
-        // zero-initialised (wgpu clears new buffers)
-        let c_a = storage(ctx, "field a", cells * 4, wgpu::BufferUsages::empty());
-        let c_b = storage(ctx, "field b", cells * 4, wgpu::BufferUsages::empty());
-        let step_binding = wgpu::BufferBinding {
-            buffer: &bufs.steps,
-            offset: 0,
-            size: Some(std::num::NonZeroU64::new(std::mem::size_of::<PlumeStep>() as u64).unwrap()),
-        };
-        let bind0 = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("field group 0"),
-            layout: &pipes.layout0,
-            entries: &[
-                entry(0, &bufs.stat),
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Buffer(step_binding),
-                },
-                entry(4, &bufs.wind_cur),
-                entry(7, &bufs.conc),
-            ],
-        });
-        let group1 = |cur: &wgpu::Buffer, nxt: &wgpu::Buffer| {
-            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("field group 1"),
-                layout: &pipes.layout1,
-                entries: &[
-                    entry(0, &fstat),
-                    entry(1, &stamp),
-                    entry(2, &vel),
-                    entry(3, cur),
-                    entry(4, nxt),
-                ],
-            })
-        };
-        (bind0, [group1(&c_a, &c_b), group1(&c_b, &c_a)])
-    })?;
-    // every dispatch's workgroups, checked against the device's limit
-    let groups =
-        |n: u64, what: &str| ctx.workgroups_1d(n.div_ceil(shaders::WORKGROUP_SIZE as u64), what);
-    let g_wind = groups(model.wind_nodes() as u64, "plume_wind")?;
-    let g_cells = groups(cells, "field_velocity/field_step")?;
-    let g_stamp = groups(fm.stamp.len() as u64, "field_release")?;
-    let s = &model.stat;
-    let g_words = groups((s.nx / 4 * s.ny) as u64, "field_record")?;
+    let d = FieldDispatch::new(ctx, model, fm, &plume, &pipes, &bufs, align)?;
     let total = model.total_steps();
     let mut step = 0;
     let mut slot_bytes = vec![0u8; (align * CHUNK as u64) as usize];
@@ -539,32 +474,7 @@ pub fn generate_field(
                     label: Some("field"),
                     timestamp_writes: timer.as_ref().map(|t| t.writes(chunk)),
                 });
-                for k in 0..n {
-                    let off = [(k as u64 * align) as u32];
-                    let sp = model.step_params(step + k);
-                    pass.set_bind_group(0, &bufs.bind, &off);
-                    pass.set_pipeline(&plume.wind);
-                    pass.dispatch_workgroups(g_wind, 1, 1);
-                    pass.set_bind_group(0, &bind0, &off);
-                    pass.set_bind_group(1, &binds1[cur], &[]);
-                    pass.set_pipeline(&pipes.velocity);
-                    pass.dispatch_workgroups(g_cells, 1, 1);
-                    if sp.release == 1 {
-                        pass.set_pipeline(&pipes.release);
-                        pass.dispatch_workgroups(g_stamp, 1, 1);
-                    }
-                    pass.set_pipeline(&pipes.step);
-                    for _ in 0..fs.substeps {
-                        pass.set_bind_group(1, &binds1[cur], &[]);
-                        pass.dispatch_workgroups(g_cells, 1, 1);
-                        cur ^= 1;
-                    }
-                    if sp.record == 1 {
-                        pass.set_bind_group(1, &binds1[cur], &[]);
-                        pass.set_pipeline(&pipes.record);
-                        pass.dispatch_workgroups(g_words, 1, 1);
-                    }
-                }
+                d.record(&mut pass, model, step, n, &mut cur);
             }
             ctx.queue.submit([enc.finish()]);
         })?;
@@ -586,4 +496,157 @@ pub fn generate_field(
         info: model.info(&ctx.describe()),
         kernel_seconds,
     })
+}
+
+/// What the field model's passes bind (group 0: the plume's parameters,
+/// this step's slot, the wind and the frames; group 1 per parity: the
+/// field's parameters, the release stamp, the velocity and the two field
+/// buffers, current then next) and every dispatch's workgroups, checked
+/// against the device's limit.
+struct FieldDispatch<'a> {
+    plume: &'a PlumePipelines,
+    pipes: &'a FieldPipelines,
+    bufs: &'a PlumeBuffers,
+    bind0: wgpu::BindGroup,
+    binds1: [wgpu::BindGroup; 2],
+    align: u64,
+    substeps: u32,
+    /// Workgroups of `plume_wind`, `field_velocity`/`field_step`,
+    /// `field_release` and `field_record`.
+    g_wind: u32,
+    g_cells: u32,
+    g_stamp: u32,
+    g_words: u32,
+}
+
+impl<'a> FieldDispatch<'a> {
+    fn new(
+        ctx: &GpuContext,
+        model: &PlumeModel,
+        fm: &FieldModel,
+        plume: &'a PlumePipelines,
+        pipes: &'a FieldPipelines,
+        bufs: &'a PlumeBuffers,
+        align: u64,
+    ) -> Result<Self> {
+        let cells = fm.cells() as u64;
+        let (bind0, binds1) = ctx.scoped("allocating field buffers", || {
+            let fstat = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("field static"),
+                    contents: bytemuck::bytes_of(&fm.stat),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+            let stamp = ctx
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("release stamp"),
+                    contents: bytemuck::cast_slice(&fm.stamp),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+            let vel = storage(
+                ctx,
+                "field velocity",
+                cells * 8,
+                wgpu::BufferUsages::empty(),
+            );
+            // zero-initialised (wgpu clears new buffers)
+            let c_a = storage(ctx, "field a", cells * 4, wgpu::BufferUsages::empty());
+            let c_b = storage(ctx, "field b", cells * 4, wgpu::BufferUsages::empty());
+            let step_binding = wgpu::BufferBinding {
+                buffer: &bufs.steps,
+                offset: 0,
+                size: Some(
+                    std::num::NonZeroU64::new(std::mem::size_of::<PlumeStep>() as u64).unwrap(),
+                ),
+            };
+            let bind0 = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("field group 0"),
+                layout: &pipes.layout0,
+                entries: &[
+                    entry(0, &bufs.stat),
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Buffer(step_binding),
+                    },
+                    entry(4, &bufs.wind_cur),
+                    entry(7, &bufs.conc),
+                ],
+            });
+            let group1 = |cur: &wgpu::Buffer, nxt: &wgpu::Buffer| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("field group 1"),
+                    layout: &pipes.layout1,
+                    entries: &[
+                        entry(0, &fstat),
+                        entry(1, &stamp),
+                        entry(2, &vel),
+                        entry(3, cur),
+                        entry(4, nxt),
+                    ],
+                })
+            };
+            (bind0, [group1(&c_a, &c_b), group1(&c_b, &c_a)])
+        })?;
+        let groups = |n: u64, what: &str| {
+            ctx.workgroups_1d(n.div_ceil(shaders::WORKGROUP_SIZE as u64), what)
+        };
+        let s = &model.stat;
+        Ok(FieldDispatch {
+            plume,
+            pipes,
+            bufs,
+            bind0,
+            binds1,
+            align,
+            substeps: fm.stat.substeps,
+            g_wind: groups(model.wind_nodes() as u64, "plume_wind")?,
+            g_cells: groups(cells, "field_velocity/field_step")?,
+            g_stamp: groups(fm.stamp.len() as u64, "field_release")?,
+            g_words: groups((s.nx / 4 * s.ny) as u64, "field_record")?,
+        })
+    }
+
+    /// Records steps `step..step + n` into `pass` (slot k of the step
+    /// uniform holds step `step + k`): per step `plume_wind`,
+    /// `field_velocity`, on release steps `field_release`, `substeps` times
+    /// `field_step` (flipping `cur`, the buffer that holds the current
+    /// field) and on recorded steps `field_record`.
+    fn record(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        model: &PlumeModel,
+        step: u32,
+        n: u32,
+        cur: &mut usize,
+    ) {
+        let (pipes, binds1) = (self.pipes, &self.binds1);
+        for k in 0..n {
+            let off = [(k as u64 * self.align) as u32];
+            let sp = model.step_params(step + k);
+            pass.set_bind_group(0, &self.bufs.bind, &off);
+            pass.set_pipeline(&self.plume.wind);
+            pass.dispatch_workgroups(self.g_wind, 1, 1);
+            pass.set_bind_group(0, &self.bind0, &off);
+            pass.set_bind_group(1, &binds1[*cur], &[]);
+            pass.set_pipeline(&pipes.velocity);
+            pass.dispatch_workgroups(self.g_cells, 1, 1);
+            if sp.release == 1 {
+                pass.set_pipeline(&pipes.release);
+                pass.dispatch_workgroups(self.g_stamp, 1, 1);
+            }
+            pass.set_pipeline(&pipes.step);
+            for _ in 0..self.substeps {
+                pass.set_bind_group(1, &binds1[*cur], &[]);
+                pass.dispatch_workgroups(self.g_cells, 1, 1);
+                *cur ^= 1;
+            }
+            if sp.record == 1 {
+                pass.set_bind_group(1, &binds1[*cur], &[]);
+                pass.set_pipeline(&pipes.record);
+                pass.dispatch_workgroups(self.g_words, 1, 1);
+            }
+        }
+    }
 }
