@@ -39,15 +39,7 @@ fn main() -> anyhow::Result<()> {
     let setup = EvalSetup::new(p, test)?;
     let g = Genome::load(&champ)?;
     let genomes = vec![g];
-    let plan = RunPlan::round_robin(
-        0x1a2b_3c4d,
-        0,
-        1,
-        &[0],
-        runs,
-        StartMode::Random,
-        &setup.robot,
-    );
+    let plan = RunPlan::single(0x1a2b_3c4d, runs, StartMode::Random, &setup.robot);
     let mut ev = eval::cpu::CpuEvaluator::new(setup.clone());
     let res = eval::Evaluator::evaluate(&mut ev, &genomes, &plan)?;
     let ih_eval = res.iter().map(|r| r.mi_norm).sum::<f64>() / runs as f64;

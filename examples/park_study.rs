@@ -50,15 +50,7 @@ fn main() -> anyhow::Result<()> {
         let near = stats::near(&test[0], p.c_thr, p.robot.near_radius);
         let setup = EvalSetup::new(p, test)?;
         let g = Genome::load(&dir.join("champion.json"))?;
-        let plan = RunPlan::round_robin(
-            0x9a4c_0001,
-            0,
-            1,
-            &[0],
-            runs,
-            StartMode::Random,
-            &setup.robot,
-        );
+        let plan = RunPlan::single(0x9a4c_0001, runs, StartMode::Random, &setup.robot);
         let rs = setup.robot_static();
         let make = |_: usize| {
             Box::new(CtrnnController::new(&g, rs, setup.robot.cf_init)) as Box<dyn Controller>

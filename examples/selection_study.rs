@@ -38,8 +38,7 @@ fn costs(
     let scen: Vec<u32> = (0..ev.setup().scenarios.len() as u32).collect();
     let plan = RunPlan::common(
         key,
-        0,
-        genomes.len() as u32,
+        0..genomes.len() as u32,
         &scen,
         runs,
         mode,

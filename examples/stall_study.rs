@@ -88,8 +88,7 @@ fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
     let mut cpu = CpuEvaluator::new(setup.clone());
     let six = RunPlan::common(
         seed ^ 0x5eed,
-        0,
-        n as u32,
+        0..n as u32,
         &ids,
         6,
         StartMode::Random,
@@ -99,8 +98,7 @@ fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
     let many = 60u32;
     let long = RunPlan::round_robin(
         seed ^ 0xfee1,
-        0,
-        n as u32,
+        0..n as u32,
         &ids,
         many,
         StartMode::Random,
@@ -234,7 +232,7 @@ impl Controller for FlaggingFsm {
 fn scripted(p: &Preset, runs: u32) -> anyhow::Result<()> {
     let setup = train_setup(p)?;
     let ids: Vec<u32> = (0..3).collect();
-    let plan = RunPlan::round_robin(0x5c21, 0, 1, &ids, runs, StartMode::Random, &setup.robot);
+    let plan = RunPlan::round_robin(0x5c21, 0..1, &ids, runs, StartMode::Random, &setup.robot);
     type Make = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
     let fsm = FsmHighParams::default();
     let rows: Vec<(&str, Make)> = vec![

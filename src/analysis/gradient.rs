@@ -94,7 +94,7 @@ fn sample(angles: &[f64], bins: usize) -> GradientSample {
 }
 
 pub fn gradient(setup: &EvalSetup, make: MakeController, o: &GradientOpts) -> Gradient {
-    let plan = RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot);
+    let plan = RunPlan::round_robin(o.key, 0..1, &o.scenarios, o.runs, o.start, &setup.robot);
     let runs = run_all(setup, &plan.runs, make, &Env::standard(), true);
     let (mut odor, mut all) = (Vec::new(), Vec::new());
     for ((_, steps), spec) in runs.iter().zip(&plan.runs) {

@@ -156,7 +156,7 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
         Some(specs) => RunPlan {
             runs: specs.clone(),
         },
-        None => RunPlan::round_robin(o.key, 0, 1, &o.scenarios, o.runs, o.start, &setup.robot),
+        None => RunPlan::round_robin(o.key, 0..1, &o.scenarios, o.runs, o.start, &setup.robot),
     };
     let n_runs = plan.runs.len() as u32;
     let env = Env::standard();
@@ -172,8 +172,7 @@ pub fn replace(setup: &EvalSetup, genome: &Genome, o: &ReplaceOpts) -> ReplaceRe
     let other = if o.with == With::Independent {
         let p2 = RunPlan::round_robin(
             rng::derive_key(o.key, 77),
-            0,
-            1,
+            0..1,
             &o.scenarios,
             n_runs,
             o.start,

@@ -230,7 +230,7 @@ pub fn plume_runs(
             stream: i as u32,
         })
         .collect();
-    let mut pool = RunPlan::round_robin(key, 0, 1, &[0], pool_runs, StartMode::Plume, &setup.robot);
+    let mut pool = RunPlan::single(key, pool_runs, StartMode::Plume, &setup.robot);
     for r in &mut pool.runs {
         r.scenario = 0;
     }

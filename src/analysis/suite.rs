@@ -434,15 +434,7 @@ pub fn run(
     )?;
 
     stage("artificial puffs");
-    let pplan = RunPlan::round_robin(
-        o.key,
-        0,
-        1,
-        &[0],
-        PUFF_STARTS,
-        StartMode::Random,
-        &setup.robot,
-    );
+    let pplan = RunPlan::single(o.key, PUFF_STARTS, StartMode::Random, &setup.robot);
     let pf = puffs::puffs(
         setup,
         make,

@@ -108,7 +108,7 @@ pub fn spec(
         }
         None => {
             let key = crate::rng::key_from_seed(start_seed.unwrap_or(1));
-            crate::eval::RunPlan::round_robin(key, 0, 1, &[scenario_index], 1, mode, &setup.robot)
+            crate::eval::RunPlan::round_robin(key, 0..1, &[scenario_index], 1, mode, &setup.robot)
                 .runs[0]
         }
     })

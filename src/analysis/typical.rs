@@ -57,7 +57,7 @@ pub struct Successes {
 
 /// The candidate starts of key `key` on scenario `scenario`.
 pub fn candidates(setup: &EvalSetup, key: u32, n: u32, scenario: u32) -> RunPlan {
-    RunPlan::round_robin(key, 0, 1, &[scenario], n, StartMode::Random, &setup.robot)
+    RunPlan::round_robin(key, 0..1, &[scenario], n, StartMode::Random, &setup.robot)
 }
 
 /// Applies the rule to finished candidate runs (in start order).

@@ -51,7 +51,7 @@ pub struct WindAngle {
 }
 
 pub fn wind_angle(setup: &EvalSetup, make: MakeController, o: &WindAngleOpts) -> WindAngle {
-    let plan = RunPlan::round_robin(o.key, 0, 1, &[0], o.runs, StartMode::Random, &setup.robot);
+    let plan = RunPlan::single(o.key, o.runs, StartMode::Random, &setup.robot);
     let env = Env {
         odor: Odor::Off,
         wind: Some([o.wind, 0.0]),

@@ -473,11 +473,8 @@ fn puffs_cmd(a: PuffsArgs) -> Result<()> {
     }
     let r = resolve(&a.strategy)?;
     let make = |_: usize| r.strategy.controller(&r.setup);
-    let plan = RunPlan::round_robin(
+    let plan = RunPlan::single(
         r.key,
-        0,
-        1,
-        &[0],
         a.pool,
         crate::eval::StartMode::Random,
         &r.setup.robot,

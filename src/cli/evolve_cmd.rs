@@ -24,7 +24,7 @@ use crate::gpu::Backend;
 use crate::protocol::job::{self, GenerationDone, Hooks};
 use crate::protocol::report;
 use crate::protocol::run_config::{Overrides, RunConfig};
-use crate::protocol::run_dir::{self, Resumed, RunDir};
+use crate::protocol::run_dir::{self, ResumeOptions, Resumed, RunDir};
 use crate::protocol::state::RunState;
 use crate::protocol::transport::{self, Solo, Transport};
 
@@ -264,7 +264,14 @@ fn prepare(a: &EvolveArgs, ranks: usize) -> Result<Start> {
         .unwrap_or_else(crate::plume::cache::default_dir);
     crate::io::check_dir_writable(&cache_dir)?;
     Ok(match &a.resume {
-        Some(_) => match RunDir::resume(&dir, &cfg, a.backend.is_some(), a.force)? {
+        Some(_) => match RunDir::resume(
+            &dir,
+            &cfg,
+            ResumeOptions {
+                backend_given: a.backend.is_some(),
+                force: a.force,
+            },
+        )? {
             Resumed::Run(d, st) => Start::Run(d, st),
             Resumed::Finished => Start::Finished,
         },

@@ -49,8 +49,7 @@ fn evaluate<P: Serialize>(
     let ids: Vec<u32> = (0..seeds.len() as u32).collect();
     let plan = RunPlan::round_robin(
         crate::rng::key_from_seed(c.seed),
-        0,
-        1,
+        0..1,
         &ids,
         c.runs,
         start,

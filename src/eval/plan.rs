@@ -4,6 +4,8 @@
 //! plan is a pure function of (key, sizes, start mode) on every backend, and
 //! an evaluator may batch or split its runs freely.
 
+use std::ops::Range;
+
 use serde::{Deserialize, Serialize};
 
 use crate::config::RobotParams;
@@ -114,30 +116,29 @@ impl RunPlan {
         RunPlan { runs }
     }
 
-    /// `runs` runs of each of `n_genomes` genomes, run r of a genome on
+    /// `runs` runs of each genome of `genomes`, run r of a genome on
     /// scenario `scenarios[r % len]` (the paper's 2 runs per training scenario
-    /// for R = 6), genome-major; genome indices start at `genome0`. Run i of
-    /// the plan draws its start from `(key, i, 0, START_*)` and its toroid
-    /// from stream i.
-    #[allow(clippy::too_many_arguments)]
+    /// for R = 6), genome-major. Run i of the plan draws its start from
+    /// `(key, i, 0, START_*)` and its toroid from stream i (whatever the
+    /// first genome's index).
     pub fn round_robin(
         key: u32,
-        genome0: u32,
-        n_genomes: u32,
+        genomes: Range<u32>,
         scenarios: &[u32],
         runs: u32,
         mode: StartMode,
         robot: &RobotParams,
     ) -> RunPlan {
         let b = start_box(mode, robot);
-        let mut out = Vec::with_capacity(n_genomes as usize * runs as usize);
-        for g in 0..n_genomes {
+        let n_genomes = genomes.len();
+        let mut out = Vec::with_capacity(n_genomes * runs as usize);
+        for (g, genome) in genomes.enumerate() {
             for r in 0..runs {
-                let i = g * runs + r;
+                let i = g as u32 * runs + r;
                 let (x0, y0, psi0) = draw_start(key, i, b);
                 out.push(RunSpec {
                     key,
-                    genome: genome0 + g,
+                    genome,
                     scenario: scenarios[r as usize % scenarios.len()],
                     x0,
                     y0,
@@ -149,15 +150,20 @@ impl RunPlan {
         RunPlan { runs: out }
     }
 
+    /// `runs` runs of one controller (genome 0) on one scenario (0): the
+    /// [`RunPlan::round_robin`] of the analyses, the comparison and the
+    /// tests of one controller.
+    pub fn single(key: u32, runs: u32, mode: StartMode, robot: &RobotParams) -> RunPlan {
+        RunPlan::round_robin(key, 0..1, &[0], runs, mode, robot)
+    }
+
     /// Common random numbers: like [`RunPlan::round_robin`], but run slot r
     /// of every genome has the same start `(key, r, 0, START_*)`, the same
     /// scenario and the same toroid stream r, so genomes are compared on
     /// identical conditions (identical genomes get identical results).
-    #[allow(clippy::too_many_arguments)]
     pub fn common(
         key: u32,
-        genome0: u32,
-        n_genomes: u32,
+        genomes: Range<u32>,
         scenarios: &[u32],
         runs: u32,
         mode: StartMode,
@@ -165,12 +171,12 @@ impl RunPlan {
     ) -> RunPlan {
         let b = start_box(mode, robot);
         let slots: Vec<(f32, f32, f32)> = (0..runs).map(|r| draw_start(key, r, b)).collect();
-        let mut out = Vec::with_capacity(n_genomes as usize * runs as usize);
-        for g in 0..n_genomes {
+        let mut out = Vec::with_capacity(genomes.len() * runs as usize);
+        for genome in genomes {
             for (r, &(x0, y0, psi0)) in slots.iter().enumerate() {
                 out.push(RunSpec {
                     key,
-                    genome: genome0 + g,
+                    genome,
                     scenario: scenarios[r % scenarios.len()],
                     x0,
                     y0,
@@ -288,7 +294,7 @@ mod tests {
         }
         assert_eq!((p.runs[0].genome, p.runs[0].scenario), (0, 0));
         assert_eq!((p.runs[7].genome, p.runs[7].scenario), (1, 0));
-        let c = RunPlan::common(5, 10, 4, &[0, 1, 2], 6, StartMode::Random, &r);
+        let c = RunPlan::common(5, 10..14, &[0, 1, 2], 6, StartMode::Random, &r);
         for (i, s) in c.runs.iter().enumerate() {
             let t = &c.runs[i % 6];
             assert_eq!(s.genome, 10 + i as u32 / 6);
@@ -299,7 +305,7 @@ mod tests {
         }
         assert!(p.runs.iter().enumerate().all(|(i, s)| s.stream == i as u32));
         let w =
-            RunPlan::round_robin(5, 0, 3, &[0], 4, StartMode::Random, &r).with_streams_from(8190);
+            RunPlan::round_robin(5, 0..3, &[0], 4, StartMode::Random, &r).with_streams_from(8190);
         let streams: Vec<u32> = w.runs.iter().map(|s| s.stream).collect();
         assert_eq!(streams, [8190, 8191, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9]);
         // eval's plan: genome 0 is build's first `runs`; CRN copies it

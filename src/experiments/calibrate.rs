@@ -99,10 +99,10 @@ pub fn seed_row(
     let setup = EvalSetup::new(preset, vec![scenario])?;
     let key = rng::key_from_seed(key_seed);
     let moth = Strategy::Moth(paper_moth(preset));
-    let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Plume, &setup.robot);
+    let plan = RunPlan::single(key, runs, StartMode::Plume, &setup.robot);
     let m = eval::summarize(&run_plan(&setup, &plan, &|_| moth.controller(&setup)));
     let fsm = Strategy::fsm(StrategyKind::fsm_for(preset.kind()), fsm_genes);
-    let plan = RunPlan::round_robin(key, 0, 1, &[0], runs, StartMode::Random, &setup.robot);
+    let plan = RunPlan::single(key, runs, StartMode::Random, &setup.robot);
     let f = eval::summarize(&run_plan(&setup, &plan, &|_| fsm.controller(&setup)));
     Ok(SeedRow {
         seed,

@@ -150,15 +150,7 @@ pub fn compare(
         .enumerate()
     {
         // the same starts for every strategy
-        let plan = RunPlan::round_robin(
-            rng::derive_key(key, i as u32),
-            0,
-            1,
-            &[0],
-            runs,
-            start,
-            &setup.robot,
-        );
+        let plan = RunPlan::single(rng::derive_key(key, i as u32), runs, start, &setup.robot);
         let rc = test.evaluate(std::slice::from_ref(champion), &plan)?;
         rows.push(row(StrategyKind::Ctrnn, start, &rc));
         let mut keep = |strategy: StrategyKind, res: &[RunResult]| {

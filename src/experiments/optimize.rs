@@ -138,7 +138,7 @@ pub fn optimize_params(
     let mut bests = Vec::new();
     for g in 0..gp.generations {
         let k = rng::derive_key(rng::derive_key(key, 2), g as u32);
-        let plan = RunPlan::round_robin(k, 0, pop.len() as u32, &scen, runs, start, &setup.robot);
+        let plan = RunPlan::round_robin(k, 0..pop.len() as u32, &scen, runs, start, &setup.robot);
         let (costs, _) = param_costs(setup, &plan, &pop, make, objective);
         let b = ga::best_index(&costs);
         bests.push(pop[b].clone());
@@ -147,8 +147,7 @@ pub fn optimize_params(
     }
     let plan = RunPlan::round_robin(
         rng::derive_key(key, 4),
-        0,
-        bests.len() as u32,
+        0..bests.len() as u32,
         &scen,
         post_runs,
         start,

@@ -416,7 +416,7 @@ fn evolve_stage(
     };
     crate::resources::check("this run", cfg.memory_estimate())?;
     let start = if resume {
-        match RunDir::resume(edir, &cfg, true, false)? {
+        match RunDir::resume(edir, &cfg, run_dir::ResumeOptions::backend_given())? {
             Resumed::Run(d, st) => Some((d, *st)),
             Resumed::Finished => None,
         }
@@ -570,11 +570,8 @@ fn compare_and_analyse(
         None,
     )?;
     let key = rng::key_from_seed(o.seed);
-    let plan = RunPlan::round_robin(
+    let plan = RunPlan::single(
         rng::derive_key(key, 0),
-        0,
-        1,
-        &[0],
         o.test_runs,
         StartMode::Plume,
         &setup.robot,

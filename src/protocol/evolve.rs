@@ -124,7 +124,7 @@ fn genomes_of<'a>(genes: impl IntoIterator<Item = &'a Vec<f32>>) -> Result<Vec<G
         .collect()
 }
 
-/// The plan of `n` genomes (indices from `genome0`) under `key`: common
+/// The plan of the genomes of index `genomes` under `key`: common
 /// random numbers when the run uses them (run slot r: stream r), else
 /// every run its own draws, from the stream of its position in the whole
 /// batch, whose first run this plan's is at `first` (so a rank that plans
@@ -134,8 +134,7 @@ fn genomes_of<'a>(genes: impl IntoIterator<Item = &'a Vec<f32>>) -> Result<Vec<G
 fn plan_for(
     crn: bool,
     key: u32,
-    genome0: u32,
-    n: u32,
+    genomes: Range<u32>,
     scen: &[u32],
     runs: u32,
     mode: StartMode,
@@ -143,9 +142,9 @@ fn plan_for(
     first: usize,
 ) -> RunPlan {
     if crn {
-        RunPlan::common(key, genome0, n, scen, runs, mode, robot)
+        RunPlan::common(key, genomes, scen, runs, mode, robot)
     } else {
-        RunPlan::round_robin(key, genome0, n, scen, runs, mode, robot).with_streams_from(first)
+        RunPlan::round_robin(key, genomes, scen, runs, mode, robot).with_streams_from(first)
     }
 }
 
@@ -197,11 +196,11 @@ pub fn evaluate_sets_from(
     let per_set = sets.first().map_or(0, |s| s.len()) * cfg.runs as usize;
     for (set, &key) in sets.iter().zip(keys) {
         offsets.push(genomes.len());
+        let g0 = genomes.len() as u32;
         plan.extend(plan_for(
             cfg.crn,
             key,
-            genomes.len() as u32,
-            set.len() as u32,
+            g0..g0 + set.len() as u32,
             &scen,
             cfg.runs,
             StartMode::Random,
@@ -553,8 +552,7 @@ fn restart_stalled(state: &mut RunState, ev: &mut dyn Evaluator, g: u32) -> Resu
         plan.extend(
             RunPlan::round_robin(
                 key,
-                e as u32,
-                1,
+                e as u32..e as u32 + 1,
                 &scen,
                 r.runs,
                 StartMode::Random,
@@ -790,8 +788,7 @@ fn post_evaluate(
             plan.extend(plan_for(
                 cfg.crn,
                 key,
-                g0 as u32,
-                (genomes.len() - g0) as u32,
+                g0 as u32..genomes.len() as u32,
                 &scen,
                 cfg.post_runs,
                 StartMode::Random,
@@ -849,8 +846,7 @@ fn rerank(
         rplan.extend(plan_for(
             cfg.crn,
             rng::derive_key(evo_key(cfg, e as u32), TAG_RERANK),
-            g0 as u32,
-            pick.len() as u32,
+            g0 as u32..(g0 + pick.len()) as u32,
             &scen,
             rr,
             StartMode::Random,
@@ -908,8 +904,7 @@ fn test_champions(
             tplan.extend(
                 RunPlan::round_robin(
                     rng::derive_key(k, tag),
-                    i as u32,
-                    1,
+                    i as u32..i as u32 + 1,
                     &[0],
                     cfg.test_runs,
                     mode,

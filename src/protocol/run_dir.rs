@@ -259,6 +259,29 @@ pub struct RunDir {
     _lock: Lock,
 }
 
+/// How [`RunDir::resume`] continues a run (default: the run's own backend,
+/// a finished run left as it is).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ResumeOptions {
+    /// The backend was chosen anew (`config.toml` may then differ from the
+    /// manifest).
+    pub backend_given: bool,
+    /// A finished run is post-evaluated and tested again instead of being
+    /// [`Resumed::Finished`] (`--force`).
+    pub force: bool,
+}
+
+impl ResumeOptions {
+    /// The backend chosen anew, a finished run left as it is (`reproduce`,
+    /// which always names its backend).
+    pub fn backend_given() -> Self {
+        ResumeOptions {
+            backend_given: true,
+            force: false,
+        }
+    }
+}
+
 /// What [`RunDir::resume`] found.
 #[derive(Debug)]
 pub enum Resumed {
@@ -308,15 +331,12 @@ impl RunDir {
     }
 
     /// Continues the run in `dir`, whose configuration is `cfg`
-    /// ([`read_config`], with the backend it continues on); `backend_given`:
-    /// the backend was chosen anew (config.toml may then differ from the
-    /// manifest). A finished run is [`Resumed::Finished`] unless `force`.
-    pub fn resume(
-        dir: &Path,
-        cfg: &RunConfig,
-        backend_given: bool,
-        force: bool,
-    ) -> Result<Resumed> {
+    /// ([`read_config`], with the backend it continues on), as `opt` says.
+    pub fn resume(dir: &Path, cfg: &RunConfig, opt: ResumeOptions) -> Result<Resumed> {
+        let ResumeOptions {
+            backend_given,
+            force,
+        } = opt;
         let lock = lock(dir)?;
         let state = if dir.join(CHECKPOINT).exists() {
             let mut st = checkpoint::load(dir)?;
@@ -510,13 +530,13 @@ mod tests {
         );
         assert_eq!(read_config(&dir).unwrap(), cfg());
         // a second writer is refused while the first holds the folder
-        let e = RunDir::resume(&dir, &cfg(), false, false)
+        let e = RunDir::resume(&dir, &cfg(), ResumeOptions::default())
             .unwrap_err()
             .to_string();
         assert!(e.contains("in use by another gpuevo process"), "{e}");
         drop(d);
         assert!(matches!(
-            RunDir::resume(&dir, &cfg(), false, false).unwrap(),
+            RunDir::resume(&dir, &cfg(), ResumeOptions::default()).unwrap(),
             Resumed::Run(_, _)
         ));
     }
@@ -530,14 +550,16 @@ mod tests {
         let (d, mut st) = RunDir::create(&dir, &cfg(), false).unwrap();
         drop(d);
         // no checkpoint yet: from generation 0
-        let Resumed::Run(d, got) = RunDir::resume(&dir, &cfg(), false, false).unwrap() else {
+        let Resumed::Run(d, got) = RunDir::resume(&dir, &cfg(), ResumeOptions::default()).unwrap()
+        else {
             panic!("not finished")
         };
         assert_eq!(*got, st);
         evolve_fake(&mut st);
         d.save(&st).unwrap();
         drop(d);
-        let Resumed::Run(d, got) = RunDir::resume(&dir, &cfg(), false, false).unwrap() else {
+        let Resumed::Run(d, got) = RunDir::resume(&dir, &cfg(), ResumeOptions::default()).unwrap()
+        else {
             panic!("evolved but not post-evaluated: not finished")
         };
         assert_eq!(*got, st);
@@ -545,10 +567,18 @@ mod tests {
         // another backend may continue it; any other change of config.toml is refused
         let mut gpu = cfg();
         gpu.backend = BackendChoice::Gpu;
-        assert!(RunDir::resume(&dir, &gpu, true, false).is_ok());
+        assert!(RunDir::resume(
+            &dir,
+            &gpu,
+            ResumeOptions {
+                backend_given: true,
+                ..Default::default()
+            }
+        )
+        .is_ok());
         let mut other = cfg();
         other.seed = 99;
-        let e = RunDir::resume(&dir, &other, false, false)
+        let e = RunDir::resume(&dir, &other, ResumeOptions::default())
             .unwrap_err()
             .to_string();
         assert!(e.contains("does not match the checkpoint"), "{e}");
@@ -574,14 +604,15 @@ mod tests {
         std::fs::write(dir.join(GENERATIONS_CSV), report::generations_csv(&st)).unwrap();
         std::fs::write(dir.join(BESTS_JSONL), report::bests_jsonl(&st)).unwrap();
         drop(d);
-        let Resumed::Run(d, got) = RunDir::resume(&dir, &cfg(), false, false).unwrap() else {
+        let Resumed::Run(d, got) = RunDir::resume(&dir, &cfg(), ResumeOptions::default()).unwrap()
+        else {
             panic!("not finished")
         };
         assert_eq!(*got, st);
         drop(d);
         // an edited file the checkpoint does not regenerate is refused
         std::fs::write(dir.join(GENERATIONS_CSV), "edited").unwrap();
-        let e = RunDir::resume(&dir, &cfg(), false, false)
+        let e = RunDir::resume(&dir, &cfg(), ResumeOptions::default())
             .unwrap_err()
             .to_string();
         assert!(e.contains("does not match manifest.json"), "{e}");
@@ -612,11 +643,19 @@ mod tests {
             "{e}"
         );
         assert!(matches!(
-            RunDir::resume(&dir, &cfg(), false, false).unwrap(),
+            RunDir::resume(&dir, &cfg(), ResumeOptions::default()).unwrap(),
             Resumed::Finished
         ));
         assert!(matches!(
-            RunDir::resume(&dir, &cfg(), false, true).unwrap(),
+            RunDir::resume(
+                &dir,
+                &cfg(),
+                ResumeOptions {
+                    force: true,
+                    ..Default::default()
+                }
+            )
+            .unwrap(),
             Resumed::Run(_, _)
         ));
         // an edited result is found

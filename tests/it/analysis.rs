@@ -479,7 +479,7 @@ fn replacing_inputs_on_the_shadow_network_keeps_every_trajectory_and_moves_i_h()
     }
     assert!(moved > 0, "I/H never moved: the test would prove nothing");
     // every step of every run, shadow against the network as evolved
-    let plan = RunPlan::round_robin(4, 0, 1, &[0], 8, StartMode::Plume, &setup.robot);
+    let plan = RunPlan::single(4, 8, StartMode::Plume, &setup.robot);
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
     let g = &genomes[0];
     let s2 = Replace::Const {
@@ -539,7 +539,7 @@ fn replayed_shadows_equal_shadow_controllers() {
     use gpuevo::strategies::{run_one, Replace};
     let setup = near_source_setup();
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
-    let plan = RunPlan::round_robin(4, 0, 1, &[0], 3, StartMode::Plume, &setup.robot);
+    let plan = RunPlan::single(4, 3, StartMode::Plume, &setup.robot);
     let win = |inner: Replace, from_s: f32, to_s: f32| Replace::Window {
         inner: Box::new(inner),
         from_s,

@@ -63,8 +63,7 @@ fn crn_gives_identical_genomes_identical_costs() {
     // the plan itself: every genome's run r has the same start, scenario and stream
     let p = RunPlan::common(
         keys[0],
-        0,
-        3,
+        0..3,
         &[0, 1, 2],
         6,
         gpuevo::eval::StartMode::Random,

@@ -78,7 +78,7 @@ fn gpu_batch_larger_than_the_cpu_chunk_equals_chunked_evaluation() {
     );
     // 1540 genomes, 6 runs each over two scenarios, from random starts
     let genomes = random_genomes(1540, 41);
-    let plan = RunPlan::round_robin(5, 0, 1540, &[0, 1], 6, StartMode::Random, &setup.robot);
+    let plan = RunPlan::round_robin(5, 0..1540, &[0, 1], 6, StartMode::Random, &setup.robot);
     assert!(plan.len() > CHUNK_RUNS);
     let chunk = ev.batch_runs();
     let (whole, calls) = chunked(&mut ev, &genomes, &plan, chunk);

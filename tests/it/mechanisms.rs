@@ -54,7 +54,7 @@ fn blind_to(input: usize, seed: u32) -> Genome {
 #[test]
 fn a_controller_that_ignores_s1_keeps_its_o4_under_s1_replacement() {
     let setup = setup(true);
-    let plan = RunPlan::round_robin(4, 0, 1, &[0], 8, StartMode::Plume, &setup.robot);
+    let plan = RunPlan::single(4, 8, StartMode::Plume, &setup.robot);
     let mut checked = 0;
     for seed in [23, 24, 25, 26] {
         let genome = blind_to(0, seed);
@@ -112,7 +112,7 @@ fn a_window_replacement_acts_only_in_its_interval() {
     let setup = setup(false);
     let g = &random_genomes(1, 31)[0];
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
-    let spec = RunPlan::round_robin(2, 0, 1, &[0], 1, StartMode::Plume, &setup.robot).runs[0];
+    let spec = RunPlan::single(2, 1, StartMode::Plume, &setup.robot).runs[0];
     let rep = Replace::Window {
         inner: Box::new(Replace::Const {
             input: 2,
@@ -146,7 +146,7 @@ fn c_f_held_at_zero_gives_the_floor_inputs() {
     let setup = setup(false);
     let g = &random_genomes(1, 32)[0];
     let (rs, cf) = (setup.robot_static(), setup.robot.cf_init);
-    let spec = RunPlan::round_robin(2, 0, 1, &[0], 1, StartMode::Plume, &setup.robot).runs[0];
+    let spec = RunPlan::single(2, 1, StartMode::Plume, &setup.robot).runs[0];
     let mut c = CtrnnController::new(g, rs, cf).replacing(Replace::CfZero, ReplaceOn::Driving);
     let (_, st) = run_one(&setup, &spec, &mut c, &Env::standard(), true);
     let (mut odor, mut clean) = (0, 0);
@@ -310,7 +310,7 @@ fn correlations_of_a_known_linear_controller() {
             last: None,
         }) as Box<dyn Controller>
     };
-    let plan = RunPlan::round_robin(6, 0, 1, &[0], 6, StartMode::Plume, &setup.robot);
+    let plan = RunPlan::single(6, 6, StartMode::Plume, &setup.robot);
     let c = correlations::correlations(&setup, &make, &plan.runs[..1], &plan.runs, true);
     let close = |x: Option<f64>, want: f64| x.is_some_and(|v| (v - want).abs() < 1e-6);
     // exact linear relations
@@ -409,7 +409,7 @@ impl Controller for O4Valued {
 #[test]
 fn o4_histograms_count_the_steps_inside_and_outside_6_m() {
     let setup = setup(true);
-    let plan = RunPlan::round_robin(8, 0, 1, &[0], 6, StartMode::Plume, &setup.robot);
+    let plan = RunPlan::single(8, 6, StartMode::Plume, &setup.robot);
     let make = |_: usize| Box::new(O4Valued(0.0)) as Box<dyn Controller>;
     let h = o4_hist::o4_hist(&setup, &make, &plan.runs[..1], &plan.runs);
     let runs = run_all(&setup, &plan.runs, &make, &Env::standard(), true);
@@ -501,7 +501,7 @@ fn timed_puffs_and_their_numbers() {
     assert_eq!(n.effect_s, None);
     // the whole test with the scripted controller: no variants without a genome
     let make = |_: usize| Box::new(TurnWhileOdor) as Box<dyn Controller>;
-    let pool = RunPlan::round_robin(3, 0, 1, &[0], 5, StartMode::Random, &setup.robot);
+    let pool = RunPlan::single(3, 5, StartMode::Random, &setup.robot);
     let r = puffs::puffs(
         &setup,
         &make,

@@ -112,7 +112,7 @@ fn calibration_paper_moth() {
             let s = plume::cpu::generate(&plume::PlumeModel::new(&pr, pr.test_seed), |_| {});
             let setup = EvalSetup::new(&pr, vec![s]).unwrap();
             let key = gpuevo::rng::key_from_seed(2013);
-            let plan = RunPlan::round_robin(key, 0, 1, &[0], 500, StartMode::Plume, &setup.robot);
+            let plan = RunPlan::single(key, 500, StartMode::Plume, &setup.robot);
             let r = run_plan(&setup, &plan, &|_| {
                 Box::new(Moth::new(p)) as Box<dyn Controller>
             });

@@ -593,7 +593,7 @@ fn results_do_not_depend_on_how_a_plan_is_chunked() {
     let setup = EvalSetup::new(&p, s).unwrap();
     let genomes = random_genomes(5, 2);
     // numbered from 8180: the numbering wraps inside the plan
-    let plan = RunPlan::round_robin(9, 0, 5, &[0, 1], 7, StartMode::Random, &setup.robot)
+    let plan = RunPlan::round_robin(9, 0..5, &[0, 1], 7, StartMode::Random, &setup.robot)
         .with_streams_from(8180);
     let mut ev = CpuEvaluator::new(setup.clone());
     let one = ev.evaluate(&genomes, &plan).unwrap();
