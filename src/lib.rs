@@ -20,11 +20,13 @@
 //!   the host stream [`rng::Draws`] (GA, bootstrap).
 //! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`,
 //!   generic over [`fastmath::Real`] (f32 and the CPU fast path's vectors).
-//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks, messages
-//!   to stderr that never panic.
+//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks, framed
+//!   files (checkpoints, reproduce's stage files), messages to stderr that
+//!   never panic.
 //! * [`provenance`] — version, commit, date and host of every result.
 //! * [`figures`] — plotters figures with an embedded font (line plots,
-//!   histograms, stacked panels, maps of the world with colour bars).
+//!   histograms, grouped bars, stacked panels, maps of the world with
+//!   colour bars).
 //! * [`config`] — parameters of plume, robot and cost; built-in presets
 //!   ([`config::PresetKind`]) and their scenario sets; validation.
 //! * [`resources`] — memory estimates checked before large allocations.
@@ -33,9 +35,11 @@
 //! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
 //!   registry [`gpu::shaders`] (every kernel's assembly, and the WGSL
 //!   constants generated from Rust).
-//! * [`plume`] — the plume model: kernels' CPU twins (`plume::cpu`), GPU
-//!   driver, scenario files, cache (and loading a preset's scenarios),
-//!   stats, pictures.
+//! * [`plume`] — the plume models: the kernels' CPU twins (the wind's in
+//!   `plume::wind`, the filament model's in `plume::cpu`, the field
+//!   model's in `plume::field`), their GPU driver (`plume::gpu`), scenario
+//!   files, scenarios imported from recorded plumes (`plume::import`), the
+//!   cache (and loading a preset's scenarios), stats, pictures.
 //! * [`robot`] — the world every controller lives in (sensing, toroid,
 //!   accumulators), the robot step's arithmetic written once for the CPU
 //!   ([`robot::step`], generic over `Real`) and the `robots_step` kernel

@@ -41,10 +41,13 @@
 //! eddy diffusivity and the wind's variability; see `configs/`.
 //!
 //! # Twins
-//! `cpu.rs` holds the twin of each kernel in `shaders/plume_*.wgsl` with the
-//! same name and the same per-invocation function. The CPU raster visits only
-//! the filaments near each 8x8 tile but keeps slot order, so it sums the same
-//! terms in the same order as the GPU.
+//! Every kernel has a CPU twin with the same name and the same
+//! per-invocation function: `wind.rs` twins `shaders/plume_wind.wgsl`,
+//! `cpu.rs` the filament model's `shaders/plume_filaments.wgsl` and
+//! `shaders/plume_raster.wgsl` (and re-exports the wind's), `field.rs` the
+//! field model's `shaders/plume_field.wgsl`; `gpu.rs` drives them all. The
+//! CPU raster visits only the filaments near each 8x8 tile but keeps slot
+//! order, so it sums the same terms in the same order as the GPU.
 
 pub mod cache;
 pub mod cpu;
