@@ -19,14 +19,12 @@ fn main() -> anyhow::Result<()> {
         .num_threads(threads)
         .build_global()?;
     let p = Preset::builtin(PresetKind::Low)?;
-    let scen = gpuevo::plume::cache::load_all(
-        &gpuevo::plume::cache::default_dir(),
+    let setup = EvalSetup::from_cache(
         &p,
-        &p.seeds(ScenarioSet::Test),
+        ScenarioSet::Test,
+        &gpuevo::plume::cache::default_dir(),
         &gpuevo::gpu::Backend::Cpu,
-        &mut |_, _, _| {},
     )?;
-    let setup = EvalSetup::new(&p, scen)?;
     let mut w = VecWorld::new(
         setup,
         GymOptions {

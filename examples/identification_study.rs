@@ -20,11 +20,11 @@ use std::path::PathBuf;
 
 use gpuevo::config::ScenarioSet;
 use gpuevo::cost;
-use gpuevo::ctrnn::Genome;
-use gpuevo::eval::{EvalSetup, RunPlan, StartMode};
+use gpuevo::eval::{RunPlan, StartMode};
 use gpuevo::gpu::Backend;
 use gpuevo::plume::cache;
-use gpuevo::protocol::run_config::{Overrides, RunConfig};
+use gpuevo::protocol::run_dir;
+use gpuevo::rng;
 use gpuevo::strategies::{run_all, Controller, CtrnnController, Env, Step};
 
 /// I/H of one run when o4 is `rule(step index)`.
@@ -78,25 +78,18 @@ fn main() -> anyhow::Result<()> {
         anyhow::anyhow!("usage: identification_study RUN_DIR [RUNS] [EVOLUTION]")
     })?);
     let runs: u32 = a.get(1).map_or(Ok(500), |s| s.parse())?;
-    let file = RunConfig::from_file(&dir.join("config.toml"))?;
-    let cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
-    let p = &cfg.preset;
-    let gpath = match a.get(2) {
-        Some(e) => dir.join(format!("champion_e{e}.json")),
-        None => dir.join("champion.json"),
-    };
-    let g = Genome::load(&gpath)?;
-    let seeds = p.seeds(ScenarioSet::Test);
-    let scen = cache::load_all(
+    let (cfg, setup) = run_dir::eval_setup(
+        &dir,
+        ScenarioSet::Test,
         &cache::default_dir(),
-        p,
-        &seeds,
         &Backend::Cpu,
-        &mut |_, _, _| {},
     )?;
-    let setup = EvalSetup::new(p, scen)?;
+    let p = &cfg.preset;
+    let evolution: Option<u32> = a.get(2).map(|e| e.parse()).transpose()?;
+    let gpath = dir.join(evolution.map_or(run_dir::CHAMPION.into(), run_dir::champion_file));
+    let (g, _) = run_dir::champion(&dir, evolution)?;
     let plan = RunPlan::eval(
-        gpuevo::rng::key_from_seed(1),
+        rng::study::identification(),
         1,
         1,
         runs,

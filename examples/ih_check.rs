@@ -10,36 +10,33 @@
 
 use std::path::PathBuf;
 
+use gpuevo::config::ScenarioSet;
 use gpuevo::cost::mi_normalised;
 use gpuevo::ctrnn::Genome;
-use gpuevo::eval::{self, EvalSetup, RunPlan, StartMode};
+use gpuevo::eval::{self, RunPlan, StartMode};
+use gpuevo::ga::best_index;
 use gpuevo::gpu::Backend;
 use gpuevo::plume::cache;
-use gpuevo::protocol::run_config::{Overrides, RunConfig};
+use gpuevo::protocol::run_dir;
+use gpuevo::rng;
 use gpuevo::strategies::{run_one, CtrnnController, Env};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let dir = PathBuf::from(&args[1]);
-    let champ = args
-        .get(2)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| dir.join("champion.json"));
     let runs: u32 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(200);
-    let file = RunConfig::from_file(&dir.join("config.toml"))?;
-    let cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
-    let p = &cfg.preset;
-    let test = cache::load_all(
+    let (_, setup) = run_dir::eval_setup(
+        &dir,
+        ScenarioSet::Test,
         &cache::default_dir(),
-        p,
-        &[p.test_seed],
         &Backend::Cpu,
-        &mut |_, _, _| {},
     )?;
-    let setup = EvalSetup::new(p, test)?;
-    let g = Genome::load(&champ)?;
+    let g = match args.get(2) {
+        Some(path) => Genome::load(&PathBuf::from(path))?,
+        None => run_dir::champion(&dir, None)?.0,
+    };
     let genomes = vec![g];
-    let plan = RunPlan::single(0x1a2b_3c4d, runs, StartMode::Random, &setup.robot);
+    let plan = RunPlan::single(rng::study::IH_CHECK, runs, StartMode::Random, &setup.robot);
     let mut ev = eval::cpu::CpuEvaluator::new(setup.clone());
     let res = eval::Evaluator::evaluate(&mut ev, &genomes, &plan)?;
     let ih_eval = res.iter().map(|r| r.mi_norm).sum::<f64>() / runs as f64;
@@ -89,14 +86,10 @@ fn main() -> anyhow::Result<()> {
         p_within += r.ended as u8 as f64;
     }
     let nf = runs as f64;
-    let (kb, best) = sum_rule
-        .iter()
-        .enumerate()
-        .fold((0, f64::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
-    let (km, best_m) = sum_mean
-        .iter()
-        .enumerate()
-        .fold((0, f64::MIN), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
+    // the highest I/H (first on ties): the lowest of the negated sums
+    let highest = |v: &[f64]| best_index(&v.iter().map(|x| -x).collect::<Vec<_>>());
+    let (kb, km) = (highest(&sum_rule), highest(&sum_mean));
+    let (best, best_m) = (sum_rule[kb], sum_mean[km]);
     let at = |t: f32| sum_rule[ts.iter().position(|&x| x == t).unwrap()] / nf;
     println!(
         "{}",

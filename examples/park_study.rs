@@ -10,24 +10,19 @@
 //!
 //! cargo run --release --example park_study -- RUNS RUN_DIR [RUN_DIR ...]
 //!
-//! Prints one CSV row per run folder.
+//! Prints one CSV row per run folder (medians: `analysis::quantile`, which
+//! interpolates between the two middle values of an even count).
 
 use std::path::PathBuf;
 
-use gpuevo::ctrnn::Genome;
-use gpuevo::eval::{EvalSetup, RunPlan, StartMode};
+use gpuevo::analysis::quantile;
+use gpuevo::config::ScenarioSet;
+use gpuevo::eval::{RunPlan, StartMode};
 use gpuevo::gpu::Backend;
 use gpuevo::plume::{cache, stats};
-use gpuevo::protocol::run_config::{Overrides, RunConfig};
+use gpuevo::protocol::run_dir;
+use gpuevo::rng;
 use gpuevo::strategies::{run_all, Controller, CtrnnController, Env};
-
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
@@ -36,21 +31,18 @@ fn main() -> anyhow::Result<()> {
         "run,c_mean,p_within_6m,share_of_time_within_6m,reading_within_6m,reading_last_600s_of_enders,\
          stop_dx_median_m,stop_dy_median_m,stop_dist_median_m,plume_best_spot_reading,plume_best_spot_dx_m,plume_best_spot_dy_m"
     );
+    let median = |v: &[f64]| quantile(v, 0.5).unwrap_or(f64::NAN);
     for dir in args.map(PathBuf::from) {
-        let file = RunConfig::from_file(&dir.join("config.toml"))?;
-        let cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
-        let p = &cfg.preset;
-        let test = cache::load_all(
+        let (cfg, setup) = run_dir::eval_setup(
+            &dir,
+            ScenarioSet::Test,
             &cache::default_dir(),
-            p,
-            &[p.test_seed],
             &Backend::Cpu,
-            &mut |_, _, _| {},
         )?;
-        let near = stats::near(&test[0], p.c_thr, p.robot.near_radius);
-        let setup = EvalSetup::new(p, test)?;
-        let g = Genome::load(&dir.join("champion.json"))?;
-        let plan = RunPlan::single(0x9a4c_0001, runs, StartMode::Random, &setup.robot);
+        let p = &cfg.preset;
+        let near = stats::near(&setup.scenarios[0], p.c_thr, p.robot.near_radius);
+        let (g, _) = run_dir::champion(&dir, None)?;
+        let plan = RunPlan::single(rng::study::PARK, runs, StartMode::Random, &setup.robot);
         let rs = setup.robot_static();
         let make = |_: usize| {
             Box::new(CtrnnController::new(&g, rs, setup.robot.cf_init)) as Box<dyn Controller>
@@ -91,9 +83,9 @@ fn main() -> anyhow::Result<()> {
             in_steps as f64 / all_steps.max(1) as f64,
             in_read / in_steps.max(1) as f64,
             last_read / last_n.max(1) as f64,
-            median(&mut sx),
-            median(&mut sy),
-            median(&mut sd),
+            median(&sx),
+            median(&sy),
+            median(&sd),
             near.peak_mean_reading,
             near.peak_offset_m[0],
             near.peak_offset_m[1],

@@ -21,11 +21,14 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+use gpuevo::config::ScenarioSet;
 use gpuevo::ctrnn::Genome;
 use gpuevo::eval::{self, EvalSetup, Evaluator, RunPlan, StartMode};
+use gpuevo::ga::best_index;
 use gpuevo::gpu::Backend;
 use gpuevo::plume::cache;
-use gpuevo::protocol::run_config::{Overrides, RunConfig};
+use gpuevo::protocol::run_dir;
+use gpuevo::rng;
 
 /// Mean cost per genome of `runs` common runs (run r: scenario r mod 3).
 fn costs(
@@ -48,33 +51,16 @@ fn costs(
     Ok(res.chunks(runs as usize).map(eval::summarize).collect())
 }
 
-fn best(v: &[f64]) -> usize {
-    let mut b = 0;
-    for (i, &x) in v.iter().enumerate() {
-        if x < v[b] {
-            b = i;
-        }
-    }
-    b
-}
-
 fn main() -> anyhow::Result<()> {
     println!("run,evolution,rule,generation,selection_cost,train_fresh_cost,test_cost,test_p,test_plume_p,train_fresh_p");
     for dir in std::env::args().skip(1).map(PathBuf::from) {
-        let file = RunConfig::from_file(&dir.join("config.toml"))?;
-        let cfg = RunConfig::resolve(Some(file), &Overrides::default())?;
-        let p = &cfg.preset;
-        let load = |seeds: &[u64]| {
-            cache::load_all(
-                &cache::default_dir(),
-                p,
-                seeds,
-                &Backend::Cpu,
-                &mut |_, _, _| {},
-            )
-        };
-        let mut train = eval::cpu::CpuEvaluator::new(EvalSetup::new(p, load(&p.train_seeds)?)?);
-        let mut test = eval::cpu::CpuEvaluator::new(EvalSetup::new(p, load(&[p.test_seed])?)?);
+        let cache_dir = cache::default_dir();
+        let (cfg, train_setup) =
+            run_dir::eval_setup(&dir, ScenarioSet::Train, &cache_dir, &Backend::Cpu)?;
+        let test_setup =
+            EvalSetup::from_cache(&cfg.preset, ScenarioSet::Test, &cache_dir, &Backend::Cpu)?;
+        let mut train = eval::cpu::CpuEvaluator::new(train_setup);
+        let mut test = eval::cpu::CpuEvaluator::new(test_setup);
         // every generation's best, per evolution
         let text = std::fs::read_to_string(dir.join("best_per_generation.jsonl"))?;
         let mut per: HashMap<u64, Vec<(u32, Genome)>> = HashMap::new();
@@ -93,16 +79,16 @@ fn main() -> anyhow::Result<()> {
         for e in evos {
             let cands = &per[&e];
             let genomes: Vec<Genome> = cands.iter().map(|c| c.1.clone()).collect();
-            let k = 0x5e1e_c700 ^ (e as u32).wrapping_mul(0x9e37_79b9);
-            let r30: Vec<f64> = costs(&mut train, &genomes, k, 30, StartMode::Random)?
+            let k = |plan: u32| rng::study::selection(e as u32, plan);
+            let r30: Vec<f64> = costs(&mut train, &genomes, k(0), 30, StartMode::Random)?
                 .iter()
                 .map(|s| s.cost_mean)
                 .collect();
-            let r90: Vec<f64> = costs(&mut train, &genomes, k ^ 1, 90, StartMode::Random)?
+            let r90: Vec<f64> = costs(&mut train, &genomes, k(1), 90, StartMode::Random)?
                 .iter()
                 .map(|s| s.cost_mean)
                 .collect();
-            let r300: Vec<f64> = costs(&mut train, &genomes, k ^ 2, 300, StartMode::Random)?
+            let r300: Vec<f64> = costs(&mut train, &genomes, k(2), 300, StartMode::Random)?
                 .iter()
                 .map(|s| s.cost_mean)
                 .collect();
@@ -110,22 +96,26 @@ fn main() -> anyhow::Result<()> {
             order.sort_by(|&a, &b| r30[a].total_cmp(&r30[b]));
             let top: Vec<usize> = order.iter().take(10).copied().collect();
             let top_g: Vec<Genome> = top.iter().map(|&i| genomes[i].clone()).collect();
-            let top300: Vec<f64> = costs(&mut train, &top_g, k ^ 3, 300, StartMode::Random)?
+            let top300: Vec<f64> = costs(&mut train, &top_g, k(3), 300, StartMode::Random)?
                 .iter()
                 .map(|s| s.cost_mean)
                 .collect();
             let rules: Vec<(&str, usize, f64)> = vec![
-                ("paper-r30", best(&r30), r30[best(&r30)]),
-                ("r90", best(&r90), r90[best(&r90)]),
-                ("r300", best(&r300), r300[best(&r300)]),
-                ("top10-r300", top[best(&top300)], top300[best(&top300)]),
+                ("paper-r30", best_index(&r30), r30[best_index(&r30)]),
+                ("r90", best_index(&r90), r90[best_index(&r90)]),
+                ("r300", best_index(&r300), r300[best_index(&r300)]),
+                (
+                    "top10-r300",
+                    top[best_index(&top300)],
+                    top300[best_index(&top300)],
+                ),
                 ("last", genomes.len() - 1, f64::NAN),
             ];
             for (name, i, sel) in rules {
                 let g = std::slice::from_ref(&genomes[i]);
-                let fresh = &costs(&mut train, g, k ^ 4, 999, StartMode::Random)?[0];
-                let tr = &costs(&mut test, g, k ^ 5, 1000, StartMode::Random)?[0];
-                let tp = &costs(&mut test, g, k ^ 6, 1000, StartMode::Plume)?[0];
+                let fresh = &costs(&mut train, g, k(4), 999, StartMode::Random)?[0];
+                let tr = &costs(&mut test, g, k(5), 1000, StartMode::Random)?[0];
+                let tp = &costs(&mut test, g, k(6), 1000, StartMode::Plume)?[0];
                 println!(
                     "{},{e},{name},{},{sel:.2},{:.2},{:.2},{:.3},{:.3},{:.3}",
                     dir.display(),

@@ -26,12 +26,16 @@
 //! then searches on; o4 on for 10 s after each reading), `follower` (FSM-high
 //! with its defaults, o4 as `patrol-and-flag`'s), and `follower, o4 off`.
 
+use gpuevo::analysis::correlations::pearson;
+use gpuevo::analysis::quantile;
 use gpuevo::config::{Preset, PresetKind, ScenarioSet};
 use gpuevo::cost::{self, Reading, RunResult};
 use gpuevo::ctrnn::{random_genomes, Genome};
 use gpuevo::eval::{self, cpu::CpuEvaluator, EvalSetup, Evaluator, RunPlan, StartMode};
+use gpuevo::ga::best_index;
 use gpuevo::gpu::Backend;
 use gpuevo::plume::cache;
+use gpuevo::rng;
 use gpuevo::strategies::fsm::{FsmHigh, FsmHighParams};
 use gpuevo::strategies::{run_all, Act, Controller, Env, Obs};
 
@@ -43,15 +47,12 @@ fn preset(arg: &str) -> anyhow::Result<Preset> {
 }
 
 fn train_setup(p: &Preset) -> anyhow::Result<EvalSetup> {
-    let seeds = p.seeds(ScenarioSet::Train);
-    let scen = cache::load_all(
-        &cache::default_dir(),
+    Ok(EvalSetup::from_cache(
         p,
-        &seeds,
+        ScenarioSet::Train,
+        &cache::default_dir(),
         &Backend::Cpu,
-        &mut |_, _, _| {},
-    )?;
-    Ok(EvalSetup::new(p, scen)?)
+    )?)
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -73,21 +74,13 @@ fn ranks(v: &[f64]) -> Vec<f64> {
     r
 }
 
-fn pearson(a: &[f64], b: &[f64]) -> f64 {
-    let (ma, mb) = (mean(a), mean(b));
-    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma) * (x - ma)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb) * (y - mb)).sum();
-    cov / (va * vb).sqrt()
-}
-
 fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
     let setup = train_setup(p)?;
     let ids: Vec<u32> = (0..3).collect();
     let genomes: Vec<Genome> = random_genomes(n, seed);
     let mut cpu = CpuEvaluator::new(setup.clone());
     let six = RunPlan::common(
-        seed ^ 0x5eed,
+        rng::study::landscape_common(seed),
         0..n as u32,
         &ids,
         6,
@@ -97,7 +90,7 @@ fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
     let r6 = cpu.evaluate(&genomes, &six)?;
     let many = 60u32;
     let long = RunPlan::round_robin(
-        seed ^ 0xfee1,
+        rng::study::landscape_fresh(seed),
         0..n as u32,
         &ids,
         many,
@@ -110,7 +103,6 @@ fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
     };
     let (mut c6, mut c60, mut noise) = (Vec::new(), Vec::new(), Vec::new());
     let (mut senses, mut passes_any, mut passes_all, mut ends_any) = (0, 0, 0, 0);
-    let (mut best, mut best_g) = (f64::MAX, 0);
     for g in 0..n {
         let a = per(&r6, 6, g);
         let b = per(&r60, many as usize, g);
@@ -123,11 +115,11 @@ fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
         passes_any += a.iter().any(|r| r.passed) as usize;
         passes_all += a.iter().all(|r| r.passed) as usize;
         ends_any += a.iter().any(|r| r.ended) as usize;
-        if m6 < best {
-            (best, best_g) = (m6, g);
-        }
     }
+    let best_g = best_index(&c6);
+    let best = c6[best_g];
     let f = |k: usize| k as f64 / n as f64;
+    let q = |v: &[f64], at: f64| quantile(v, at).unwrap_or(f64::NAN);
     println!(
         "preset {} ({} genomes x 6 common training runs, then x {many} fresh runs each)",
         p.name, n
@@ -148,30 +140,18 @@ fn landscape(p: &Preset, n: usize, seed: u32) -> anyhow::Result<()> {
     println!(
         "6-run mean cost between genomes: std {:.2} (median {:.2}, 5% {:.2}, best {:.2})",
         std(&c6),
-        {
-            let mut v = c6.clone();
-            v.sort_by(f64::total_cmp);
-            v[n / 2]
-        },
-        {
-            let mut v = c6.clone();
-            v.sort_by(f64::total_cmp);
-            v[n / 20]
-        },
+        q(&c6, 0.5),
+        q(&c6, 0.05),
         best
     );
     println!(
         "noise of a genome's 6-run mean (median over genomes) {:.2}",
-        {
-            let mut v = noise.clone();
-            v.sort_by(f64::total_cmp);
-            v[n / 2]
-        }
+        q(&noise, 0.5)
     );
     println!("60-run mean cost between genomes: std {:.2}", std(&c60));
     println!(
         "Spearman rho (6-run vs 60-run cost) {:.3}",
-        pearson(&ranks(&c6), &ranks(&c60))
+        pearson(&ranks(&c6), &ranks(&c60)).unwrap_or(f64::NAN)
     );
     let b = per(&r60, many as usize, best_g);
     let s = eval::summarize(&b);
@@ -232,7 +212,14 @@ impl Controller for FlaggingFsm {
 fn scripted(p: &Preset, runs: u32) -> anyhow::Result<()> {
     let setup = train_setup(p)?;
     let ids: Vec<u32> = (0..3).collect();
-    let plan = RunPlan::round_robin(0x5c21, 0..1, &ids, runs, StartMode::Random, &setup.robot);
+    let plan = RunPlan::round_robin(
+        rng::study::SCRIPTED,
+        0..1,
+        &ids,
+        runs,
+        StartMode::Random,
+        &setup.robot,
+    );
     type Make = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
     let fsm = FsmHighParams::default();
     let rows: Vec<(&str, Make)> = vec![

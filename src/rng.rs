@@ -66,6 +66,47 @@ pub mod purpose {
     ];
 }
 
+/// The keys of the studies in `examples/`: each study draws its run plans
+/// from its named key here, so no study carries a number of its own and
+/// every key in use outside the protocol is listed in one place. The
+/// values are those the studies were run with (the numbers `docs/` quotes
+/// from them were drawn under these keys).
+pub mod study {
+    /// `ih_check`: the champion's runs from random starts on the test
+    /// scenario.
+    pub const IH_CHECK: u32 = 0x1a2b_3c4d;
+    /// `park_study`: each champion's runs from random starts on the test
+    /// scenario.
+    pub const PARK: u32 = 0x9a4c_0001;
+    /// `stall_study scripted`: the scripted controllers' training runs.
+    pub const SCRIPTED: u32 = 0x5c21;
+
+    /// `identification_study`: the champion's runs from random starts on
+    /// the test scenario.
+    pub fn identification() -> u32 {
+        super::key_from_seed(1)
+    }
+
+    /// `selection_study`: plan `plan` of evolution `e` (0-3: the 30-, 90-
+    /// and 300-run post-evaluations and the top 10's re-evaluation; 4-6:
+    /// the champion's fresh training runs, test runs from random starts
+    /// and from plume starts).
+    pub fn selection(e: u32, plan: u32) -> u32 {
+        0x5e1e_c700 ^ e.wrapping_mul(0x9e37_79b9) ^ plan
+    }
+
+    /// `stall_study landscape SEED`: the 6 common training runs of every
+    /// genome (the genomes themselves are `ctrnn::random_genomes(n, seed)`).
+    pub fn landscape_common(seed: u32) -> u32 {
+        seed ^ 0x5eed
+    }
+
+    /// `stall_study landscape SEED`: every genome's fresh runs.
+    pub fn landscape_fresh(seed: u32) -> u32 {
+        seed ^ 0xfee1
+    }
+}
+
 /// The lowbias32 integer hash (bijective on u32).
 #[inline(always)]
 pub fn hash32(mut x: u32) -> u32 {

@@ -2,7 +2,8 @@
 //! run is created in it ([`RunDir::create`]) or continued from it
 //! ([`RunDir::resume`]), writing its files, whether it is finished
 //! ([`is_finished`]) and what the commands read from a finished one: its
-//! typed results ([`read_results`]) and its champions ([`champion`]).
+//! typed results ([`read_results`]), its champions ([`champion`]) and,
+//! for studies of them, its evaluation setup ([`eval_setup`]).
 //!
 //! Every file is written atomically; `manifest.json` records the size and
 //! CRC-32 of every other file, and a folder's files are checked against it
@@ -22,9 +23,11 @@ use super::evolve::initial_state;
 use super::report::{self, Results};
 use super::run_config::{Overrides, RunConfig};
 use super::state::RunState;
-use crate::config::PresetKind;
+use crate::config::{PresetKind, ScenarioSet};
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
+use crate::eval::EvalSetup;
+use crate::gpu::Backend;
 use crate::io::{write_atomic, Lock};
 
 pub const CONFIG: &str = "config.toml";
@@ -110,6 +113,22 @@ pub fn read_config(dir: &Path) -> Result<RunConfig> {
         Some(RunConfig::from_run_file(&path)?),
         &Overrides::default(),
     )
+}
+
+/// The configuration of the run in `dir` ([`read_config`]) and the
+/// evaluation setup of its preset on the scenarios of `set`
+/// ([`EvalSetup::from_cache`]: from the cache in `cache_dir`, a missing
+/// scenario generated on `backend`): what a study of a run's champions
+/// starts from.
+pub fn eval_setup(
+    dir: &Path,
+    set: ScenarioSet,
+    cache_dir: &Path,
+    backend: &Backend,
+) -> Result<(RunConfig, EvalSetup)> {
+    let cfg = read_config(dir)?;
+    let setup = EvalSetup::from_cache(&cfg.preset, set, cache_dir, backend)?;
+    Ok((cfg, setup))
 }
 
 /// The results of the finished run in `dir`, after every file has been
