@@ -10,9 +10,12 @@
 //! 3. a checkpoint is written every `checkpoint_every` generations, at the
 //!    end, and on Ctrl-C;
 //! 4. afterwards every generation's best is post-evaluated with `post_runs`
-//!    runs (10 per training scenario for 30), the lowest mean cost wins, and
-//!    the winner is tested on the test scenario with `test_runs` random
-//!    starts and `test_runs` starts inside the plume.
+//!    runs (10 per training scenario for 30), the lowest mean cost wins
+//!    (with `post_rerank` > 0, the lowest cost of the best `post_rerank`
+//!    candidates re-run on `post_rerank_runs` fresh runs), and the winner
+//!    is tested on the test scenario with `test_runs` random starts and
+//!    `test_runs` starts inside the plume ([`post_and_test_of`]: its stages
+//!    `post_evaluate`, `rerank`, `test_champions`).
 //!
 //! With `crn = true` every plan above gives run slot r of every genome the
 //! same start, scenario and toroid stream (one key per generation, one for
@@ -622,8 +625,8 @@ pub fn post_and_test(
 
 /// [`post_and_test`] of evolutions `active` only (an MPI rank's block),
 /// with the results they get in the whole batch: the post-evaluation
-/// ([`post_evaluate`]), with `post_rerank` > 0 the re-ranking ([`rerank`]),
-/// then the test ([`test_champions`]).
+/// (`post_evaluate`), with `post_rerank` > 0 the re-ranking (`rerank`),
+/// then the test (`test_champions`).
 pub fn post_and_test_of(
     state: &RunState,
     active: Range<usize>,
