@@ -18,15 +18,13 @@ pub mod plan;
 pub mod scalar;
 pub mod simd;
 
-use std::path::Path;
 use std::sync::Arc;
 
-use crate::config::{CostParams, Preset, RobotParams, ScenarioSet};
+use crate::config::{CostParams, Preset, RobotParams};
 use crate::cost::{self, RunResult};
 use crate::ctrnn::Genome;
 use crate::error::{Error, Result};
-use crate::gpu::Backend;
-use crate::plume::{cache, Scenario};
+use crate::plume::Scenario;
 use crate::robot::{RobotState, RobotStatic, CF_FLOOR};
 
 pub use backend::evaluator;
@@ -62,21 +60,6 @@ impl EvalSetup {
         };
         setup.check()?;
         Ok(setup)
-    }
-
-    /// The setup of `preset` on its scenarios of `set`, read from the
-    /// scenario cache in `cache_dir` (`plume::cache::default_dir()` for
-    /// the default), where a missing one is generated on `backend` (with a
-    /// line on stderr).
-    pub fn from_cache(
-        preset: &Preset,
-        set: ScenarioSet,
-        cache_dir: &Path,
-        backend: &Backend,
-    ) -> Result<EvalSetup> {
-        let seeds = preset.seeds(set);
-        let scenarios = cache::load_all(cache_dir, preset, &seeds, backend, &mut |_, _, _| {})?;
-        EvalSetup::new(preset, scenarios)
     }
 
     /// The scenarios' frames tiled for the CPU fast path (`eval::frames`),
