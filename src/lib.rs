@@ -20,13 +20,15 @@
 //!   the host stream [`rng::Draws`] (GA, bootstrap).
 //! * [`fastmath`] — tanh/atan2/sincos from + - * /, twin of `math.wgsl`,
 //!   generic over [`fastmath::Real`] (f32 and the CPU fast path's vectors).
-//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks, messages
-//!   to stderr that never panic.
+//! * [`io`] — atomic writes, CRC-32 checksums, run-folder locks, framed
+//!   files (checkpoints, reproduce's stage files), messages to stderr that
+//!   never panic.
 //! * [`provenance`] — version, commit, date and host of every result.
 //! * [`table`] — the one table layer of every report (Markdown, CSV, the
 //!   number formats) and the JSON writer that attaches the provenance.
 //! * [`figures`] — plotters figures with an embedded font (line plots,
-//!   histograms, stacked panels, maps of the world with colour bars).
+//!   histograms, grouped bars, stacked panels, maps of the world with
+//!   colour bars).
 //! * [`config`] — parameters of plume, robot and cost; built-in presets
 //!   ([`config::PresetKind`]) and their scenario sets; validation.
 //! * [`resources`] — memory estimates checked before large allocations.
@@ -35,13 +37,16 @@
 //! * [`gpu`] — adapter selection, device, pipelines, error scopes; the shader
 //!   registry [`gpu::shaders`] (every kernel's assembly, and the WGSL
 //!   constants generated from Rust).
-//! * [`plume`] — the plume model: kernels' CPU twins (`plume::cpu`), GPU
-//!   driver, scenario files, cache (and loading a preset's scenarios),
-//!   stats, pictures.
+//! * [`plume`] — the plume models: the kernels' CPU twins (the wind's in
+//!   `plume::wind`, the filament model's in `plume::cpu`, the field
+//!   model's in `plume::field`), their GPU driver (`plume::gpu`), scenario
+//!   files, scenarios imported from recorded plumes (`plume::import`), the
+//!   cache (and loading a preset's scenarios), stats, pictures.
 //! * [`robot`] — the world every controller lives in (sensing, toroid,
 //!   accumulators), the robot step's arithmetic written once for the CPU
 //!   ([`robot::step`], generic over `Real`) and the `robots_step` kernel
-//!   ([`robot::robots_step`]: CPU twin, bind layout, GPU driver).
+//!   (its CPU twin [`robot::cpu`], its bind layout and GPU driver
+//!   [`robot::gpu`]).
 //! * [`cost`] — cost components and mutual information.
 //! * [`eval`] — run plans (starts and toroid streams as data) and the
 //!   [`eval::Evaluator`] trait with its CPU and GPU backends (the CPU fast

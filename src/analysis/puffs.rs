@@ -433,7 +433,7 @@ pub fn puffs(setup: &EvalSetup, make: MakeController, o: &PuffOpts) -> PuffRepor
 /// `n` random starts of key `key` on scenario 0: the figures' run is the
 /// first, the distributions' pool all of them.
 pub fn starts(setup: &EvalSetup, key: u32, n: u32) -> Vec<RunSpec> {
-    RunPlan::round_robin(key, 0, 1, &[0], n, StartMode::Random, &setup.robot).runs
+    RunPlan::single(key, n, StartMode::Random, &setup.robot).runs
 }
 
 /// An error unless the timed test's onsets fit a puff schedule.
