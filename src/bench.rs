@@ -36,6 +36,28 @@ pub struct BenchRow {
     pub raster: Option<String>,
 }
 
+impl BenchRow {
+    /// The row as `gpuevo bench` prints it.
+    pub fn text(&self) -> String {
+        let kernel = self
+            .kernel_seconds
+            .map(|k| format!("; kernels {k:.2} s"))
+            .unwrap_or_default();
+        format!(
+            "plume   {:<9} {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s, {} CPU-s{kernel}{})",
+            self.model,
+            self.backend,
+            self.adapter,
+            self.frames_per_s,
+            self.cell_updates_per_s,
+            self.frames,
+            self.seconds,
+            self.cpu_seconds.map_or("-".into(), |c| format!("{c:.2}")),
+            self.raster.as_ref().map(|r| format!(", raster {r}")).unwrap_or_default()
+        )
+    }
+}
+
 /// Generates `frames` frames (after the preset's spin-up) of `preset` on
 /// `backend` and reports the rate. Spin-up steps are included in the time.
 pub fn plume_generation(
@@ -113,6 +135,34 @@ pub struct RobotBenchRow {
     /// How the GPU kernel was built (weights variant, loop bounding,
     /// pipeline creation seconds); null on the CPU.
     pub kernel: Option<crate::eval::KernelInfo>,
+}
+
+impl RobotBenchRow {
+    /// The row as `gpuevo bench` prints it (the scalar baseline's backend
+    /// name is wider than the others').
+    pub fn text(&self) -> String {
+        let kernel = match (self.kernel_seconds, self.kernel_robot_steps_per_s) {
+            (Some(k), Some(r)) => format!("; robots_step kernel {k:.3} s, {:.2} M/s", r / 1e6),
+            _ => String::new(),
+        };
+        let per_cpu_s = self
+            .robot_steps_per_cpu_s
+            .map(|r| format!("; {:.2} M per CPU-second", r / 1e6))
+            .unwrap_or_default();
+        let (bw, aw) = if self.backend == "cpu-scalar" {
+            (10, 51)
+        } else {
+            (6, 55)
+        };
+        format!(
+            "robots  {:<bw$} {:<aw$} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s{per_cpu_s}{kernel})",
+            self.backend,
+            self.adapter,
+            self.batch,
+            self.robot_steps_per_s / 1e6,
+            self.seconds,
+        )
+    }
 }
 
 /// Robot-steps per second of `eval` on a batch of `batch` full-length runs:

@@ -70,22 +70,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                     let row = bench::plume_generation(b, &mp, a.frames, 12345, raster)
                         .context("plume bench")?;
                     if !a.json {
-                        let kernel = row
-                            .kernel_seconds
-                            .map(|k| format!("; kernels {k:.2} s"))
-                            .unwrap_or_default();
-                        outln!(
-                        "plume   {:<9} {:<6} {:<55} {:>8.1} frames/s {:>10.3e} cell-updates/s ({} frames in {:.2} s, {} CPU-s{kernel}{})",
-                        row.model,
-                        row.backend,
-                        row.adapter,
-                        row.frames_per_s,
-                        row.cell_updates_per_s,
-                        row.frames,
-                        row.seconds,
-                        row.cpu_seconds.map_or("-".into(), |c| format!("{c:.2}")),
-                        row.raster.as_ref().map(|r| format!(", raster {r}")).unwrap_or_default()
-                    );
+                        outln!("{}", row.text());
                     }
                     rows.push(serde_json::to_value(row)?);
                 }
@@ -113,15 +98,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 let row =
                     bench::robot_throughput(&mut ev, "cpu-scalar", batch).context("robot bench")?;
                 if !a.json {
-                    outln!(
-                        "robots  {:<10} {:<51} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s{})",
-                        row.backend,
-                        row.adapter,
-                        row.batch,
-                        row.robot_steps_per_s / 1e6,
-                        row.seconds,
-                        per_cpu_s(row.robot_steps_per_cpu_s)
-                    );
+                    outln!("{}", row.text());
                 }
                 rows.push(serde_json::to_value(row)?);
             }
@@ -145,21 +122,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 let row =
                     bench::robot_throughput(ev.as_mut(), b.name(), batch).context("robot bench")?;
                 if !a.json {
-                    let kernel = match (row.kernel_seconds, row.kernel_robot_steps_per_s) {
-                        (Some(k), Some(r)) => {
-                            format!("; robots_step kernel {k:.3} s, {:.2} M/s", r / 1e6)
-                        }
-                        _ => String::new(),
-                    };
-                    outln!(
-                        "robots  {:<6} {:<55} batch {:>7} {:>8.2} M robot-steps/s ({:.2} s{}{kernel})",
-                        row.backend,
-                        row.adapter,
-                        row.batch,
-                        row.robot_steps_per_s / 1e6,
-                        row.seconds,
-                        per_cpu_s(row.robot_steps_per_cpu_s)
-                    );
+                    outln!("{}", row.text());
                 }
                 rows.push(serde_json::to_value(row)?);
             }
@@ -169,10 +132,4 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         outln!("{}", serde_json::to_string_pretty(&rows)?);
     }
     Ok(())
-}
-
-/// `; R M per CPU-second` where the CPU time is known.
-fn per_cpu_s(r: Option<f64>) -> String {
-    r.map(|r| format!("; {:.2} M per CPU-second", r / 1e6))
-        .unwrap_or_default()
 }

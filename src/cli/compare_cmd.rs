@@ -114,33 +114,7 @@ pub fn compare(a: CompareArgs) -> Result<()> {
         let v = c.json(backend.name(), &ev.describe());
         outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        outln!(
-            "test scenario (seed {}), {} runs each; preset {}",
-            preset.test_seed,
-            a.runs,
-            preset.name
-        );
-        outln!(
-            "{:<10} {:<7} {:>18} {:>14}",
-            "strategy",
-            "start",
-            "d_T mean (+-std)",
-            "P(d_T <= 6 m)"
-        );
-        for r in &c.rows {
-            outln!(
-                "{:<10} {:<7} {:>9.2} (+-{:>5.2}) {:>14.3}",
-                r.strategy,
-                r.start,
-                r.dist.d_t_mean,
-                r.dist.d_t_std,
-                r.dist.p_within_6m
-            );
-        }
-        outln!(
-            "single-sided bootstrap ({} resamples), CTRNN closer than moth from plume starts: p = {:.4}",
-            c.bootstrap_resamples, c.p_value_ctrnn_vs_moth
-        );
+        super::output::out(&c.text(preset.test_seed, a.runs));
     }
     Ok(())
 }

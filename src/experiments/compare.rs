@@ -97,6 +97,25 @@ impl Comparison {
         crate::table::with_provenance(self, &Provenance::now(backend, adapter))
     }
 
+    /// The comparison as `gpuevo compare` prints it: a row per strategy and
+    /// start kind, then the bootstrap.
+    pub fn text(&self, test_seed: u64, runs: u32) -> String {
+        let mut s = format!(
+            "test scenario (seed {test_seed}), {runs} runs each; preset {}\n{:<10} {:<7} {:>18} {:>14}\n",
+            self.preset, "strategy", "start", "d_T mean (+-std)", "P(d_T <= 6 m)"
+        );
+        for r in &self.rows {
+            s += &format!(
+                "{:<10} {:<7} {:>9.2} (+-{:>5.2}) {:>14.3}\n",
+                r.strategy, r.start, r.dist.d_t_mean, r.dist.d_t_std, r.dist.p_within_6m
+            );
+        }
+        s + &format!(
+            "single-sided bootstrap ({} resamples), CTRNN closer than moth from plume starts: p = {:.4}\n",
+            self.bootstrap_resamples, self.p_value_ctrnn_vs_moth
+        )
+    }
+
     /// The per-run CSV (`eval::RUNS_CSV_HEADER`; scenario = the test seed).
     pub fn runs_csv(&self, test_seed: u64) -> String {
         let mut s = String::from(crate::eval::RUNS_CSV_HEADER);
