@@ -3,7 +3,7 @@
 
 Byte for byte, except: JSON files (and JSON printed on stdout) are compared
 without the keys that carry time or build identity (date, commit, timing_s,
-wall_s, seconds); manifest.json without the entry of results.json (its
+wall_s, seconds, robot_steps_per_s); manifest.json without the entry of results.json (its
 timings change its CRC); merged.json without manifest_crc32; report.md and
 stdout without the wall-time lines; reproduce's framed stages.json by its
 body: the numbers and the fingerprint without the build and the evolve
@@ -14,7 +14,7 @@ import json
 import os
 import sys
 
-VOLATILE = {"date", "commit", "timing_s", "wall_s", "seconds"}
+VOLATILE = {"date", "commit", "timing_s", "wall_s", "seconds", "robot_steps_per_s"}
 
 
 def scrub(v):

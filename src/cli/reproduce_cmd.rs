@@ -136,6 +136,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let (report, md) = reproduce::run(&o, &stop, &mut bars)?;
     bars.clear();
     outln!("{md}");
+    eprint!("{}", stages_text(&report.stages));
     eprintln!(
         "reproduction done in {:.0} s: {} and {}",
         report.wall_s,
@@ -143,4 +144,28 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         o.out.join("report.json").display()
     );
     Ok(())
+}
+
+/// Each stage's wall time, robot-steps and end-to-end rate (stderr: the
+/// times change from run to run).
+fn stages_text(stages: &[crate::experiments::reproduce::Stage]) -> String {
+    let mut s = format!(
+        "{:<22} {:>9} {:>15} {:>17}\n",
+        "stage", "seconds", "M robot-steps", "M robot-steps/s"
+    );
+    for st in stages {
+        s += &format!(
+            "{:<22} {:>9.2} {:>15.1} {:>17}{}\n",
+            st.name,
+            st.seconds,
+            st.robot_steps as f64 / 1e6,
+            if st.robot_steps > 0 {
+                format!("{:.1}", st.robot_steps_per_s / 1e6)
+            } else {
+                "-".into()
+            },
+            if st.skipped { "  (done before)" } else { "" }
+        );
+    }
+    s
 }

@@ -126,6 +126,7 @@ impl Evaluator for GpuEvaluator {
 
     fn run_states(&mut self, genomes: &[Genome], plan: &RunPlan) -> Result<Vec<RobotState>> {
         self.setup.check_plan(genomes, plan)?;
+        super::count_robot_steps(plan.runs.len() as u64 * self.setup.robot.steps as u64);
         let mut states = self.setup.initial_states(plan);
         self.advance(genomes, plan, &mut states, 0, self.setup.robot.steps)?;
         Ok(states)

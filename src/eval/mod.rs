@@ -18,6 +18,7 @@ pub mod plan;
 pub mod scalar;
 pub mod simd;
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use crate::config::{CostParams, Preset, RobotParams};
@@ -214,6 +215,21 @@ pub struct KernelInfo {
     /// Seconds to create the shader module and pipeline and run the
     /// warm-up dispatch (which is where llvmpipe's GL compiles).
     pub pipeline_seconds: f64,
+}
+
+/// Robot-steps run in this process by every evaluator and by the scalar
+/// runner (`strategies::run_all`, `run_one`): what the stages of a
+/// reproduction divide by their time for their end-to-end rate.
+static ROBOT_STEPS: AtomicU64 = AtomicU64::new(0);
+
+/// Counts `n` more robot-steps run (see [`robot_steps`]).
+pub fn count_robot_steps(n: u64) {
+    ROBOT_STEPS.fetch_add(n, Ordering::Relaxed);
+}
+
+/// Robot-steps run in this process so far.
+pub fn robot_steps() -> u64 {
+    ROBOT_STEPS.load(Ordering::Relaxed)
 }
 
 /// A batch evaluator backend.

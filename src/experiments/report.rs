@@ -137,6 +137,33 @@ pub struct Stage {
     pub name: String,
     pub seconds: f64,
     pub skipped: bool,
+    /// Robot-steps the stage ran (every evaluator's and the scalar
+    /// runner's, `eval::robot_steps`) and their end-to-end rate over its
+    /// wall time.
+    #[serde(default)]
+    pub robot_steps: u64,
+    #[serde(default)]
+    pub robot_steps_per_s: f64,
+}
+
+impl Stage {
+    /// Stage `name`, begun at `t0` when the process had run `steps0`
+    /// robot-steps, ending now.
+    pub fn since(name: String, t0: std::time::Instant, steps0: u64, skipped: bool) -> Stage {
+        let seconds = t0.elapsed().as_secs_f64();
+        let robot_steps = crate::eval::robot_steps() - steps0;
+        Stage {
+            name,
+            seconds,
+            skipped,
+            robot_steps,
+            robot_steps_per_s: if seconds > 0.0 {
+                robot_steps as f64 / seconds
+            } else {
+                0.0
+            },
+        }
+    }
 }
 
 /// `DIR/report.json`.

@@ -384,13 +384,9 @@ fn timed<T>(
     name: String,
     f: impl FnOnce() -> Result<(T, bool)>,
 ) -> Result<T> {
-    let t = Instant::now();
+    let (t, steps) = (Instant::now(), eval::robot_steps());
     let (v, skipped) = f()?;
-    stages.push(Stage {
-        name,
-        seconds: t.elapsed().as_secs_f64(),
-        skipped,
-    });
+    stages.push(Stage::since(name, t, steps, skipped));
     Ok(v)
 }
 
@@ -520,7 +516,7 @@ fn compare_and_analyse(
 ) -> Result<StageNumbers> {
     let (kind, preset) = (e.kind, e.preset);
     let name = kind.name();
-    let t = Instant::now();
+    let (t, steps) = (Instant::now(), eval::robot_steps());
     obs.stage(&format!("comparison ({name}) ..."));
     let test = cache::load_all(
         &o.cache,
@@ -531,11 +527,7 @@ fn compare_and_analyse(
     )?;
     let setup = EvalSetup::new(preset, test)?;
     let c = compare_stage(o, kind, preset, &setup, e.edir, e.moth, backend)?;
-    stages.push(Stage {
-        name: format!("{name}: comparison"),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped: false,
-    });
+    stages.push(Stage::since(format!("{name}: comparison"), t, steps, false));
     let numbers = timed(stages, format!("{name}: analyses"), || {
         Ok((analyses_stage(o, kind, preset, &setup, e.edir, obs)?, false))
     })?;
@@ -566,17 +558,17 @@ fn compared_or_reloaded(
     let name = e.kind.name();
     let pdir = o.out.join(name);
     let fp = fingerprint(o, e.preset, backend, e.edir, &pdir.join("moth.json"))?;
-    let t = Instant::now();
+    let (t, steps) = (Instant::now(), eval::robot_steps());
     match done::load(&pdir, &fp) {
         done::Loaded::Done(n) => {
-            let seconds = t.elapsed().as_secs_f64();
-            for (what, seconds) in [("comparison", seconds), ("analyses", 0.0)] {
-                stages.push(Stage {
-                    name: format!("{name}: {what}"),
-                    seconds,
-                    skipped: true,
-                });
-            }
+            // the reload's time on the comparison, none on the analyses
+            stages.push(Stage::since(format!("{name}: comparison"), t, steps, true));
+            stages.push(Stage::since(
+                format!("{name}: analyses"),
+                Instant::now(),
+                steps,
+                true,
+            ));
             Ok(*n)
         }
         found => {

@@ -485,6 +485,7 @@ pub fn run_one(
     env: &Env,
     record: bool,
 ) -> (RunResult, Vec<Step>) {
+    crate::eval::count_robot_steps(setup.robot.steps as u64);
     let ctx = Ctx::new(setup, env, record);
     let scen = &setup.scenarios[spec.scenario as usize];
     let mut run = Run::new(&ctx, spec, ctrl);
@@ -544,6 +545,7 @@ pub fn run_all(
     env: &Env,
     record: bool,
 ) -> Vec<(RunResult, Vec<Step>)> {
+    crate::eval::count_robot_steps(specs.len() as u64 * setup.robot.steps as u64);
     if let Some(out) = run_fast(setup, specs, make, env, record) {
         return out;
     }

@@ -74,6 +74,17 @@ fn reproduce_writes_the_report_and_resumes() {
         assert!((0.0..=1.0).contains(&v), "{v}");
     }
     assert!(r["wall_s"].as_f64().unwrap() > 0.0);
+    // every stage that ran counts its robot-steps and their rate
+    for st in r["stages"].as_array().unwrap() {
+        if st["skipped"] == false {
+            assert!(st["robot_steps"].as_u64().unwrap() > 0, "{st}");
+            assert!(st["robot_steps_per_s"].as_f64().unwrap() > 0.0, "{st}");
+        }
+    }
+    assert!(
+        r["stages"][0]["robot_steps"].as_u64().unwrap() > 0,
+        "the evolution ran"
+    );
     assert_eq!(low["evolutions"].as_array().unwrap().len(), 2);
     assert_eq!(low["paper"]["p_within_6m"], 0.974);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -146,6 +157,9 @@ fn reproduce_writes_the_report_and_resumes() {
         [true, true, true, true],
         "evolve, moth, comparison and analyses are done: {again}"
     );
+    for st in again["stages"].as_array().unwrap() {
+        assert_eq!(st["robot_steps"], 0, "nothing ran again: {st}");
+    }
     assert_eq!(
         std::fs::read(out.join("low/evolve/results.json")).unwrap(),
         before
