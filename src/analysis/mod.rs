@@ -100,14 +100,14 @@ pub fn histogram_csv(counts: &[f64]) -> String {
     t.csv()
 }
 
-/// What runs every analysis: the scalar runner on the CPU (whatever
-/// backend evolved the controller).
-pub const RUNNER: &str = "cpu runner (strategies::run_one)";
-
 /// Writes an analysis result as JSON, with the provenance of its runs
 /// (the scalar CPU runner) under `provenance` (`table::write_json`).
 pub fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
-    crate::table::write_json(path, v, &crate::provenance::Provenance::now("cpu", RUNNER))
+    crate::table::write_json(
+        path,
+        v,
+        &crate::provenance::Provenance::now("cpu", crate::strategies::runner::SCALAR_RUNNER),
+    )
 }
 
 /// NaN as JSON null.

@@ -15,6 +15,7 @@ use crate::cost::RunResult;
 use crate::eval::{self, Evaluator, RunPlan, StartMode};
 use crate::rng;
 use crate::strategies::moth::{Moth, MothParams};
+use crate::strategies::runner::SCALAR_RUNNER;
 use crate::strategies::{run_plan, Controller, Strategy, StrategyKind};
 
 /// One row of the comparison table.
@@ -27,12 +28,9 @@ pub struct Row {
     pub dist: Distances,
     pub runs: usize,
     /// What ran the strategy: the evaluator's description for the CTRNN,
-    /// [`SCALAR_RUNNER`] for the moth and the FSM.
+    /// `strategies::runner::SCALAR_RUNNER` for the moth and the FSM.
     pub ran_on: String,
 }
-
-/// What runs the moth and the FSMs: the scalar runner on the CPU.
-pub const SCALAR_RUNNER: &str = "cpu runner (strategies::run_one)";
 
 fn row(strategy: StrategyKind, start: StartMode, r: &[RunResult], ran_on: &str) -> Row {
     let s = eval::summarize(r);

@@ -35,7 +35,7 @@ use serde::Serialize;
 use crate::analysis::replace::PaperTest;
 use crate::analysis::suite::{Numbers, Spread, TimedNumbers};
 use crate::config::PresetKind;
-use crate::cost::Reading;
+use crate::cost::{Distances, Reading};
 use crate::paper::{implied_concentrations, paper, ImpliedConcentration, Paper, TableRow};
 use crate::table::{short, Num, Table};
 
@@ -190,6 +190,29 @@ impl At<'_> {
             .push(&self.source, quantity, paper, Some(printed.into()))
             .ours(ours, tol, &self.note);
         self
+    }
+
+    /// `what`'s d_T mean, its standard deviation and P(d_T <= 6 m): the
+    /// paper's against ours.
+    fn distances(&mut self, what: &str, paper: &Distances, ours: &Distances) -> &mut Self {
+        self.num(
+            &format!("{what}: d_T mean (m)"),
+            paper.d_t_mean,
+            Some(ours.d_t_mean),
+            dist_tol(paper.d_t_mean),
+        )
+        .num(
+            &format!("{what}: std of d_T (m)"),
+            paper.d_t_std,
+            Some(ours.d_t_std),
+            dist_tol(paper.d_t_std),
+        )
+        .num(
+            &format!("{what}: P(d_T <= 6 m)"),
+            paper.p_within_6m,
+            Some(ours.p_within_6m),
+            Tol::Abs(0.05),
+        )
     }
 
     /// The following rows' note.
@@ -442,43 +465,9 @@ fn strategies(c: &Ctx, rows: &mut Rows) {
     let opt = r.moth.map(|m| m.dist);
     let sec = c.pick("3.1", "4.2");
     rows.at(sec, "our champion from the plume box x 40-60, y 25-55")
-        .num(
-            "best robot from plume starts: d_T mean (m)",
-            p.plume.d_t_mean,
-            Some(pl.d_t_mean),
-            dist_tol(p.plume.d_t_mean),
-        )
-        .num(
-            "best robot from plume starts: std of d_T (m)",
-            p.plume.d_t_std,
-            Some(pl.d_t_std),
-            dist_tol(p.plume.d_t_std),
-        )
-        .num(
-            "best robot from plume starts: P(d_T <= 6 m)",
-            p.plume.p_within_6m,
-            Some(pl.p_within_6m),
-            Tol::Abs(0.05),
-        )
+        .distances("best robot from plume starts", &p.plume, pl)
         .note("the paper's moth parameters on our plume, plume starts")
-        .num(
-            "moth: d_T mean (m)",
-            p.moth.d_t_mean,
-            Some(mp.d_t_mean),
-            dist_tol(p.moth.d_t_mean),
-        )
-        .num(
-            "moth: std of d_T (m)",
-            p.moth.d_t_std,
-            Some(mp.d_t_std),
-            dist_tol(p.moth.d_t_std),
-        )
-        .num(
-            "moth: P(d_T <= 6 m)",
-            p.moth.p_within_6m,
-            Some(mp.p_within_6m),
-            Tol::Abs(0.05),
-        )
+        .distances("moth", &p.moth, mp)
         .note("the moth optimised by our GA on our plume, plume starts")
         .num(
             "optimised moth: d_T mean (m)",
@@ -1122,7 +1111,6 @@ pub fn markdown(rows: &[Check]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cost::Distances;
     use crate::experiments::report::Report;
 
     #[test]

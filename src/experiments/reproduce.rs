@@ -439,14 +439,10 @@ fn compare_stage(
     let paper_moth = eval::summarize(&run_plan(setup, &plan, &|_| {
         Box::new(Moth::new(pm)) as Box<dyn Controller>
     }));
-    let doc = c.json(backend.name(), &ev.describe());
-    crate::io::write_atomic(
+    crate::table::write_json(
         &pdir.join("compare.json"),
-        format!(
-            "{}\n",
-            serde_json::to_string_pretty(&doc).expect("serialises")
-        )
-        .as_bytes(),
+        &c,
+        &Provenance::now(backend.name(), &ev.describe()),
     )?;
     crate::io::write_atomic(
         &pdir.join("compare_runs.csv"),
@@ -516,18 +512,21 @@ fn compare_and_analyse(
 ) -> Result<StageNumbers> {
     let (kind, preset) = (e.kind, e.preset);
     let name = kind.name();
-    let (t, steps) = (Instant::now(), eval::robot_steps());
-    obs.stage(&format!("comparison ({name}) ..."));
-    let test = cache::load_all(
-        &o.cache,
-        preset,
-        &[preset.test_seed],
-        backend,
-        &mut |s, f, n| obs.frames(s, f, n),
-    )?;
-    let setup = EvalSetup::new(preset, test)?;
-    let c = compare_stage(o, kind, preset, &setup, e.edir, e.moth, backend)?;
-    stages.push(Stage::since(format!("{name}: comparison"), t, steps, false));
+    // the comparison's time includes loading the test scenario the
+    // analyses share
+    let (setup, c) = timed(stages, format!("{name}: comparison"), || {
+        obs.stage(&format!("comparison ({name}) ..."));
+        let test = cache::load_all(
+            &o.cache,
+            preset,
+            &[preset.test_seed],
+            backend,
+            &mut |s, f, n| obs.frames(s, f, n),
+        )?;
+        let setup = EvalSetup::new(preset, test)?;
+        let c = compare_stage(o, kind, preset, &setup, e.edir, e.moth, backend)?;
+        Ok(((setup, c), false))
+    })?;
     let numbers = timed(stages, format!("{name}: analyses"), || {
         Ok((analyses_stage(o, kind, preset, &setup, e.edir, obs)?, false))
     })?;

@@ -476,6 +476,10 @@ fn prefetch_wind(rs: &RobotStatic, wind: &[[f32; 2]], x: f32, y: f32) {
     prefetch_t0(wind, n + rs.wnx);
 }
 
+/// How provenance names this runner: what runs the moth, the FSMs and
+/// every analysis, on the CPU whatever backend evolved the controller.
+pub const SCALAR_RUNNER: &str = "cpu runner (strategies::run_one)";
+
 /// Runs `spec` with `ctrl` in `env`; returns the result and, when
 /// `record`, every step. The toroid draws from the run's stream.
 pub fn run_one(
