@@ -455,6 +455,7 @@ pub fn run_generations_on(
     let active = islands::share(state.evolutions.len(), t.rank(), t.size());
     let never = AtomicBool::new(false);
     let eval_stop = if t.size() > 1 { &never } else { stop };
+    let mut spacing = Spacing::default();
     while (state.next_generation as usize) < cfg.ga.generations {
         let g = state.next_generation;
         let t0 = Instant::now();
@@ -513,17 +514,51 @@ pub fn run_generations_on(
         } else {
             stop.load(Ordering::SeqCst)
         };
+        let last = state.next_generation as usize == cfg.ga.generations;
         if stopping
-            || state.next_generation.is_multiple_of(cfg.checkpoint_every)
-            || state.next_generation as usize == cfg.ga.generations
+            || last
+            || (state.next_generation.is_multiple_of(cfg.checkpoint_every) && spacing.due())
         {
-            save(state)?;
+            spacing.save(|| save(state))?;
         }
         if stopping {
             return Ok(false);
         }
     }
     Ok(true)
+}
+
+/// How much longer than a checkpoint took the run goes on before the
+/// next one is written: a checkpoint due every `checkpoint_every`
+/// generations is skipped while less than this many times the last one's
+/// duration has passed since it ended, so checkpoints cost at most about
+/// 2% of the run (a reproduction's 6 MB checkpoint of six evolutions cost
+/// 4% of the evolution when written every 10 generations). The first due
+/// checkpoint, one at Ctrl-C and the last are always written; what is
+/// written is the same either way, and a resume from any checkpoint gives
+/// the same results.
+const CHECKPOINT_SPACING: f64 = 50.0;
+
+/// When the last checkpoint ended and what it took.
+#[derive(Default)]
+struct Spacing {
+    last: Option<(Instant, f64)>,
+}
+
+impl Spacing {
+    /// Whether a checkpoint due by the generation count is written now.
+    fn due(&self) -> bool {
+        self.last
+            .is_none_or(|(end, took)| end.elapsed().as_secs_f64() >= CHECKPOINT_SPACING * took)
+    }
+
+    /// Runs `save` and records its duration.
+    fn save(&mut self, save: impl FnOnce() -> Result<()>) -> Result<()> {
+        let t = Instant::now();
+        save()?;
+        self.last = Some((Instant::now(), t.elapsed().as_secs_f64()));
+        Ok(())
+    }
 }
 
 /// After generation `g`: when the run's restart rule checks here, every

@@ -37,7 +37,8 @@ pub struct RunConfig {
     pub post_rerank_runs: u32,
     /// Test runs of the champion, from random starts and from inside the plume.
     pub test_runs: u32,
-    /// Checkpoint every this many generations.
+    /// Checkpoint every this many generations, spaced in time so that
+    /// checkpoints cost at most ~2% of the run (`protocol::evolve`).
     pub checkpoint_every: u32,
     pub backend: BackendChoice,
     /// Common random numbers: every individual of a generation (and the
@@ -146,7 +147,7 @@ pub struct Overrides {
     pub post_rerank_runs: Option<u32>,
     #[arg(long, help = with_default("Test runs of the champion, from random starts and from inside the plume, each", DEFAULTS.test_runs))]
     pub test_runs: Option<u32>,
-    #[arg(long, help = with_default("Checkpoint every K generations", DEFAULTS.checkpoint_every))]
+    #[arg(long, help = with_default("Checkpoint every K generations (spaced so that checkpoints take at most ~2% of the run: one is skipped until 50 times what the last took has passed; Ctrl-C and the end always checkpoint)", DEFAULTS.checkpoint_every))]
     pub checkpoint_every: Option<u32>,
     /// The backend (`gpuevo evolve --backend`, outside this group because
     /// it may also be given with `--resume`).
