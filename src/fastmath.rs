@@ -11,6 +11,11 @@
 //!   to |t| <= tan(pi/8); within 2e-7 rad.
 //! * `sincos_small`: Taylor series to degree 7/8 for |a| <= 0.5 (the turn
 //!   per step is at most 0.25 rad), error below 1e-10.
+//! * `sincos_approx`: Cephes `sinf`/`cosf` polynomials after a three-part
+//!   (Cody-Waite) reduction by the nearest multiple of pi/2, for
+//!   |a| <= 5 pi / 4 (the moth's turn of a step: up to a half turn),
+//!   within 2.4e-7 of libm. CPU only (the moth and its SIMD lanes,
+//!   `strategies::moth_lanes`): no WGSL twin, as no kernel runs the moth.
 
 #![allow(clippy::excessive_precision)] // literals are kept identical to the WGSL twin
 
@@ -157,6 +162,42 @@ pub fn sincos_small<R: Real>(a: R) -> (R, R) {
     (co, s)
 }
 
+/// (cos a, sin a) for |a| <= 5 pi / 4 (see the module docs): the quadrant
+/// j (nearest multiple of pi/2, by comparisons), r = a - j pi/2 in three
+/// parts, the polynomials on |r| <= pi/4, then the quadrant's signs and
+/// swap. Branch-free over lanes.
+#[inline(always)]
+pub fn sincos_approx<R: Real>(a: R) -> (R, R) {
+    let c = R::splat;
+    let (q1, q3) = (c(FRAC_PI_4), c(3.0 * FRAC_PI_4));
+    let (up1, up2) = (a.gt(q1), a.gt(q3));
+    let (dn1, dn2) = (a.lt(q1.neg()), a.lt(q3.neg()));
+    let j = R::select(
+        up2,
+        c(2.0),
+        R::select(up1, c(1.0), R::select(dn2, c(-2.0), R::select(dn1, c(-1.0), c(0.0)))),
+    );
+    let r = ((a - j * c(1.570_312_5)) - j * c(4.837_512_969_970_703e-4))
+        - j * c(7.549_789_954_891_882e-8);
+    let z = r * r;
+    let sr = ((c(-1.951_529_6e-4) * z + c(8.332_160_9e-3)) * z - c(1.666_665_5e-1)) * z * r + r;
+    let cr = ((c(2.443_315_7e-5) * z - c(1.388_731_6e-3)) * z + c(4.166_664_6e-2)) * z * z
+        - c(0.5) * z
+        + c(1.0);
+    // j = 1: (-sin r, cos r); j = -1: (sin r, -cos r); j = +-2 (where
+    // |a| > 3 pi / 4, flagged also as +-1 before): (-cos r, -sin r)
+    let (mut co, mut si) = (cr, sr);
+    co = R::select(up1, sr.neg(), co);
+    si = R::select(up1, cr, si);
+    co = R::select(dn1, sr, co);
+    si = R::select(dn1, cr.neg(), si);
+    co = R::select(up2, cr.neg(), co);
+    si = R::select(up2, sr.neg(), si);
+    co = R::select(dn2, cr.neg(), co);
+    si = R::select(dn2, sr.neg(), si);
+    (co, si)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,6 +230,25 @@ mod tests {
         assert_eq!(atan2_approx(0.0, 0.0), 0.0);
         assert!((atan2_approx(0.0, -1.0) - PI).abs() < 1e-6);
         assert!((atan2_approx(1.0, 0.0) - FRAC_PI_2).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sincos_approx_close_to_libm() {
+        let lim = 1.25 * PI;
+        let mut worst = 0f32;
+        for i in -400_000..=400_000 {
+            let a = i as f32 / 400_000.0 * lim;
+            let (c, s) = sincos_approx(a);
+            let (sl, cl) = a.sin_cos();
+            worst = worst.max((c - cl).abs()).max((s - sl).abs());
+        }
+        assert!(worst < 2.4e-7, "max error {worst}");
+        // the quadrant boundaries and the exact points
+        for a in [0.0f32, FRAC_PI_4, -FRAC_PI_4, 3.0 * FRAC_PI_4, PI, -PI, FRAC_PI_2] {
+            let (c, s) = sincos_approx(a);
+            assert!((c - a.cos()).abs() < 2.4e-7 && (s - a.sin()).abs() < 2.4e-7, "a = {a}");
+        }
+        assert_eq!(sincos_approx(0.0f32), (1.0, 0.0));
     }
 
     #[test]

@@ -86,32 +86,8 @@ pub fn advance(
     k1: u32,
 ) {
     let rs = *rs;
-    // robots of one scenario, in lane groups, in blocks of up to
-    // BLOCK_GROUPS groups that advance in lockstep, step by step, so each
-    // step's frame is read by every group of the block while it is in
-    // cache; as many blocks as keep every thread busy to the end
     let (order, ranges) = plan.by_scenario();
-    let mut groups: Vec<&[usize]> = Vec::new();
-    let mut per_scenario = Vec::with_capacity(ranges.len());
-    for &(_, start, count) in &ranges {
-        let g0 = groups.len();
-        groups.extend(order[start..start + count].chunks(LANES));
-        per_scenario.push(g0..groups.len());
-    }
-    let counts: Vec<usize> = per_scenario.iter().map(|r| r.len()).collect();
-    let splits = block_counts(&counts, rayon::current_num_threads());
-    let mut blocks: Vec<std::ops::Range<usize>> = Vec::new();
-    for (r, k) in per_scenario.iter().zip(splits) {
-        // k blocks of near-equal size
-        let (n, k) = (r.len(), k.max(1));
-        for b in 0..k {
-            let (a, e) = (r.start + b * n / k, r.start + (b + 1) * n / k);
-            if a < e {
-                blocks.push(a..e);
-            }
-        }
-    }
-    let blocks: Vec<&[&[usize]]> = blocks.into_iter().map(|r| &groups[r]).collect();
+    let blocks = lane_blocks(&order, &ranges, rayon::current_num_threads());
     let scen = &setup.scenarios;
     let snapshot: &[RobotState] = states;
     let done: Vec<Vec<(usize, RobotState)>> = blocks
@@ -143,6 +119,41 @@ pub fn advance(
     for (i, s) in done.into_iter().flatten() {
         states[i] = s;
     }
+}
+
+/// The runs `order` (by scenario: `ranges` holds each scenario's
+/// `(scenario, start, count)` in it, as `RunPlan::by_scenario` gives them)
+/// in lane groups of [`LANES`] runs of one scenario, in blocks of up to
+/// [`BLOCK_GROUPS`] groups that advance in lockstep, step by step (so each
+/// step's frame is read by every group of the block while it is in
+/// cache): as many blocks as keep `threads` threads busy to the end
+/// ([`block_counts`]).
+pub fn lane_blocks<'a>(
+    order: &'a [usize],
+    ranges: &[(u32, usize, usize)],
+    threads: usize,
+) -> Vec<Vec<&'a [usize]>> {
+    let mut groups: Vec<&[usize]> = Vec::new();
+    let mut per_scenario = Vec::with_capacity(ranges.len());
+    for &(_, start, count) in ranges {
+        let g0 = groups.len();
+        groups.extend(order[start..start + count].chunks(LANES));
+        per_scenario.push(g0..groups.len());
+    }
+    let counts: Vec<usize> = per_scenario.iter().map(|r| r.len()).collect();
+    let splits = block_counts(&counts, threads);
+    let mut blocks = Vec::new();
+    for (r, k) in per_scenario.iter().zip(splits) {
+        // k blocks of near-equal size
+        let (n, k) = (r.len(), k.max(1));
+        for b in 0..k {
+            let (a, e) = (r.start + b * n / k, r.start + (b + 1) * n / k);
+            if a < e {
+                blocks.push(groups[a..e].to_vec());
+            }
+        }
+    }
+    blocks
 }
 
 /// Lane groups per cache block, at most.

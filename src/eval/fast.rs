@@ -88,6 +88,29 @@ pub struct Consts<V: Simd> {
 }
 
 impl<V: Simd> Consts<V> {
+    /// The constants of the step's arithmetic (`robot::step`).
+    #[inline(always)]
+    pub fn step(&self) -> &StepConsts<V> {
+        &self.step
+    }
+
+    /// Lanes that left the world (beyond the border: the toroid's cases).
+    #[inline(always)]
+    pub fn outside(&self, x: V, y: V) -> V::M {
+        V::or(
+            V::or(x.gt(self.hi), x.lt(self.lo)),
+            V::or(y.gt(self.hi), y.lt(self.lo)),
+        )
+    }
+
+    /// Lanes within the near radius of `src` (the cost accumulators' Q).
+    #[inline(always)]
+    pub fn near(&self, src: [f32; 2], x: V, y: V) -> V::M {
+        let dx = x - V::splat(src[0]);
+        let dy = y - V::splat(src[1]);
+        (dx * dx + dy * dy).le(self.near_r2)
+    }
+
     /// The constants of `rs` (needs a wind grid of at least 2 x 2 nodes).
     #[inline(always)]
     pub fn new(rs: &RobotStatic) -> Self {
@@ -303,24 +326,7 @@ impl<V: Simd> FastLanes<V> {
     /// below C_thr), added to c_sum.
     #[inline(always)]
     pub fn reading(&mut self, c: &Consts<V>, tf: &TiledFrames, k: u32) -> V {
-        let (x, y) = (self.x, self.y);
-        let inside = V::and(
-            V::and(V::ge(x, c.zero), V::ge(y, c.zero)),
-            V::and(x.lt(c.area), y.lt(c.area)),
-        );
-        let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv)), c.nx1);
-        let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv)), c.ny1);
-        let at = V::imul(V::iadd(V::imul(cy, c.nx), cx), c.tile);
-        let idx = V::iadd(at, V::isplat(tf.conc_base(k)));
-        // SAFETY: cx < nx and cy < ny, so the index is inside frame k's tile,
-        // and the tiles are followed by PAD bytes (`step_groups` asserts
-        // the sizes)
-        let raw = V::iselect(
-            inside,
-            unsafe { V::gather_u8_word(&tf.conc, idx) },
-            V::isplat(0),
-        );
-        let rd = V::iselect(V::ige(raw, c.thr), raw, V::isplat(0));
+        let rd = reading_at(c, tf, k, self.x, self.y);
         self.c_sum = V::iadd(self.c_sum, rd);
         V::from_u32(rd)
     }
@@ -329,27 +335,7 @@ impl<V: Simd> FastLanes<V> {
     /// (`step_groups` checks that `tf` holds frame k's nodes).
     #[inline(always)]
     pub fn upwind(&self, c: &Consts<V>, tf: &TiledFrames, k: u32) -> [V; 2] {
-        let (x, y) = (self.x, self.y);
-        let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
-        let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
-        let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
-        let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
-        let fx = gx - V::from_u32(i0);
-        let fy = gy - V::from_u32(j0);
-        let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
-        let off = V::iadd(at, V::isplat(tf.wind_base(k)));
-        // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so both entries (the
-        // nodes (i0, j0) and (i0, j0 + 1), each with its +x neighbour) lie
-        // inside frame k's tile (`step_groups` asserts the sizes).
-        let (r0, r1) = unsafe { V::load_quads(&tf.wind, off, c.wrow) };
-        let mut up = [c.zero; 2];
-        for (comp, u) in up.iter_mut().enumerate() {
-            // entries: (u, v) of node (i0, j) then of (i0 + 1, j)
-            let a = mix(r0[comp], r0[comp + 2], fx);
-            let b = mix(r1[comp], r1[comp + 2], fx);
-            *u = mix(a, b, fy).neg();
-        }
-        up
+        upwind_at(c, tf, k, self.x, self.y)
     }
 
     /// Phase 1c: c_f from reading `cr`, then the CTRNN inputs s1..s4
@@ -364,9 +350,7 @@ impl<V: Simd> FastLanes<V> {
     #[inline(always)]
     pub fn act(&mut self, rs: &RobotStatic, c: &Consts<V>, src: [f32; 2], o: &[V; N_OUT], k: u32) {
         let (x, y, hx, hy) = (self.x, self.y, self.hx, self.hy);
-        let dx = x - V::splat(src[0]);
-        let dy = y - V::splat(src[1]);
-        let q = (dx * dx + dy * dy).le(c.near_r2);
+        let q = c.near(src, x, y);
         let o4 = o[3].ge(c.zero);
         let (nq, no4) = (V::not(q), V::not(o4));
         self.n[0] = V::iinc(self.n[0], V::and(nq, no4));
@@ -378,10 +362,7 @@ impl<V: Simd> FastLanes<V> {
         (self.v, self.psi_dot) = (v, psi_dot);
         let [nx, ny, nhx, nhy] = step::kinematics(&c.step, [x, y, hx, hy], v, psi_dot);
         (self.x, self.y, self.hx, self.hy) = (nx, ny, nhx, nhy);
-        let out = V::or(
-            V::or(nx.gt(c.hi), nx.lt(c.lo)),
-            V::or(ny.gt(c.hi), ny.lt(c.lo)),
-        );
+        let out = c.outside(nx, ny);
         if V::any(out) {
             self.toroid(rs, k);
         }
@@ -487,6 +468,75 @@ impl<V: Simd> FastLanes<V> {
     }
 }
 
+/// The chemical reading of frame `k` at (`x`, `y`) in every lane: the
+/// cell's value where it is at least C_thr, 0 below it and outside the
+/// area (`robot::sense_reading` on vectors). `tf` must hold frame k
+/// ([`check_tiled`]).
+#[inline(always)]
+pub fn reading_at<V: Simd>(c: &Consts<V>, tf: &TiledFrames, k: u32, x: V, y: V) -> V::I {
+    let inside = V::and(
+        V::and(V::ge(x, c.zero), V::ge(y, c.zero)),
+        V::and(x.lt(c.area), y.lt(c.area)),
+    );
+    let cx = V::imin(V::to_u32(over(x, c.cell, c.cell_inv)), c.nx1);
+    let cy = V::imin(V::to_u32(over(y, c.cell, c.cell_inv)), c.ny1);
+    let at = V::imul(V::iadd(V::imul(cy, c.nx), cx), c.tile);
+    let idx = V::iadd(at, V::isplat(tf.conc_base(k)));
+    // SAFETY: cx < nx and cy < ny, so the index is inside frame k's tile,
+    // and the tiles are followed by PAD bytes (`check_tiled` asserts the
+    // sizes)
+    let raw = V::iselect(
+        inside,
+        unsafe { V::gather_u8_word(&tf.conc, idx) },
+        V::isplat(0),
+    );
+    V::iselect(V::ige(raw, c.thr), raw, V::isplat(0))
+}
+
+/// The wind sensor at (`x`, `y`) in every lane: -u bilinear in the wind
+/// grid of frame `k` (`robot::sense_upwind` on vectors; `tf` must hold
+/// frame k, [`check_tiled`]).
+#[inline(always)]
+pub fn upwind_at<V: Simd>(c: &Consts<V>, tf: &TiledFrames, k: u32, x: V, y: V) -> [V; 2] {
+    let gx = over(x - c.wx0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgx_hi);
+    let gy = over(y - c.wy0, c.wdx, c.wdx_inv).clamp(c.zero, c.wgy_hi);
+    let i0 = V::imin(V::to_u32(V::floor(gx)), c.wnx2);
+    let j0 = V::imin(V::to_u32(V::floor(gy)), c.wny2);
+    let fx = gx - V::from_u32(i0);
+    let fy = gy - V::from_u32(j0);
+    let at = V::imul(V::iadd(V::imul(j0, c.wnx), i0), c.wentry);
+    let off = V::iadd(at, V::isplat(tf.wind_base(k)));
+    // SAFETY: i0 <= wnx - 2 and j0 <= wny - 2, so both entries (the
+    // nodes (i0, j0) and (i0, j0 + 1), each with its +x neighbour) lie
+    // inside frame k's tile (`check_tiled` asserts the sizes).
+    let (r0, r1) = unsafe { V::load_quads(&tf.wind, off, c.wrow) };
+    let mut up = [c.zero; 2];
+    for (comp, u) in up.iter_mut().enumerate() {
+        // entries: (u, v) of node (i0, j) then of (i0 + 1, j)
+        let a = mix(r0[comp], r0[comp + 2], fx);
+        let b = mix(r1[comp], r1[comp + 2], fx);
+        *u = mix(a, b, fy).neg();
+    }
+    up
+}
+
+/// Asserts what [`reading_at`] and [`upwind_at`] rely on: `tf` holds
+/// frames `..k1` of the geometry of `rs` (tiles followed by PAD bytes).
+#[inline(always)]
+pub fn check_tiled(rs: &RobotStatic, tf: &TiledFrames, k1: u32) {
+    assert!(
+        rs.wnx >= 2
+            && rs.wny >= 2
+            && tf.wnx == rs.wnx as usize
+            && tf.nodes == (rs.wnx * rs.wny) as usize
+            && k1 as usize <= tf.frames
+            && tf.conc.len() >= tf.frames.div_ceil(TILE) * tf.cells * TILE + PAD
+            && tf.cells == (rs.nx * rs.ny) as usize
+            && tf.wind.len() >= tf.frames.div_ceil(TILE) * tf.nodes * TILE * WIND_ENTRY,
+        "tiled frames of another geometry or too few frames"
+    );
+}
+
 /// How many groups ahead [`step_groups`] asks for lines.
 const AHEAD: usize = 2;
 
@@ -507,18 +557,7 @@ pub fn step_groups<V: Simd>(
     k1: u32,
 ) {
     let c = Consts::<V>::new(rs);
-    // the wind loads rely on these (see `FastLanes::upwind`)
-    assert!(
-        rs.wnx >= 2
-            && rs.wny >= 2
-            && tf.wnx == rs.wnx as usize
-            && tf.nodes == (rs.wnx * rs.wny) as usize
-            && k1 as usize <= tf.frames
-            && tf.conc.len() >= tf.frames.div_ceil(TILE) * tf.cells * TILE + PAD
-            && tf.cells == (rs.nx * rs.ny) as usize
-            && tf.wind.len() >= tf.frames.div_ceil(TILE) * tf.nodes * TILE * WIND_ENTRY,
-        "tiled frames of another geometry or too few frames"
-    );
+    check_tiled(rs, tf, k1);
     // tile by tile: each group steps through a whole tile (its weights and
     // the tile's lines around it stay in L1) while the next group's lines
     // are fetched

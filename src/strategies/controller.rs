@@ -75,6 +75,14 @@ impl Obs {
         let cr = self.hx * self.up[1] - self.hy * self.up[0];
         cr.atan2(dot)
     }
+
+    /// [`Obs::upwind_angle`] by `fastmath::atan2_approx` (within 1e-6 rad):
+    /// the moth's, the same expression its SIMD lanes evaluate.
+    pub fn upwind_angle_approx(&self) -> f32 {
+        let dot = self.hx * self.up[0] + self.hy * self.up[1];
+        let cr = self.hx * self.up[1] - self.hy * self.up[0];
+        crate::fastmath::atan2_approx(cr, dot)
+    }
 }
 
 /// What a controller does.
@@ -112,6 +120,12 @@ pub trait Controller: Send {
     /// fast path, `eval::cpu`, which gives the same bits); `None` for
     /// every other controller.
     fn plain_ctrnn(&self) -> Option<PlainCtrnn<'_>> {
+        None
+    }
+    /// A fresh moth: its parameters (the runner then may run it in SIMD
+    /// lanes, `super::moth_lanes`, which gives the same bits); `None` for
+    /// every other controller.
+    fn fresh_moth(&self) -> Option<super::moth::MothParams> {
         None
     }
 }

@@ -10,13 +10,14 @@
 //! one running instance of it, driving one run.
 //!
 //! The runner is scalar and runs on all cores (one run per task). The
-//! evolved CTRNN has fast paths (`eval::cpu`, `eval::gpu`); its controller
-//! here runs the same arithmetic (`robot::step`), and a test checks that
-//! both give identical results.
+//! evolved CTRNN has fast paths (`eval::cpu`, `eval::gpu`), the moth its
+//! SIMD lanes ([`moth_lanes`]); their controllers here run the same
+//! arithmetic, and tests check that both give identical results.
 //!
 //! Files, in dependency order:
 //! * [`controller`] — the trait, observations, actions, kinds;
 //! * [`moth`], [`fsm`] — the hand-coded strategies;
+//! * [`moth_lanes`] — the moth in SIMD lanes (batches of fresh moths);
 //! * [`params`] — their parameter files;
 //! * [`ctrnn`] — the CTRNN controller and its input replacements;
 //! * [`strategy`] — a strategy with its parameters, the controller factory;
@@ -26,6 +27,7 @@ pub mod controller;
 pub mod ctrnn;
 pub mod fsm;
 pub mod moth;
+pub mod moth_lanes;
 pub mod params;
 pub mod runner;
 pub mod strategy;

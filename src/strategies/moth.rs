@@ -153,6 +153,10 @@ impl Controller for Moth {
         true
     }
 
+    fn fresh_moth(&self) -> Option<MothParams> {
+        (self.state == MothState::Loop { left: true }).then_some(self.p)
+    }
+
     fn step(&mut self, o: &Obs, dt: f32) -> Act {
         let thr = self.p.c_m.max(f32::MIN_POSITIVE);
         if o.c_left >= thr || o.c_right >= thr {
@@ -162,8 +166,9 @@ impl Controller for Moth {
             };
         }
         let w = self.omega();
-        // (the angle to upwind only where it is used: an atan2 per step)
-        let a = || o.upwind_angle();
+        // (the angle to upwind only where it is used; the shared
+        // approximation, as the moth's SIMD lanes compute it)
+        let a = || o.upwind_angle_approx();
         let (psi_dot, next) = match self.state {
             MothState::Loop { left } => (if left { w } else { -w }, self.state),
             MothState::Surge { left, remaining } => {

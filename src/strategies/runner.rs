@@ -18,8 +18,10 @@
 //!   hidden activations and outputs when it has them).
 //!
 //! A controller that turns first (`Controller::turns_first`, the moth) is
-//! rotated exactly by psi_dot dt (any angle) and then moves along its new
-//! heading; every other moves, then turns, as the CTRNN robot does.
+//! rotated by psi_dot dt (any angle, `fastmath::sincos_approx`) and then
+//! moves along its new heading; every other moves, then turns, as the
+//! CTRNN robot does. A batch of fresh moths runs in SIMD lanes
+//! (`super::moth_lanes`, the same bits).
 
 use glam::Vec2;
 use rayon::prelude::*;
@@ -279,39 +281,7 @@ struct Run<'c> {
     puff: PuffState,
     sides: bool,
     turns_first: bool,
-    turn: SinCos,
     out: Vec<Step>,
-}
-
-/// `f32::sin_cos` with the last angle's value kept: a controller that turns
-/// first turns by the same angle step after step (the moth's loops and
-/// zigzags), and the libm call is most of such a step.
-#[derive(Clone, Copy, Debug)]
-struct SinCos {
-    angle: u32,
-    value: (f32, f32),
-}
-
-impl Default for SinCos {
-    fn default() -> Self {
-        SinCos {
-            angle: 0f32.to_bits(),
-            value: 0f32.sin_cos(),
-        }
-    }
-}
-
-impl SinCos {
-    #[inline(always)]
-    fn sin_cos(&mut self, a: f32) -> (f32, f32) {
-        if a.to_bits() != self.angle {
-            *self = SinCos {
-                angle: a.to_bits(),
-                value: a.sin_cos(),
-            };
-        }
-        self.value
-    }
 }
 
 impl<'c> Run<'c> {
@@ -327,7 +297,6 @@ impl<'c> Run<'c> {
             spec: *spec,
             sides: ctrl.needs_sides(),
             turns_first: ctrl.turns_first(),
-            turn: SinCos::default(),
             ctrl,
             st,
             p,
@@ -417,7 +386,7 @@ impl<'c> Run<'c> {
         self.st.passed |= accumulate(rs, src, p.x, p.y, a.o4, &mut self.n, 0);
         let (key, stream) = (self.spec.key, self.spec.stream);
         if self.turns_first {
-            let (s, c) = self.turn.sin_cos(a.psi_dot * rs.dt);
+            let (c, s) = crate::fastmath::sincos_approx(a.psi_dot * rs.dt);
             (p.hx, p.hy) = (p.hx * c - p.hy * s, p.hx * s + p.hy * c);
             act(&ctx.rs_move, k, p, a.v, 0.0, key, stream, step);
         } else {
@@ -553,6 +522,9 @@ pub fn run_all(
     if let Some(out) = run_fast(setup, specs, make, env, record) {
         return out;
     }
+    if let Some(out) = run_moths(setup, specs, make, env, record) {
+        return out;
+    }
     let mut order: Vec<usize> = (0..specs.len()).collect();
     order.sort_by_key(|&i| specs[i].scenario);
     let blocks: Vec<&[usize]> = order
@@ -646,6 +618,40 @@ fn run_fast(
         states
             .iter()
             .zip(&plan.runs)
+            .map(|(st, spec)| (setup.finalize(st, spec), Vec::new()))
+            .collect(),
+    )
+}
+
+/// [`run_all`] in the moth's SIMD lanes (`super::moth_lanes`, the same
+/// bits as this runner's moth, tested) where it can run the batch: no
+/// record, the scenario's plume and wind at their own times, and every
+/// controller a fresh moth (`Controller::fresh_moth`). `None` where it
+/// cannot.
+fn run_moths(
+    setup: &EvalSetup,
+    specs: &[RunSpec],
+    make: MakeController,
+    env: &Env,
+    record: bool,
+) -> Option<Vec<(RunResult, Vec<Step>)>> {
+    if record || env.odor != Odor::Plume || env.wind.is_some() || env.frame.is_some() {
+        return None;
+    }
+    let mut params = Vec::with_capacity(specs.len());
+    // (a batch of other controllers stops at its first)
+    for i in 0..specs.len() {
+        params.push(make(i).fresh_moth()?);
+    }
+    let plan = RunPlan {
+        runs: specs.to_vec(),
+    };
+    let rs = env.world.moving(setup.robot_static());
+    let states = super::moth_lanes::run(setup, &rs, &plan, &params);
+    Some(
+        states
+            .iter()
+            .zip(specs)
             .map(|(st, spec)| (setup.finalize(st, spec), Vec::new()))
             .collect(),
     )

@@ -62,6 +62,68 @@ fn ctrnn_controller_equals_batch_backend() {
     assert_eq!(batch, scalar);
 }
 
+/// The moth in SIMD lanes (`strategies::moth_lanes`, what `run_all` runs
+/// for a batch of fresh moths) gives exactly the scalar runner's moth
+/// (`run_one`), run by run, bit for bit: both presets, random and plume
+/// starts, 64 parameter sets across the bounds (a turn rate of 0 and a
+/// threshold of 0 among them), the portable lanes and the AVX2 ones.
+#[test]
+fn moth_lanes_equal_the_scalar_moth() {
+    use gpuevo::strategies::moth::{Moth, MothParams, BOUNDS};
+    use gpuevo::strategies::{run_all, run_one, Env};
+    for preset in ["low", "high"] {
+        let setup = short_setup_of(preset);
+        let mut plan = RunPlan::build(21, 1, &[0, 1], 40, StartMode::Random, &setup.robot);
+        plan.extend(RunPlan::build(22, 1, &[0, 1], 40, StartMode::Plume, &setup.robot));
+        let params: Vec<MothParams> = (0..plan.len())
+            .map(|i| {
+                let u = |j: u32| gpuevo::rng::uniform(99, i as u32, j, 7);
+                let g: Vec<f32> = BOUNDS
+                    .iter()
+                    .enumerate()
+                    .map(|(j, (lo, hi))| lo + (hi - lo) * u(j as u32))
+                    .collect();
+                let mut p = MothParams::from_genes(&g);
+                match i % 16 {
+                    0 => p.turn_deg_s = 0.0,
+                    1 => p.c_m = 0.0,
+                    2 => p.t_m = 0.0,
+                    _ => {}
+                }
+                p
+            })
+            .collect();
+        let env = Env::standard();
+        let lanes = run_all(
+            &setup,
+            &plan.runs,
+            &|i| Box::new(Moth::new(params[i])) as Box<dyn Controller>,
+            &env,
+            false,
+        );
+        let mut detected = 0;
+        for (i, spec) in plan.runs.iter().enumerate() {
+            let mut m = Moth::new(params[i]);
+            let (one, _) = run_one(&setup, spec, &mut m, &env, false);
+            assert_eq!(lanes[i].0, one, "{preset}: run {i} ({:?})", params[i]);
+            detected += usize::from(one.c_mean > 0.0);
+        }
+        assert!(detected > plan.len() / 4, "{preset}: only {detected} runs met the plume");
+        // the portable lanes compute the same bits as the AVX2 ones
+        let rs = setup.robot_static();
+        let tiled = setup.tiled();
+        let mut st: Vec<Vec<_>> = vec![setup.initial_states(&plan)[..16].to_vec()];
+        let mut st2 = st.clone();
+        let ps = vec![params[..16].to_vec()];
+        let src = setup.scenarios[plan.runs[0].scenario as usize].info.source;
+        let si = plan.runs[0].scenario as usize;
+        type Port = gpuevo::eval::simd::Pair<gpuevo::eval::simd::Portable>;
+        gpuevo::strategies::moth_lanes::run_block_v::<Port>(&rs, src, &tiled[si], &mut st, &ps, setup.robot.steps);
+        gpuevo::strategies::moth_lanes::run_block(&rs, src, &tiled[si], &mut st2, &ps, setup.robot.steps);
+        assert_eq!(st, st2);
+    }
+}
+
 /// The moth (briefly optimised, as the product optimises it) and the FSMs do
 /// what they are for: over full 1200 s runs from inside the plume they end
 /// up clearly closer to the source than a robot that drives straight.
