@@ -175,7 +175,11 @@ pub fn sincos_approx<R: Real>(a: R) -> (R, R) {
     let j = R::select(
         up2,
         c(2.0),
-        R::select(up1, c(1.0), R::select(dn2, c(-2.0), R::select(dn1, c(-1.0), c(0.0)))),
+        R::select(
+            up1,
+            c(1.0),
+            R::select(dn2, c(-2.0), R::select(dn1, c(-1.0), c(0.0))),
+        ),
     );
     let r = ((a - j * c(1.570_312_5)) - j * c(4.837_512_969_970_703e-4))
         - j * c(7.549_789_954_891_882e-8);
@@ -244,9 +248,20 @@ mod tests {
         }
         assert!(worst < 2.4e-7, "max error {worst}");
         // the quadrant boundaries and the exact points
-        for a in [0.0f32, FRAC_PI_4, -FRAC_PI_4, 3.0 * FRAC_PI_4, PI, -PI, FRAC_PI_2] {
+        for a in [
+            0.0f32,
+            FRAC_PI_4,
+            -FRAC_PI_4,
+            3.0 * FRAC_PI_4,
+            PI,
+            -PI,
+            FRAC_PI_2,
+        ] {
             let (c, s) = sincos_approx(a);
-            assert!((c - a.cos()).abs() < 2.4e-7 && (s - a.sin()).abs() < 2.4e-7, "a = {a}");
+            assert!(
+                (c - a.cos()).abs() < 2.4e-7 && (s - a.sin()).abs() < 2.4e-7,
+                "a = {a}"
+            );
         }
         assert_eq!(sincos_approx(0.0f32), (1.0, 0.0));
     }

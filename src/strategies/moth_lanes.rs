@@ -132,7 +132,14 @@ impl<V: Simd> MothLanes<V> {
     /// readings at the centre and the antennae and the wind, the state
     /// machine (`Moth::step`), the accumulators, the turn, the move.
     #[inline(always)]
-    pub fn step(&mut self, rs: &RobotStatic, c: &Consts<V>, m: &Turns<V>, tf: &TiledFrames, k: u32) {
+    pub fn step(
+        &mut self,
+        rs: &RobotStatic,
+        c: &Consts<V>,
+        m: &Turns<V>,
+        tf: &TiledFrames,
+        k: u32,
+    ) {
         let (x, y, hx, hy) = (self.x, self.y, self.hx, self.hy);
         self.c_sum = V::iadd(self.c_sum, reading_at(c, tf, k, x, y));
         let up = upwind_at(c, tf, k, x, y);
@@ -358,7 +365,12 @@ pub fn run_block_v<V: Simd>(
 /// setup's): blocks of lane groups of one scenario in parallel on all
 /// cores. The states `setup.finalize` turns into results, exactly as the
 /// scalar runner's.
-pub fn run(setup: &EvalSetup, rs: &RobotStatic, plan: &RunPlan, params: &[MothParams]) -> Vec<RobotState> {
+pub fn run(
+    setup: &EvalSetup,
+    rs: &RobotStatic,
+    plan: &RunPlan,
+    params: &[MothParams],
+) -> Vec<RobotState> {
     assert_eq!(plan.len(), params.len(), "one moth per run");
     let tiled = setup.tiled();
     let mut states = setup.initial_states(plan);

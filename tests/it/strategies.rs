@@ -74,7 +74,14 @@ fn moth_lanes_equal_the_scalar_moth() {
     for preset in ["low", "high"] {
         let setup = short_setup_of(preset);
         let mut plan = RunPlan::build(21, 1, &[0, 1], 40, StartMode::Random, &setup.robot);
-        plan.extend(RunPlan::build(22, 1, &[0, 1], 40, StartMode::Plume, &setup.robot));
+        plan.extend(RunPlan::build(
+            22,
+            1,
+            &[0, 1],
+            40,
+            StartMode::Plume,
+            &setup.robot,
+        ));
         let params: Vec<MothParams> = (0..plan.len())
             .map(|i| {
                 let u = |j: u32| gpuevo::rng::uniform(99, i as u32, j, 7);
@@ -108,7 +115,10 @@ fn moth_lanes_equal_the_scalar_moth() {
             assert_eq!(lanes[i].0, one, "{preset}: run {i} ({:?})", params[i]);
             detected += usize::from(one.c_mean > 0.0);
         }
-        assert!(detected > plan.len() / 4, "{preset}: only {detected} runs met the plume");
+        assert!(
+            detected > plan.len() / 4,
+            "{preset}: only {detected} runs met the plume"
+        );
         // the portable lanes compute the same bits as the AVX2 ones
         let rs = setup.robot_static();
         let tiled = setup.tiled();
@@ -118,8 +128,22 @@ fn moth_lanes_equal_the_scalar_moth() {
         let src = setup.scenarios[plan.runs[0].scenario as usize].info.source;
         let si = plan.runs[0].scenario as usize;
         type Port = gpuevo::eval::simd::Pair<gpuevo::eval::simd::Portable>;
-        gpuevo::strategies::moth_lanes::run_block_v::<Port>(&rs, src, &tiled[si], &mut st, &ps, setup.robot.steps);
-        gpuevo::strategies::moth_lanes::run_block(&rs, src, &tiled[si], &mut st2, &ps, setup.robot.steps);
+        gpuevo::strategies::moth_lanes::run_block_v::<Port>(
+            &rs,
+            src,
+            &tiled[si],
+            &mut st,
+            &ps,
+            setup.robot.steps,
+        );
+        gpuevo::strategies::moth_lanes::run_block(
+            &rs,
+            src,
+            &tiled[si],
+            &mut st2,
+            &ps,
+            setup.robot.steps,
+        );
         assert_eq!(st, st2);
     }
 }
