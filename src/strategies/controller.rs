@@ -122,10 +122,11 @@ pub trait Controller: Send {
     fn plain_ctrnn(&self) -> Option<PlainCtrnn<'_>> {
         None
     }
-    /// A fresh moth: its parameters (the runner then may run it in SIMD
-    /// lanes, `super::moth_lanes`, which gives the same bits); `None` for
-    /// every other controller.
-    fn fresh_moth(&self) -> Option<super::moth::MothParams> {
+    /// A fresh moth: its four parameters as genes (`MothParams::genes`:
+    /// t_m, v, C_m, turn rate; the runner then may run it in SIMD lanes,
+    /// `super::moth_lanes`, which gives the same bits); `None` for every
+    /// other controller.
+    fn fresh_moth(&self) -> Option<[f32; 4]> {
         None
     }
 }

@@ -153,8 +153,9 @@ impl Controller for Moth {
         true
     }
 
-    fn fresh_moth(&self) -> Option<MothParams> {
-        (self.state == MothState::Loop { left: true }).then_some(self.p)
+    fn fresh_moth(&self) -> Option<[f32; 4]> {
+        let p = self.p;
+        (self.state == MothState::Loop { left: true }).then_some([p.t_m, p.v, p.c_m, p.turn_deg_s])
     }
 
     fn step(&mut self, o: &Obs, dt: f32) -> Act {

@@ -641,7 +641,7 @@ fn run_moths(
     let mut params = Vec::with_capacity(specs.len());
     // (a batch of other controllers stops at its first)
     for i in 0..specs.len() {
-        params.push(make(i).fresh_moth()?);
+        params.push(super::moth::MothParams::from_genes(&make(i).fresh_moth()?));
     }
     let plan = RunPlan {
         runs: specs.to_vec(),

@@ -77,6 +77,7 @@ const FOLDERS: &[(&str, &[&str])] = &[
             "mod",
             "controller",
             "moth",
+            "moth_lanes",
             "fsm",
             "params",
             "ctrnn",
