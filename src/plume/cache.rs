@@ -159,7 +159,10 @@ fn load_named(preset: &Preset, seed: Option<u64>, path: &Path) -> Result<Scenari
 /// Loads (or generates into the cache `dir`) the scenarios `seeds` of
 /// `preset`, in order (the files that `PlumeParams::scenario_files` names
 /// instead, where it names them), saying on stderr which ones it generates;
-/// `progress(seed, frames done, total)` reports a generation's frames.
+/// `progress(seed, frames done, total)` reports a generation's frames. On
+/// the CPU, scenarios missing from the cache are generated side by side
+/// ([`generate_missing`]): the same files, in less time than one after the
+/// other (a generation keeps about 1.6 of 2 cores busy).
 pub fn load_all(
     dir: &Path,
     preset: &Preset,
@@ -167,25 +170,107 @@ pub fn load_all(
     backend: &Backend,
     progress: &mut dyn FnMut(u64, u32, u32),
 ) -> Result<Vec<Scenario>> {
+    let missing: Vec<u64> = seeds
+        .iter()
+        .copied()
+        .filter(|&seed| named_file(preset, seed).is_none())
+        .filter(|&seed| {
+            !dir.join(file_name(&preset.name, seed, &preset.plume))
+                .exists()
+        })
+        .collect();
+    for &seed in &missing {
+        eprintln!(
+            "generating scenario {} seed {seed} into {}",
+            preset.name,
+            dir.display()
+        );
+    }
+    let mut made = match backend {
+        Backend::Cpu if missing.len() > 1 => generate_missing(dir, preset, &missing, progress)?,
+        _ => Vec::new(),
+    };
     let mut out = Vec::with_capacity(seeds.len());
     for &seed in seeds {
         if let Some(path) = named_file(preset, seed) {
             out.push(load_named(preset, Some(seed), path)?);
             continue;
         }
-        if !dir
-            .join(file_name(&preset.name, seed, &preset.plume))
-            .exists()
-        {
-            eprintln!(
-                "generating scenario {} seed {seed} into {}",
-                preset.name,
-                dir.display()
-            );
+        if let Some(i) = made.iter().position(|s| s.info.seed == seed) {
+            out.push(made.swap_remove(i));
+            continue;
         }
         out.push(load_or_generate(dir, preset, seed, backend, |f, total| {
             progress(seed, f, total)
         })?);
     }
     Ok(out)
+}
+
+/// Generates (and caches) the scenarios `seeds` on the CPU side by side,
+/// on rayon's threads; the calling thread passes their frames' progress on
+/// to `progress`. Each is what [`load_or_generate`] makes of it alone.
+fn generate_missing(
+    dir: &Path,
+    preset: &Preset,
+    seeds: &[u64],
+    progress: &mut dyn FnMut(u64, u32, u32),
+) -> Result<Vec<Scenario>> {
+    use rayon::prelude::*;
+    let (tx, rx) = std::sync::mpsc::channel::<(u64, u32, u32)>();
+    std::thread::scope(|sc| {
+        let work = sc.spawn(move || {
+            seeds
+                .par_iter()
+                .map_with(tx, |tx, &seed| {
+                    load_or_generate(dir, preset, seed, &Backend::Cpu, |f, total| {
+                        // (a progress display that went away changes nothing)
+                        let _ = tx.send((seed, f, total));
+                    })
+                })
+                .collect::<Result<Vec<Scenario>>>()
+        });
+        for (seed, f, total) in rx {
+            progress(seed, f, total);
+        }
+        work.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PresetKind;
+
+    /// Scenarios generated side by side are the files and values that one
+    /// after the other gives, in the order asked for, each with its
+    /// progress; cached ones are loaded, not made again.
+    #[test]
+    fn side_by_side_generation_gives_the_sequential_scenarios() {
+        let mut p = Preset::builtin(PresetKind::Low).unwrap();
+        p.plume.frames = 48;
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        // one cached already, three missing (asked in another order)
+        let seeds = [12u64, 10, 11, 13];
+        load_or_generate(a.path(), &p, 11, &Backend::Cpu, |_, _| {}).unwrap();
+        let mut seen = std::collections::BTreeMap::new();
+        let got = load_all(a.path(), &p, &seeds, &Backend::Cpu, &mut |s, f, t| {
+            assert_eq!(t, 48);
+            *seen.entry(s).or_insert(0u32) = f;
+        })
+        .unwrap();
+        assert_eq!(seen.keys().copied().collect::<Vec<_>>(), vec![10, 12, 13]);
+        assert!(seen.values().all(|&f| f == 48), "{seen:?}");
+        for (s, &seed) in got.iter().zip(&seeds) {
+            assert_eq!(s.info.seed, seed);
+            let one = load_or_generate(b.path(), &p, seed, &Backend::Cpu, |_, _| {}).unwrap();
+            assert_eq!(s.to_bytes(), one.to_bytes(), "seed {seed}");
+            let name = file_name(&p.name, seed, &p.plume);
+            assert_eq!(
+                std::fs::read(a.path().join(&name)).unwrap(),
+                std::fs::read(b.path().join(&name)).unwrap(),
+                "the cached file of seed {seed}"
+            );
+        }
+    }
 }

@@ -70,8 +70,10 @@ pub fn run(
     let cfg = state.config.clone();
     let p = &cfg.preset;
     let t0 = Instant::now();
-    let train = cache::load_all(cache_dir, p, &p.train_seeds, backend, hooks.frames)?;
-    let test = cache::load_all(cache_dir, p, &[p.test_seed], backend, hooks.frames)?.remove(0);
+    // (in one call: missing ones are generated side by side on the CPU)
+    let seeds = [p.train_seeds.as_slice(), &[p.test_seed]].concat();
+    let mut train = cache::load_all(cache_dir, p, &seeds, backend, hooks.frames)?;
+    let test = train.pop().expect("the test scenario");
     let t_scen = t0.elapsed().as_secs_f64();
     let (mut ev, mut tev) = evolve::evaluators(&cfg, backend, train, test)?;
 
