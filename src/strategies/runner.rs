@@ -505,6 +505,14 @@ const BLOCK_RUNS: usize = 16;
 /// A finished run: its result and its record.
 type RunOut = (RunResult, Vec<Step>);
 
+impl Env {
+    /// The scenario's plume and wind at their own times (the world may be
+    /// either): what the batch paths (`run_fast`, `run_moths`) can run.
+    fn plays_the_scenario(&self) -> bool {
+        self.odor == Odor::Plume && self.wind.is_none() && self.frame.is_none()
+    }
+}
+
 /// Builds run i's controller.
 pub type MakeController<'a> = &'a (dyn Fn(usize) -> Box<dyn Controller> + Sync);
 
@@ -572,7 +580,7 @@ fn run_fast(
     env: &Env,
     record: bool,
 ) -> Option<Vec<(RunResult, Vec<Step>)>> {
-    if record || env.odor != Odor::Plume || env.wind.is_some() || env.frame.is_some() {
+    if record || !env.plays_the_scenario() {
         return None;
     }
     if specs.is_empty() {
@@ -635,7 +643,7 @@ fn run_moths(
     env: &Env,
     record: bool,
 ) -> Option<Vec<(RunResult, Vec<Step>)>> {
-    if record || env.odor != Odor::Plume || env.wind.is_some() || env.frame.is_some() {
+    if record || !env.plays_the_scenario() {
         return None;
     }
     let mut params = Vec::with_capacity(specs.len());
