@@ -73,7 +73,7 @@ pub fn plume_generation(
     let c0 = cpu_time();
     let t0 = Instant::now();
     let kernel_seconds = match backend {
-        Backend::Cpu => {
+        Backend::Cpu | Backend::CpuFma => {
             let s = plume::cpu::generate(&model, |_| {});
             std::hint::black_box(&s.conc);
             None
@@ -101,7 +101,7 @@ pub fn plume_generation(
         kernel_seconds,
         raster: match backend {
             _ if model.field.is_some() => None,
-            Backend::Cpu => None,
+            Backend::Cpu | Backend::CpuFma => None,
             Backend::Gpu(_) => Some(
                 match raster {
                     plume::gpu::Raster::All => "all",

@@ -53,6 +53,17 @@ pub trait Real:
     fn lt(self, o: Self) -> Self::M;
     /// `m ? a : b`.
     fn select(m: Self::M, a: Self, b: Self) -> Self;
+    /// `self * b + c` as the type computes it: two roundings (a product,
+    /// then a sum) for every type but the fused lanes (`eval::simd::Fused`),
+    /// whose multiply-add rounds once. The CTRNN's sums and tanh are written
+    /// with it, so the exact types keep their bits and the fused ones fuse.
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        self * b + c
+    }
+    /// `self * b + c` rounded once (IEEE 754 fusedMultiplyAdd: one exact
+    /// result on every CPU, in hardware or in software).
+    fn fused_mul_add(self, b: Self, c: Self) -> Self;
 }
 
 impl Real for f32 {
@@ -97,6 +108,10 @@ impl Real for f32 {
             b
         }
     }
+    #[inline(always)]
+    fn fused_mul_add(self, b: f32, c: f32) -> f32 {
+        f32::mul_add(self, b, c)
+    }
 }
 
 #[inline(always)]
@@ -104,16 +119,16 @@ pub fn tanh_approx<R: Real>(x: R) -> R {
     let c = R::splat;
     let x = x.clamp(c(-7.905_311), c(7.905_311));
     let x2 = x * x;
-    let mut p = x2 * c(-2.760_768_5e-16) + c(2.000_187_9e-13);
-    p = x2 * p + c(-8.604_671_5e-11);
-    p = x2 * p + c(5.122_297e-8);
-    p = x2 * p + c(1.485_722_4e-5);
-    p = x2 * p + c(6.372_619_3e-4);
-    p = x2 * p + c(4.893_524_6e-3);
+    let mut p = x2.mul_add(c(-2.760_768_5e-16), c(2.000_187_9e-13));
+    p = x2.mul_add(p, c(-8.604_671_5e-11));
+    p = x2.mul_add(p, c(5.122_297e-8));
+    p = x2.mul_add(p, c(1.485_722_4e-5));
+    p = x2.mul_add(p, c(6.372_619_3e-4));
+    p = x2.mul_add(p, c(4.893_524_6e-3));
     p = p * x;
-    let mut q = x2 * c(1.198_258_4e-6) + c(1.185_347e-4);
-    q = x2 * q + c(2.268_434_6e-3);
-    q = x2 * q + c(4.893_525e-3);
+    let mut q = x2.mul_add(c(1.198_258_4e-6), c(1.185_347e-4));
+    q = x2.mul_add(q, c(2.268_434_6e-3));
+    q = x2.mul_add(q, c(4.893_525e-3));
     p / q
 }
 

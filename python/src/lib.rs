@@ -164,6 +164,10 @@ impl Evaluator {
                     let setup = EvalSetup::new(&self.preset, scen).map_err(py_err)?;
                     Ok(match backend {
                         Backend::Cpu => Backed::Cpu(CpuEvaluator::new(setup)),
+                        Backend::CpuFma => Backed::Cpu(CpuEvaluator::with_math(
+                            setup,
+                            gpuevo::eval::cpu::Math::Fused,
+                        )),
                         Backend::Gpu(ctx) => Backed::Gpu(Box::new(
                             GpuEvaluator::new(ctx.clone(), setup).map_err(py_err)?,
                         )),
@@ -256,8 +260,9 @@ impl Evaluator {
     ///
     /// preset: "low" or "high" (built-in presets); config: a preset file
     /// (TOML, as configs/low.toml, or a run's config.toml) instead.
-    /// backend: "cpu", "gpu" (any wgpu adapter) or "auto" (a hardware GPU
-    /// if present, else the CPU). cache: the scenario cache folder
+    /// backend: "cpu", "gpu" (any wgpu adapter), "auto" (a hardware GPU
+    /// if present, else the CPU) or "cpu-fma" (opt-in: the CPU with fused
+    /// multiply-adds, statistically equal to "cpu"). cache: the scenario cache folder
     /// (default: $GPUEVO_CACHE, else ~/.cache/gpuevo). threads: CPU
     /// threads (default: all cores).
     #[new]
@@ -326,7 +331,7 @@ impl Evaluator {
         self.preset.name.clone()
     }
 
-    /// "cpu" or "gpu": the backend resolved.
+    /// "cpu", "cpu-fma" or "gpu": the backend resolved.
     #[getter]
     fn backend_used(&self) -> &'static str {
         self.backend_name

@@ -610,6 +610,10 @@ pub struct BenchArgs {
     /// Backends to measure (`--backends` is accepted too).
     #[arg(long = "backend", alias = "backends", value_enum, default_value_t = BenchBackends::All)]
     pub backends: BenchBackends,
+    /// With the cpu rows: also measure the opt-in fused-multiply-add CPU
+    /// path (`--backend cpu-fma` elsewhere; rows with "backend": "cpu-fma").
+    #[arg(long)]
+    pub fma: bool,
     /// With --what plume|all: also measure the GPU raster kernel that culls
     /// filaments per tile first (same frames, bit for bit; an extra gpu row
     /// with "raster": "tile-cull").

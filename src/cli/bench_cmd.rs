@@ -38,6 +38,8 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     if a.backends != BenchBackends::Gpu {
         backends.push(Backend::Cpu);
     }
+    // (robot rows only: the plume has no multiply-adds to fuse)
+    let fma = a.fma && a.backends != BenchBackends::Gpu;
     if a.backends != BenchBackends::Cpu {
         match Backend::resolve(BackendChoice::Gpu) {
             Ok(b) => backends.push(b),
@@ -103,7 +105,8 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 rows.push(serde_json::to_value(row)?);
             }
         }
-        for b in &backends {
+        let fused = fma.then_some(Backend::CpuFma);
+        for b in backends.iter().chain(&fused) {
             let mut ev = crate::eval::evaluator(b, setup.clone())?;
             if let (Some(k), false) = (ev.kernel_info(), a.json) {
                 outln!(

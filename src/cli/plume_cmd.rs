@@ -128,7 +128,9 @@ fn generate(a: GenerateArgs) -> Result<()> {
     );
     let t0 = std::time::Instant::now();
     let scenario = match &backend {
-        Backend::Cpu => plume::cpu::generate(&model, |f| pb.set_position(f as u64)),
+        Backend::Cpu | Backend::CpuFma => {
+            plume::cpu::generate(&model, |f| pb.set_position(f as u64))
+        }
         Backend::Gpu(ctx) => {
             let g = plume::gpu::generate(ctx, &model, |f| pb.set_position(f as u64))?;
             g.download(ctx)?

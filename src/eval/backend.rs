@@ -13,6 +13,9 @@ use crate::plume::cache;
 pub fn evaluator(backend: &crate::gpu::Backend, setup: EvalSetup) -> Result<Box<dyn Evaluator>> {
     Ok(match backend {
         crate::gpu::Backend::Cpu => Box::new(cpu::CpuEvaluator::new(setup)),
+        crate::gpu::Backend::CpuFma => {
+            Box::new(cpu::CpuEvaluator::with_math(setup, cpu::Math::Fused))
+        }
         crate::gpu::Backend::Gpu(ctx) => Box::new(gpu::GpuEvaluator::new(ctx.clone(), setup)?),
     })
 }

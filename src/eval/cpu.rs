@@ -5,14 +5,19 @@
 //! group, bit-identical to the kernel's CPU twin `robot::Lanes`). Blocks run
 //! in parallel on all cores (rayon). On x86-64 with AVX2 the loop is compiled
 //! with AVX2 intrinsics and picked at run time, elsewhere it runs the
-//! portable 8-lane loops; FMA is deliberately not used, so results are
-//! bit-identical on every CPU.
+//! portable 8-lane loops; FMA is not used ([`Math::Exact`]), so results
+//! are bit-identical on every CPU and to the CPU twin and the WGSL kernel.
+//! The opt-in [`Math::Fused`] (`--backend cpu-fma`) fuses the CTRNN's
+//! multiply-adds (one rounding each: `vfmadd` where the CPU has AVX2 and
+//! FMA, `f32::mul_add` elsewhere, the same bits on every CPU); its results
+//! are statistically the exact path's, not bit for bit
+//! (`tests/it/robot_parity.rs::fused_runs_agree_statistically`).
 
 use rayon::prelude::*;
 
 use super::fast::{step_groups, FastLanes};
 use super::frames::TiledFrames;
-use super::simd::{Pair, Portable, Simd};
+use super::simd::{Fused, Pair, Portable, Simd};
 use super::{EvalSetup, Evaluator, RunPlan};
 use crate::ctrnn::Genome;
 use crate::error::Result;
@@ -22,8 +27,21 @@ use crate::robot::{RobotChunk, RobotState, RobotStatic};
 /// overlap in the core.
 pub const LANES: usize = 2 * super::simd::L;
 
+/// How the CPU fast path rounds the CTRNN's multiply-adds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Math {
+    /// A product, then a sum, each rounded: the bits of the CPU twin
+    /// (`robot::Lanes`) and of the WGSL kernel on a software adapter.
+    Exact,
+    /// Fused multiply-adds in the CTRNN's sums and tanh (one rounding):
+    /// faster where the CPU has FMA; equal to the exact path in
+    /// distribution, not bit for bit.
+    Fused,
+}
+
 pub struct CpuEvaluator {
     setup: EvalSetup,
+    math: Math,
     /// The scenarios' frames tiled for the fast path (`eval::frames`,
     /// `EvalSetup::tiled`), made on the first evaluation.
     tiled: std::sync::OnceLock<std::sync::Arc<Vec<TiledFrames>>>,
@@ -33,8 +51,14 @@ impl CpuEvaluator {
     /// The evaluator of `setup`; tiles its scenarios' frames now (as the
     /// GPU evaluator uploads them when it is made).
     pub fn new(setup: EvalSetup) -> Self {
+        Self::with_math(setup, Math::Exact)
+    }
+
+    /// [`CpuEvaluator::new`] with the multiply-adds rounded as `math` says.
+    pub fn with_math(setup: EvalSetup, math: Math) -> Self {
         let ev = CpuEvaluator {
             setup,
+            math,
             tiled: std::sync::OnceLock::new(),
         };
         if ev.setup.scenarios.iter().all(|s| !s.conc.is_empty()) {
@@ -58,27 +82,20 @@ impl CpuEvaluator {
         k1: u32,
     ) {
         let rs = self.setup.robot_static();
-        advance(
-            &self.setup,
-            self.tiled(),
-            &rs,
-            genomes,
-            plan,
-            states,
-            k0,
-            k1,
-        );
+        let (setup, tiled) = (&self.setup, self.tiled());
+        advance(setup, tiled, &rs, self.math, genomes, plan, states, k0, k1);
     }
 }
 
 /// [`CpuEvaluator::advance`] with the frames `tiled` of `setup`'s scenarios
 /// and the batch constants `rs` (the setup's, or with another border: the
-/// runner's infinite world).
+/// runner's infinite world), its multiply-adds rounded as `math` says.
 #[allow(clippy::too_many_arguments)]
 pub fn advance(
     setup: &EvalSetup,
     tiled: &[TiledFrames],
     rs: &RobotStatic,
+    math: Math,
     genomes: &[Genome],
     plan: &RunPlan,
     states: &mut [RobotState],
@@ -108,7 +125,7 @@ pub fn advance(
                         .collect()
                 })
                 .collect();
-            run_block(&rs, &ch, &tiled[si], &mut st, &gs);
+            run_block(&rs, &ch, &tiled[si], math, &mut st, &gs);
             block
                 .iter()
                 .zip(st)
@@ -189,23 +206,37 @@ pub fn block_counts(groups: &[usize], threads: usize) -> Vec<usize> {
 
 /// Advances the robots `st` (lane groups of one scenario whose frames `s`
 /// holds, tiled; `gs` their genomes) by steps `ch.k0..ch.k1` on the fast
-/// path (`eval::fast`), with AVX2 when the CPU has it.
+/// path (`eval::fast`), with AVX2 (and FMA, for [`Math::Fused`]) when the
+/// CPU has it.
 pub fn run_block(
     rs: &RobotStatic,
     ch: &RobotChunk,
     s: &TiledFrames,
+    math: Math,
     st: &mut [Vec<RobotState>],
     gs: &[Vec<&[f32]>],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { run_block_avx2(rs, ch, s, st, gs) };
-            return;
+        let avx2 = std::is_x86_feature_detected!("avx2");
+        match math {
+            Math::Exact if avx2 => {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                unsafe { run_block_avx2(rs, ch, s, st, gs) };
+                return;
+            }
+            Math::Fused if avx2 && std::is_x86_feature_detected!("fma") => {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                unsafe { run_block_fma(rs, ch, s, st, gs) };
+                return;
+            }
+            _ => {}
         }
     }
-    run_block_v::<Pair<Portable>>(rs, ch, s, st, gs);
+    match math {
+        Math::Exact => run_block_v::<Pair<Portable>>(rs, ch, s, st, gs),
+        Math::Fused => run_block_v::<Fused<Portable>>(rs, ch, s, st, gs),
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -218,6 +249,18 @@ unsafe fn run_block_avx2(
     gs: &[Vec<&[f32]>],
 ) {
     run_block_v::<Pair<super::simd::Avx2>>(rs, ch, s, st, gs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_block_fma(
+    rs: &RobotStatic,
+    ch: &RobotChunk,
+    s: &TiledFrames,
+    st: &mut [Vec<RobotState>],
+    gs: &[Vec<&[f32]>],
+) {
+    run_block_v::<Fused<super::simd::Avx2>>(rs, ch, s, st, gs)
 }
 
 /// `run_block` on lanes of type `V` (also used by the tests, with
@@ -243,8 +286,12 @@ pub fn run_block_v<V: Simd>(
 
 impl Evaluator for CpuEvaluator {
     fn describe(&self) -> String {
+        let math = match self.math {
+            Math::Exact => "",
+            Math::Fused => ", fused multiply-adds",
+        };
         format!(
-            "cpu (native, {} threads, {LANES} lanes)",
+            "cpu (native, {} threads, {LANES} lanes{math})",
             rayon::current_num_threads()
         )
     }

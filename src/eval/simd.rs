@@ -183,6 +183,10 @@ impl Real for Portable {
     fn select(m: PMask, a: Self, b: Self) -> Self {
         Portable(lanes!(|l| if m.0[l] { a.0[l] } else { b.0[l] }))
     }
+    #[inline(always)]
+    fn fused_mul_add(self, b: Self, c: Self) -> Self {
+        Portable(lanes!(|l| self.0[l].mul_add(b.0[l], c.0[l])))
+    }
 }
 
 impl Simd for Portable {
@@ -303,15 +307,23 @@ impl Simd for Portable {
 /// instructions, so the out-of-order core overlaps two lane groups (one
 /// robot step is a ~600-cycle dependency chain of ~800 instructions, more
 /// than the reorder window holds: a single group leaves the core idle).
+///
+/// `F` (false by default) picks how [`Real::mul_add`] rounds: twice (the
+/// exact path, the bits of the CPU twin and the WGSL kernel) or once, fused
+/// ([`Fused`], the opt-in `--backend cpu-fma`).
 #[derive(Clone, Copy, Debug)]
-pub struct Pair<V>(pub V, pub V);
+pub struct Pair<V, const F: bool = false>(pub V, pub V);
+
+/// A [`Pair`] whose [`Real::mul_add`] is fused (one rounding): the lanes of
+/// the opt-in `cpu-fma` backend. Everything else is the exact Pair's.
+pub type Fused<V> = Pair<V, true>;
 
 macro_rules! pair_op {
     ($tr:ident, $f:ident) => {
-        impl<V: Simd> $tr for Pair<V> {
-            type Output = Pair<V>;
+        impl<V: Simd, const F: bool> $tr for Pair<V, F> {
+            type Output = Pair<V, F>;
             #[inline(always)]
-            fn $f(self, o: Pair<V>) -> Pair<V> {
+            fn $f(self, o: Pair<V, F>) -> Pair<V, F> {
                 Pair(self.0.$f(o.0), self.1.$f(o.1))
             }
         }
@@ -322,7 +334,7 @@ pair_op!(Sub, sub);
 pair_op!(Mul, mul);
 pair_op!(Div, div);
 
-impl<V: Simd> Real for Pair<V> {
+impl<V: Simd, const F: bool> Real for Pair<V, F> {
     type M = (V::M, V::M);
     #[inline(always)]
     fn splat(x: f32) -> Self {
@@ -360,9 +372,24 @@ impl<V: Simd> Real for Pair<V> {
     fn select(m: Self::M, a: Self, b: Self) -> Self {
         Pair(V::select(m.0, a.0, b.0), V::select(m.1, a.1, b.1))
     }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        if F {
+            self.fused_mul_add(b, c)
+        } else {
+            self * b + c
+        }
+    }
+    #[inline(always)]
+    fn fused_mul_add(self, b: Self, c: Self) -> Self {
+        Pair(
+            self.0.fused_mul_add(b.0, c.0),
+            self.1.fused_mul_add(b.1, c.1),
+        )
+    }
 }
 
-impl<V: Simd> Simd for Pair<V> {
+impl<V: Simd, const F: bool> Simd for Pair<V, F> {
     const L: usize = 2 * V::L;
     type I = (V::I, V::I);
     #[inline(always)]
@@ -580,6 +607,13 @@ mod avx2 {
         #[inline(always)]
         fn select(m: __m256, a: Self, b: Self) -> Self {
             Avx2(unsafe { _mm256_blendv_ps(b.0, a.0, m) })
+        }
+        /// `vfmadd`: call it only from code compiled with
+        /// `#[target_feature(enable = "avx2,fma")]` on a CPU with FMA
+        /// (only the fused lanes do, `eval::cpu::run_block`).
+        #[inline(always)]
+        fn fused_mul_add(self, b: Self, c: Self) -> Self {
+            Avx2(unsafe { _mm256_fmadd_ps(self.0, b.0, c.0) })
         }
     }
 

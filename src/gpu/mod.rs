@@ -32,15 +32,27 @@ pub const INSTALL_SOFTWARE_ADAPTER: &str = "Install a software adapter: \
 )]
 #[serde(rename_all = "lowercase")]
 pub enum BackendChoice {
+    /// The GPU when an adapter exists, else the CPU.
     Auto,
+    /// The GPU (an error when no adapter is found).
     Gpu,
+    /// The CPU fast path: the same bits as the WGSL kernel on a software
+    /// adapter and on every CPU.
     Cpu,
+    /// Opt-in: the CPU fast path with fused multiply-adds in the CTRNN
+    /// (faster where the CPU has FMA; the same bits on every CPU, but not
+    /// the exact path's: equal to it in distribution). Never the default.
+    #[value(name = "cpu-fma")]
+    #[serde(rename = "cpu-fma")]
+    CpuFma,
 }
 
 /// What the choice resolved to.
 #[derive(Clone)]
 pub enum Backend {
     Cpu,
+    /// The CPU with fused multiply-adds (`eval::cpu::Math::Fused`).
+    CpuFma,
     Gpu(Arc<GpuContext>),
 }
 
@@ -49,6 +61,7 @@ impl Backend {
     pub fn resolve(choice: BackendChoice) -> Result<Backend> {
         match choice {
             BackendChoice::Cpu => Ok(Backend::Cpu),
+            BackendChoice::CpuFma => Ok(Backend::CpuFma),
             BackendChoice::Gpu => Ok(Backend::Gpu(Arc::new(GpuContext::new(true)?))),
             BackendChoice::Auto => match GpuContext::new(false) {
                 Ok(ctx) => Ok(Backend::Gpu(Arc::new(ctx))),
@@ -61,6 +74,10 @@ impl Backend {
     pub fn describe(&self) -> String {
         match self {
             Backend::Cpu => format!("cpu (native, {} threads)", rayon::current_num_threads()),
+            Backend::CpuFma => format!(
+                "cpu-fma (native, {} threads, fused multiply-adds)",
+                rayon::current_num_threads()
+            ),
             Backend::Gpu(ctx) => ctx.describe(),
         }
     }
@@ -69,6 +86,7 @@ impl Backend {
     pub fn name(&self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
+            Backend::CpuFma => "cpu-fma",
             Backend::Gpu(_) => "gpu",
         }
     }

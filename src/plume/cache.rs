@@ -99,7 +99,7 @@ pub fn load_or_generate(
     let model = PlumeModel::new(preset, seed);
     let total = model.frames();
     let s = match backend {
-        Backend::Cpu => super::cpu::generate(&model, |f| progress(f, total)),
+        Backend::Cpu | Backend::CpuFma => super::cpu::generate(&model, |f| progress(f, total)),
         Backend::Gpu(ctx) => {
             super::gpu::generate(ctx, &model, |f| progress(f, total))?.download(ctx)?
         }
@@ -187,7 +187,9 @@ pub fn load_all(
         );
     }
     let mut made = match backend {
-        Backend::Cpu if missing.len() > 1 => generate_missing(dir, preset, &missing, progress)?,
+        Backend::Cpu | Backend::CpuFma if missing.len() > 1 => {
+            generate_missing(dir, preset, &missing, progress)?
+        }
         _ => Vec::new(),
     };
     let mut out = Vec::with_capacity(seeds.len());

@@ -128,20 +128,20 @@ pub fn think_with<R: Real>(
         for j in 0..N_HID {
             let aj = a[j];
             for b in 0..NB {
-                acc[b] = acc[b] + w[W_HH + j * N_HID + i0 + b] * aj;
+                acc[b] = w[W_HH + j * N_HID + i0 + b].mul_add(aj, acc[b]);
             }
         }
         for kk in 0..N_IN {
             let sk = s[kk];
             for b in 0..NB {
-                acc[b] = acc[b] + w[W_IN + kk * N_HID + i0 + b] * sk;
+                acc[b] = w[W_IN + kk * N_HID + i0 + b].mul_add(sk, acc[b]);
             }
         }
         // (h[i] feeds only its own neuron's sum, so it can change now;
         // every sum reads the activations of the state before the step)
         for b in 0..NB {
             let i = i0 + b;
-            h[i] = h[i] + dt_tau[i] * acc[b];
+            h[i] = dt_tau[i].mul_add(acc[b], h[i]);
         }
     }
     for i in 0..N_HID {
@@ -154,7 +154,7 @@ pub fn think_with<R: Real>(
     for j in 0..N_HID {
         let aj = a[j];
         for i in 0..N_OUT {
-            z[i] = z[i] + w[W_HO + j * N_OUT + i] * aj;
+            z[i] = w[W_HO + j * N_OUT + i].mul_add(aj, z[i]);
         }
     }
     for v in z.iter_mut() {

@@ -616,6 +616,7 @@ fn run_fast(
         setup,
         &tiled,
         &rs,
+        crate::eval::cpu::Math::Exact,
         &genomes,
         &plan,
         &mut states,

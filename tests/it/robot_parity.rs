@@ -31,6 +31,9 @@ use gpuevo::eval::{
 use gpuevo::plume::{self, PlumeModel, Scenario};
 
 use gpuevo::cost::RunResult;
+use gpuevo::eval::frames::TiledFrames;
+use gpuevo::eval::simd::Simd;
+use gpuevo::robot::{RobotChunk, RobotState};
 
 use crate::common::gpu;
 
@@ -262,6 +265,39 @@ fn full_runs_agree_statistically() {
     );
 }
 
+/// `states` (a partial last group among them) advanced on the fast path
+/// with lanes of type `V` by the steps of `ch`, in two chunks, the first
+/// ending inside a tile of the tiled frames `scen`.
+fn run_lanes<V: Simd>(
+    rs: &gpuevo::robot::RobotStatic,
+    ch: &RobotChunk,
+    scen: &TiledFrames,
+    states: &[RobotState],
+    genomes: &[gpuevo::ctrnn::Genome],
+) -> Vec<RobotState> {
+    let mut st: Vec<Vec<RobotState>> = states.chunks(V::L).map(|c| c.to_vec()).collect();
+    assert!(
+        st.last().unwrap().len() < V::L,
+        "the test needs a partial group"
+    );
+    let gs: Vec<Vec<&[f32]>> = st
+        .iter()
+        .map(|g| {
+            g.iter()
+                .map(|s| genomes[s.genome as usize].genes())
+                .collect()
+        })
+        .collect();
+    // in two chunks, the first ending inside a tile of frames
+    let mut first = *ch;
+    first.k1 = 293;
+    let mut second = *ch;
+    second.k0 = 293;
+    gpuevo::eval::cpu::run_block_v::<V>(rs, &first, scen, &mut st, &gs);
+    gpuevo::eval::cpu::run_block_v::<V>(rs, &second, scen, &mut st, &gs);
+    st.concat()
+}
+
 /// The CPU fast path (`eval::fast`) gives the CPU twin's bits with every
 /// vector type it can run on: 8-lane portable loops, AVX2, and both doubled
 /// (`Pair`, the evaluator's choice), for full groups and for a partial one
@@ -270,10 +306,8 @@ fn full_runs_agree_statistically() {
 /// in two chunks whose boundary is inside a tile of the tiled frames.
 #[test]
 fn fast_path_equals_twin_for_every_vector_type() {
-    use gpuevo::eval::cpu::run_block_v;
-    use gpuevo::eval::frames::TiledFrames;
-    use gpuevo::eval::simd::{Pair, Portable, Simd};
-    use gpuevo::robot::{FrameView, Lanes, RobotChunk, RobotState};
+    use gpuevo::eval::simd::{Pair, Portable};
+    use gpuevo::robot::{FrameView, Lanes};
     let setup = setup();
     let rs = setup.robot_static();
     let genomes = random_genomes(45, 17);
@@ -308,35 +342,6 @@ fn fast_path_equals_twin_for_every_vector_type() {
         "no robot moved far: the test would not see the toroid"
     );
     let tiled = TiledFrames::new(scen);
-    fn run<V: Simd>(
-        rs: &gpuevo::robot::RobotStatic,
-        ch: &RobotChunk,
-        scen: &TiledFrames,
-        states: &[RobotState],
-        genomes: &[gpuevo::ctrnn::Genome],
-    ) -> Vec<RobotState> {
-        let mut st: Vec<Vec<RobotState>> = states.chunks(V::L).map(|c| c.to_vec()).collect();
-        assert!(
-            st.last().unwrap().len() < V::L,
-            "the test needs a partial group"
-        );
-        let gs: Vec<Vec<&[f32]>> = st
-            .iter()
-            .map(|g| {
-                g.iter()
-                    .map(|s| genomes[s.genome as usize].genes())
-                    .collect()
-            })
-            .collect();
-        // in two chunks, the first ending inside a tile of frames
-        let mut first = *ch;
-        first.k1 = 293;
-        let mut second = *ch;
-        second.k0 = 293;
-        run_block_v::<V>(rs, &first, scen, &mut st, &gs);
-        run_block_v::<V>(rs, &second, scen, &mut st, &gs);
-        st.concat()
-    }
     let check = |name: &str, got: Vec<RobotState>| {
         assert_eq!(got.len(), twin.len());
         for (i, (g, t)) in got.iter().zip(&twin).enumerate() {
@@ -349,11 +354,11 @@ fn fast_path_equals_twin_for_every_vector_type() {
     };
     check(
         "portable",
-        run::<Portable>(&rs, &ch, &tiled, &states, &genomes),
+        run_lanes::<Portable>(&rs, &ch, &tiled, &states, &genomes),
     );
     check(
         "pair<portable>",
-        run::<Pair<Portable>>(&rs, &ch, &tiled, &states, &genomes),
+        run_lanes::<Pair<Portable>>(&rs, &ch, &tiled, &states, &genomes),
     );
     #[cfg(target_arch = "x86_64")]
     {
@@ -370,7 +375,7 @@ fn fast_path_equals_twin_for_every_vector_type() {
             states: &[RobotState],
             genomes: &[gpuevo::ctrnn::Genome],
         ) -> Vec<RobotState> {
-            run::<V>(rs, ch, scen, states, genomes)
+            run_lanes::<V>(rs, ch, scen, states, genomes)
         }
         // SAFETY: AVX2 is present (asserted above).
         check("avx2", unsafe {
@@ -414,4 +419,88 @@ fn gpu_resident_scenarios_equal_the_round_trip() {
     assert!(a.iter().any(|r| r.c_mean > 0.0), "no robot sensed odor");
     let c = CpuEvaluator::new(setup).evaluate(&genomes, &plan).unwrap();
     assert_runs_agree(Tolerance::of(ctx.info.device_type), &ctx.describe(), &c, &a);
+}
+
+/// The opt-in fused path (`--backend cpu-fma`, `Math::Fused`) against the
+/// exact one, as a hardware GPU is held to (its own row of the parity
+/// table): over 1024 full low-turbulence runs of 256 random networks from
+/// plume starts, every cost component's mean within max(3% of its scale,
+/// 4 standard errors of the paired difference) and the final-distance
+/// distributions within the Kolmogorov-Smirnov bound at alpha = 0.001. The
+/// runs must differ somewhere (else the fused path would not be fused).
+#[test]
+fn fused_runs_agree_statistically() {
+    use gpuevo::eval::cpu::Math;
+    let setup = setup();
+    let genomes = random_genomes(256, 5);
+    let plan = RunPlan::build(33, 256, &[0, 1], 2, StartMode::Plume, &setup.robot);
+    assert!(plan.len() >= 1000);
+    let exact = CpuEvaluator::new(setup.clone())
+        .evaluate(&genomes, &plan)
+        .unwrap();
+    let mut fused_ev = CpuEvaluator::with_math(setup, Math::Fused);
+    assert!(fused_ev.describe().contains("fused"));
+    let fused = fused_ev.evaluate(&genomes, &plan).unwrap();
+    let differ = exact.iter().zip(&fused).filter(|(a, b)| a != b).count();
+    assert!(
+        differ > 0,
+        "no run changed: the multiply-adds were not fused"
+    );
+    let hardware = Tolerance {
+        exact: false,
+        ..Tolerance::of(wgpu::DeviceType::DiscreteGpu)
+    };
+    assert_runs_agree(hardware, "cpu-fma against cpu", &exact, &fused);
+}
+
+/// The fused lanes round once per multiply-add on every vector type, so
+/// they give the same bits with AVX2+FMA (`vfmadd`) as with the portable
+/// loops (`f32::mul_add`): a `cpu-fma` result is the same on every CPU.
+/// And they are not the exact path's bits (the fusion is on).
+#[test]
+fn fused_lanes_are_the_same_bits_on_every_vector_type() {
+    use gpuevo::eval::simd::{Fused, Pair, Portable};
+    let setup = setup();
+    let rs = setup.robot_static();
+    let genomes = random_genomes(45, 17);
+    let plan = RunPlan::build(31, 45, &[1], 1, StartMode::Random, &setup.robot);
+    let states = setup.initial_states(&plan);
+    let scen = &setup.scenarios[1];
+    let ch = RobotChunk::new(0, 600, 0, 1, scen);
+    let tiled = TiledFrames::new(scen);
+    let portable = run_lanes::<Fused<Portable>>(&rs, &ch, &tiled, &states, &genomes);
+    let exact = run_lanes::<Pair<Portable>>(&rs, &ch, &tiled, &states, &genomes);
+    let bits = |v: &[RobotState]| bytemuck::cast_slice::<RobotState, u8>(v).to_vec();
+    assert_ne!(
+        bits(&portable),
+        bits(&exact),
+        "fused lanes gave the exact bits"
+    );
+    #[cfg(target_arch = "x86_64")]
+    {
+        use gpuevo::eval::simd::Avx2;
+        assert!(
+            std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
+            "this machine has no AVX2+FMA: the hardware fused path cannot be checked here"
+        );
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn fma(
+            rs: &gpuevo::robot::RobotStatic,
+            ch: &RobotChunk,
+            scen: &TiledFrames,
+            states: &[RobotState],
+            genomes: &[gpuevo::ctrnn::Genome],
+        ) -> Vec<RobotState> {
+            run_lanes::<Fused<Avx2>>(rs, ch, scen, states, genomes)
+        }
+        // SAFETY: AVX2 and FMA are present (asserted above).
+        let hw = unsafe { fma(&rs, &ch, &tiled, &states, &genomes) };
+        for (i, (a, b)) in hw.iter().zip(&portable).enumerate() {
+            assert_eq!(
+                bytemuck::bytes_of(a),
+                bytemuck::bytes_of(b),
+                "robot {i}: AVX2+FMA differs from the portable fused lanes"
+            );
+        }
+    }
 }
