@@ -12,14 +12,16 @@
 //! twin (`robot::Lanes<16>`: the phases of `robot::step` on `f32`, one
 //! robot after the other), `fast/*` the phases of the evaluator's fast path
 //! (`eval::fast::FastLanes` on `Pair<Avx2>`, 16 lanes: the same phases on
-//! vectors), on the same robots.
+//! vectors), on the same robots. `fused/ctrnn` and `fused/step` time the
+//! opt-in fused path (`--backend cpu-fma`: `Fused<Avx2>`, compiled with
+//! AVX2 and FMA) on the same robots.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gpuevo::config::{Preset, PresetKind};
 use gpuevo::ctrnn::{random_genomes, N_IN};
 use gpuevo::eval::fast::{Consts, FastLanes};
 use gpuevo::eval::frames::TiledFrames;
-use gpuevo::eval::simd::{Avx2, Pair, Real, Simd};
+use gpuevo::eval::simd::{Avx2, Fused, Pair, Real, Simd};
 use gpuevo::eval::{cpu, EvalSetup, RunPlan, StartMode};
 use gpuevo::plume::{self, PlumeModel, Scenario};
 use gpuevo::robot::step::{self, StepConsts};
@@ -42,10 +44,14 @@ struct Fixture {
     lanes: Vec<Lanes<L>>,
     /// The same robots in the fast path's 16-lane groups.
     fast: Vec<FastLanes<Fast>>,
+    /// And in the fused path's.
+    fused: Vec<FastLanes<Fma>>,
 }
 
 /// The evaluator's vector type on this CPU kind.
 type Fast = Pair<Avx2>;
+/// The opt-in fused path's.
+type Fma = Fused<Avx2>;
 
 fn fixture() -> Fixture {
     let mut p = Preset::builtin(PresetKind::Low).unwrap();
@@ -93,19 +99,24 @@ fn fixture() -> Fixture {
             s
         })
         .collect();
+    let genes = |s0: &[RobotState]| -> Vec<&[f32]> {
+        s0.iter()
+            .map(|s| genomes[s.genome as usize].genes())
+            .collect()
+    };
     let fast = warm
         .chunks(Fast::L)
         .zip(states.chunks(Fast::L))
-        .map(|(w, s0)| {
-            let g: Vec<&[f32]> = s0
-                .iter()
-                .map(|s| genomes[s.genome as usize].genes())
-                .collect();
-            FastLanes::load(&rs, w, &g)
-        })
+        .map(|(w, s0)| FastLanes::load(&rs, w, &genes(s0)))
+        .collect();
+    let fused = warm
+        .chunks(Fma::L)
+        .zip(states.chunks(Fma::L))
+        .map(|(w, s0)| FastLanes::load(&rs, w, &genes(s0)))
         .collect();
     Fixture {
         fast,
+        fused,
         rs,
         ch,
         tiled: TiledFrames::new(&scen),
@@ -336,6 +347,46 @@ fast_part!(fast_step, |fx, lanes, c| {
     0.0
 });
 
+/// `fast_ctrnn` on the fused path.
+fn fused_ctrnn(_fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn fma(lanes: &mut [FastLanes<Fma>]) -> f32 {
+        let mut acc = Fma::splat(0.0);
+        for k in WARM..WARM + STEPS {
+            let s = [Fma::splat((k % 5) as f32 * 0.1); N_IN];
+            for g in lanes.iter_mut() {
+                let o = g.think(&s);
+                acc = acc + o[0] + o[3];
+            }
+        }
+        let mut a = [0f32; 16];
+        acc.store(&mut a);
+        a[0]
+    }
+    assert!(std::is_x86_feature_detected!("fma"), "this CPU has no FMA");
+    // SAFETY: the fixture asserted AVX2, FMA is checked just above.
+    unsafe { fma(lanes) }
+}
+
+/// `fast_step` on the fused path.
+fn fused_step(fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn fma(fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
+        gpuevo::eval::fast::step_groups(
+            &fx.rs,
+            fx.ch.source(),
+            &fx.tiled,
+            lanes,
+            WARM,
+            WARM + STEPS,
+        );
+        0.0
+    }
+    assert!(std::is_x86_feature_detected!("fma"), "this CPU has no FMA");
+    // SAFETY: the fixture asserted AVX2, FMA is checked just above.
+    unsafe { fma(fx, lanes) }
+}
+
 /// One measured part of the twin.
 type Part = fn(&Fixture, &mut [Lanes<L>]) -> f32;
 
@@ -372,6 +423,14 @@ fn bench(c: &mut Criterion) {
     for (name, f) in fast {
         let mut lanes = fx.fast.clone();
         g.bench_function(format!("fast/{name}"), |b| {
+            b.iter(|| std::hint::black_box(f(&fx, &mut lanes)))
+        });
+    }
+    type FusedPart = fn(&Fixture, &mut [FastLanes<Fma>]) -> f32;
+    let fused: [(&str, FusedPart); 2] = [("ctrnn", fused_ctrnn), ("step", fused_step)];
+    for (name, f) in fused {
+        let mut lanes = fx.fused.clone();
+        g.bench_function(format!("fused/{name}"), |b| {
             b.iter(|| std::hint::black_box(f(&fx, &mut lanes)))
         });
     }

@@ -103,29 +103,42 @@ pub fn advance(
     k1: u32,
 ) {
     let rs = *rs;
+    for_blocks(plan, states, |si, _, st| {
+        let ch = RobotChunk::new(k0, k1, 0, LANES as u32, &setup.scenarios[si]);
+        let gs: Vec<Vec<&[f32]>> = st
+            .iter()
+            .map(|g| {
+                g.iter()
+                    .map(|s| genomes[s.genome as usize].genes())
+                    .collect()
+            })
+            .collect();
+        run_block(&rs, &ch, &tiled[si], math, st, &gs);
+    });
+}
+
+/// Runs `f` on every lane block of `plan`'s runs ([`lane_blocks`]) in
+/// parallel on all cores: `f(scenario, groups, states)` gets the block's
+/// scenario index, its groups' run indices (into `plan.runs` and
+/// `states`) and their states, gathered from `states` before and
+/// scattered back into it after.
+pub fn for_blocks<F>(plan: &RunPlan, states: &mut [RobotState], f: F)
+where
+    F: Fn(usize, &[&[usize]], &mut [Vec<RobotState>]) + Sync,
+{
     let (order, ranges) = plan.by_scenario();
     let blocks = lane_blocks(&order, &ranges, rayon::current_num_threads());
-    let scen = &setup.scenarios;
     let snapshot: &[RobotState] = states;
     let done: Vec<Vec<(usize, RobotState)>> = blocks
         .par_iter()
         .with_max_len(1)
         .map(|block| {
             let si = plan.runs[block[0][0]].scenario as usize;
-            let ch = RobotChunk::new(k0, k1, 0, LANES as u32, &scen[si]);
             let mut st: Vec<Vec<RobotState>> = block
                 .iter()
                 .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
                 .collect();
-            let gs: Vec<Vec<&[f32]>> = st
-                .iter()
-                .map(|g| {
-                    g.iter()
-                        .map(|s| genomes[s.genome as usize].genes())
-                        .collect()
-                })
-                .collect();
-            run_block(&rs, &ch, &tiled[si], math, &mut st, &gs);
+            f(si, block, &mut st);
             block
                 .iter()
                 .zip(st)

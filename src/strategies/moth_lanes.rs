@@ -17,11 +17,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use glam::Vec2;
-use rayon::prelude::*;
 
 use super::controller::{SIDE_ANGLE_DEG, SIDE_DIST};
 use super::moth::{MothParams, ZIGZAG_SLACK_RAD};
-use crate::eval::cpu::lane_blocks;
+use crate::eval::cpu::for_blocks;
 use crate::eval::fast::{check_tiled, reading_at, upwind_at, Consts};
 use crate::eval::frames::{TiledFrames, TILE};
 use crate::eval::simd::{Pair, Portable, Simd, MAX_L};
@@ -374,34 +373,14 @@ pub fn run(
     assert_eq!(plan.len(), params.len(), "one moth per run");
     let tiled = setup.tiled();
     let mut states = setup.initial_states(plan);
-    let (order, ranges) = plan.by_scenario();
-    let blocks = lane_blocks(&order, &ranges, rayon::current_num_threads());
-    let snapshot: &[RobotState] = &states;
     let steps = setup.robot.steps;
-    let done: Vec<Vec<(usize, RobotState)>> = blocks
-        .par_iter()
-        .with_max_len(1)
-        .map(|block| {
-            let si = plan.runs[block[0][0]].scenario as usize;
-            let src = setup.scenarios[si].info.source;
-            let mut st: Vec<Vec<RobotState>> = block
-                .iter()
-                .map(|idx| idx.iter().map(|&i| snapshot[i]).collect())
-                .collect();
-            let ps: Vec<Vec<MothParams>> = block
-                .iter()
-                .map(|idx| idx.iter().map(|&i| params[i]).collect())
-                .collect();
-            run_block(rs, src, &tiled[si], &mut st, &ps, steps);
-            block
-                .iter()
-                .zip(st)
-                .flat_map(|(idx, g)| idx.iter().copied().zip(g))
-                .collect()
-        })
-        .collect();
-    for (i, s) in done.into_iter().flatten() {
-        states[i] = s;
-    }
+    for_blocks(plan, &mut states, |si, block, st| {
+        let src = setup.scenarios[si].info.source;
+        let ps: Vec<Vec<MothParams>> = block
+            .iter()
+            .map(|idx| idx.iter().map(|&i| params[i]).collect())
+            .collect();
+        run_block(rs, src, &tiled[si], st, &ps, steps);
+    });
     states
 }
