@@ -78,7 +78,8 @@ pub enum Command {
 #[derive(Args, Debug, Clone, Copy)]
 pub struct BackendArg {
     /// Where to compute: auto (a hardware GPU if present, else the native CPU
-    /// path), gpu (any wgpu adapter, software ones included), cpu.
+    /// path), gpu (any wgpu adapter, software ones included), cpu, or the
+    /// opt-in cpu-fma (fused multiply-adds: faster, not bit-identical).
     #[arg(long, value_enum, env = "GPUEVO_BACKEND", default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
 }
@@ -308,7 +309,8 @@ pub struct EvolveArgs {
     #[arg(long)]
     pub force: bool,
     /// Where to compute: auto (a hardware GPU if present, else the native
-    /// CPU path), gpu (any wgpu adapter, software ones included), cpu
+    /// CPU path), gpu (any wgpu adapter, software ones included), cpu, or
+    /// the opt-in cpu-fma (fused multiply-adds: faster, not bit-identical)
     /// (default auto).
     #[arg(long, value_enum, env = "GPUEVO_BACKEND")]
     pub backend: Option<BackendChoice>,
