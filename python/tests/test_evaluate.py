@@ -51,6 +51,25 @@ def test_equals_cli_eval_json(ev, genomes, gpuevo_bin, cache_dir, tmp_path, opts
     assert ev.evaluate(g.astype(np.float64), **opts)["cost"][0] == cli["cost_mean"]
 
 
+def test_cpu_fma_backend_equals_cli(genomes, gpuevo_bin, cache_dir, tmp_path):
+    """backend="cpu-fma" (opt-in fused multiply-adds) runs the CLI's
+    `--backend cpu-fma` bit for bit, and is not the exact path's."""
+    fma = gpuevo.Evaluator(preset="low", backend="cpu-fma", cache=cache_dir)
+    assert fma.backend_used == "cpu-fma" and "fused" in fma.adapter
+    g = genomes[0]
+    path = write_genome(tmp_path / "g.json", g)
+    p = run_cli(gpuevo_bin, "eval", path, "--json", "--backend", "cpu-fma", "--cache", cache_dir,
+                "--runs", 20, "--seed", 4, "--scenario", "test", "--start", "plume")
+    cli = json.loads(p.stdout)
+    assert cli["backend_used"] == "cpu-fma"
+    r = fma.evaluate(g, runs=20, seed=4, scenario="test", start="plume")
+    assert r["cost"][0] == cli["cost_mean"]
+    exact = gpuevo.Evaluator(preset="low", backend="cpu", cache=cache_dir)
+    e = exact.evaluate(genomes[:8], runs=20, seed=4, start="plume")
+    f = fma.evaluate(genomes[:8], runs=20, seed=4, start="plume")
+    assert np.any(e["d_T"] != f["d_T"]), "cpu-fma gave the exact path's bits"
+
+
 def test_batch_of_64_equals_64_single_calls(ev, genomes):
     batch = ev.evaluate(genomes, runs=6, seed=5)
     assert batch["cost"].shape == (64,)
