@@ -10,20 +10,23 @@
 #    (`gpuevo eval CHAMPION --runs 4000 --seed 7 --backend B`, the same
 #    starts): rows in OUT/rows.txt;
 # then `python3 scripts/fma-study/analyse.py OUT` (numpy, scipy) prints the
-# two tables. About 50 minutes on 2 cores with the defaults.
+# two tables. About 50 minutes on 2 cores with the defaults
+# (GENERATIONS=N runs shorter evolutions, for a quick look).
 #
-#   scripts/fma-study/run.sh GPUEVO_BIN OUT
+#   [REPRO_SEEDS=".."] [EVOLVE_SEEDS=".."] [GENERATIONS=N] scripts/fma-study/run.sh GPUEVO_BIN OUT
 set -euo pipefail
 B=${1:?usage: run.sh GPUEVO_BIN OUT}
 O=${2:?usage: run.sh GPUEVO_BIN OUT}
 REPRO_SEEDS=${REPRO_SEEDS:-"11 12 13 14 20 26"}
 EVOLVE_SEEDS=${EVOLVE_SEEDS:-"32 38 44 50"}
+GEN=()
+if [ -n "${GENERATIONS:-}" ]; then GEN=(--generations "$GENERATIONS"); fi
 mkdir -p "$O"
 first=""
 for s in $REPRO_SEEDS; do
   first=${first:-$s}
   for b in cpu cpu-fma; do
-    "$B" reproduce --seed "$s" --backend "$b" --out "$O/repro-$b-$s" -q > "$O/repro-$b-$s.log" 2>&1
+    "$B" reproduce "${GEN[@]}" --seed "$s" --backend "$b" --out "$O/repro-$b-$s" -q > "$O/repro-$b-$s.log" 2>&1
   done
 done
 for s in $EVOLVE_SEEDS; do
