@@ -104,14 +104,13 @@ struct Pooled<'a> {
 
 impl eval::Evaluator for Pooled<'_> {
     fn describe(&self) -> String {
-        let d = match &*self.ev {
+        // inside the pool, so that the CPU evaluator counts its threads
+        // (and keeps the rest of its description: lanes, fused multiply-adds)
+        let ev = &*self.ev;
+        self.pool.install(|| match ev {
             Backed::Cpu(e) => e.describe(),
             Backed::Gpu(e) => e.describe(),
-        };
-        match d.strip_prefix("cpu (native, ") {
-            Some(_) => format!("cpu (native, {} threads)", self.pool.current_num_threads()),
-            None => d,
-        }
+        })
     }
     fn setup(&self) -> &EvalSetup {
         match &*self.ev {
