@@ -274,10 +274,32 @@ macro_rules! fast_part {
     };
 }
 
-fn first(v: Fast) -> f32 {
+fn first<V: Simd>(v: V) -> f32 {
     let mut a = [0f32; 16];
     v.store(&mut a);
     a[0]
+}
+
+/// The CTRNN part on lanes of type `V` (the exact and the fused path's).
+#[inline(always)]
+fn ctrnn_lanes<V: Simd>(lanes: &mut [FastLanes<V>]) -> f32 {
+    let mut acc = V::splat(0.0);
+    for k in WARM..WARM + STEPS {
+        let s = [V::splat((k % 5) as f32 * 0.1); N_IN];
+        for g in lanes.iter_mut() {
+            let o = g.think(&s);
+            acc = acc + o[0] + o[3];
+        }
+    }
+    first(acc)
+}
+
+/// The whole step on lanes of type `V`, as the evaluator steps them
+/// (`eval::fast::step_groups`).
+#[inline(always)]
+fn step_lanes<V: Simd>(fx: &Fixture, lanes: &mut [FastLanes<V>]) -> f32 {
+    gpuevo::eval::fast::step_groups(&fx.rs, fx.ch.source(), &fx.tiled, lanes, WARM, WARM + STEPS);
+    0.0
 }
 
 fast_part!(fast_conc, |fx, lanes, c| {
@@ -313,17 +335,7 @@ fast_part!(fast_inputs, |fx, lanes, c| {
     first(acc)
 });
 
-fast_part!(fast_ctrnn, |fx, lanes, _c| {
-    let mut acc = Fast::splat(0.0);
-    for k in WARM..WARM + STEPS {
-        let s = [Fast::splat((k % 5) as f32 * 0.1); N_IN];
-        for g in lanes.iter_mut() {
-            let o = g.think(&s);
-            acc = acc + o[0] + o[3];
-        }
-    }
-    first(acc)
-});
+fast_part!(fast_ctrnn, |fx, lanes, _c| { ctrnn_lanes(lanes) });
 
 fast_part!(fast_act, |fx, lanes, c| {
     let o = [
@@ -340,28 +352,13 @@ fast_part!(fast_act, |fx, lanes, c| {
     0.0
 });
 
-fast_part!(fast_step, |fx, lanes, c| {
-    // as the evaluator steps them (`eval::fast::step_groups`)
-    let _ = c;
-    gpuevo::eval::fast::step_groups(&fx.rs, fx.ch.source(), &fx.tiled, lanes, WARM, WARM + STEPS);
-    0.0
-});
+fast_part!(fast_step, |fx, lanes, _c| { step_lanes(fx, lanes) });
 
 /// `fast_ctrnn` on the fused path.
 fn fused_ctrnn(_fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
     #[target_feature(enable = "avx2,fma")]
     unsafe fn fma(lanes: &mut [FastLanes<Fma>]) -> f32 {
-        let mut acc = Fma::splat(0.0);
-        for k in WARM..WARM + STEPS {
-            let s = [Fma::splat((k % 5) as f32 * 0.1); N_IN];
-            for g in lanes.iter_mut() {
-                let o = g.think(&s);
-                acc = acc + o[0] + o[3];
-            }
-        }
-        let mut a = [0f32; 16];
-        acc.store(&mut a);
-        a[0]
+        ctrnn_lanes(lanes)
     }
     assert!(std::is_x86_feature_detected!("fma"), "this CPU has no FMA");
     // SAFETY: the fixture asserted AVX2, FMA is checked just above.
@@ -372,15 +369,7 @@ fn fused_ctrnn(_fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
 fn fused_step(fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
     #[target_feature(enable = "avx2,fma")]
     unsafe fn fma(fx: &Fixture, lanes: &mut [FastLanes<Fma>]) -> f32 {
-        gpuevo::eval::fast::step_groups(
-            &fx.rs,
-            fx.ch.source(),
-            &fx.tiled,
-            lanes,
-            WARM,
-            WARM + STEPS,
-        );
-        0.0
+        step_lanes(fx, lanes)
     }
     assert!(std::is_x86_feature_detected!("fma"), "this CPU has no FMA");
     // SAFETY: the fixture asserted AVX2, FMA is checked just above.

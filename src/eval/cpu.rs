@@ -105,16 +105,21 @@ pub fn advance(
     let rs = *rs;
     for_blocks(plan, states, |si, _, st| {
         let ch = RobotChunk::new(k0, k1, 0, LANES as u32, &setup.scenarios[si]);
-        let gs: Vec<Vec<&[f32]>> = st
-            .iter()
-            .map(|g| {
-                g.iter()
-                    .map(|s| genomes[s.genome as usize].genes())
-                    .collect()
-            })
-            .collect();
+        let gs = group_genes(genomes, st);
         run_block(&rs, &ch, &tiled[si], math, st, &gs);
     });
+}
+
+/// The genes of every robot of the lane groups `st` (each robot's
+/// `genome` indexes `genomes`), as [`run_block`] takes them.
+pub fn group_genes<'a>(genomes: &'a [Genome], st: &[Vec<RobotState>]) -> Vec<Vec<&'a [f32]>> {
+    st.iter()
+        .map(|g| {
+            g.iter()
+                .map(|s| genomes[s.genome as usize].genes())
+                .collect()
+        })
+        .collect()
 }
 
 /// Runs `f` on every lane block of `plan`'s runs ([`lane_blocks`]) in

@@ -280,14 +280,7 @@ fn run_lanes<V: Simd>(
         st.last().unwrap().len() < V::L,
         "the test needs a partial group"
     );
-    let gs: Vec<Vec<&[f32]>> = st
-        .iter()
-        .map(|g| {
-            g.iter()
-                .map(|s| genomes[s.genome as usize].genes())
-                .collect()
-        })
-        .collect();
+    let gs = gpuevo::eval::cpu::group_genes(genomes, &st);
     // in two chunks, the first ending inside a tile of frames
     let mut first = *ch;
     first.k1 = 293;
