@@ -63,7 +63,11 @@ impl MothParams {
         }
     }
     pub fn genes(&self) -> Vec<f32> {
-        vec![self.t_m, self.v, self.c_m, self.turn_deg_s]
+        self.gene_array().to_vec()
+    }
+    /// [`MothParams::genes`] without the allocation.
+    pub fn gene_array(&self) -> [f32; 4] {
+        [self.t_m, self.v, self.c_m, self.turn_deg_s]
     }
     pub fn validate(&self) -> std::result::Result<(), String> {
         for ((name, v), (lo, hi)) in ["t_m", "v", "c_m", "turn_deg_s"]
@@ -154,8 +158,7 @@ impl Controller for Moth {
     }
 
     fn fresh_moth(&self) -> Option<[f32; 4]> {
-        let p = self.p;
-        (self.state == MothState::Loop { left: true }).then_some([p.t_m, p.v, p.c_m, p.turn_deg_s])
+        (self.state == MothState::Loop { left: true }).then(|| self.p.gene_array())
     }
 
     fn step(&mut self, o: &Obs, dt: f32) -> Act {
